@@ -1,0 +1,283 @@
+//! Frequencies where $G(j\omega)$ meets a horizontal line $\operatorname{Im} G = c$, in
+//! particular the real axis ($c = 0$) and its negative half (the phase crossovers).
+//!
+//! # Method
+//! For rational $G = N/D$ write $N(j\omega) = N_r + jN_i$ and $D(j\omega) = D_r + jD_i$ (real
+//! polynomials in $\omega$). Then
+//! $$\operatorname{Im} G(j\omega) = c \iff P_c(\omega) = N_iD_r - N_rD_i - c\,(D_r^2 + D_i^2) = 0,$$
+//! a real polynomial whose positive roots are found exactly (companion eigenvalues, Newton
+//! polish) rather than by scanning a grid. For $c = 0$, $P_0$ is odd, $P_0(\omega) = \omega\,Q(\omega^2)$,
+//! and the roots are taken from $Q$ in $x = \omega^2$. Roots where $D(j\omega) = 0$ (poles on the
+//! imaginary axis) are not crossings. When $P_c$ vanishes identically (for instance $G = 1/s^2$,
+//! whose response is real at every frequency) the result is flagged as degenerate.
+//!
+//! With a dead time the condition is transcendental: a grid fine enough to see every
+//! oscillation of $e^{-j\omega T}$ ($\Delta\omega \le \pi/(16T)$, plus a logarithmic grid for the
+//! low frequencies) brackets each sign change of $\operatorname{Im} G - c$, and Brent's method
+//! (from the `roots` crate, with an explicit iteration bound) locates it. Brackets around a pole
+//! are rejected by checking the residual at the located point.
+
+use crate::error::LtiError;
+use crate::poly::Poly;
+use crate::tf::Tf;
+use num_complex::Complex64;
+
+/// A frequency $\omega > 0$ where $\operatorname{Im} G(j\omega) = c$, with the value of $G$ there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// Frequency in rad/s.
+    pub frequency: f64,
+    /// $G(j\omega)$ at that frequency.
+    pub g: Complex64,
+}
+
+/// The crossings of one horizontal line by the Nyquist plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crossings {
+    /// Crossings in ascending frequency.
+    pub crossings: Vec<Crossing>,
+    /// True when $\operatorname{Im} G(j\omega) - c$ vanishes identically: every frequency is a
+    /// crossing and the list is empty.
+    pub degenerate: bool,
+}
+
+impl Crossings {
+    /// The crossings where $G(j\omega)$ is real and negative (phase crossovers when $c = 0$).
+    pub fn negative_real(&self) -> Vec<Crossing> {
+        self.crossings.iter().copied().filter(|c| c.g.re < 0.0).collect()
+    }
+}
+
+impl Tf {
+    /// The default upper frequency for crossing searches: 100 times the largest magnitude of
+    /// the poles, zeros and $1/T$, and at least 100 rad/s.
+    ///
+    /// # Errors
+    /// As [`Tf::poles`].
+    pub fn default_max_frequency(&self) -> Result<f64, LtiError> {
+        Ok((100.0 * self.frequency_scale()?).max(100.0))
+    }
+
+    /// Every $\omega \in (0, \omega_{\max}]$ where $\operatorname{Im} G(j\omega) = 0$.
+    ///
+    /// # Errors
+    /// An invalid `max_frequency`, or non-convergence of the root finder.
+    pub fn real_axis_crossings(&self, max_frequency: f64) -> Result<Crossings, LtiError> {
+        self.level_crossings(0.0, max_frequency)
+    }
+
+    /// The phase crossovers: crossings of the negative real axis, ascending.
+    ///
+    /// # Errors
+    /// As [`Tf::real_axis_crossings`].
+    pub fn phase_crossovers(&self, max_frequency: f64) -> Result<Vec<Crossing>, LtiError> {
+        Ok(self.real_axis_crossings(max_frequency)?.negative_real())
+    }
+
+    /// Every $\omega \in (0, \omega_{\max}]$ where $\operatorname{Im} G(j\omega) = c$.
+    ///
+    /// # Errors
+    /// An invalid `max_frequency` or level, or non-convergence of the root finder.
+    pub fn level_crossings(&self, c: f64, max_frequency: f64) -> Result<Crossings, LtiError> {
+        if !(max_frequency.is_finite() && max_frequency > 0.0) {
+            return Err(LtiError::InvalidFrequency { field: "max_frequency", value: max_frequency });
+        }
+        if !c.is_finite() {
+            return Err(LtiError::InvalidFrequency { field: "level", value: c });
+        }
+        if self.is_rational() {
+            self.level_crossings_rational(c, max_frequency)
+        } else {
+            self.level_crossings_scan(c, max_frequency)
+        }
+    }
+
+    fn level_crossings_rational(&self, c: f64, wmax: f64) -> Result<Crossings, LtiError> {
+        let (nr, ni) = self.num().split_imaginary_axis();
+        let (dr, di) = self.den().split_imaginary_axis();
+        let mag = dr.mul(&dr).add(&di.mul(&di));
+        let p = ni.mul(&dr).sub(&nr.mul(&di)).sub(&mag.scale(c));
+        // Scale of the terms that were combined: a result below rounding level is zero.
+        let scale = ni.mul(&dr).coeffs().iter().chain(nr.mul(&di).coeffs()).map(|v| v.abs()).fold(0.0, f64::max)
+            .max(c.abs() * mag.coeffs().iter().map(|v| v.abs()).fold(0.0, f64::max));
+        let cleaned = Poly::from_ascending(
+            p.coeffs().iter().map(|&v| if v.abs() <= 64.0 * f64::EPSILON * scale { 0.0 } else { v }).collect(),
+        );
+        if cleaned.is_zero() {
+            return Ok(Crossings { crossings: Vec::new(), degenerate: true });
+        }
+        let mut freqs = Vec::new();
+        if c == 0.0 {
+            // P(w) = w Q(w^2).
+            let q = Poly::from_ascending(cleaned.coeffs().iter().skip(1).step_by(2).copied().collect());
+            for x in positive_real_roots(&q)? {
+                freqs.push(x.sqrt());
+            }
+        } else {
+            freqs = positive_real_roots(&cleaned)?;
+        }
+        let mut out = Vec::new();
+        for w in freqs {
+            if !(w > 0.0 && w <= wmax) {
+                continue;
+            }
+            let s = Complex64::new(0.0, w);
+            let d = self.den().eval_complex(s);
+            if d.norm() <= 1e-9 * self.den().abs_scale(w) {
+                continue; // a pole on the imaginary axis, not a crossing
+            }
+            out.push(Crossing { frequency: w, g: self.freq(w) });
+        }
+        Ok(Crossings { crossings: dedupe(out), degenerate: false })
+    }
+
+    fn level_crossings_scan(&self, c: f64, wmax: f64) -> Result<Crossings, LtiError> {
+        let t = self.delay();
+        let lo = wmax * 1e-7;
+        let mut grid: Vec<f64> = (0..=4000).map(|k| lo * (wmax / lo).powf(k as f64 / 4000.0)).collect();
+        let step = (std::f64::consts::PI / (16.0 * t)).max(wmax / 200_000.0);
+        let mut w = step;
+        while w < wmax {
+            grid.push(w);
+            w += step;
+        }
+        grid.sort_by(f64::total_cmp);
+        grid.dedup();
+        let f = |w: f64| self.freq(w).im - c;
+        let mut out = Vec::new();
+        let mut prev = (grid[0], f(grid[0]));
+        for &w in &grid[1..] {
+            let fw = f(w);
+            if fw == 0.0 {
+                out.push(w);
+            } else if prev.1.is_finite() && fw.is_finite() && prev.1 != 0.0 && prev.1.signum() != fw.signum() {
+                let mut conv = roots::SimpleConvergency { eps: 1e-15, max_iter: 200 };
+                if let Ok(r) = roots::find_root_brent(prev.0, w, f, &mut conv) {
+                    out.push(r);
+                }
+            }
+            prev = (w, fw);
+        }
+        let crossings = out
+            .into_iter()
+            .filter_map(|w| {
+                let g = self.freq(w);
+                let resid = (g.im - c).abs();
+                (g.re.is_finite() && resid <= 1e-8 * (1.0 + g.norm())).then_some(Crossing { frequency: w, g })
+            })
+            .collect();
+        Ok(Crossings { crossings: dedupe(crossings), degenerate: false })
+    }
+}
+
+/// Positive real roots of a real polynomial, polished by real Newton steps, ascending.
+fn positive_real_roots(q: &Poly) -> Result<Vec<f64>, LtiError> {
+    let dq = q.derivative();
+    let mut out = Vec::new();
+    for z in q.roots()? {
+        if z.im.abs() > 1e-7 * z.norm() {
+            continue;
+        }
+        let mut x = z.re;
+        for _ in 0..8 {
+            let d = dq.eval(x);
+            if d == 0.0 {
+                break;
+            }
+            let next = x - q.eval(x) / d;
+            if !(q.eval(next).abs() < q.eval(x).abs()) {
+                break;
+            }
+            x = next;
+        }
+        // A tangential (double) root arrives as a near-real complex pair: keep it only if the
+        // polynomial really vanishes there.
+        if z.im != 0.0 && q.eval(x).abs() > 1e-10 * q.abs_scale(x.abs()) {
+            continue;
+        }
+        if x > 0.0 {
+            out.push(x);
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    Ok(out)
+}
+
+fn dedupe(mut v: Vec<Crossing>) -> Vec<Crossing> {
+    v.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
+    v.dedup_by(|b, a| (b.frequency - a.frequency).abs() <= 1e-9 * a.frequency);
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn crossover(g: &Tf) -> Vec<Crossing> {
+        g.phase_crossovers(g.default_max_frequency().unwrap()).unwrap()
+    }
+
+    #[test]
+    fn example3_plant_crosses_at_sqrt2() {
+        let g = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+        let pc = crossover(&g);
+        assert_eq!(pc.len(), 1);
+        assert!((pc[0].frequency - 2f64.sqrt()).abs() < 1e-12);
+        assert!((pc[0].g.re + 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn problem5_plant_crosses_at_sqrt10() {
+        let g = Tf::new(&[10.0], &[1.0, 7.0, 10.0, 0.0]).unwrap();
+        let pc = crossover(&g);
+        assert_eq!(pc.len(), 1);
+        assert!((pc[0].frequency - 10f64.sqrt()).abs() < 1e-12);
+        assert!((pc[0].g.re + 1.0 / 7.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn delay_plant_crossings() {
+        // e^{-s}/(s+1): reference values from a 50-digit solve of w + atan(w) = k*pi.
+        let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+        let all = g.real_axis_crossings(g.default_max_frequency().unwrap()).unwrap();
+        let pc = all.negative_real();
+        assert!((pc[0].frequency - 2.028_757_838_110_434).abs() < 1e-9);
+        assert!((pc[0].g.re + 0.442_121).abs() < 1e-6);
+        assert!((pc[1].frequency - 7.978_665_712_413_241).abs() < 1e-9);
+        assert!((pc[1].g.re + 0.124_361).abs() < 1e-6);
+        let positive: Vec<_> = all.crossings.iter().filter(|c| c.g.re > 0.0).collect();
+        assert!((positive[0].frequency - 4.913_180_439_434_884).abs() < 1e-9);
+        assert!((positive[0].g.re - 0.199_445).abs() < 1e-6);
+        // Interleaved: negative, positive, negative.
+        assert!(pc[0].frequency < positive[0].frequency && positive[0].frequency < pc[1].frequency);
+    }
+
+    #[test]
+    fn double_integrator_is_degenerate() {
+        let g = Tf::new(&[1.0], &[1.0, 0.0, 0.0]).unwrap();
+        let c = g.real_axis_crossings(100.0).unwrap();
+        assert!(c.degenerate);
+        assert!(c.crossings.is_empty());
+    }
+
+    #[test]
+    fn poles_on_the_axis_are_not_crossings() {
+        // 1/(s (s^2 + 1)): Im G = -1/(w (1 - w^2)) never vanishes.
+        let g = Tf::new(&[1.0], &[1.0, 0.0, 1.0, 0.0]).unwrap();
+        let c = g.real_axis_crossings(100.0).unwrap();
+        assert!(!c.degenerate);
+        assert!(c.crossings.is_empty(), "{:?}", c.crossings);
+    }
+
+    #[test]
+    fn level_crossing_of_example4() {
+        // Im G(jw) = -pi h/(4M) for G = 6/(s(s+1)(s+2)), h = 0.2: w = 1.241777 (chapter, Example 4).
+        let g = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+        let level = -std::f64::consts::PI * 0.2 / 4.0;
+        let c = g.level_crossings(level, 100.0).unwrap();
+        assert_eq!(c.crossings.len(), 1);
+        let x = c.crossings[0];
+        assert!((x.frequency - 1.241_777).abs() < 1e-6);
+        assert!((x.g.im - level).abs() < 1e-14);
+    }
+}

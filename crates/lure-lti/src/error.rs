@@ -1,0 +1,72 @@
+//! Errors of the `lure-lti` crate.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when building or analysing a linear plant.
+///
+/// Each variant names the offending field (`num`, `den`, `zeros`, `poles`, `gain`, `delay`,
+/// `frequency`) so that a front end can report it verbatim.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LtiError {
+    /// A coefficient, root or gain is NaN or infinite.
+    #[error("{field}[{index}] is not a finite number ({value})")]
+    NonFinite {
+        /// The field that holds the value.
+        field: &'static str,
+        /// Position of the value in its list (0 for a scalar).
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// A coefficient list is empty.
+    #[error("{field} is empty: give at least one coefficient")]
+    Empty {
+        /// The empty field.
+        field: &'static str,
+    },
+    /// The denominator has no non-zero coefficient.
+    #[error("den is identically zero")]
+    ZeroDenominator,
+    /// A complex zero or pole was given without its conjugate.
+    #[error("{field}[{index}] is complex but its conjugate is missing (a real plant needs both)")]
+    MissingConjugate {
+        /// `zeros` or `poles`.
+        field: &'static str,
+        /// Position in the list.
+        index: usize,
+    },
+    /// The gain of a zero–pole–gain plant is zero.
+    #[error("gain must be non-zero")]
+    ZeroGain,
+    /// deg num > deg den: the plant is improper (not realisable, unbounded at high frequency).
+    #[error("improper transfer function: deg num = {num} > deg den = {den} (num must not have higher degree than den)")]
+    Improper {
+        /// Degree of the numerator.
+        num: usize,
+        /// Degree of the denominator.
+        den: usize,
+    },
+    /// The dead time is negative or not finite.
+    #[error("delay must be a finite number >= 0 (got {0})")]
+    InvalidDelay(f64),
+    /// A frequency bound or sample count is not usable.
+    #[error("{field} must be finite and > 0 (got {value})")]
+    InvalidFrequency {
+        /// The offending field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The eigenvalue iteration behind a root computation hit its iteration bound.
+    #[error("polynomial root finding did not converge (degree {degree})")]
+    RootsNotConverged {
+        /// Degree of the polynomial.
+        degree: usize,
+    },
+    /// The operation needs a delay-free (rational) plant.
+    #[error("{operation} needs a rational plant without dead time")]
+    DelayNotSupported {
+        /// What was asked.
+        operation: &'static str,
+    },
+}

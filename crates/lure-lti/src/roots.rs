@@ -1,0 +1,275 @@
+//! Roots of real polynomials: eigenvalues of the balanced companion matrix, then Newton
+//! polishing, with multiple roots recovered from their clusters.
+//!
+//! # Method
+//! For $p(s) = c_n \prod (s - r_k)$ the roots are the eigenvalues of the companion matrix of the
+//! monic polynomial $p/c_n$ (Edelman & Murakami, *Polynomial roots from companion matrix
+//! eigenvalues*, Math. Comp. 64, 1995). The matrix is first balanced (Parlett & Reinsch 1969) and
+//! reduced to real Schur form by nalgebra's `try_schur` with an explicit iteration bound, so no
+//! input can make it loop.
+//!
+//! A root of multiplicity $m$ is perturbed by about $\varepsilon^{1/m}$ by any backward-stable
+//! method: the eigenvalues of $(s+1)^4$ scatter by $\sim 10^{-4}$. Each cluster of $m$ nearby
+//! eigenvalues is therefore tested as one multiple root: Newton on $p^{(m-1)}$ (which has a simple
+//! root there) from the cluster's centroid, accepted only when $p, p', \dots, p^{(m-1)}$ all vanish
+//! there to rounding error. Other roots get a few Newton steps on $p$ itself, kept only when
+//! they reduce $|p|$.
+
+use crate::error::LtiError;
+use crate::poly::Poly;
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+/// Iteration bound per unit of dimension handed to the Schur iteration.
+const SCHUR_ITERATIONS_PER_ROW: usize = 60;
+
+/// All complex roots of `p`, with multiplicity, sorted by real part then imaginary part.
+///
+/// Exact zero roots (vanishing low-order coefficients) are returned exactly. The zero polynomial
+/// and constants have no roots (an empty list).
+///
+/// # Errors
+/// [`LtiError::RootsNotConverged`] when the bounded Schur iteration fails (not seen in practice
+/// for finite coefficients).
+pub fn roots(p: &Poly) -> Result<Vec<Complex64>, LtiError> {
+    let c = p.coeffs();
+    let Some(n) = p.degree() else {
+        return Ok(Vec::new());
+    };
+    let zeros = c.iter().take_while(|v| **v == 0.0).count();
+    let mut out = vec![Complex64::new(0.0, 0.0); zeros];
+    let q = Poly::from_ascending(c[zeros..].to_vec());
+    let m = n - zeros;
+    if m > 0 {
+        let raw = companion_eigenvalues(&q)?;
+        out.extend(refine(&q, raw));
+    }
+    out.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+    Ok(out)
+}
+
+fn companion_eigenvalues(q: &Poly) -> Result<Vec<Complex64>, LtiError> {
+    let c = q.coeffs();
+    let n = c.len() - 1;
+    let lead = c[n];
+    if n == 1 {
+        return Ok(vec![Complex64::new(-c[0] / lead, 0.0)]);
+    }
+    if n == 2 {
+        return Ok(quadratic(c[2], c[1], c[0]));
+    }
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        a[(0, j)] = -c[n - 1 - j] / lead;
+    }
+    for i in 1..n {
+        a[(i, i - 1)] = 1.0;
+    }
+    balance(&mut a);
+    let schur = a
+        .try_schur(f64::EPSILON, SCHUR_ITERATIONS_PER_ROW * n)
+        .ok_or(LtiError::RootsNotConverged { degree: n })?;
+    let ev = schur.complex_eigenvalues();
+    let v: Vec<Complex64> = ev.iter().copied().collect();
+    if v.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
+        return Err(LtiError::RootsNotConverged { degree: n });
+    }
+    Ok(v)
+}
+
+/// Roots of $a s^2 + b s + c$ without cancellation.
+fn quadratic(a: f64, b: f64, c: f64) -> Vec<Complex64> {
+    let disc = b * b - 4.0 * a * c;
+    if disc >= 0.0 {
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        if q == 0.0 {
+            return vec![Complex64::new(0.0, 0.0); 2];
+        }
+        vec![Complex64::new(q / a, 0.0), Complex64::new(c / q, 0.0)]
+    } else {
+        let re = -b / (2.0 * a);
+        let im = (-disc).sqrt() / (2.0 * a.abs());
+        vec![Complex64::new(re, -im), Complex64::new(re, im)]
+    }
+}
+
+/// Parlett–Reinsch balancing by powers of two (exact in floating point).
+fn balance(a: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    for _ in 0..50 {
+        let mut converged = true;
+        for i in 0..n {
+            let mut r = 0.0;
+            let mut col = 0.0;
+            for j in 0..n {
+                if j != i {
+                    col += a[(j, i)].abs();
+                    r += a[(i, j)].abs();
+                }
+            }
+            if col == 0.0 || r == 0.0 {
+                continue;
+            }
+            let s = col + r;
+            let mut f = 1.0;
+            let mut cc = col;
+            let mut rr = r;
+            while cc < rr / 2.0 {
+                cc *= 2.0;
+                rr /= 2.0;
+                f *= 2.0;
+            }
+            while cc >= rr * 2.0 {
+                cc /= 2.0;
+                rr *= 2.0;
+                f /= 2.0;
+            }
+            if (cc + rr) < 0.95 * s {
+                converged = false;
+                for j in 0..n {
+                    a[(i, j)] /= f;
+                    a[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+}
+
+fn derivatives(p: &Poly, upto: usize) -> Vec<Poly> {
+    let mut d = vec![p.clone()];
+    for k in 0..upto {
+        let next = d[k].derivative();
+        d.push(next);
+    }
+    d
+}
+
+/// Newton on `p` from `z`: at most `iters` steps, each kept only if it reduces |p|.
+fn newton(p: &Poly, dp: &Poly, mut z: Complex64, iters: usize) -> Complex64 {
+    let mut fz = p.eval_complex(z).norm();
+    for _ in 0..iters {
+        if fz <= 2.0 * f64::EPSILON * p.abs_scale(z.norm()) {
+            break;
+        }
+        let d = dp.eval_complex(z);
+        if d.norm() == 0.0 {
+            break;
+        }
+        let cand = z - p.eval_complex(z) / d;
+        let fc = p.eval_complex(cand).norm();
+        if !(fc < fz) {
+            break;
+        }
+        z = cand;
+        fz = fc;
+    }
+    z
+}
+
+fn refine(p: &Poly, raw: Vec<Complex64>) -> Vec<Complex64> {
+    let n = raw.len();
+    let ders = derivatives(p, n.min(8));
+    let mut used = vec![false; n];
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        if used[i] {
+            continue;
+        }
+        let radius = 1e-2 * (1.0 + raw[i].norm());
+        let group: Vec<usize> = (i..n).filter(|&j| !used[j] && (raw[j] - raw[i]).norm() <= radius).collect();
+        let m = group.len();
+        if m > 1 && m < ders.len() {
+            let centroid = group.iter().map(|&j| raw[j]).sum::<Complex64>() / m as f64;
+            let c = newton(&ders[m - 1], &ders[m], centroid, 30);
+            let tol = 64.0 * (n as f64) * f64::EPSILON;
+            let ok = (0..m).all(|k| ders[k].eval_complex(c).norm() <= tol * ders[k].abs_scale(c.norm()) * 10f64.powi(k as i32));
+            if ok && (c - centroid).norm() <= radius {
+                let conj_closed = group.iter().all(|&j| {
+                    group.iter().any(|&l| (raw[l] - raw[j].conj()).norm() <= radius)
+                });
+                let c = if conj_closed { Complex64::new(c.re, 0.0) } else { c };
+                for &j in &group {
+                    used[j] = true;
+                    out.push(c);
+                }
+                continue;
+            }
+        }
+        used[i] = true;
+        let z = newton(p, &ders[1], raw[i], 8);
+        out.push(z);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(re: f64, im: f64) -> Complex64 {
+        Complex64::new(re, im)
+    }
+
+    #[test]
+    fn cubic_from_the_design_notes() {
+        // x^3 + x^2 + 2x + 3: the real root is -1.2756822036... (a crate that reads the
+        // coefficients in reverse would report -2.3247, a root of x^3 + 3x^2 + 2x + 1).
+        let p = Poly::from_ascending(vec![3.0, 2.0, 1.0, 1.0]);
+        let r = roots(&p).unwrap();
+        let real: Vec<_> = r.iter().filter(|z| z.im == 0.0).collect();
+        assert_eq!(real.len(), 1);
+        assert!((p.eval(real[0].re)).abs() < 1e-14);
+        assert!((real[0].re + 1.275_682_203_650_985).abs() < 1e-13);
+    }
+
+    #[test]
+    fn quadruple_root_is_recovered_exactly() {
+        let p = Poly::from_ascending(vec![1.0, 4.0, 6.0, 4.0, 1.0]);
+        let r = roots(&p).unwrap();
+        assert_eq!(r.len(), 4);
+        for z in r {
+            assert!((z - c(-1.0, 0.0)).norm() < 1e-12, "{z}");
+        }
+    }
+
+    #[test]
+    fn integrator_roots_are_exact_zeros() {
+        let p = Poly::from_ascending(vec![0.0, 2.0, 3.0, 1.0]);
+        let r = roots(&p).unwrap();
+        assert_eq!(r, vec![c(-2.0, 0.0), c(-1.0, 0.0), c(0.0, 0.0)]);
+    }
+
+    #[test]
+    fn close_distinct_roots_are_not_merged() {
+        // (s - 1)(s - 1.001)(s + 2): the two near roots are distinct.
+        let p = Poly::from_roots(&[c(1.0, 0.0), c(1.001, 0.0), c(-2.0, 0.0)]);
+        let r = roots(&p).unwrap();
+        assert!((r[1].re - 1.0).abs() < 1e-10 && (r[2].re - 1.001).abs() < 1e-10, "{r:?}");
+    }
+
+    #[test]
+    fn wilkinson_like_reconstruction() {
+        // Roots 1..=12: the polynomial rebuilt from the computed roots matches (relative).
+        let want: Vec<_> = (1..=12).map(|k| c(k as f64, 0.0)).collect();
+        let p = Poly::from_roots(&want);
+        let r = roots(&p).unwrap();
+        for (a, b) in r.iter().zip(&want) {
+            assert!((a - b).norm() / b.norm() < 1e-6, "{a} vs {b}");
+            assert!(p.eval_complex(*a).norm() <= 1e-10 * p.abs_scale(a.norm()));
+        }
+    }
+
+    #[test]
+    fn complex_pairs() {
+        // (s^2 + 2s + 5)(s^2 + 1): -1 ± 2j, ±j.
+        let p = Poly::from_roots(&[c(-1.0, 2.0), c(-1.0, -2.0), c(0.0, 1.0), c(0.0, -1.0)]);
+        let r = roots(&p).unwrap();
+        let want = [c(-1.0, -2.0), c(-1.0, 2.0), c(0.0, -1.0), c(0.0, 1.0)];
+        for (a, b) in r.iter().zip(&want) {
+            assert!((a - b).norm() < 1e-13, "{a} vs {b}");
+        }
+    }
+}
