@@ -35,6 +35,13 @@ pub enum LtiError {
         /// Position in the list.
         index: usize,
     },
+    /// Dividing by the leading denominator coefficient overflows (coefficients spanning more
+    /// than the floating-point range).
+    #[error("{field} coefficients overflow when the denominator is made monic (leading coefficient of den too small)")]
+    BadlyScaled {
+        /// `num` or `den`.
+        field: &'static str,
+    },
     /// The gain of a zero–pole–gain plant is zero.
     #[error("gain must be non-zero")]
     ZeroGain,

@@ -36,6 +36,9 @@ pub fn roots(p: &Poly) -> Result<Vec<Complex64>, LtiError> {
     let Some(n) = p.degree() else {
         return Ok(Vec::new());
     };
+    if c.iter().any(|v| !v.is_finite()) {
+        return Err(LtiError::RootsNotConverged { degree: n });
+    }
     let zeros = c.iter().take_while(|v| **v == 0.0).count();
     let mut out = vec![Complex64::new(0.0, 0.0); zeros];
     let q = Poly::from_ascending(c[zeros..].to_vec());
@@ -107,19 +110,22 @@ fn balance(a: &mut DMatrix<f64>) {
                     r += a[(i, j)].abs();
                 }
             }
-            if col == 0.0 || r == 0.0 {
+            if col == 0.0 || r == 0.0 || !col.is_finite() || !r.is_finite() {
                 continue;
             }
             let s = col + r;
             let mut f = 1.0;
             let mut cc = col;
             let mut rr = r;
-            while cc < rr / 2.0 {
+            let mut guard = 0;
+            while cc < rr / 2.0 && guard < 2100 {
+                guard += 1;
                 cc *= 2.0;
                 rr /= 2.0;
                 f *= 2.0;
             }
-            while cc >= rr * 2.0 {
+            while cc >= rr * 2.0 && guard < 4200 {
+                guard += 1;
                 cc /= 2.0;
                 rr *= 2.0;
                 f /= 2.0;

@@ -45,7 +45,13 @@ impl Tf {
             }
         }
         let lead = den.leading();
-        Ok(Tf { num: num.scale(1.0 / lead), den: den.scale(1.0 / lead), delay: 0.0 })
+        let (num, den) = (num.scale(1.0 / lead), den.scale(1.0 / lead));
+        for (field, p) in [("num", &num), ("den", &den)] {
+            if p.coeffs().iter().any(|v| !v.is_finite()) {
+                return Err(LtiError::BadlyScaled { field });
+            }
+        }
+        Ok(Tf { num, den, delay: 0.0 })
     }
 
     /// From zeros, poles and gain: $G(s) = k \prod (s - z_i) / \prod (s - p_i)$.
