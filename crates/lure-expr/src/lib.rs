@@ -1,0 +1,595 @@
+//! The expression language of lure's input files: systems (`-x2 - 10*sin(x1)`), custom
+//! nonlinearities (`x - x^3/3`) and Lyapunov candidates.
+//!
+//! Grammar (precedence from loosest to tightest):
+//!
+//! | construct | meaning |
+//! |---|---|
+//! | `a + b`, `a - b` | left associative |
+//! | `a * b`, `a / b` | left associative |
+//! | `-a`, `+a` | unary sign |
+//! | `a ^ b` | power, right associative, binds tighter than unary minus: `-x^2` $= -(x^2)$ |
+//! | `f(a)` | `sin cos tan exp ln sqrt abs sgn sat` |
+//! | `pi`, `e` | constants |
+//!
+//! `sgn(0) = 0` and `sat(x) = clamp(x, -1, 1)`.
+//!
+//! Besides evaluation, an [`Expr`] can be differentiated symbolically ([`Expr::derivative`]),
+//! giving exact Jacobians and $\dot V = \nabla V \cdot f$; the kinks of `abs`, `sgn` and `sat`
+//! differentiate to their almost-everywhere derivatives. It can also be evaluated over
+//! intervals ([`Expr::eval_interval`]) to bound a function rigorously on a box — what a
+//! region-of-attraction certificate needs.
+//!
+//! A hand-written parser (rather than a general expression crate) is used because the grammar
+//! above is part of lure's file format, because `sgn`/`sat` must differentiate, and because the
+//! tree must also be evaluated in interval arithmetic.
+
+mod interval;
+mod parse;
+
+pub use interval::Interval;
+
+use std::fmt;
+use thiserror::Error;
+
+/// A parse or validation error, with the byte position in the source where it was found.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ExprError {
+    /// The text is not a well-formed expression.
+    #[error("cannot parse `{source_text}` at position {position}: {message}")]
+    Syntax {
+        /// The whole source text.
+        source_text: String,
+        /// Byte offset of the problem.
+        position: usize,
+        /// What was expected.
+        message: String,
+    },
+    /// A name that is neither an allowed variable, a constant nor a function.
+    #[error("unknown variable `{name}` in `{source_text}` (allowed: {allowed})")]
+    UnknownVariable {
+        /// The whole source text.
+        source_text: String,
+        /// The unknown name.
+        name: String,
+        /// The allowed variables, comma separated.
+        allowed: String,
+    },
+    /// A function name that is not in the language.
+    #[error("unknown function `{name}` in `{source_text}` (known: sin cos tan exp ln sqrt abs sgn sat)")]
+    UnknownFunction {
+        /// The whole source text.
+        source_text: String,
+        /// The unknown name.
+        name: String,
+    },
+}
+
+/// A built-in function of one argument.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Func {
+    /// $\sin$
+    Sin,
+    /// $\cos$
+    Cos,
+    /// $\tan$
+    Tan,
+    /// $e^x$
+    Exp,
+    /// natural logarithm
+    Ln,
+    /// $\sqrt{x}$
+    Sqrt,
+    /// $|x|$
+    Abs,
+    /// sign, with $\operatorname{sgn}(0) = 0$
+    Sgn,
+    /// $\operatorname{clamp}(x, -1, 1)$
+    Sat,
+    /// derivative of `sat`: 1 for $|x| < 1$, else 0 (appears only in derivatives)
+    SatSlope,
+}
+
+impl Func {
+    fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Tan => "tan",
+            Func::Exp => "exp",
+            Func::Ln => "ln",
+            Func::Sqrt => "sqrt",
+            Func::Abs => "abs",
+            Func::Sgn => "sgn",
+            Func::Sat => "sat",
+            Func::SatSlope => "satslope",
+        }
+    }
+
+    fn from_name(s: &str) -> Option<Func> {
+        Some(match s {
+            "sin" => Func::Sin,
+            "cos" => Func::Cos,
+            "tan" => Func::Tan,
+            "exp" => Func::Exp,
+            "ln" => Func::Ln,
+            "sqrt" => Func::Sqrt,
+            "abs" => Func::Abs,
+            "sgn" => Func::Sgn,
+            "sat" => Func::Sat,
+            "satslope" => Func::SatSlope,
+            _ => return None,
+        })
+    }
+
+    /// Applies the function to a number.
+    pub fn apply(self, x: f64) -> f64 {
+        match self {
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Tan => x.tan(),
+            Func::Exp => x.exp(),
+            Func::Ln => x.ln(),
+            Func::Sqrt => x.sqrt(),
+            Func::Abs => x.abs(),
+            Func::Sgn => {
+                if x > 0.0 {
+                    1.0
+                } else if x < 0.0 {
+                    -1.0
+                } else if x == 0.0 {
+                    0.0
+                } else {
+                    f64::NAN
+                }
+            }
+            Func::Sat => {
+                if x.is_nan() {
+                    f64::NAN
+                } else {
+                    x.clamp(-1.0, 1.0)
+                }
+            }
+            Func::SatSlope => {
+                if x.is_nan() {
+                    f64::NAN
+                } else if x.abs() < 1.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Whether the function is discontinuous somewhere (`sgn`, and `satslope`).
+    pub fn is_discontinuous(self) -> bool {
+        matches!(self, Func::Sgn | Func::SatSlope)
+    }
+}
+
+/// An expression tree over numbered variables.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Expr {
+    /// A number.
+    Num(f64),
+    /// The variable with this index in the variable list the expression was parsed with.
+    Var(usize),
+    /// $-a$
+    Neg(Box<Expr>),
+    /// $a + b$
+    Add(Box<Expr>, Box<Expr>),
+    /// $a - b$
+    Sub(Box<Expr>, Box<Expr>),
+    /// $a b$
+    Mul(Box<Expr>, Box<Expr>),
+    /// $a / b$
+    Div(Box<Expr>, Box<Expr>),
+    /// $a^b$
+    Pow(Box<Expr>, Box<Expr>),
+    /// $f(a)$
+    Call(Func, Box<Expr>),
+}
+
+/// An expression together with the names of its variables (for printing).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Function {
+    expr: Expr,
+    vars: Vec<String>,
+    source: String,
+}
+
+impl Function {
+    /// Parses `src` with the variables `vars` (their order fixes the argument order of
+    /// [`Function::eval`]).
+    ///
+    /// # Errors
+    /// [`ExprError`] naming the position or the unknown name.
+    pub fn parse(src: &str, vars: &[&str]) -> Result<Self, ExprError> {
+        let expr = parse::parse(src, vars)?;
+        Ok(Function { expr, vars: vars.iter().map(|s| s.to_string()).collect(), source: src.to_string() })
+    }
+
+    /// From a tree and variable names.
+    pub fn from_expr(expr: Expr, vars: &[&str]) -> Self {
+        let source = Printer { e: &expr, vars: &vars.iter().map(|s| s.to_string()).collect::<Vec<_>>() }.to_string();
+        Function { expr, vars: vars.iter().map(|s| s.to_string()).collect(), source }
+    }
+
+    /// The tree.
+    pub fn expr(&self) -> &Expr {
+        &self.expr
+    }
+
+    /// The variable names.
+    pub fn vars(&self) -> &[String] {
+        &self.vars
+    }
+
+    /// The text it was parsed from (or a printed form for derived functions).
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// Evaluates at `x` (one value per variable; missing values count as 0).
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        self.expr.eval(x)
+    }
+
+    /// The partial derivative with respect to variable `i`, simplified.
+    pub fn derivative(&self, i: usize) -> Function {
+        let d = self.expr.derivative(i);
+        let names: Vec<&str> = self.vars.iter().map(|s| s.as_str()).collect();
+        Function::from_expr(d, &names)
+    }
+
+    /// Whether the variable with index `i` occurs.
+    pub fn uses(&self, i: usize) -> bool {
+        self.expr.uses(i)
+    }
+
+    /// Whether a discontinuous function (`sgn`) occurs.
+    pub fn is_discontinuous(&self) -> bool {
+        self.expr.is_discontinuous()
+    }
+}
+
+impl fmt::Display for Function {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", Printer { e: &self.expr, vars: &self.vars })
+    }
+}
+
+fn b(e: Expr) -> Box<Expr> {
+    Box::new(e)
+}
+
+impl Expr {
+    /// Evaluates with `x[i]` for `Var(i)`.
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        match self {
+            Expr::Num(v) => *v,
+            Expr::Var(i) => x.get(*i).copied().unwrap_or(0.0),
+            Expr::Neg(a) => -a.eval(x),
+            Expr::Add(a, c) => a.eval(x) + c.eval(x),
+            Expr::Sub(a, c) => a.eval(x) - c.eval(x),
+            Expr::Mul(a, c) => a.eval(x) * c.eval(x),
+            Expr::Div(a, c) => a.eval(x) / c.eval(x),
+            Expr::Pow(a, c) => pow(a.eval(x), c.eval(x)),
+            Expr::Call(f, a) => f.apply(a.eval(x)),
+        }
+    }
+
+    /// Interval extension: an enclosure of the range over the box `x`.
+    pub fn eval_interval(&self, x: &[Interval]) -> Interval {
+        match self {
+            Expr::Num(v) => Interval::point(*v),
+            Expr::Var(i) => x.get(*i).copied().unwrap_or(Interval::point(0.0)),
+            Expr::Neg(a) => -a.eval_interval(x),
+            Expr::Add(a, c) => a.eval_interval(x) + c.eval_interval(x),
+            Expr::Sub(a, c) => a.eval_interval(x) - c.eval_interval(x),
+            Expr::Mul(a, c) => {
+                if a == c {
+                    a.eval_interval(x).sqr()
+                } else {
+                    a.eval_interval(x) * c.eval_interval(x)
+                }
+            }
+            Expr::Div(a, c) => a.eval_interval(x) / c.eval_interval(x),
+            Expr::Pow(a, c) => match **c {
+                Expr::Num(n) if n == n.trunc() && n.abs() < 64.0 => a.eval_interval(x).powi(n as i32),
+                _ => Interval::entire(),
+            },
+            Expr::Call(f, a) => a.eval_interval(x).apply(*f),
+        }
+    }
+
+    /// Whether `Var(i)` occurs.
+    pub fn uses(&self, i: usize) -> bool {
+        match self {
+            Expr::Num(_) => false,
+            Expr::Var(j) => *j == i,
+            Expr::Neg(a) | Expr::Call(_, a) => a.uses(i),
+            Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => a.uses(i) || c.uses(i),
+        }
+    }
+
+    fn is_discontinuous(&self) -> bool {
+        match self {
+            Expr::Num(_) | Expr::Var(_) => false,
+            Expr::Call(f, a) => f.is_discontinuous() || a.is_discontinuous(),
+            Expr::Neg(a) => a.is_discontinuous(),
+            Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
+                a.is_discontinuous() || c.is_discontinuous()
+            }
+        }
+    }
+
+    /// $\partial/\partial x_i$, simplified (constants folded, zeros and ones removed).
+    pub fn derivative(&self, i: usize) -> Expr {
+        use Expr::*;
+        let d = match self {
+            Num(_) => Num(0.0),
+            Var(j) => Num(if *j == i { 1.0 } else { 0.0 }),
+            Neg(a) => Neg(b(a.derivative(i))),
+            Add(a, c) => Add(b(a.derivative(i)), b(c.derivative(i))),
+            Sub(a, c) => Sub(b(a.derivative(i)), b(c.derivative(i))),
+            Mul(a, c) => Add(b(Mul(b(a.derivative(i)), c.clone())), b(Mul(a.clone(), b(c.derivative(i))))),
+            Div(a, c) => Div(
+                b(Sub(b(Mul(b(a.derivative(i)), c.clone())), b(Mul(a.clone(), b(c.derivative(i)))))),
+                b(Pow(c.clone(), b(Num(2.0)))),
+            ),
+            Pow(a, c) => {
+                if !c.uses(i) {
+                    // d(a^c) = c a^(c-1) a'
+                    Mul(b(Mul(c.clone(), b(Pow(a.clone(), b(Sub(c.clone(), b(Num(1.0)))))))), b(a.derivative(i)))
+                } else {
+                    // d(a^c) = a^c (c' ln a + c a'/a)
+                    Mul(
+                        b(self.clone()),
+                        b(Add(
+                            b(Mul(b(c.derivative(i)), b(Call(Func::Ln, a.clone())))),
+                            b(Div(b(Mul(c.clone(), b(a.derivative(i)))), a.clone())),
+                        )),
+                    )
+                }
+            }
+            Call(f, a) => {
+                let inner = a.derivative(i);
+                let outer = match f {
+                    Func::Sin => Call(Func::Cos, a.clone()),
+                    Func::Cos => Neg(b(Call(Func::Sin, a.clone()))),
+                    Func::Tan => Add(b(Num(1.0)), b(Pow(b(Call(Func::Tan, a.clone())), b(Num(2.0))))),
+                    Func::Exp => Call(Func::Exp, a.clone()),
+                    Func::Ln => Div(b(Num(1.0)), a.clone()),
+                    Func::Sqrt => Div(b(Num(0.5)), b(Call(Func::Sqrt, a.clone()))),
+                    Func::Abs => Call(Func::Sgn, a.clone()),
+                    Func::Sgn | Func::SatSlope => Num(0.0),
+                    Func::Sat => Call(Func::SatSlope, a.clone()),
+                };
+                Mul(b(outer), b(inner))
+            }
+        };
+        d.simplify()
+    }
+
+    /// Constant folding and removal of additive zeros and multiplicative ones.
+    pub fn simplify(self) -> Expr {
+        use Expr::*;
+        match self {
+            Neg(a) => match a.simplify() {
+                Num(v) => Num(-v),
+                Neg(x) => *x,
+                x => Neg(b(x)),
+            },
+            Add(a, c) => match (a.simplify(), c.simplify()) {
+                (Num(x), Num(y)) => Num(x + y),
+                (Num(z), e) | (e, Num(z)) if z == 0.0 => e,
+                (x, Neg(y)) => Sub(b(x), y),
+                (x, y) => Add(b(x), b(y)),
+            },
+            Sub(a, c) => match (a.simplify(), c.simplify()) {
+                (Num(x), Num(y)) => Num(x - y),
+                (e, Num(z)) if z == 0.0 => e,
+                (Num(z), e) if z == 0.0 => Neg(b(e)).simplify(),
+                (x, Neg(y)) => Add(b(x), y),
+                (x, y) => Sub(b(x), b(y)),
+            },
+            Mul(a, c) => match (a.simplify(), c.simplify()) {
+                (Num(x), Num(y)) => Num(x * y),
+                (Num(z), _) | (_, Num(z)) if z == 0.0 => Num(0.0),
+                (Num(o), e) | (e, Num(o)) if o == 1.0 => e,
+                (Num(o), e) | (e, Num(o)) if o == -1.0 => Neg(b(e)).simplify(),
+                (Neg(x), Neg(y)) => Mul(x, y).simplify(),
+                (Neg(x), y) | (y, Neg(x)) => Neg(b(Mul(x, b(y)).simplify())),
+                (Num(x), Mul(p, q)) => match *p {
+                    Num(y) => Mul(b(Num(x * y)), q),
+                    p => Mul(b(Num(x)), b(Mul(b(p), q))),
+                },
+                (e, Num(x)) => Mul(b(Num(x)), b(e)),
+                (x, y) => Mul(b(x), b(y)),
+            },
+            Div(a, c) => match (a.simplify(), c.simplify()) {
+                (Num(x), Num(y)) if y != 0.0 => Num(x / y),
+                (Num(z), _) if z == 0.0 => Num(0.0),
+                (e, Num(o)) if o == 1.0 => e,
+                (x, y) => Div(b(x), b(y)),
+            },
+            Pow(a, c) => match (a.simplify(), c.simplify()) {
+                (Num(x), Num(y)) => Num(pow(x, y)),
+                (_, Num(z)) if z == 0.0 => Num(1.0),
+                (e, Num(o)) if o == 1.0 => e,
+                (x, y) => Pow(b(x), b(y)),
+            },
+            Call(f, a) => match a.simplify() {
+                Num(x) => Num(f.apply(x)),
+                x => Call(f, b(x)),
+            },
+            e => e,
+        }
+    }
+}
+
+/// $x^y$ with integer exponents computed by repeated multiplication (exact signs for
+/// negative bases).
+pub fn pow(x: f64, y: f64) -> f64 {
+    if y == y.trunc() && y.abs() <= 1024.0 {
+        x.powi(y as i32)
+    } else {
+        x.powf(y)
+    }
+}
+
+struct Printer<'a> {
+    e: &'a Expr,
+    vars: &'a [String],
+}
+
+fn prec(e: &Expr) -> u8 {
+    match e {
+        Expr::Add(..) | Expr::Sub(..) => 1,
+        Expr::Mul(..) | Expr::Div(..) => 2,
+        Expr::Neg(..) => 3,
+        Expr::Pow(..) => 4,
+        Expr::Num(v) if *v < 0.0 => 3,
+        _ => 5,
+    }
+}
+
+impl Printer<'_> {
+    fn sub(&self, e: &Expr, min: u8, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = Printer { e, vars: self.vars };
+        if prec(e) < min {
+            write!(f, "({p})")
+        } else {
+            write!(f, "{p}")
+        }
+    }
+}
+
+impl fmt::Display for Printer<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.e {
+            Expr::Num(v) => write!(f, "{v}"),
+            Expr::Var(i) => write!(f, "{}", self.vars.get(*i).map(|s| s.as_str()).unwrap_or("?")),
+            Expr::Neg(a) => {
+                write!(f, "-")?;
+                self.sub(a, 4, f)
+            }
+            Expr::Add(a, c) => {
+                self.sub(a, 1, f)?;
+                write!(f, " + ")?;
+                self.sub(c, 2, f)
+            }
+            Expr::Sub(a, c) => {
+                self.sub(a, 1, f)?;
+                write!(f, " - ")?;
+                self.sub(c, 2, f)
+            }
+            Expr::Mul(a, c) => {
+                self.sub(a, 2, f)?;
+                write!(f, "*")?;
+                self.sub(c, 4, f)
+            }
+            Expr::Div(a, c) => {
+                self.sub(a, 2, f)?;
+                write!(f, "/")?;
+                self.sub(c, 4, f)
+            }
+            Expr::Pow(a, c) => {
+                self.sub(a, 5, f)?;
+                write!(f, "^")?;
+                self.sub(c, 4, f)
+            }
+            Expr::Call(func, a) => write!(f, "{}({})", func.name(), Printer { e: a, vars: self.vars }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f(s: &str) -> Function {
+        Function::parse(s, &["x1", "x2", "t"]).unwrap()
+    }
+
+    #[test]
+    fn precedence_follows_the_file_format() {
+        assert_eq!(f("-x1^2").eval(&[3.0, 0.0]), -9.0);
+        assert_eq!(f("2^3^2").eval(&[]), 512.0);
+        assert_eq!(f("2*3+4").eval(&[]), 10.0);
+        assert_eq!(f("8/2/2").eval(&[]), 2.0);
+        assert_eq!(f("1 - 2 - 3").eval(&[]), -4.0);
+        assert_eq!(f("2^-1").eval(&[]), 0.5);
+        assert_eq!(f("-2^2").eval(&[]), -4.0);
+        assert_eq!(f("(-2)^2").eval(&[]), 4.0);
+        assert!((f("pi").eval(&[]) - std::f64::consts::PI).abs() == 0.0);
+        assert!((f("e").eval(&[]) - std::f64::consts::E).abs() == 0.0);
+        assert_eq!(f("1e-3*1E3").eval(&[]), 1.0);
+        assert_eq!(f(".5 + 0.5").eval(&[]), 1.0);
+    }
+
+    #[test]
+    fn functions() {
+        assert_eq!(f("sgn(0)").eval(&[]), 0.0);
+        assert_eq!(f("sgn(-3)").eval(&[]), -1.0);
+        assert_eq!(f("sat(2.5)").eval(&[]), 1.0);
+        assert_eq!(f("sat(-0.25)").eval(&[]), -0.25);
+        assert_eq!(f("abs(-2) + sqrt(4) + ln(e) + exp(0)").eval(&[]), 6.0);
+        assert!((f("sin(x1)^2 + cos(x1)^2").eval(&[0.7]) - 1.0).abs() < 1e-15);
+        assert!((f("tan(x1)").eval(&[0.3]) - 0.3f64.tan()).abs() == 0.0);
+    }
+
+    #[test]
+    fn errors_name_the_problem() {
+        assert!(matches!(Function::parse("x1 + y", &["x1", "x2"]), Err(ExprError::UnknownVariable { name, .. }) if name == "y"));
+        assert!(matches!(Function::parse("foo(x1)", &["x1"]), Err(ExprError::UnknownFunction { name, .. }) if name == "foo"));
+        for bad in ["", "1 +", "(1", "1)", "x1 x2", "*2", "sin", "sin()", "1..2", "2 $ 3", "sin(1,2)"] {
+            assert!(matches!(Function::parse(bad, &["x1", "x2"]), Err(ExprError::Syntax { .. })), "{bad}");
+        }
+    }
+
+    #[test]
+    fn pendulum_jacobian() {
+        let g = f("-x2 - 10*sin(x1)");
+        let d1 = g.derivative(0);
+        let d2 = g.derivative(1);
+        assert_eq!(d2.eval(&[0.3, 0.1]), -1.0);
+        assert!((d1.eval(&[0.3, 0.1]) + 10.0 * 0.3f64.cos()).abs() < 1e-15);
+        assert_eq!(d1.to_string(), "-(10*cos(x1))");
+    }
+
+    #[test]
+    fn derivatives_match_central_differences() {
+        let cases = ["x1*x2^3 - x1/(1 + x2^2)", "exp(-x1)*sin(2*x2)", "sqrt(1 + x1^2) + ln(2 + x2)", "x1^x2", "abs(x1)*sat(x2)", "tan(x1)*x2"];
+        for src in cases {
+            let g = f(src);
+            for p in [[0.3, 0.7], [1.1, -0.4], [-0.8, 0.45]] {
+                for i in 0..2 {
+                    let h = 1e-6;
+                    let mut a = p;
+                    let mut c = p;
+                    a[i] += h;
+                    c[i] -= h;
+                    let fd = (g.eval(&a) - g.eval(&c)) / (2.0 * h);
+                    let exact = g.derivative(i).eval(&p);
+                    if !exact.is_nan() {
+                        assert!((fd - exact).abs() < 1e-7 * (1.0 + exact.abs()), "{src} d/dx{i} at {p:?}: {fd} vs {exact}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn printing_round_trips() {
+        for src in ["-x1^2", "x1 - (x2 - 1)", "x1/(x2*t)", "(x1 + 1)^2", "-(x1 + x2)", "2^3^2", "(2^3)^2", "-2*x1", "x1*-2"] {
+            let g = f(src);
+            let again = f(&g.to_string());
+            for p in [[0.3, 0.7, 1.3], [1.1, -0.4, 2.0]] {
+                assert_eq!(g.eval(&p), again.eval(&p), "{src} printed as {g}");
+            }
+        }
+    }
+}
