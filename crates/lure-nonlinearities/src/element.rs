@@ -444,11 +444,13 @@ impl Element {
         if self.has_memory() {
             return None;
         }
-        Some(self.eval_unchecked(x))
+        Some(self.characteristic(x))
     }
 
-    /// The characteristic of a memoryless element (for backlash: $Kx$, the zero-gap limit).
-    pub(crate) fn eval_unchecked(&self, x: f64) -> f64 {
+    /// The static characteristic without the memory check: for a relay with hysteresis its
+    /// $h = 0$ limit, for backlash $Kx$. Use [`Element::eval`] unless the element is known to be
+    /// memoryless.
+    pub fn characteristic(&self, x: f64) -> f64 {
         match self {
             Element::Saturation { slope, breakpoint } => slope * x.clamp(-breakpoint, *breakpoint),
             Element::DeadZone { slope, half_width } => {
@@ -486,7 +488,7 @@ impl Element {
                 -1 => slope * (x + gap / 2.0),
                 _ => *y,
             },
-            _ => self.eval_unchecked(x),
+            _ => self.characteristic(x),
         }
     }
 }

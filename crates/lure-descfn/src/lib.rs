@@ -1,0 +1,130 @@
+//! Describing functions and limit-cycle prediction for lure.
+//!
+//! | item | defining relation |
+//! |---|---|
+//! | [`describing_function`] | $N(A) = \dfrac{b_1 + j a_1}{A}$, the fundamental of $f(A\sin\theta)$ over $A$ |
+//! | [`analytic`] | closed forms for every catalogue element |
+//! | [`numeric`] | Gauss–Legendre on pieces split at breakpoints / switching angles |
+//! | [`locus`] | the critical locus $-1/N(A)$ |
+//! | [`predict`] | all solutions of $1 + N(A)\,G(j\omega) = 0$, Loeb stability, harmonic check, critical gain |
+//!
+//! ```
+//! use lure_descfn::predict;
+//! use lure_lti::Tf;
+//! use lure_nonlinearities::Element;
+//! // The chapter's Example 3: unit saturation before 12 / (s (s+1) (s+2)).
+//! let g = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0])?;
+//! let f = Element::saturation(1.0, 1.0)?;
+//! let p = predict(&g, &f)?;
+//! assert_eq!(p.limit_cycles.len(), 1);
+//! let lc = &p.limit_cycles[0];
+//! assert!((lc.amplitude - 2.475_414_472_5).abs() < 1e-9);
+//! assert!((lc.frequency - 2f64.sqrt()).abs() < 1e-12);
+//! assert!(lc.stable);
+//! assert!((p.critical_gain.unwrap() - 0.5).abs() < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod analytic;
+pub mod error;
+pub mod numeric;
+pub mod predict;
+pub mod quadrature;
+
+pub use error::DfError;
+pub use predict::{predict, predict_with, LimitCycle, PredictOptions, Prediction};
+
+use lure_nonlinearities::Element;
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+/// How $N(A)$ is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The closed form ([`analytic`]).
+    Analytic,
+    /// Quadrature ([`numeric`]).
+    Numeric,
+}
+
+impl Method {
+    /// `"analytic"` or `"numeric"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Analytic => "analytic",
+            Method::Numeric => "numeric",
+        }
+    }
+}
+
+/// The default method for an element: analytic where a closed form exists.
+pub fn default_method(e: &Element) -> Method {
+    if matches!(e, Element::Custom(_)) {
+        Method::Numeric
+    } else {
+        Method::Analytic
+    }
+}
+
+/// $N(A)$ by the default method, without validating `a` (internal fast path).
+#[inline]
+pub(crate) fn n_of(e: &Element, a: f64) -> Complex64 {
+    analytic::eval(e, a).unwrap_or_else(|| numeric::eval(e, a))
+}
+
+/// The describing function of `e` at amplitude `a` by `method`.
+///
+/// Below the element's threshold ([`Element::threshold`]) $N = 0$; at the threshold, its limit
+/// from above.
+///
+/// # Errors
+/// [`DfError::InvalidAmplitude`] for $A \le 0$ or a non-finite $A$;
+/// [`DfError::NoClosedForm`] for `Method::Analytic` on a custom element.
+pub fn describing_function(e: &Element, a: f64, method: Method) -> Result<Complex64, DfError> {
+    if !(a.is_finite() && a > 0.0) {
+        return Err(DfError::InvalidAmplitude(a));
+    }
+    let n = match method {
+        Method::Analytic => analytic::eval(e, a).ok_or(DfError::NoClosedForm(e.kind().name()))?,
+        Method::Numeric => numeric::eval(e, a),
+    };
+    if !(n.re.is_finite() && n.im.is_finite()) {
+        return Err(DfError::NonFinite("the describing function"));
+    }
+    Ok(n)
+}
+
+/// $N(A)$ at many amplitudes, in parallel (the result does not depend on the thread count).
+///
+/// # Errors
+/// As [`describing_function`], for the first failing amplitude.
+pub fn sweep(e: &Element, amplitudes: &[f64], method: Method) -> Result<Vec<Complex64>, DfError> {
+    amplitudes.par_iter().with_min_len(256).map(|&a| describing_function(e, a, method)).collect()
+}
+
+/// A point of the critical locus.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocusPoint {
+    /// Amplitude $A$.
+    pub amplitude: f64,
+    /// $N(A)$.
+    pub n: Complex64,
+    /// $-1/N(A)$, or `None` where $N(A) = 0$ (below the threshold; the locus is at infinity).
+    pub point: Option<Complex64>,
+}
+
+/// The critical locus $-1/N(A)$ at the given amplitudes.
+///
+/// # Errors
+/// As [`describing_function`].
+pub fn locus(e: &Element, amplitudes: &[f64]) -> Result<Vec<LocusPoint>, DfError> {
+    let method = default_method(e);
+    amplitudes
+        .iter()
+        .map(|&a| {
+            let n = describing_function(e, a, method)?;
+            let point = if n.norm() > 0.0 { Some(-1.0 / n) } else { None };
+            Ok(LocusPoint { amplitude: a, n, point })
+        })
+        .collect()
+}

@@ -1,0 +1,121 @@
+//! The numeric describing-function engine, for every element.
+//!
+//! $N(A) = (b_1 + j a_1)/A$ with the Fourier integrals evaluated by Gauss–Legendre quadrature on
+//! sub-intervals of $\theta$ split where the output is not smooth, so that each piece is
+//! integrated to rounding error with a dozen nodes:
+//!
+//! * memoryless elements: at $\theta = \sin^{-1}(p/A)$ and $\pi - \sin^{-1}(p/A)$ for every
+//!   breakpoint $|p| < A$ of the characteristic; odd elements use quarter-wave symmetry,
+//!   $b_1 = \frac4\pi\int_0^{\pi/2} f(A\sin\theta)\sin\theta\,d\theta$, $a_1 = 0$; custom
+//!   expressions (breakpoints unknown) are integrated adaptively.
+//! * elements with memory: a fresh copy of the element (reset state, nothing carried over from
+//!   another amplitude) is driven from $x = -A$ through one settling cycle; on the measured cycle
+//!   each switching angle is found exactly from the switching level ($\theta = \sin^{-1}(L/A)$
+//!   on the rising leg, $\pi - \sin^{-1}(L/A)$ on the falling leg) and the output, smooth between
+//!   switches, is integrated piecewise.
+
+use crate::quadrature::{adaptive, gl12};
+use lure_nonlinearities::{Direction, Element};
+use num_complex::Complex64;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// $N(A)$ by quadrature. `a` must be finite and positive (checked by the caller).
+pub fn eval(e: &Element, a: f64) -> Complex64 {
+    if a < e.threshold() {
+        return Complex64::new(0.0, 0.0);
+    }
+    if e.has_memory() {
+        memory(e, a)
+    } else if let Element::Custom(c) = e {
+        let f = |x: f64| c.function().eval(&[x]);
+        custom(&f, e.is_odd(), a)
+    } else {
+        static_odd(e, a)
+    }
+}
+
+fn static_odd(e: &Element, a: f64) -> Complex64 {
+    // Angles in (0, pi/2) where A sin(theta) meets a positive breakpoint.
+    let mut cuts: Vec<f64> = e
+        .breakpoints(a)
+        .into_iter()
+        .filter(|p| *p > 0.0 && *p < a)
+        .map(|p| (p / a).atan2(((a - p) * (a + p)).sqrt() / a))
+        .collect();
+    cuts.push(0.0);
+    cuts.push(FRAC_PI_2);
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let rule = gl12();
+    let mut b1 = 0.0;
+    for w in cuts.windows(2) {
+        b1 += rule.integrate(w[0], w[1], |t| {
+            let s = t.sin();
+            // Evaluate at the midpoint side of a jump: nodes never sit on a cut.
+            e.characteristic(a * s) * s
+        });
+    }
+    Complex64::new(4.0 / PI * b1 / a, 0.0)
+}
+
+fn custom(f: &dyn Fn(f64) -> f64, odd: bool, a: f64) -> Complex64 {
+    let scale = (0..=16).map(|k| f(a * (k as f64 / 16.0)).abs()).fold(0.0, f64::max).max(1e-300);
+    let tol = 1e-15 * scale;
+    if odd {
+        let b1 = adaptive(0.0, FRAC_PI_2, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30);
+        Complex64::new(4.0 / PI * b1 / a, 0.0)
+    } else {
+        let mut b1 = 0.0;
+        let mut a1 = 0.0;
+        for q in 0..4 {
+            let (lo, hi) = (q as f64 * FRAC_PI_2, (q + 1) as f64 * FRAC_PI_2);
+            b1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30);
+            a1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.cos(), tol, 30);
+        }
+        Complex64::new(b1 / (PI * a), a1 / (PI * a))
+    }
+}
+
+fn memory(e: &Element, a: f64) -> Complex64 {
+    let rule = gl12();
+    let mut s = e.initial_state(-a);
+    let mut b1 = 0.0;
+    let mut a1 = 0.0;
+    // Two cycles: the first settles the state, the second is measured.
+    for cycle in 0..2 {
+        for leg in 0..2 {
+            let (dir, x_end, t0) = if leg == 0 { (Direction::Rising, a, -FRAC_PI_2) } else { (Direction::Falling, -a, FRAC_PI_2) };
+            let angle = |level: f64| {
+                let base = (level / a).atan2((((a - level.abs()) * (a + level.abs())).max(0.0)).sqrt() / a);
+                if leg == 0 {
+                    base
+                } else {
+                    PI - base
+                }
+            };
+            let mut t = t0;
+            let t_end = t0 + PI;
+            // At most a handful of switches per leg (three relay levels, two backlash modes).
+            for _ in 0..8 {
+                let next = e.next_switch(&s, dir).filter(|l| match dir {
+                    Direction::Rising => *l <= x_end,
+                    Direction::Falling => *l >= x_end,
+                });
+                let t_sw = next.map(angle).map(|v| v.clamp(t, t_end)).unwrap_or(t_end);
+                if cycle == 1 && t_sw > t {
+                    let st = s;
+                    b1 += rule.integrate(t, t_sw, |th| e.output(&st, a * th.sin()) * th.sin());
+                    a1 += rule.integrate(t, t_sw, |th| e.output(&st, a * th.sin()) * th.cos());
+                }
+                t = t_sw;
+                if next.is_some() {
+                    e.cross(&mut s, dir);
+                } else {
+                    break;
+                }
+            }
+            e.reverse(&mut s, x_end);
+        }
+    }
+    Complex64::new(b1 / (PI * a), a1 / (PI * a))
+}

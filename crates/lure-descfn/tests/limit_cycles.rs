@@ -1,0 +1,143 @@
+//! Limit-cycle prediction on the chapter's worked examples and on harder loops.
+
+use lure_descfn::{predict, DfError};
+use lure_lti::Tf;
+use lure_nonlinearities::Element;
+use std::f64::consts::PI;
+
+fn plant(num: &[f64], den: &[f64]) -> Tf {
+    Tf::new(num, den).unwrap()
+}
+
+#[test]
+fn example3_saturation() {
+    // 12/(s(s+1)(s+2)) with unit saturation: N(A) = 1/2 at w = sqrt(2).
+    // Reference amplitude: 2.4754144725... (solve (2/pi)(asin u + u sqrt(1-u^2)) = 1/2, A = 1/u,
+    // 30-digit mpmath: 2.47541447252...).
+    let p = predict(&plant(&[12.0], &[1.0, 3.0, 2.0, 0.0]), &Element::saturation(1.0, 1.0).unwrap()).unwrap();
+    assert_eq!(p.limit_cycles.len(), 1);
+    let lc = &p.limit_cycles[0];
+    assert!((lc.amplitude - 2.475_414_472_5).abs() < 1e-9, "{}", lc.amplitude);
+    assert!((lc.frequency - 2f64.sqrt()).abs() < 1e-12);
+    assert!(lc.stable && lc.loeb > 0.0 && lc.other_roots_stable == Some(true));
+    assert!((p.critical_gain.unwrap() - 0.5).abs() < 1e-12);
+    // |G(3jw)|/|G(jw)| for this plant at sqrt(2).
+    let g = plant(&[12.0], &[1.0, 3.0, 2.0, 0.0]);
+    let w = 2f64.sqrt();
+    assert!((lc.harmonic_ratio - g.freq(3.0 * w).norm() / g.freq(w).norm()).abs() < 1e-15);
+}
+
+#[test]
+fn example4_relay_with_hysteresis() {
+    // 6/(s(s+1)(s+2)), M = 1, h = 0.2: the chapter's w = 1.242, A = 1.64 (to 1e-6 below from the
+    // exact level crossing Im G = -pi h / 4).
+    let g = plant(&[6.0], &[1.0, 3.0, 2.0, 0.0]);
+    let p = predict(&g, &Element::relay(1.0, 0.0, 0.2).unwrap()).unwrap();
+    assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
+    let lc = &p.limit_cycles[0];
+    // Independent: w from the exact crossing of the horizontal locus, A from the real part.
+    let c = g.level_crossings(-PI * 0.2 / 4.0, 100.0).unwrap().crossings[0];
+    let a = ((4.0 * -c.g.re / PI).powi(2) + 0.04).sqrt();
+    assert!((lc.frequency - c.frequency).abs() < 1e-10, "{} vs {}", lc.frequency, c.frequency);
+    assert!((lc.amplitude - a).abs() < 1e-10, "{} vs {a}", lc.amplitude);
+    assert!((lc.frequency - 1.241_777).abs() < 1e-6 && (lc.amplitude - 1.639_063).abs() < 1e-6);
+    assert!(lc.stable);
+    // The ideal relay on the same plant: w = sqrt(2), A = 4/pi.
+    let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
+    assert_eq!(p.limit_cycles.len(), 1);
+    assert!((p.limit_cycles[0].frequency - 2f64.sqrt()).abs() < 1e-12);
+    assert!((p.limit_cycles[0].amplitude - 4.0 / PI).abs() < 1e-12);
+    assert!(p.limit_cycles[0].stable);
+    assert_eq!(p.critical_gain, Some(0.0));
+}
+
+#[test]
+fn problem5_relay_and_problem7_dead_zone_threshold() {
+    // Problem 5: relay M = 1 on 10/(s(s+2)(s+5)): G(j sqrt10) = -1/7, A = 4/(7 pi).
+    let g = plant(&[10.0], &[1.0, 7.0, 10.0, 0.0]);
+    let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
+    assert_eq!(p.limit_cycles.len(), 1);
+    assert!((p.limit_cycles[0].amplitude - 4.0 / (7.0 * PI)).abs() < 1e-13);
+    assert!(p.limit_cycles[0].stable);
+    // Problem 7: a dead zone of 0.5 needs loop gain above a threshold. kappa G(j sqrt10) = -kappa/7
+    // must reach -1/N_max = -pi delta / (2M): kappa > 7 pi / 4.
+    let rd = Element::relay(1.0, 0.5, 0.0).unwrap();
+    let p = predict(&g, &rd).unwrap();
+    assert!(p.limit_cycles.is_empty());
+    assert!((p.critical_gain.unwrap() - 7.0 * PI / 4.0).abs() < 1e-9, "{:?}", p.critical_gain);
+}
+
+#[test]
+fn relay_with_dead_zone_above_threshold_has_two_cycles() {
+    // Gain 7 pi/4 * 1.5 above the threshold: two cycles, the smaller unstable, the larger stable.
+    let k = 7.0 * PI / 4.0 * 1.5;
+    let g = plant(&[10.0 * k], &[1.0, 7.0, 10.0, 0.0]);
+    let p = predict(&g, &Element::relay(1.0, 0.5, 0.0).unwrap()).unwrap();
+    assert_eq!(p.limit_cycles.len(), 2, "{:?}", p.limit_cycles);
+    let (small, large) = (&p.limit_cycles[0], &p.limit_cycles[1]);
+    assert!(small.amplitude < 0.5 * 2f64.sqrt() && large.amplitude > 0.5 * 2f64.sqrt());
+    assert!(!small.stable && large.stable);
+    // Each solves N(A) = 7/k: (4/(pi A)) sqrt(1 - 0.25/A^2) = 7/k.
+    for lc in [small, large] {
+        let n = 4.0 / (PI * lc.amplitude) * (1.0 - 0.25 / lc.amplitude.powi(2)).sqrt();
+        assert!((n - 7.0 / k).abs() < 1e-13);
+    }
+}
+
+#[test]
+fn stable_linear_loop_has_no_cycle() {
+    // 1/(s+1)^3 with saturation: G never reaches -1 (|G| = 1/8 at the crossover): no cycle.
+    let g = plant(&[1.0], &[1.0, 3.0, 3.0, 1.0]);
+    let p = predict(&g, &Element::saturation(1.0, 1.0).unwrap()).unwrap();
+    assert!(p.limit_cycles.is_empty());
+    assert!((p.critical_gain.unwrap() - 8.0).abs() < 1e-12);
+    // No phase crossover at all: no cycle and no critical gain.
+    let g = plant(&[1.0], &[1.0, 1.0]);
+    let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
+    assert!(p.limit_cycles.is_empty() && p.critical_gain.is_none());
+}
+
+#[test]
+fn quantizer_gives_several_cycles_on_one_crossover() {
+    // N of a unit quantiser oscillates between levels; a target 1/g crossing it several times.
+    let g = plant(&[1.05 * 6.0], &[1.0, 3.0, 2.0, 0.0]); // G(j sqrt2) = -1.05
+    let p = predict(&g, &Element::quantizer(1.0).unwrap()).unwrap();
+    assert!(p.limit_cycles.len() >= 2, "{:?}", p.limit_cycles);
+    for lc in &p.limit_cycles {
+        assert!((lc.n.re - 1.0 / 1.05).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn backlash_in_a_servo() {
+    // Backlash (gap 0.5) before 4/(s(s+1)): a second-order plant never crosses the real axis,
+    // but the backlash lag makes -1/N reach it.
+    let g = plant(&[4.0], &[1.0, 1.0, 0.0]);
+    let p = predict(&g, &Element::backlash(1.0, 0.5).unwrap()).unwrap();
+    for lc in &p.limit_cycles {
+        let resid = (1.0 + lc.n * lc.g).norm();
+        assert!(resid < 1e-12, "{resid}");
+    }
+    assert!(!p.limit_cycles.is_empty());
+}
+
+#[test]
+fn delay_plant_with_saturation() {
+    // 2 e^{-s}/(s+1) with unit saturation: crossover at w = 2.028758, |G| = 0.884 < 1: no cycle;
+    // with gain 4, |G| = 1.768: one stable cycle where N(A) = 1/1.768.
+    let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let p = predict(&g, &Element::saturation(1.0, 1.0).unwrap()).unwrap();
+    assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
+    let lc = &p.limit_cycles[0];
+    assert!((lc.frequency - 2.028_757_838_110_434).abs() < 1e-9);
+    assert!((lc.n.re + 1.0 / lc.g.re).abs() < 1e-12);
+    assert!(lc.stable && lc.other_roots_stable.is_none());
+}
+
+#[test]
+fn improper_or_invalid_plants_fail_before_prediction() {
+    assert!(Tf::new(&[1.0, 2.0, 3.0], &[1.0, 1.0]).is_err());
+    let g = plant(&[1.0], &[1.0, 1.0]);
+    let r = lure_descfn::predict_with(&g, &Element::saturation(1.0, 1.0).unwrap(), &lure_descfn::PredictOptions { max_frequency: Some(-1.0), ..Default::default() });
+    assert!(matches!(r, Err(DfError::Lti(_))));
+}
