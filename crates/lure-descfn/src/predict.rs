@@ -500,6 +500,12 @@ fn critical_gain_complex(g: &Tf, e: &Element, grid: &[f64], wmax: f64) -> Result
         }
     }
     let Some((mut k, i)) = best else { return Ok(None) };
+    if i <= 13 && locus_start_meets_low_frequency_asymptote(g, e)? {
+        // The smallest kappa sits at the threshold end of the locus, whose end point lies in
+        // the direction in which G(jw) goes to infinity as w -> 0 (an integrator): kappa -> 0
+        // there, and the infimum is 0 (not attained).
+        return Ok(Some(0.0));
+    }
     if i > 0 && i + 1 < grid.len() {
         let f = |a: f64| kappa_at(a).ok().flatten().map_or(f64::NEG_INFINITY, |v| -v);
         let m = -golden_max(f, grid[i - 1], grid[i + 1]);
@@ -508,6 +514,29 @@ fn critical_gain_complex(g: &Tf, e: &Element, grid: &[f64], wmax: f64) -> Result
         }
     }
     Ok(Some(k))
+}
+
+/// Whether $-1/N(A_0)$ at the threshold $A_0$ points in the direction of $\lim_{\omega\to0}G(j\omega)$
+/// for a plant with $m \ge 1$ poles at the origin, where $G \approx K_0/(j\omega)^m$.
+fn locus_start_meets_low_frequency_asymptote(g: &Tf, e: &Element) -> Result<bool, DfError> {
+    let d = g.den().coeffs();
+    let m = d.iter().take_while(|v| **v == 0.0).count();
+    if m == 0 {
+        return Ok(false);
+    }
+    let n0 = g.num().coeffs().first().copied().unwrap_or(0.0);
+    let k0 = n0 / d[m];
+    if k0 == 0.0 {
+        return Ok(false);
+    }
+    let n = n_of(e, e.threshold());
+    if n.norm() == 0.0 {
+        return Ok(false);
+    }
+    let p = -1.0 / n;
+    let dir = Complex64::new(k0, 0.0) * Complex64::new(0.0, -1.0).powi(m as i32);
+    let angle = (p / dir).arg().abs();
+    Ok(angle <= 1e-9)
 }
 
 /// Frequencies $\omega \in (0, \omega_{\max}]$ where $n\,G(j\omega)$ is real.

@@ -13,11 +13,11 @@ fn plant(num: &[f64], den: &[f64]) -> Tf {
 fn example3_saturation() {
     // 12/(s(s+1)(s+2)) with unit saturation: N(A) = 1/2 at w = sqrt(2).
     // Reference amplitude: 2.4754144725... (solve (2/pi)(asin u + u sqrt(1-u^2)) = 1/2, A = 1/u,
-    // 30-digit mpmath: 2.47541447252...).
+    // 30-digit mpmath: 2.47541447246708434640).
     let p = predict(&plant(&[12.0], &[1.0, 3.0, 2.0, 0.0]), &Element::saturation(1.0, 1.0).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1);
     let lc = &p.limit_cycles[0];
-    assert!((lc.amplitude - 2.475_414_472_5).abs() < 1e-9, "{}", lc.amplitude);
+    assert!((lc.amplitude - 2.475_414_472_467_084).abs() < 1e-12, "{}", lc.amplitude);
     assert!((lc.frequency - 2f64.sqrt()).abs() < 1e-12);
     assert!(lc.stable && lc.loeb > 0.0 && lc.other_roots_stable == Some(true));
     assert!((p.critical_gain.unwrap() - 0.5).abs() < 1e-12);
@@ -42,6 +42,9 @@ fn example4_relay_with_hysteresis() {
     assert!((lc.amplitude - a).abs() < 1e-10, "{} vs {a}", lc.amplitude);
     assert!((lc.frequency - 1.241_777).abs() < 1e-6 && (lc.amplitude - 1.639_063).abs() < 1e-6);
     assert!(lc.stable);
+    // The locus starts at -j pi h / 4 (A = h), the direction in which the integrator sends
+    // G(jw) to infinity as w -> 0: arbitrarily small gains meet it.
+    assert_eq!(p.critical_gain, Some(0.0));
     // The ideal relay on the same plant: w = sqrt(2), A = 4/pi.
     let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1);

@@ -1,0 +1,120 @@
+//! `lure df` and `lure analyze`.
+
+use crate::cmd_plant::fmt_complex;
+use crate::fail::{Failure, Outcome};
+use crate::input;
+use crate::json::{complex, num, num_or_unbounded, obj, print};
+use lure_descfn::{default_method, describing_function, predict, Method, Prediction};
+use lure_nonlinearities::Element;
+use serde_json::Value;
+use std::path::Path;
+
+/// Runs `lure df`.
+pub fn df(element: &str, amplitudes: &str, method: Option<&str>, as_json: bool) -> Outcome<()> {
+    let e = input::inline_element(element)?;
+    let amps = input::number_list(amplitudes, "--amplitudes")?;
+    for a in &amps {
+        if !(a.is_finite() && *a > 0.0) {
+            return Err(Failure::input(format!("--amplitudes: every amplitude must be a finite number > 0 (got {a})")));
+        }
+    }
+    let m = match method {
+        None => default_method(&e),
+        Some("analytic") => Method::Analytic,
+        Some("numeric") => Method::Numeric,
+        Some(other) => return Err(Failure::input(format!("--method must be analytic or numeric (got `{other}`)"))),
+    };
+    let mut points = Vec::new();
+    for &a in &amps {
+        let n = describing_function(&e, a, m).map_err(|err| match err {
+            lure_descfn::DfError::NoClosedForm(_) | lure_descfn::DfError::InvalidAmplitude(_) => Failure::input(format!("--method: {err}")),
+            other => Failure::internal(other.to_string()),
+        })?;
+        points.push((a, n));
+    }
+    if as_json {
+        let pts = points
+            .iter()
+            .map(|(a, n)| Ok(obj(vec![("amplitude", num(*a, "an amplitude")?), ("n", complex(*n, "N(A)")?)])))
+            .collect::<Outcome<Vec<_>>>()?;
+        print(&obj(vec![("kind", Value::from(e.kind().name())), ("method", Value::from(m.name())), ("points", Value::Array(pts))]));
+        return Ok(());
+    }
+    println!("Describing function of {} ({} method)", e.kind().name(), m.name());
+    println!("  {:>14}  {:>22}  {:>14}  {:>12}", "A", "N(A)", "|N|", "phase (deg)");
+    for (a, n) in points {
+        println!("  {:>14.9}  {:>22}  {:>14.9}  {:>12.6}", a, fmt_complex(n), n.norm(), n.arg().to_degrees());
+    }
+    Ok(())
+}
+
+fn sector_json(p: &Prediction) -> Outcome<Value> {
+    Ok(match p.sector {
+        None => Value::Null,
+        Some(s) => obj(vec![("k1", num(s.k1, "the sector's k1")?), ("k2", num_or_unbounded(s.k2, "the sector's k2")?)]),
+    })
+}
+
+/// Runs `lure analyze`.
+pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
+    let (g, e) = input::read_loop(file)?;
+    let e: Element = e.ok_or_else(|| Failure::input("missing [nonlinearity] table (lure analyze needs the loop's element)"))?;
+    let p = predict(&g, &e).map_err(|err| Failure::internal(err.to_string()))?;
+    if let Some(dir) = plot {
+        return Err(Failure::input(format!("--plot {}: figures are not available in this build", dir.display())));
+    }
+    if as_json {
+        let cycles = p
+            .limit_cycles
+            .iter()
+            .map(|lc| {
+                Ok(obj(vec![
+                    ("amplitude", num(lc.amplitude, "a limit-cycle amplitude")?),
+                    ("frequency", num(lc.frequency, "a limit-cycle frequency")?),
+                    ("stable", Value::Bool(lc.stable)),
+                    ("harmonic_ratio", num(lc.harmonic_ratio, "a harmonic ratio")?),
+                    ("n", complex(lc.n, "N(A)")?),
+                    ("loeb", num(lc.loeb, "Loeb's determinant")?),
+                    ("other_roots_stable", lc.other_roots_stable.map_or(Value::Null, Value::Bool)),
+                    ("exact", Value::Null),
+                ]))
+            })
+            .collect::<Outcome<Vec<_>>>()?;
+        let v = obj(vec![
+            ("sector", sector_json(&p)?),
+            ("limit_cycles", Value::Array(cycles)),
+            ("critical_gain", match p.critical_gain { Some(k) => num(k, "the critical gain")?, None => Value::Null }),
+            ("warnings", Value::Array(p.warnings.iter().map(|w| Value::from(w.as_str())).collect())),
+        ]);
+        print(&v);
+        return Ok(());
+    }
+    println!("Describing-function analysis: {} before G(s) of order {}", e.kind().name(), g.order());
+    match p.sector {
+        Some(s) => println!("  sector of the element: [{}, {}]", s.k1, if s.k2.is_infinite() { "inf".to_string() } else { s.k2.to_string() }),
+        None => println!("  the element has memory: no sector, N(A) is complex"),
+    }
+    if p.limit_cycles.is_empty() {
+        println!("  no limit cycle predicted: G(jw) does not meet the -1/N(A) locus");
+    }
+    for (i, lc) in p.limit_cycles.iter().enumerate() {
+        println!(
+            "  limit cycle {}: A = {:.9}, w = {:.9} rad/s (period {:.6} s), {}",
+            i + 1,
+            lc.amplitude,
+            lc.frequency,
+            2.0 * std::f64::consts::PI / lc.frequency,
+            if lc.stable { "stable" } else { "unstable" }
+        );
+        println!("    N(A) = {}, Loeb determinant {:.4e}, harmonic ratio {:.4}", fmt_complex(lc.n), lc.loeb, lc.harmonic_ratio);
+        println!("    exact periodic orbit: not computed by this build");
+    }
+    match p.critical_gain {
+        Some(k) => println!("  critical gain: {k:.9} (the smallest loop-gain multiplier at which kG meets the locus)"),
+        None => println!("  critical gain: none (no multiple of G meets the locus)"),
+    }
+    for w in &p.warnings {
+        println!("  warning: {w}");
+    }
+    Ok(())
+}

@@ -1,0 +1,94 @@
+//! The `lure` command: analysis of nonlinear feedback loops (see CLI.md for the contract).
+
+mod cmd_df;
+mod cmd_plant;
+mod fail;
+mod input;
+mod json;
+
+use clap::{Parser, Subcommand};
+use fail::Failure;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Analysis of nonlinear feedback systems: describing functions and limit cycles, phase
+/// planes, Lyapunov methods and absolute stability.
+#[derive(Parser)]
+#[command(name = "lure", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The linear part alone: poles, zeros, phase crossovers and real-axis crossings.
+    Plant {
+        /// Loop file (TOML) with a [plant] table.
+        file: PathBuf,
+        /// Upper frequency of the crossing search, rad/s.
+        #[arg(long)]
+        max_frequency: Option<f64>,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Describing function N(A) of one element, e.g. `relay(output=1, hysteresis=0.2)`.
+    Df {
+        /// The element, inline: kind(name=value, ...).
+        element: String,
+        /// Comma-separated amplitudes A > 0.
+        #[arg(long, allow_hyphen_values = true)]
+        amplitudes: String,
+        /// analytic (default where a closed form exists) or numeric.
+        #[arg(long)]
+        method: Option<String>,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Describing-function analysis of a loop: every predicted limit cycle, its stability and
+    /// the critical gain.
+    Analyze {
+        /// Loop file (TOML) with [plant] and [nonlinearity].
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write figures (nyquist.svg) into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+}
+
+fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Plant { file, max_frequency, json } => cmd_plant::run(&file, max_frequency, json),
+        Command::Df { element, amplitudes, method, json } => cmd_df::df(&element, &amplitudes, method.as_deref(), json),
+        Command::Analyze { file, json, plot } => cmd_df::analyze(&file, json, plot.as_deref()),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            if code == 0 {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            let msg = e.to_string();
+            let first = msg.lines().next().unwrap_or("invalid arguments");
+            eprintln!("{first}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("lure: {}", f.message);
+            ExitCode::from(f.code as u8)
+        }
+    }
+}

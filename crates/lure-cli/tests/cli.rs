@@ -1,0 +1,170 @@
+//! The binary against CLI.md: JSON fields, exit codes and one-line errors naming the field.
+
+use std::io::Write;
+use std::process::Command;
+
+fn lure(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_lure")).args(args).output().expect("run lure");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn file(text: &str) -> tempfile_path::TempPath {
+    tempfile_path::write(text)
+}
+
+mod tempfile_path {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+
+    pub struct TempPath(pub std::path::PathBuf);
+    impl Drop for TempPath {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_file(&self.0);
+        }
+    }
+    impl TempPath {
+        pub fn s(&self) -> &str {
+            self.0.to_str().expect("utf-8 path")
+        }
+    }
+    pub fn write(text: &str) -> TempPath {
+        let p = std::env::temp_dir().join(format!("lure-cli-test-{}-{}.toml", std::process::id(), N.fetch_add(1, Ordering::SeqCst)));
+        let mut f = std::fs::File::create(&p).expect("create");
+        f.write_all(text.as_bytes()).expect("write");
+        TempPath(p)
+    }
+}
+
+fn json(s: &str) -> serde_json::Value {
+    serde_json::from_str(s).expect("valid JSON")
+}
+
+const EX3: &str = "[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"saturation\"\nslope=1.0\nbreakpoint=1.0\n";
+
+#[test]
+fn plant_json_fields() {
+    let f = file(EX3);
+    let (code, out, _) = lure(&["plant", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["poles"].as_array().unwrap().len(), 3);
+    assert_eq!(v["zeros"].as_array().unwrap().len(), 0);
+    let pc = &v["phase_crossovers"][0];
+    assert!((pc["frequency"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-12);
+    assert!((pc["g"]["re"].as_f64().unwrap() + 2.0).abs() < 1e-12);
+    assert_eq!(v["real_axis_degenerate"], serde_json::Value::Bool(false));
+}
+
+#[test]
+fn plant_delay_and_degenerate() {
+    let f = file("[plant]\nnum=[1.0]\nden=[1.0,1.0]\ndelay=1.0\n");
+    let (code, out, _) = lure(&["plant", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    let pc: Vec<f64> = v["phase_crossovers"].as_array().unwrap().iter().map(|c| c["frequency"].as_f64().unwrap()).collect();
+    let all: Vec<f64> = v["real_axis_crossings"].as_array().unwrap().iter().map(|c| c["frequency"].as_f64().unwrap()).collect();
+    assert!((pc[0] - 2.028_757_838_110_434).abs() < 1e-9 && (pc[1] - 7.978_665_712_413_241).abs() < 1e-9);
+    assert!((all[1] - 4.913_180_439_434_884).abs() < 1e-9);
+    let f = file("[plant]\nzeros=[]\npoles=[0.0, 0.0]\ngain=1.0\n");
+    let (code, out, _) = lure(&["plant", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["real_axis_degenerate"], serde_json::Value::Bool(true));
+    assert!(v["real_axis_crossings"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn bad_files_exit_2_naming_the_field() {
+    let cases = [
+        ("[plant]\nnum=[1.0, 2.0, 3.0]\nden=[1.0, 1.0]\n", "improper"),
+        ("[plant]\nnum=[1.0]\nden=[0.0, 0.0]\n", "den"),
+        ("[plant]\nnum=[1.0]\nden=[]\n", "den"),
+        ("[plant]\nnum=[1.0]\nden=[1.0, nan]\n", "den[1]"),
+        ("[plant]\nnum=[1.0]\nden=[1.0, inf]\n", "den[1]"),
+        ("[plant]\nnum=[1.0]\nden=[1.0, 1.0]\ndelay=-1.0\n", "delay"),
+        ("[plant]\nnum=[1.0]\nden=[1.0, \"x\"]\n", "plant.den[1]"),
+        ("[plant]\nnum=[1.0]\n", "den"),
+        ("[plant]\nnumerator=[1.0]\nden=[1.0]\n", "numerator"),
+        ("this is not toml", "TOML"),
+        ("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"spring\"\n", "spring"),
+        ("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"deadzone\"\nhalf_width=-1.0\n", "half_width"),
+        ("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"saturation\"\nbreakpoint=1.0\noutput_limit=2.0\n", "output_limit"),
+        ("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"relay\"\nwidth=1.0\n", "width"),
+        ("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"custom\"\nexpr=\"x + y\"\n", "expr"),
+    ];
+    for (text, field) in cases {
+        let f = file(text);
+        let (code, _, err) = lure(&["analyze", f.s(), "--json"]);
+        assert_eq!(code, 2, "{text}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(field), "{text}: `{err}` does not name {field}");
+        assert!(!err.contains("panicked"));
+    }
+    let (code, _, err) = lure(&["plant", "/nonexistent/file.toml"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot read"));
+}
+
+#[test]
+fn df_points_and_errors() {
+    let (code, out, _) = lure(&["df", "relay(output=1)", "--amplitudes", "0.5,2", "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["method"], "analytic");
+    assert!((v["points"][0]["n"]["re"].as_f64().unwrap() - 8.0 / std::f64::consts::PI).abs() < 1e-12);
+    let (code, out, _) = lure(&["df", "custom(expr=\"x^3\")", "--amplitudes", "2", "--json"]);
+    assert_eq!(code, 0);
+    assert_eq!(json(&out)["method"], "numeric");
+    assert!((json(&out)["points"][0]["n"]["re"].as_f64().unwrap() - 3.0).abs() < 1e-12);
+    for (args, needle) in [
+        (vec!["df", "relay", "--amplitudes", "0"], "amplitude"),
+        (vec!["df", "relay", "--amplitudes", "-1"], "amplitude"),
+        (vec!["df", "relay", "--amplitudes", "nan"], "amplitude"),
+        (vec!["df", "relay", "--amplitudes", "abc"], "--amplitudes"),
+        (vec!["df", "custom(expr=\"x\")", "--amplitudes", "1", "--method", "analytic"], "closed-form"),
+        (vec!["df", "relay", "--amplitudes", "1", "--method", "magic"], "--method"),
+        (vec!["df", "relay(hysteresis=-1)", "--amplitudes", "1"], "hysteresis"),
+    ] {
+        let (code, _, err) = lure(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn analyze_examples() {
+    let f = file(EX3);
+    let (code, out, _) = lure(&["analyze", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    let lc = &v["limit_cycles"][0];
+    assert!((lc["amplitude"].as_f64().unwrap() - 2.475_414_472_467_084).abs() < 1e-9);
+    assert_eq!(lc["stable"], true);
+    assert!((v["critical_gain"].as_f64().unwrap() - 0.5).abs() < 1e-12);
+    assert_eq!(v["sector"]["k1"], 0.0);
+    assert_eq!(v["sector"]["k2"], 1.0);
+    // Memory: the sector is null. No crossing: an empty list, exit 0.
+    let f = file("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"backlash\"\ngap=0.2\n");
+    let (code, out, _) = lure(&["analyze", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert!(v["sector"].is_null());
+    assert!(v["limit_cycles"].as_array().unwrap().is_empty());
+    // Unbounded sector: k2 null.
+    let f = file("[plant]\nnum=[6.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"relay\"\n");
+    let (_, out, _) = lure(&["analyze", f.s(), "--json"]);
+    let v = json(&out);
+    assert!(v["sector"]["k2"].is_null());
+    assert_eq!(v["critical_gain"], 0.0);
+}
+
+#[test]
+fn version_and_help() {
+    let (code, out, _) = lure(&["--version"]);
+    assert_eq!(code, 0);
+    assert!(out.starts_with("lure "));
+    let (code, out, _) = lure(&["--help"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("analyze"));
+}
