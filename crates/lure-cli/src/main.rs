@@ -1,6 +1,7 @@
 //! The `lure` command: analysis of nonlinear feedback loops (see CLI.md for the contract).
 
 mod cmd_df;
+mod cmd_lyap;
 mod cmd_plant;
 mod fail;
 mod input;
@@ -59,6 +60,18 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Solves the Lyapunov equation A'P + PA = -Q and tests P (Sylvester's criterion).
+    Lyap {
+        /// A by rows, e.g. '0,1;-2,-3'.
+        #[arg(long, allow_hyphen_values = true)]
+        a: String,
+        /// Q by rows (symmetric; default the identity).
+        #[arg(long, allow_hyphen_values = true)]
+        q: Option<String>,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
@@ -66,6 +79,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Plant { file, max_frequency, json } => cmd_plant::run(&file, max_frequency, json),
         Command::Df { element, amplitudes, method, json } => cmd_df::df(&element, &amplitudes, method.as_deref(), json),
         Command::Analyze { file, json, plot } => cmd_df::analyze(&file, json, plot.as_deref()),
+        Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
     }
 }
 

@@ -1,0 +1,118 @@
+//! `lure lyap`.
+
+use crate::fail::{Failure, Outcome};
+use crate::json::{num, obj, print};
+use lure_lyapunov::{definiteness, solve_continuous, LyapunovError};
+use nalgebra::DMatrix;
+use serde_json::Value;
+
+/// Parses `'0,1;-2,-3'` (rows separated by `;`) for option `name`.
+pub fn parse_rows(text: &str, name: &str) -> Outcome<DMatrix<f64>> {
+    let rows: Vec<Vec<f64>> = text
+        .split(';')
+        .enumerate()
+        .map(|(i, r)| {
+            r.split(',')
+                .enumerate()
+                .map(|(j, s)| {
+                    let s = s.trim();
+                    match s.parse::<f64>() {
+                        Ok(v) if v.is_finite() => Ok(v),
+                        Ok(v) => Err(Failure::input(format!("{name}: entry ({}, {}) is not finite ({v})", i + 1, j + 1))),
+                        Err(_) => Err(Failure::input(format!("{name}: entry ({}, {}) `{s}` is not a number", i + 1, j + 1))),
+                    }
+                })
+                .collect::<Outcome<Vec<f64>>>()
+        })
+        .collect::<Outcome<_>>()?;
+    let n = rows.len();
+    for (i, r) in rows.iter().enumerate() {
+        if r.len() != rows[0].len() {
+            return Err(Failure::input(format!("{name}: row {} has {} entries but row 1 has {} (ragged matrix)", i + 1, r.len(), rows[0].len())));
+        }
+    }
+    let m = rows[0].len();
+    if n != m {
+        return Err(Failure::input(format!("{name}: the matrix must be square (got {n}x{m})")));
+    }
+    Ok(DMatrix::from_fn(n, n, |i, j| rows[i][j]))
+}
+
+fn matrix_json(p: &DMatrix<f64>) -> Outcome<Value> {
+    (0..p.nrows())
+        .map(|i| (0..p.ncols()).map(|j| num(p[(i, j)], "an entry of P")).collect::<Outcome<Vec<_>>>().map(Value::Array))
+        .collect::<Outcome<Vec<_>>>()
+        .map(Value::Array)
+}
+
+/// Runs `lure lyap`.
+pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
+    let a = parse_rows(a, "--a")?;
+    let q = match q {
+        Some(q) => parse_rows(q, "--q")?,
+        None => DMatrix::identity(a.nrows(), a.nrows()),
+    };
+    if q.nrows() != a.nrows() {
+        return Err(Failure::input(format!("--q must be {}x{} like --a (got {}x{})", a.nrows(), a.nrows(), q.nrows(), q.ncols())));
+    }
+    match solve_continuous(&a, &q) {
+        Ok(s) => {
+            let d = definiteness(&s.p).map_err(|e| Failure::internal(e.to_string()))?;
+            let stable = s.a_stable && d.positive_definite;
+            let note = if stable {
+                "P is positive definite: A is Hurwitz and V = x'Px is a Lyapunov function".to_string()
+            } else if !s.a_stable {
+                "A is not Hurwitz (an eigenvalue has real part >= 0): P is not a Lyapunov function".to_string()
+            } else {
+                "P is not positive definite: A is not asymptotically stable".to_string()
+            };
+            if as_json {
+                print(&obj(vec![
+                    ("p", matrix_json(&s.p)?),
+                    ("positive_definite", Value::Bool(d.positive_definite)),
+                    ("leading_minors", Value::Array(d.leading_minors.iter().map(|m| num(*m, "a leading minor")).collect::<Outcome<_>>()?)),
+                    ("residual", num(s.residual, "the residual")?),
+                    ("sep", num(s.sep, "sep")?),
+                    ("error_bound", num(s.error_bound, "the error bound")?),
+                    ("asymptotically_stable", Value::Bool(stable)),
+                    ("min_eigenvalue", num(d.min_eigenvalue, "an eigenvalue of P")?),
+                    ("max_eigenvalue", num(d.max_eigenvalue, "an eigenvalue of P")?),
+                    ("note", Value::from(note)),
+                ]));
+            } else {
+                println!("Lyapunov equation A'P + PA = -Q ({}x{})", a.nrows(), a.nrows());
+                println!("  P =");
+                for i in 0..s.p.nrows() {
+                    println!("    [{}]", (0..s.p.ncols()).map(|j| format!("{:>14.9}", s.p[(i, j)])).collect::<Vec<_>>().join(" "));
+                }
+                println!("  leading principal minors: {}", d.leading_minors.iter().map(|m| format!("{m:.9}")).collect::<Vec<_>>().join(", "));
+                println!("  positive definite (Cholesky): {}", d.positive_definite);
+                println!("  eigenvalues of P in [{:.6e}, {:.6e}]", d.min_eigenvalue, d.max_eigenvalue);
+                println!("  normalised residual {:.3e}, sep estimate {:.3e}, error bound {:.3e}", s.residual, s.sep, s.error_bound);
+                println!("  {note}");
+            }
+            Ok(())
+        }
+        Err(LyapunovError::Singular { lambda_i, lambda_j, relation, .. }) => {
+            let note = format!("no unique solution: eigenvalues {lambda_i} and {lambda_j} of A satisfy {relation}; A is not asymptotically stable");
+            if as_json {
+                print(&obj(vec![
+                    ("p", Value::Null),
+                    ("positive_definite", Value::Bool(false)),
+                    ("leading_minors", Value::Array(vec![])),
+                    ("residual", Value::Null),
+                    ("sep", num(0.0, "sep")?),
+                    ("asymptotically_stable", Value::Bool(false)),
+                    ("note", Value::from(note)),
+                ]));
+            } else {
+                println!("Lyapunov equation A'P + PA = -Q: {note}");
+            }
+            Ok(())
+        }
+        Err(e @ (LyapunovError::NotSymmetric { .. } | LyapunovError::NonFinite { .. } | LyapunovError::Shape { .. } | LyapunovError::Empty { .. })) => {
+            Err(Failure::input(format!("--{e}")))
+        }
+        Err(e) => Err(Failure::internal(e.to_string())),
+    }
+}

@@ -1,0 +1,29 @@
+//! Lyapunov's direct method for lure.
+//!
+//! | item | defining relation |
+//! |---|---|
+//! | [`solve_continuous`] | $A^TP + PA = -Q$ (Bartels–Stewart on the real Schur form) |
+//! | [`solve_discrete`] | $A^TPA - P = -Q$ |
+//! | [`definiteness`] | Cholesky $P = LL^T$; Sylvester's minors $\det P_{1:k,1:k} > 0$ |
+
+
+//!
+//! ```
+//! use lure_lyapunov::{definiteness, solve_continuous};
+//! use nalgebra::DMatrix;
+//! // The chapter's Example 6.
+//! let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -3.0]);
+//! let s = solve_continuous(&a, &DMatrix::identity(2, 2))?;
+//! assert!((s.p[(0, 0)] - 1.25).abs() < 1e-14 && (s.p[(0, 1)] - 0.25).abs() < 1e-14);
+//! let d = definiteness(&s.p)?;
+//! assert!(d.positive_definite && (d.leading_minors[1] - 0.25).abs() < 1e-14);
+//! # Ok::<(), lure_lyapunov::LyapunovError>(())
+//! ```
+
+pub mod definite;
+pub mod equation;
+pub mod error;
+
+pub use definite::{definiteness, Definiteness};
+pub use equation::{solve, solve_continuous, solve_discrete, Kind, LyapunovSolution};
+pub use error::LyapunovError;
