@@ -478,6 +478,34 @@ impl Element {
         }
     }
 
+    /// The smooth piece of the static characteristic that holds at `at`, continued
+    /// analytically to `x` (for example the constant $KS$ of a saturated branch, or the line
+    /// $Kx$ of its linear branch). A simulator evaluates its right-hand side with the piece of the
+    /// region it is in, so that a step that overshoots a breakpoint before the event is located
+    /// stays smooth. For elements without breakpoints this is the characteristic itself.
+    pub fn branch(&self, at: f64, x: f64) -> f64 {
+        match self {
+            Element::Saturation { slope, breakpoint } => {
+                if at.abs() < *breakpoint {
+                    slope * x
+                } else {
+                    slope * breakpoint * sgn(at)
+                }
+            }
+            Element::DeadZone { slope, half_width } => {
+                if at.abs() < *half_width {
+                    0.0
+                } else {
+                    slope * (x - half_width * sgn(at))
+                }
+            }
+            Element::Relay { .. } | Element::Quantizer { .. } => self.characteristic(at),
+            Element::Coulomb { force, viscous } => force * sgn(at) + viscous * x,
+            Element::SquareLaw { gain } => gain * sgn(at) * x * x,
+            _ => self.characteristic(x),
+        }
+    }
+
     /// Output for input `x` in state `s` (see [`State`]); for a memoryless element the state
     /// is ignored.
     pub fn output(&self, s: &State, x: f64) -> f64 {

@@ -1,0 +1,441 @@
+//! Simulation of the Lur'e loop: $\dot x = Ax + Bu$, $y = Cx$, $e = r - y$, $u = f(e)$.
+//!
+//! The element switches only at located events: for a memoryless element at its breakpoints
+//! (each region between breakpoints is integrated with that region's smooth piece of the
+//! characteristic, [`Element::branch`]), for an element with memory at its guards (input
+//! levels with a direction, and input reversals for backlash in contact, $\dot e = -C(Ax + Bu)$).
+//! When a switching surface $e = b$ attracts from both sides ($\dot e < 0$ above and $\dot e > 0$
+//! below) the state slides on it with Filippov's equivalent control
+//! $u_{eq} = -CAx/(CB)$ (Filippov 1960; Utkin 1977), until $u_{eq}$ leaves the interval between
+//! the two neighbouring outputs. An accumulation of switches is reported as Zeno behaviour.
+
+use crate::dopri::{integrate, Crossing, Options, Stop};
+use crate::error::SimError;
+use lure_lti::{StateSpace, Tf};
+use lure_nonlinearities::{Direction, Element, Guard, State};
+use nalgebra::{DMatrix, DVector};
+
+/// Options of [`simulate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimOptions {
+    /// End time $T > 0$.
+    pub t_end: f64,
+    /// Sampling interval (default $T/2000$).
+    pub dt: Option<f64>,
+    /// Initial plant output $y(0)$ (its derivatives start at 0).
+    pub y0: f64,
+    /// Constant reference $r$.
+    pub reference: f64,
+    /// Integrator tolerances.
+    pub ode: Options,
+    /// Largest number of switches before giving up.
+    pub max_switches: usize,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions { t_end: 50.0, dt: None, y0: 0.1, reference: 0.0, ode: Options::default(), max_switches: 1_000_000 }
+    }
+}
+
+/// A simulated response.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trace {
+    /// Sample times (every `dt` and every switching instant), ascending.
+    pub t: Vec<f64>,
+    /// Error $e = r - y$.
+    pub e: Vec<f64>,
+    /// Element output $u$.
+    pub u: Vec<f64>,
+    /// Plant output $y$.
+    pub y: Vec<f64>,
+    /// Number of switching events of the element (mode changes, including entering and leaving
+    /// a sliding motion).
+    pub switches: usize,
+    /// Times at which a sliding motion began.
+    pub sliding_starts: Vec<f64>,
+    /// The final plant state.
+    pub final_state: Vec<f64>,
+}
+
+/// A measured steady oscillation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Oscillation {
+    /// Half the peak-to-peak of $e$ over the measured periods.
+    pub amplitude: f64,
+    /// $2\pi/T$ from the mean spacing of upward crossings of the mean.
+    pub frequency: f64,
+    /// Mean of $e$.
+    pub mean: f64,
+}
+
+impl Trace {
+    /// Measures the oscillation of $e$ over the last `fraction` of the run (at least two full
+    /// periods needed; `None` otherwise, e.g. for a response that settles).
+    pub fn oscillation(&self, fraction: f64) -> Option<Oscillation> {
+        let n = self.t.len();
+        if n < 10 {
+            return None;
+        }
+        let t_last = self.t[n - 1];
+        let t_start = t_last - fraction * (t_last - self.t[0]);
+        let i0 = self.t.iter().position(|t| *t >= t_start)?;
+        let e = &self.e[i0..];
+        let t = &self.t[i0..];
+        let (mn, mx) = e.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(*v), a.1.max(*v)));
+        let mean = 0.5 * (mn + mx);
+        let amp = 0.5 * (mx - mn);
+        if !(amp > 1e-9 * (1.0 + mean.abs())) {
+            return None;
+        }
+        let mut ups = Vec::new();
+        for k in 1..e.len() {
+            if e[k - 1] < mean && e[k] >= mean {
+                let s = (mean - e[k - 1]) / (e[k] - e[k - 1]);
+                ups.push(t[k - 1] + s * (t[k] - t[k - 1]));
+            }
+        }
+        if ups.len() < 3 {
+            return None;
+        }
+        let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+        Some(Oscillation { amplitude: amp, frequency: 2.0 * std::f64::consts::PI / period, mean })
+    }
+}
+
+/// The element's mode while integrating.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    /// Memoryless element in region `k` (between breakpoints `k-1` and `k`).
+    Region(usize),
+    /// Element with memory.
+    Memory(State),
+    /// Sliding on breakpoint `k` (between regions `k` and `k + 1`).
+    Sliding(usize),
+}
+
+struct Loop<'a> {
+    ss: StateSpace,
+    e: &'a Element,
+    bps: Vec<f64>,
+    r: f64,
+}
+
+impl Loop<'_> {
+    fn err(&self, x: &[f64]) -> f64 {
+        self.r - (0..x.len()).map(|i| self.ss.c[i] * x[i]).sum::<f64>()
+    }
+
+    /// A representative input of region `k`.
+    fn region_point(&self, k: usize) -> f64 {
+        let m = self.bps.len();
+        if m == 0 {
+            0.0
+        } else if k == 0 {
+            self.bps[0] - 1.0 - self.bps[0].abs()
+        } else if k == m {
+            self.bps[m - 1] + 1.0 + self.bps[m - 1].abs()
+        } else {
+            0.5 * (self.bps[k - 1] + self.bps[k])
+        }
+    }
+
+    fn region_of(&self, e: f64, rising: bool) -> usize {
+        // Points on a breakpoint belong to the region the motion enters.
+        self.bps.iter().filter(|b| if rising { **b <= e } else { **b < e }).count()
+    }
+
+    fn u(&self, mode: &Mode, x: &[f64]) -> f64 {
+        let e = self.err(x);
+        match mode {
+            Mode::Region(k) => {
+                if self.bps.is_empty() {
+                    self.e.characteristic(e)
+                } else {
+                    self.e.branch(self.region_point(*k), e)
+                }
+            }
+            Mode::Memory(s) => self.e.output(s, e),
+            Mode::Sliding(_) => self.u_eq(x),
+        }
+    }
+
+    /// $\dot e = -C(Ax + Bu)$.
+    fn edot(&self, x: &[f64], u: f64) -> f64 {
+        let n = x.len();
+        let mut s = 0.0;
+        for i in 0..n {
+            let mut ax = self.ss.b[i] * u;
+            for j in 0..n {
+                ax += self.ss.a[(i, j)] * x[j];
+            }
+            s += self.ss.c[i] * ax;
+        }
+        -s
+    }
+
+    fn cb(&self) -> f64 {
+        (0..self.ss.order()).map(|i| self.ss.c[i] * self.ss.b[i]).sum()
+    }
+
+    fn u_eq(&self, x: &[f64]) -> f64 {
+        // edot = -C A x - C B u = 0.
+        let cax = -self.edot(x, 0.0);
+        -cax / self.cb()
+    }
+
+    fn rhs(&self, mode: &Mode, x: &[f64], dx: &mut [f64]) {
+        let u = self.u(mode, x);
+        let n = x.len();
+        for i in 0..n {
+            let mut v = self.ss.b[i] * u;
+            for j in 0..n {
+                v += self.ss.a[(i, j)] * x[j];
+            }
+            dx[i] = v;
+        }
+    }
+
+    /// Guards of a mode and their directions.
+    fn guard_spec(&self, mode: &Mode) -> Vec<(GuardKind, Crossing)> {
+        match mode {
+            Mode::Region(k) => {
+                let mut g = Vec::new();
+                if *k > 0 {
+                    g.push((GuardKind::Level(self.bps[k - 1]), Crossing::Falling));
+                }
+                if *k < self.bps.len() {
+                    g.push((GuardKind::Level(self.bps[*k]), Crossing::Rising));
+                }
+                g
+            }
+            Mode::Memory(s) => self
+                .e
+                .guards(s)
+                .into_iter()
+                .map(|gd| match gd {
+                    Guard::Level { level, direction } => {
+                        (GuardKind::Level(level), if direction == Direction::Rising { Crossing::Rising } else { Crossing::Falling })
+                    }
+                    Guard::Reversal { from } => {
+                        (GuardKind::Reversal, if from == Direction::Rising { Crossing::Falling } else { Crossing::Rising })
+                    }
+                })
+                .collect(),
+            Mode::Sliding(k) => {
+                let lo = self.e.branch(self.region_point(*k), self.bps[*k]);
+                let hi = self.e.branch(self.region_point(*k + 1), self.bps[*k]);
+                vec![(GuardKind::Ueq(lo.min(hi)), Crossing::Falling), (GuardKind::Ueq(lo.max(hi)), Crossing::Rising)]
+            }
+        }
+    }
+
+    fn guard_value(&self, kind: &GuardKind, mode: &Mode, x: &[f64]) -> f64 {
+        match kind {
+            GuardKind::Level(l) => self.err(x) - l,
+            GuardKind::Reversal => self.edot(x, self.u(mode, x)),
+            GuardKind::Ueq(b) => self.u_eq(x) - b,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum GuardKind {
+    Level(f64),
+    Reversal,
+    Ueq(f64),
+}
+
+/// The plant state with $y = y_0$ and $y^{(k)} = 0$ for $k \ge 1$ (unforced): solves
+/// $\mathcal{O}x = (y_0, 0, \dots, 0)$ with the observability matrix $\mathcal{O}$.
+fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimError> {
+    let n = ss.order();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let mut o = DMatrix::<f64>::zeros(n, n);
+    let mut row = ss.c.clone();
+    for i in 0..n {
+        o.set_row(i, &row);
+        row = &row * &ss.a;
+    }
+    let mut rhs = DVector::<f64>::zeros(n);
+    rhs[0] = y0;
+    o.lu().solve(&rhs).map(|v| v.iter().copied().collect()).ok_or_else(|| SimError::Plant("the plant realisation is not observable (cancelling pole and zero?): cannot set y(0)".into()))
+}
+
+/// Simulates the loop with the given options.
+///
+/// # Errors
+/// Invalid options; a plant with dead time or a direct feed-through (an algebraic loop);
+/// divergence; Zeno behaviour; the integrator's errors.
+pub fn simulate(g: &Tf, e: &Element, opts: &SimOptions) -> Result<Trace, SimError> {
+    if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
+        return Err(SimError::InvalidOption { field: "t_end", requirement: "a finite number > 0", value: opts.t_end });
+    }
+    let dt = opts.dt.unwrap_or(opts.t_end / 2000.0);
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(SimError::InvalidOption { field: "dt", requirement: "a finite number > 0", value: dt });
+    }
+    if opts.t_end / dt > 2e7 {
+        return Err(SimError::InvalidOption { field: "dt", requirement: "at least t_end / 2e7", value: dt });
+    }
+    for (field, v) in [("y0", opts.y0), ("reference", opts.reference)] {
+        if !v.is_finite() {
+            return Err(SimError::InvalidOption { field, requirement: "finite", value: v });
+        }
+    }
+    opts.ode.validate()?;
+    if !g.is_rational() {
+        return Err(SimError::Plant("simulation of plants with dead time is not supported".into()));
+    }
+    let ss = g.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+    if ss.d != 0.0 {
+        return Err(SimError::Plant("the plant is biproper (direct feed-through): the loop u = f(r - y) would be algebraic; use a strictly proper plant".into()));
+    }
+    let lp = Loop { bps: if e.has_memory() { Vec::new() } else { e.breakpoints(1e300) }, ss, e, r: opts.reference };
+    let mut x = initial_state(&lp.ss, opts.y0)?;
+    simulate_from(&lp, &mut x, opts, dt)
+}
+
+fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) -> Result<Trace, SimError> {
+    let e0 = lp.err(x);
+    let mut mode = if lp.e.has_memory() {
+        Mode::Memory(lp.e.initial_state(e0))
+    } else {
+        Mode::Region(lp.region_of(e0, lp.edot(x, lp.e.characteristic(e0)) >= 0.0))
+    };
+    let mut tr = Trace::default();
+    let mut t = 0.0;
+    let mut next_sample = 0.0;
+    let sample = |tr: &mut Trace, lp: &Loop<'_>, mode: &Mode, t: f64, x: &[f64]| {
+        let e = lp.err(x);
+        tr.t.push(t);
+        tr.e.push(e);
+        tr.u.push(lp.u(mode, x));
+        tr.y.push(lp.r - e);
+    };
+    let mut recent: Vec<f64> = Vec::new();
+    sample(&mut tr, lp, &mode, 0.0, x);
+    next_sample += dt;
+    // A small initial-time check for sliding at the start.
+    mode = maybe_slide(lp, mode, x);
+    while t < opts.t_end {
+        let spec = lp.guard_spec(&mode);
+        let dirs: Vec<Crossing> = spec.iter().map(|s| s.1).collect();
+        let m = mode;
+        let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
+        let out = integrate(
+            &mut |_, xx, dx| lp.rhs(&m, xx, dx),
+            t,
+            x,
+            opts.t_end,
+            &opts.ode,
+            &dirs,
+            &mut |_, xx, gv| {
+                for (k, s) in spec.iter().enumerate() {
+                    gv[k] = lp.guard_value(&s.0, &m, xx);
+                }
+            },
+            &mut |step| {
+                while next_sample <= step.t1 + 1e-12 * dt && next_sample <= opts.t_end + 1e-12 * dt {
+                    let mut xs = vec![0.0; step.r_len()];
+                    step.eval(next_sample.min(step.t1), &mut xs);
+                    samples.push((next_sample, xs));
+                    next_sample += dt;
+                }
+            },
+        )?;
+        for (ts, xs) in samples {
+            sample(&mut tr, lp, &m, ts, &xs);
+        }
+        t = out.t;
+        *x = out.x;
+        match out.stop {
+            Stop::End => break,
+            Stop::Event { index, .. } => {
+                let kind = spec[index].0;
+                mode = switch(lp, mode, kind, x);
+                mode = maybe_slide(lp, mode, x);
+                if let Mode::Sliding(_) = mode {
+                    tr.sliding_starts.push(t);
+                }
+                tr.switches += 1;
+                sample(&mut tr, lp, &mode, t, x);
+                recent.push(t);
+                if recent.len() > 200 {
+                    recent.remove(0);
+                    let span = recent[recent.len() - 1] - recent[0];
+                    if span <= 1e-9 * (1.0 + t.abs()) {
+                        return Err(SimError::Zeno { time: t, count: recent.len(), window: span });
+                    }
+                }
+                if tr.switches > opts.max_switches {
+                    return Err(SimError::Zeno { time: t, count: tr.switches, window: t });
+                }
+            }
+        }
+    }
+    tr.final_state = x.clone();
+    Ok(tr)
+}
+
+/// The mode after guard `kind` fired.
+fn switch(lp: &Loop<'_>, mode: Mode, kind: GuardKind, x: &[f64]) -> Mode {
+    match (mode, kind) {
+        (Mode::Region(k), GuardKind::Level(l)) => {
+            if k < lp.bps.len() && l == lp.bps[k] {
+                Mode::Region(k + 1)
+            } else {
+                Mode::Region(k.saturating_sub(1))
+            }
+        }
+        (Mode::Memory(mut s), GuardKind::Level(_)) => {
+            let dirs = lp.e.guards(&s);
+            // Which direction fired: the level guard of the matching level.
+            let e = lp.err(x);
+            let dir = dirs
+                .iter()
+                .filter_map(|g| match g {
+                    Guard::Level { level, direction } => Some(((e - level).abs(), *direction)),
+                    _ => None,
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|v| v.1)
+                .unwrap_or(Direction::Rising);
+            lp.e.cross(&mut s, dir);
+            Mode::Memory(s)
+        }
+        (Mode::Memory(mut s), GuardKind::Reversal) => {
+            lp.e.reverse(&mut s, lp.err(x));
+            Mode::Memory(s)
+        }
+        (Mode::Sliding(k), GuardKind::Ueq(_)) => {
+            // Leave on the side the field now points to.
+            let u_lo = lp.e.branch(lp.region_point(k), lp.bps[k]);
+            let u_hi = lp.e.branch(lp.region_point(k + 1), lp.bps[k]);
+            let up = lp.edot(x, u_hi) > 0.0 || lp.edot(x, u_lo) > 0.0;
+            Mode::Region(if up { k + 1 } else { k })
+        }
+        (m, _) => m,
+    }
+}
+
+/// Enters a sliding motion when the breakpoint the state sits on attracts from both sides.
+fn maybe_slide(lp: &Loop<'_>, mode: Mode, x: &[f64]) -> Mode {
+    let Mode::Region(k) = mode else { return mode };
+    let e = lp.err(x);
+    // On breakpoint j between regions j and j+1?
+    let Some(j) = lp.bps.iter().position(|b| (e - b).abs() <= 1e-12 * (1.0 + b.abs())) else { return mode };
+    if lp.cb() == 0.0 {
+        return mode;
+    }
+    let below = lp.edot(x, lp.e.branch(lp.region_point(j), e));
+    let above = lp.edot(x, lp.e.branch(lp.region_point(j + 1), e));
+    if below > 0.0 && above < 0.0 {
+        let _ = k;
+        Mode::Sliding(j)
+    } else {
+        mode
+    }
+}
