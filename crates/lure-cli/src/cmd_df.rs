@@ -6,6 +6,7 @@ use crate::input;
 use crate::json::{complex, num, num_or_unbounded, obj, print};
 use lure_descfn::{default_method, describing_function, predict, Method, Prediction};
 use lure_nonlinearities::Element;
+use lure_sim::{find_orbit, PeriodicOrbit};
 use serde_json::Value;
 use std::path::Path;
 
@@ -60,6 +61,22 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let (g, e) = input::read_loop(file)?;
     let e: Element = e.ok_or_else(|| Failure::input("missing [nonlinearity] table (lure analyze needs the loop's element)"))?;
     let p = predict(&g, &e).map_err(|err| Failure::internal(err.to_string()))?;
+    let exact: Vec<Result<Option<PeriodicOrbit>, String>> = p
+        .limit_cycles
+        .iter()
+        .map(|lc| {
+            if !g.is_rational() {
+                return Err("not computed for a plant with dead time".to_string());
+            }
+            if g.relative_degree() == 0 {
+                return Err("not computed for a biproper plant (algebraic loop)".to_string());
+            }
+            if matches!(e, Element::Backlash { .. }) {
+                return Err("not computed for backlash (its held output is part of the orbit's state)".to_string());
+            }
+            find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).map_err(|err| err.to_string())
+        })
+        .collect();
     if let Some(dir) = plot {
         return Err(Failure::input(format!("--plot {}: figures are not available in this build", dir.display())));
     }
@@ -67,7 +84,23 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
         let cycles = p
             .limit_cycles
             .iter()
-            .map(|lc| {
+            .zip(&exact)
+            .map(|(lc, ex)| {
+                let (exact_json, note) = match ex {
+                    Ok(Some(o)) => (
+                        obj(vec![
+                            ("amplitude", num(o.amplitude, "the exact amplitude")?),
+                            ("fundamental_amplitude", num(o.fundamental_amplitude, "the exact fundamental")?),
+                            ("frequency", num(o.frequency, "the exact frequency")?),
+                            ("period", num(o.period, "the exact period")?),
+                            ("stable", Value::Bool(o.stable)),
+                            ("floquet", Value::Array(o.floquet.iter().map(|m| complex(*m, "a Floquet multiplier")).collect::<Outcome<Vec<_>>>()?)),
+                        ]),
+                        Value::Null,
+                    ),
+                    Ok(None) => (Value::Null, Value::from("no periodic orbit found near the prediction")),
+                    Err(why) => (Value::Null, Value::from(why.as_str())),
+                };
                 Ok(obj(vec![
                     ("amplitude", num(lc.amplitude, "a limit-cycle amplitude")?),
                     ("frequency", num(lc.frequency, "a limit-cycle frequency")?),
@@ -76,7 +109,8 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
                     ("n", complex(lc.n, "N(A)")?),
                     ("loeb", num(lc.loeb, "Loeb's determinant")?),
                     ("other_roots_stable", lc.other_roots_stable.map_or(Value::Null, Value::Bool)),
-                    ("exact", Value::Null),
+                    ("exact", exact_json),
+                    ("exact_note", note),
                 ]))
             })
             .collect::<Outcome<Vec<_>>>()?;
@@ -97,7 +131,7 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     if p.limit_cycles.is_empty() {
         println!("  no limit cycle predicted: G(jw) does not meet the -1/N(A) locus");
     }
-    for (i, lc) in p.limit_cycles.iter().enumerate() {
+    for (i, (lc, ex)) in p.limit_cycles.iter().zip(&exact).enumerate() {
         println!(
             "  limit cycle {}: A = {:.9}, w = {:.9} rad/s (period {:.6} s), {}",
             i + 1,
@@ -107,7 +141,25 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
             if lc.stable { "stable" } else { "unstable" }
         );
         println!("    N(A) = {}, Loeb determinant {:.4e}, harmonic ratio {:.4}", fmt_complex(lc.n), lc.loeb, lc.harmonic_ratio);
-        println!("    exact periodic orbit: not computed by this build");
+        match ex {
+            Ok(Some(o)) => {
+                println!(
+                    "    exact periodic orbit: A = {:.9} (fundamental {:.9}), w = {:.9} rad/s, {} (Floquet multipliers {})",
+                    o.amplitude,
+                    o.fundamental_amplitude,
+                    o.frequency,
+                    if o.stable { "stable" } else { "unstable" },
+                    o.floquet.iter().map(|m| fmt_complex(*m)).collect::<Vec<_>>().join(", ")
+                );
+                println!(
+                    "    describing function vs exact: amplitude {:+.3} %, frequency {:+.3} %",
+                    100.0 * (lc.amplitude - o.amplitude) / o.amplitude,
+                    100.0 * (lc.frequency - o.frequency) / o.frequency
+                );
+            }
+            Ok(None) => println!("    exact periodic orbit: none found near the prediction (the prediction may be spurious)"),
+            Err(why) => println!("    exact periodic orbit: {why}"),
+        }
     }
     match p.critical_gain {
         Some(k) => println!("  critical gain: {k:.9} (the smallest loop-gain multiplier at which kG meets the locus)"),

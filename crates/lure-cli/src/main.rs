@@ -3,6 +3,7 @@
 mod cmd_df;
 mod cmd_lyap;
 mod cmd_plant;
+mod cmd_sim;
 mod fail;
 mod input;
 mod json;
@@ -60,6 +61,26 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Time response of the closed loop (r = 0) with event-exact switching.
+    Simulate {
+        /// Loop file (TOML).
+        file: PathBuf,
+        /// End time, s.
+        #[arg(long, default_value_t = 50.0, allow_hyphen_values = true)]
+        t_end: f64,
+        /// Initial plant output y(0) (derivatives 0).
+        #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+        y0: f64,
+        /// Sampling interval (default t_end/2000).
+        #[arg(long, allow_hyphen_values = true)]
+        dt: Option<f64>,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write the response figure (SVG).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Solves the Lyapunov equation A'P + PA = -Q and tests P (Sylvester's criterion).
     Lyap {
         /// A by rows, e.g. '0,1;-2,-3'.
@@ -79,6 +100,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Plant { file, max_frequency, json } => cmd_plant::run(&file, max_frequency, json),
         Command::Df { element, amplitudes, method, json } => cmd_df::df(&element, &amplitudes, method.as_deref(), json),
         Command::Analyze { file, json, plot } => cmd_df::analyze(&file, json, plot.as_deref()),
+        Command::Simulate { file, t_end, y0, dt, json, plot } => cmd_sim::run(&file, t_end, y0, dt, json, plot.as_deref()),
         Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
     }
 }

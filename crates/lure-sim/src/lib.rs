@@ -4,12 +4,15 @@
 //! |---|---|
 //! | [`dopri::integrate`] | Dormand–Prince 5(4), dense output, directional events located by Brent's method |
 //! | [`simulate`] | $\dot x = Ax + Bu,\ e = r - Cx,\ u = f(e)$ with switches only at events, Filippov sliding, Zeno detection |
+//! | [`find_orbit`] | the exact periodic orbit near a describing-function prediction, with its Floquet multipliers |
 //! | [`Trace::oscillation`] | the steady oscillation's amplitude (half peak-to-peak of $e$) and frequency |
 
 pub mod dopri;
 pub mod error;
 pub mod lure_loop;
+pub mod orbit;
 
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
 pub use lure_loop::{simulate, Oscillation, SimOptions, Trace};
+pub use orbit::{find_orbit, PeriodicOrbit};

@@ -105,7 +105,7 @@ impl Trace {
 
 /// The element's mode while integrating.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Mode {
+pub(crate) enum Mode {
     /// Memoryless element in region `k` (between breakpoints `k-1` and `k`).
     Region(usize),
     /// Element with memory.
@@ -114,15 +114,29 @@ enum Mode {
     Sliding(usize),
 }
 
-struct Loop<'a> {
-    ss: StateSpace,
-    e: &'a Element,
-    bps: Vec<f64>,
-    r: f64,
+pub(crate) struct Loop<'a> {
+    pub(crate) ss: StateSpace,
+    pub(crate) e: &'a Element,
+    pub(crate) bps: Vec<f64>,
+    pub(crate) r: f64,
+}
+
+impl<'a> Loop<'a> {
+    /// The loop of a rational, strictly proper plant.
+    pub(crate) fn new(g: &Tf, e: &'a Element, r: f64) -> Result<Self, SimError> {
+        if !g.is_rational() {
+            return Err(SimError::Plant("simulation of plants with dead time is not supported".into()));
+        }
+        let ss = g.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+        if ss.d != 0.0 {
+            return Err(SimError::Plant("the plant is biproper (direct feed-through): the loop u = f(r - y) would be algebraic; use a strictly proper plant".into()));
+        }
+        Ok(Loop { bps: if e.has_memory() { Vec::new() } else { e.breakpoints(1e300) }, ss, e, r })
+    }
 }
 
 impl Loop<'_> {
-    fn err(&self, x: &[f64]) -> f64 {
+    pub(crate) fn err(&self, x: &[f64]) -> f64 {
         self.r - (0..x.len()).map(|i| self.ss.c[i] * x[i]).sum::<f64>()
     }
 
@@ -140,12 +154,12 @@ impl Loop<'_> {
         }
     }
 
-    fn region_of(&self, e: f64, rising: bool) -> usize {
+    pub(crate) fn region_of(&self, e: f64, rising: bool) -> usize {
         // Points on a breakpoint belong to the region the motion enters.
         self.bps.iter().filter(|b| if rising { **b <= e } else { **b < e }).count()
     }
 
-    fn u(&self, mode: &Mode, x: &[f64]) -> f64 {
+    pub(crate) fn u(&self, mode: &Mode, x: &[f64]) -> f64 {
         let e = self.err(x);
         match mode {
             Mode::Region(k) => {
@@ -161,7 +175,7 @@ impl Loop<'_> {
     }
 
     /// $\dot e = -C(Ax + Bu)$.
-    fn edot(&self, x: &[f64], u: f64) -> f64 {
+    pub(crate) fn edot(&self, x: &[f64], u: f64) -> f64 {
         let n = x.len();
         let mut s = 0.0;
         for i in 0..n {
@@ -184,7 +198,7 @@ impl Loop<'_> {
         -cax / self.cb()
     }
 
-    fn rhs(&self, mode: &Mode, x: &[f64], dx: &mut [f64]) {
+    pub(crate) fn rhs(&self, mode: &Mode, x: &[f64], dx: &mut [f64]) {
         let u = self.u(mode, x);
         let n = x.len();
         for i in 0..n {
@@ -197,7 +211,7 @@ impl Loop<'_> {
     }
 
     /// Guards of a mode and their directions.
-    fn guard_spec(&self, mode: &Mode) -> Vec<(GuardKind, Crossing)> {
+    pub(crate) fn guard_spec(&self, mode: &Mode) -> Vec<(GuardKind, Crossing)> {
         match mode {
             Mode::Region(k) => {
                 let mut g = Vec::new();
@@ -230,7 +244,7 @@ impl Loop<'_> {
         }
     }
 
-    fn guard_value(&self, kind: &GuardKind, mode: &Mode, x: &[f64]) -> f64 {
+    pub(crate) fn guard_value(&self, kind: &GuardKind, mode: &Mode, x: &[f64]) -> f64 {
         match kind {
             GuardKind::Level(l) => self.err(x) - l,
             GuardKind::Reversal => self.edot(x, self.u(mode, x)),
@@ -240,7 +254,7 @@ impl Loop<'_> {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum GuardKind {
+pub(crate) enum GuardKind {
     Level(f64),
     Reversal,
     Ueq(f64),
@@ -286,14 +300,7 @@ pub fn simulate(g: &Tf, e: &Element, opts: &SimOptions) -> Result<Trace, SimErro
         }
     }
     opts.ode.validate()?;
-    if !g.is_rational() {
-        return Err(SimError::Plant("simulation of plants with dead time is not supported".into()));
-    }
-    let ss = g.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
-    if ss.d != 0.0 {
-        return Err(SimError::Plant("the plant is biproper (direct feed-through): the loop u = f(r - y) would be algebraic; use a strictly proper plant".into()));
-    }
-    let lp = Loop { bps: if e.has_memory() { Vec::new() } else { e.breakpoints(1e300) }, ss, e, r: opts.reference };
+    let lp = Loop::new(g, e, opts.reference)?;
     let mut x = initial_state(&lp.ss, opts.y0)?;
     simulate_from(&lp, &mut x, opts, dt)
 }
@@ -381,7 +388,7 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
 }
 
 /// The mode after guard `kind` fired.
-fn switch(lp: &Loop<'_>, mode: Mode, kind: GuardKind, x: &[f64]) -> Mode {
+pub(crate) fn switch(lp: &Loop<'_>, mode: Mode, kind: GuardKind, x: &[f64]) -> Mode {
     match (mode, kind) {
         (Mode::Region(k), GuardKind::Level(l)) => {
             if k < lp.bps.len() && l == lp.bps[k] {
@@ -422,7 +429,7 @@ fn switch(lp: &Loop<'_>, mode: Mode, kind: GuardKind, x: &[f64]) -> Mode {
 }
 
 /// Enters a sliding motion when the breakpoint the state sits on attracts from both sides.
-fn maybe_slide(lp: &Loop<'_>, mode: Mode, x: &[f64]) -> Mode {
+pub(crate) fn maybe_slide(lp: &Loop<'_>, mode: Mode, x: &[f64]) -> Mode {
     let Mode::Region(k) = mode else { return mode };
     let e = lp.err(x);
     // On breakpoint j between regions j and j+1?
