@@ -252,6 +252,22 @@ impl Function {
     pub fn is_discontinuous(&self) -> bool {
         self.expr.is_discontinuous()
     }
+
+    /// The arguments $s_k$ of the `sgn` calls, in evaluation order: the switching surfaces
+    /// $s_k(x) = 0$ of a discontinuous field.
+    pub fn switching_functions(&self) -> Vec<Function> {
+        let mut out = Vec::new();
+        self.expr.collect_sgn(&mut out);
+        let names: Vec<&str> = self.vars.iter().map(|s| s.as_str()).collect();
+        out.into_iter().map(|e| Function::from_expr(e, &names)).collect()
+    }
+
+    /// Evaluates with the `k`-th `sgn` call replaced by `signs[k]` where given (Filippov's
+    /// one-sided fields); calls beyond the list are evaluated normally.
+    pub fn eval_with_signs(&self, x: &[f64], signs: &[f64]) -> f64 {
+        let mut k = 0;
+        self.expr.eval_signs(x, signs, &mut k)
+    }
 }
 
 impl fmt::Display for Function {
@@ -277,6 +293,41 @@ impl Expr {
             Expr::Div(a, c) => a.eval(x) / c.eval(x),
             Expr::Pow(a, c) => pow(a.eval(x), c.eval(x)),
             Expr::Call(f, a) => f.apply(a.eval(x)),
+        }
+    }
+
+    fn collect_sgn(&self, out: &mut Vec<Expr>) {
+        match self {
+            Expr::Num(_) | Expr::Var(_) => {}
+            Expr::Call(Func::Sgn, a) => {
+                a.collect_sgn(out);
+                out.push((**a).clone());
+            }
+            Expr::Neg(a) | Expr::Call(_, a) => a.collect_sgn(out),
+            Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
+                a.collect_sgn(out);
+                c.collect_sgn(out);
+            }
+        }
+    }
+
+    fn eval_signs(&self, x: &[f64], signs: &[f64], k: &mut usize) -> f64 {
+        match self {
+            Expr::Num(v) => *v,
+            Expr::Var(i) => x.get(*i).copied().unwrap_or(0.0),
+            Expr::Neg(a) => -a.eval_signs(x, signs, k),
+            Expr::Add(a, c) => a.eval_signs(x, signs, k) + c.eval_signs(x, signs, k),
+            Expr::Sub(a, c) => a.eval_signs(x, signs, k) - c.eval_signs(x, signs, k),
+            Expr::Mul(a, c) => a.eval_signs(x, signs, k) * c.eval_signs(x, signs, k),
+            Expr::Div(a, c) => a.eval_signs(x, signs, k) / c.eval_signs(x, signs, k),
+            Expr::Pow(a, c) => pow(a.eval_signs(x, signs, k), c.eval_signs(x, signs, k)),
+            Expr::Call(Func::Sgn, a) => {
+                let v = a.eval_signs(x, signs, k);
+                let idx = *k;
+                *k += 1;
+                signs.get(idx).copied().unwrap_or_else(|| Func::Sgn.apply(v))
+            }
+            Expr::Call(f, a) => f.apply(a.eval_signs(x, signs, k)),
         }
     }
 

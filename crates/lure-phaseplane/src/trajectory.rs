@@ -1,0 +1,235 @@
+//! Trajectories in the window, forward or backward, with Filippov sliding on the switching
+//! curves of discontinuous fields.
+//!
+//! A trajectory stops at the window's edge, near an equilibrium (speed below $10^{-7}$ of the
+//! field's scale), or at the time limit. For a field with `sgn` terms each switching curve
+//! $s_k(x) = 0$ is a guard; at a crossing the one-sided fields $f^\pm$ decide: if both point into
+//! the curve ($\nabla s\cdot f^+ < 0 < \nabla s\cdot f^-$) the state slides along it with
+//! Filippov's convex combination $f_s = \alpha f^+ + (1-\alpha)f^-$,
+//! $\alpha = \nabla s\cdot f^- / (\nabla s\cdot f^- - \nabla s\cdot f^+)$, until $\alpha$ leaves
+//! $[0, 1]$ (Filippov, *Differential Equations with Discontinuous Righthand Sides*, 1988, §2.4).
+
+use crate::error::PhaseError;
+use crate::system::{Field, Window};
+use lure_sim::{integrate, Crossing, Options, Stop};
+
+/// Why a trajectory ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    /// It left the window.
+    Window,
+    /// It came to rest at an equilibrium.
+    Equilibrium,
+    /// The time limit.
+    Time,
+}
+
+/// A computed trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Times (ascending for forward, descending for backward integration).
+    pub t: Vec<f64>,
+    /// States.
+    pub x: Vec<[f64; 2]>,
+    /// Why it ended.
+    pub end: End,
+    /// Intervals $[t_0, t_1]$ of sliding motion.
+    pub sliding: Vec<[f64; 2]>,
+}
+
+/// Options of [`trajectory`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryOptions {
+    /// Time span (negative for backward integration).
+    pub duration: f64,
+    /// Integrator tolerances.
+    pub ode: Options,
+    /// Field scale for the rest test ($\max\|f\|$ on the window).
+    pub field_scale: f64,
+    /// Number of dense-output samples per step.
+    pub samples_per_step: usize,
+    /// Stop when the state leaves the window.
+    pub stop_at_window: bool,
+}
+
+impl Default for TrajectoryOptions {
+    fn default() -> Self {
+        TrajectoryOptions { duration: 20.0, ode: Options { rtol: 1e-8, atol: 1e-10, ..Default::default() }, field_scale: 1.0, samples_per_step: 4, stop_at_window: true }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Mode {
+    Signs(Vec<f64>),
+    Sliding { signs: Vec<f64>, k: usize },
+}
+
+fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+fn field(sys: &dyn Field, mode: &Mode, t: f64, x: [f64; 2]) -> [f64; 2] {
+    match mode {
+        Mode::Signs(s) => {
+            if s.is_empty() {
+                sys.f(t, x)
+            } else {
+                sys.f_signed(t, x, s)
+            }
+        }
+        Mode::Sliding { signs, k } => {
+            let (fp, fm) = one_sided(sys, signs, *k, t, x);
+            let n = sys.switching_gradient(*k, x);
+            let (a, b) = (dot(n, fp), dot(n, fm));
+            let alpha = if b - a != 0.0 { (b / (b - a)).clamp(0.0, 1.0) } else { 0.5 };
+            [alpha * fp[0] + (1.0 - alpha) * fm[0], alpha * fp[1] + (1.0 - alpha) * fm[1]]
+        }
+    }
+}
+
+fn one_sided(sys: &dyn Field, signs: &[f64], k: usize, t: f64, x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+    let mut sp = signs.to_vec();
+    sp[k] = 1.0;
+    let mut sm = signs.to_vec();
+    sm[k] = -1.0;
+    (sys.f_signed(t, x, &sp), sys.f_signed(t, x, &sm))
+}
+
+/// Integrates one trajectory from `x0` at `t0`.
+///
+/// # Errors
+/// Integrator failures (divergence is reported as leaving the window when the window stop is
+/// on).
+pub fn trajectory(sys: &dyn Field, w: &Window, t0: f64, x0: [f64; 2], opts: &TrajectoryOptions) -> Result<Trajectory, PhaseError> {
+    let t_end = t0 + opts.duration;
+    let sw0 = sys.switching(x0);
+    let mut mode = if sw0.is_empty() { Mode::Signs(Vec::new()) } else { Mode::Signs(sw0.iter().map(|v| if *v >= 0.0 { 1.0 } else { -1.0 }).collect()) };
+    let mut tr = Trajectory { t: vec![t0], x: vec![x0], end: End::Time, sliding: Vec::new() };
+    let mut t = t0;
+    let mut x = x0;
+    let rest = 1e-7 * opts.field_scale.max(f64::MIN_POSITIVE);
+    let mut switches = 0usize;
+    let mut slide_start = None;
+    let dirn = if opts.duration >= 0.0 { 1.0 } else { -1.0 };
+    loop {
+        if switches > 100_000 {
+            return Err(PhaseError::Sim(lure_sim::SimError::Zeno { time: t, count: switches, window: (t - t0).abs() }));
+        }
+        let nsw = sys.switching(x).len();
+        // Guards: 4 window edges, rest, switching curves (or sliding exits).
+        let mut dirs = vec![Crossing::Falling, Crossing::Rising, Crossing::Falling, Crossing::Rising, Crossing::Falling];
+        match &mode {
+            Mode::Signs(_) => dirs.extend(std::iter::repeat_n(Crossing::Both, nsw)),
+            Mode::Sliding { .. } => dirs.extend([Crossing::Rising, Crossing::Falling]),
+        }
+        let m = mode.clone();
+        let mut pts: Vec<(f64, [f64; 2])> = Vec::new();
+        let nsamp = opts.samples_per_step.max(1);
+        let out = integrate(
+            &mut |tt, xx, dx| {
+                let f = field(sys, &m, tt, [xx[0], xx[1]]);
+                dx[0] = f[0];
+                dx[1] = f[1];
+            },
+            t,
+            &[x[0], x[1]],
+            t_end,
+            &opts.ode,
+            &dirs,
+            &mut |tt, xx, g| {
+                let p = [xx[0], xx[1]];
+                let big = if opts.stop_at_window { 0.0 } else { f64::INFINITY };
+                g[0] = if big == 0.0 { p[0] - w.x1[0] } else { 1.0 };
+                g[1] = if big == 0.0 { p[0] - w.x1[1] } else { -1.0 };
+                g[2] = if big == 0.0 { p[1] - w.x2[0] } else { 1.0 };
+                g[3] = if big == 0.0 { p[1] - w.x2[1] } else { -1.0 };
+                let f = field(sys, &m, tt, p);
+                g[4] = f[0].hypot(f[1]) - rest;
+                match &m {
+                    Mode::Signs(_) => {
+                        let s = sys.switching(p);
+                        for (k, v) in s.iter().enumerate() {
+                            g[5 + k] = *v;
+                        }
+                    }
+                    Mode::Sliding { signs, k } => {
+                        let (fp, fm) = one_sided(sys, signs, *k, tt, p);
+                        let n = sys.switching_gradient(*k, p);
+                        g[5] = dirn * dot(n, fp);
+                        g[6] = dirn * dot(n, fm);
+                    }
+                }
+            },
+            &mut |step| {
+                let mut xs = [0.0; 2];
+                for k in 1..=nsamp {
+                    let tt = step.t0 + (step.t1 - step.t0) * k as f64 / nsamp as f64;
+                    step.eval(tt, &mut xs);
+                    pts.push((tt, xs));
+                }
+            },
+        );
+        let out = match out {
+            Ok(o) => o,
+            Err(lure_sim::SimError::Diverged { .. }) if opts.stop_at_window => {
+                tr.end = End::Window;
+                return Ok(tr);
+            }
+            Err(e) => return Err(e.into()),
+        };
+        for (tt, p) in pts {
+            tr.t.push(tt);
+            tr.x.push(p);
+        }
+        t = out.t;
+        x = [out.x[0], out.x[1]];
+        if tr.t.last() != Some(&t) {
+            tr.t.push(t);
+            tr.x.push(x);
+        }
+        match out.stop {
+            Stop::End => {
+                tr.end = End::Time;
+                break;
+            }
+            Stop::Event { index, .. } if index < 4 => {
+                tr.end = End::Window;
+                break;
+            }
+            Stop::Event { index: 4, .. } => {
+                tr.end = End::Equilibrium;
+                break;
+            }
+            Stop::Event { index, .. } => {
+                switches += 1;
+                mode = match mode {
+                    Mode::Signs(mut signs) => {
+                        let k = index - 5;
+                        let (fp, fm) = one_sided(sys, &signs, k, t, x);
+                        let n = sys.switching_gradient(k, x);
+                        let (a, b) = (dirn * dot(n, fp), dirn * dot(n, fm));
+                        if a < 0.0 && b > 0.0 {
+                            slide_start = Some(t);
+                            Mode::Sliding { signs, k }
+                        } else {
+                            signs[k] = -signs[k];
+                            Mode::Signs(signs)
+                        }
+                    }
+                    Mode::Sliding { mut signs, k } => {
+                        if let Some(s0) = slide_start.take() {
+                            tr.sliding.push([s0, t]);
+                        }
+                        // Exit to the side whose field now points away from the curve.
+                        signs[k] = if index == 5 { 1.0 } else { -1.0 };
+                        Mode::Signs(signs)
+                    }
+                };
+            }
+        }
+    }
+    if let Some(s0) = slide_start {
+        tr.sliding.push([s0, t]);
+    }
+    Ok(tr)
+}
