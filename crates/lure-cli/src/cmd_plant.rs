@@ -30,6 +30,8 @@ fn roots_json(list: &[Complex64], what: &str) -> Outcome<Value> {
 
 /// Formats a complex number for text reports.
 pub fn fmt_complex(z: Complex64) -> String {
+    // Normalise negative zeros so that they print as 0.
+    let z = Complex64::new(z.re + 0.0, z.im + 0.0);
     if z.im == 0.0 {
         format!("{:.6}", z.re)
     } else if z.im > 0.0 {

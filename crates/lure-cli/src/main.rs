@@ -3,6 +3,7 @@
 mod cmd_df;
 mod cmd_lyap;
 mod cmd_plant;
+mod cmd_portrait;
 mod cmd_sim;
 mod fail;
 mod input;
@@ -81,6 +82,20 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Phase-plane analysis of a planar system: equilibria, their kinds, limit cycles.
+    Portrait {
+        /// System file (TOML) with [system] and optional [window].
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write the portrait (SVG).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Number of trajectories drawn.
+        #[arg(long, default_value_t = 64)]
+        trajectories: usize,
+    },
     /// Solves the Lyapunov equation A'P + PA = -Q and tests P (Sylvester's criterion).
     Lyap {
         /// A by rows, e.g. '0,1;-2,-3'.
@@ -101,6 +116,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Df { element, amplitudes, method, json } => cmd_df::df(&element, &amplitudes, method.as_deref(), json),
         Command::Analyze { file, json, plot } => cmd_df::analyze(&file, json, plot.as_deref()),
         Command::Simulate { file, t_end, y0, dt, json, plot } => cmd_sim::run(&file, t_end, y0, dt, json, plot.as_deref()),
+        Command::Portrait { file, json, plot, trajectories } => cmd_portrait::run(&file, json, plot.as_deref(), trajectories),
         Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
     }
 }
