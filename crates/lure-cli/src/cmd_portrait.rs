@@ -19,7 +19,6 @@ pub struct SystemFile {
     /// The window (default $[-5, 5]^2$).
     pub window: Window,
     /// The document (for optional tables such as `[lyapunov]`).
-    #[allow(dead_code)]
     pub doc: Table,
 }
 

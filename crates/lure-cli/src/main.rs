@@ -2,6 +2,7 @@
 
 mod cmd_df;
 mod cmd_lyap;
+mod cmd_lyapunov;
 mod cmd_plant;
 mod cmd_portrait;
 mod cmd_sim;
@@ -108,6 +109,25 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// dV/dt along a planar system for a candidate V, and its sign on the window.
+    Vdot {
+        /// System file (TOML).
+        file: PathBuf,
+        /// The candidate V, an expression in x1, x2.
+        #[arg(long, allow_hyphen_values = true)]
+        v: String,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Certified region-of-attraction estimate {V <= c} of the origin.
+    Roa {
+        /// System file (TOML), optionally with [lyapunov] p = [[..],[..]].
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
@@ -118,6 +138,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Simulate { file, t_end, y0, dt, json, plot } => cmd_sim::run(&file, t_end, y0, dt, json, plot.as_deref()),
         Command::Portrait { file, json, plot, trajectories } => cmd_portrait::run(&file, json, plot.as_deref(), trajectories),
         Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
+        Command::Vdot { file, v, json } => cmd_lyapunov::run_vdot(&file, &v, json),
+        Command::Roa { file, json } => cmd_lyapunov::run_roa(&file, json),
     }
 }
 

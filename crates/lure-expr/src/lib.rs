@@ -253,6 +253,19 @@ impl Function {
         self.expr.is_discontinuous()
     }
 
+    /// Whether the expression is smooth wherever it is defined (no `abs`, `sgn` or `sat`).
+    pub fn is_smooth(&self) -> bool {
+        fn walk(e: &Expr) -> bool {
+            match e {
+                Expr::Num(_) | Expr::Var(_) => true,
+                Expr::Call(f, a) => !matches!(f, Func::Abs | Func::Sgn | Func::Sat | Func::SatSlope) && walk(a),
+                Expr::Neg(a) => walk(a),
+                Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => walk(a) && walk(c),
+            }
+        }
+        walk(&self.expr)
+    }
+
     /// The arguments $s_k$ of the `sgn` calls, in evaluation order: the switching surfaces
     /// $s_k(x) = 0$ of a discontinuous field.
     pub fn switching_functions(&self) -> Vec<Function> {

@@ -5,6 +5,8 @@
 //! | [`solve_continuous`] | $A^TP + PA = -Q$ (Bartels–Stewart on the real Schur form) |
 //! | [`solve_discrete`] | $A^TPA - P = -Q$ |
 //! | [`definiteness`] | Cholesky $P = LL^T$; Sylvester's minors $\det P_{1:k,1:k} > 0$ |
+//! | [`vdot()`] | $\dot V = \nabla V\cdot f$ and its sign on a region (sampled) |
+//! | [`roa()`] | the largest $c$ with $\{V \le c\} \subset \{\dot V < 0\}\cup\{0\}$, proved by interval arithmetic |
 
 
 //!
@@ -23,7 +25,11 @@
 pub mod definite;
 pub mod equation;
 pub mod error;
+pub mod roa;
+pub mod vdot;
 
 pub use definite::{definiteness, Definiteness};
 pub use equation::{solve, solve_continuous, solve_discrete, Kind, LyapunovSolution};
 pub use error::LyapunovError;
+pub use roa::{roa, LimitedBy, RoaEstimate};
+pub use vdot::{check_negative, vdot, SignCheck};
