@@ -28,7 +28,9 @@ pub fn df(element: &str, amplitudes: &str, method: Option<&str>, as_json: bool) 
     let mut points = Vec::new();
     for &a in &amps {
         let n = describing_function(&e, a, m).map_err(|err| match err {
-            lure_descfn::DfError::NoClosedForm(_) | lure_descfn::DfError::InvalidAmplitude(_) => Failure::input(format!("--method: {err}")),
+            lure_descfn::DfError::NoClosedForm(_) | lure_descfn::DfError::InvalidAmplitude(_) => {
+                Failure::input(format!("--method: {err}"))
+            }
             other => Failure::internal(other.to_string()),
         })?;
         points.push((a, n));
@@ -38,7 +40,11 @@ pub fn df(element: &str, amplitudes: &str, method: Option<&str>, as_json: bool) 
             .iter()
             .map(|(a, n)| Ok(obj(vec![("amplitude", num(*a, "an amplitude")?), ("n", complex(*n, "N(A)")?)])))
             .collect::<Outcome<Vec<_>>>()?;
-        print(&obj(vec![("kind", Value::from(e.kind().name())), ("method", Value::from(m.name())), ("points", Value::Array(pts))]));
+        print(&obj(vec![
+            ("kind", Value::from(e.kind().name())),
+            ("method", Value::from(m.name())),
+            ("points", Value::Array(pts)),
+        ]));
         return Ok(());
     }
     println!("Describing function of {} ({} method)", e.kind().name(), m.name());
@@ -59,7 +65,8 @@ fn sector_json(p: &Prediction) -> Outcome<Value> {
 /// Runs `lure analyze`.
 pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let (g, e) = input::read_loop(file)?;
-    let e: Element = e.ok_or_else(|| Failure::input("missing [nonlinearity] table (lure analyze needs the loop's element)"))?;
+    let e: Element =
+        e.ok_or_else(|| Failure::input("missing [nonlinearity] table (lure analyze needs the loop's element)"))?;
     let p = predict(&g, &e).map_err(|err| Failure::internal(err.to_string()))?;
     let exact: Vec<Result<Option<PeriodicOrbit>, String>> = p
         .limit_cycles
@@ -94,7 +101,15 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
                             ("frequency", num(o.frequency, "the exact frequency")?),
                             ("period", num(o.period, "the exact period")?),
                             ("stable", Value::Bool(o.stable)),
-                            ("floquet", Value::Array(o.floquet.iter().map(|m| complex(*m, "a Floquet multiplier")).collect::<Outcome<Vec<_>>>()?)),
+                            (
+                                "floquet",
+                                Value::Array(
+                                    o.floquet
+                                        .iter()
+                                        .map(|m| complex(*m, "a Floquet multiplier"))
+                                        .collect::<Outcome<Vec<_>>>()?,
+                                ),
+                            ),
                         ]),
                         Value::Null,
                     ),
@@ -117,7 +132,13 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
         let v = obj(vec![
             ("sector", sector_json(&p)?),
             ("limit_cycles", Value::Array(cycles)),
-            ("critical_gain", match p.critical_gain { Some(k) => num(k, "the critical gain")?, None => Value::Null }),
+            (
+                "critical_gain",
+                match p.critical_gain {
+                    Some(k) => num(k, "the critical gain")?,
+                    None => Value::Null,
+                },
+            ),
             ("warnings", Value::Array(p.warnings.iter().map(|w| Value::from(w.as_str())).collect())),
         ]);
         print(&v);
@@ -125,7 +146,11 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     }
     println!("Describing-function analysis: {} before G(s) of order {}", e.kind().name(), g.order());
     match p.sector {
-        Some(s) => println!("  sector of the element: [{}, {}]", s.k1, if s.k2.is_infinite() { "inf".to_string() } else { s.k2.to_string() }),
+        Some(s) => println!(
+            "  sector of the element: [{}, {}]",
+            s.k1,
+            if s.k2.is_infinite() { "inf".to_string() } else { s.k2.to_string() }
+        ),
         None => println!("  the element has memory: no sector, N(A) is complex"),
     }
     if p.limit_cycles.is_empty() {
@@ -140,7 +165,12 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
             2.0 * std::f64::consts::PI / lc.frequency,
             if lc.stable { "stable" } else { "unstable" }
         );
-        println!("    N(A) = {}, Loeb determinant {:.4e}, harmonic ratio {:.4}", fmt_complex(lc.n), lc.loeb, lc.harmonic_ratio);
+        println!(
+            "    N(A) = {}, Loeb determinant {:.4e}, harmonic ratio {:.4}",
+            fmt_complex(lc.n),
+            lc.loeb,
+            lc.harmonic_ratio
+        );
         match ex {
             Ok(Some(o)) => {
                 println!(
@@ -157,7 +187,9 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
                     100.0 * (lc.frequency - o.frequency) / o.frequency
                 );
             }
-            Ok(None) => println!("    exact periodic orbit: none found near the prediction (the prediction may be spurious)"),
+            Ok(None) => {
+                println!("    exact periodic orbit: none found near the prediction (the prediction may be spurious)")
+            }
             Err(why) => println!("    exact periodic orbit: {why}"),
         }
     }

@@ -18,8 +18,12 @@ pub fn parse_rows(text: &str, name: &str) -> Outcome<DMatrix<f64>> {
                     let s = s.trim();
                     match s.parse::<f64>() {
                         Ok(v) if v.is_finite() => Ok(v),
-                        Ok(v) => Err(Failure::input(format!("{name}: entry ({}, {}) is not finite ({v})", i + 1, j + 1))),
-                        Err(_) => Err(Failure::input(format!("{name}: entry ({}, {}) `{s}` is not a number", i + 1, j + 1))),
+                        Ok(v) => {
+                            Err(Failure::input(format!("{name}: entry ({}, {}) is not finite ({v})", i + 1, j + 1)))
+                        }
+                        Err(_) => {
+                            Err(Failure::input(format!("{name}: entry ({}, {}) `{s}` is not a number", i + 1, j + 1)))
+                        }
                     }
                 })
                 .collect::<Outcome<Vec<f64>>>()
@@ -28,7 +32,12 @@ pub fn parse_rows(text: &str, name: &str) -> Outcome<DMatrix<f64>> {
     let n = rows.len();
     for (i, r) in rows.iter().enumerate() {
         if r.len() != rows[0].len() {
-            return Err(Failure::input(format!("{name}: row {} has {} entries but row 1 has {} (ragged matrix)", i + 1, r.len(), rows[0].len())));
+            return Err(Failure::input(format!(
+                "{name}: row {} has {} entries but row 1 has {} (ragged matrix)",
+                i + 1,
+                r.len(),
+                rows[0].len()
+            )));
         }
     }
     let m = rows[0].len();
@@ -53,7 +62,13 @@ pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
         None => DMatrix::identity(a.nrows(), a.nrows()),
     };
     if q.nrows() != a.nrows() {
-        return Err(Failure::input(format!("--q must be {}x{} like --a (got {}x{})", a.nrows(), a.nrows(), q.nrows(), q.ncols())));
+        return Err(Failure::input(format!(
+            "--q must be {}x{} like --a (got {}x{})",
+            a.nrows(),
+            a.nrows(),
+            q.nrows(),
+            q.ncols()
+        )));
     }
     match solve_continuous(&a, &q) {
         Ok(s) => {
@@ -70,7 +85,12 @@ pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
                 print(&obj(vec![
                     ("p", matrix_json(&s.p)?),
                     ("positive_definite", Value::Bool(d.positive_definite)),
-                    ("leading_minors", Value::Array(d.leading_minors.iter().map(|m| num(*m, "a leading minor")).collect::<Outcome<_>>()?)),
+                    (
+                        "leading_minors",
+                        Value::Array(
+                            d.leading_minors.iter().map(|m| num(*m, "a leading minor")).collect::<Outcome<_>>()?,
+                        ),
+                    ),
                     ("residual", num(s.residual, "the residual")?),
                     ("sep", num(s.sep, "sep")?),
                     ("error_bound", num(s.error_bound, "the error bound")?),
@@ -83,12 +103,21 @@ pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
                 println!("Lyapunov equation A'P + PA = -Q ({}x{})", a.nrows(), a.nrows());
                 println!("  P =");
                 for i in 0..s.p.nrows() {
-                    println!("    [{}]", (0..s.p.ncols()).map(|j| format!("{:>14.9}", s.p[(i, j)])).collect::<Vec<_>>().join(" "));
+                    println!(
+                        "    [{}]",
+                        (0..s.p.ncols()).map(|j| format!("{:>14.9}", s.p[(i, j)])).collect::<Vec<_>>().join(" ")
+                    );
                 }
-                println!("  leading principal minors: {}", d.leading_minors.iter().map(|m| format!("{m:.9}")).collect::<Vec<_>>().join(", "));
+                println!(
+                    "  leading principal minors: {}",
+                    d.leading_minors.iter().map(|m| format!("{m:.9}")).collect::<Vec<_>>().join(", ")
+                );
                 println!("  positive definite (Cholesky): {}", d.positive_definite);
                 println!("  eigenvalues of P in [{:.6e}, {:.6e}]", d.min_eigenvalue, d.max_eigenvalue);
-                println!("  normalised residual {:.3e}, sep estimate {:.3e}, error bound {:.3e}", s.residual, s.sep, s.error_bound);
+                println!(
+                    "  normalised residual {:.3e}, sep estimate {:.3e}, error bound {:.3e}",
+                    s.residual, s.sep, s.error_bound
+                );
                 println!("  {note}");
             }
             Ok(())
@@ -110,9 +139,12 @@ pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
             }
             Ok(())
         }
-        Err(e @ (LyapunovError::NotSymmetric { .. } | LyapunovError::NonFinite { .. } | LyapunovError::Shape { .. } | LyapunovError::Empty { .. })) => {
-            Err(Failure::input(format!("--{e}")))
-        }
+        Err(
+            e @ (LyapunovError::NotSymmetric { .. }
+            | LyapunovError::NonFinite { .. }
+            | LyapunovError::Shape { .. }
+            | LyapunovError::Empty { .. }),
+        ) => Err(Failure::input(format!("--{e}"))),
         Err(e) => Err(Failure::internal(e.to_string())),
     }
 }

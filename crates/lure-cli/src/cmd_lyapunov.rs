@@ -35,8 +35,16 @@ pub fn run_vdot(file: &Path, v: &str, as_json: bool) -> Outcome<()> {
     println!("dV/dt for V = {v} along x1' = {}, x2' = {}:", sf.x1, sf.x2);
     println!("  dV/dt = {vd}");
     match s.counterexample {
-        None => println!("  negative at every sampled point x != 0 of the window (max {:.3e}); sampling is evidence, not a proof", s.max_vdot),
-        Some(p) => println!("  not negative definite: dV/dt({:.9}, {:.9}) = {:.6e} >= 0", p[0], p[1], vd.eval(&[p[0], p[1], 0.0])),
+        None => println!(
+            "  negative at every sampled point x != 0 of the window (max {:.3e}); sampling is evidence, not a proof",
+            s.max_vdot
+        ),
+        Some(p) => println!(
+            "  not negative definite: dV/dt({:.9}, {:.9}) = {:.6e} >= 0",
+            p[0],
+            p[1],
+            vd.eval(&[p[0], p[1], 0.0])
+        ),
     }
     Ok(())
 }
@@ -77,7 +85,10 @@ pub fn run_roa(file: &Path, as_json: bool) -> Outcome<()> {
     })?;
     if as_json {
         let pj = Value::Array(
-            est.p.iter().map(|r| Ok(Value::Array(vec![num(r[0], "P")?, num(r[1], "P")?]))).collect::<Outcome<Vec<_>>>()?,
+            est.p
+                .iter()
+                .map(|r| Ok(Value::Array(vec![num(r[0], "P")?, num(r[1], "P")?])))
+                .collect::<Outcome<Vec<_>>>()?,
         );
         print(&obj(vec![
             ("p", pj),
@@ -91,8 +102,15 @@ pub fn run_roa(file: &Path, as_json: bool) -> Outcome<()> {
         return Ok(());
     }
     println!("Region of attraction of the origin of x1' = {}, x2' = {}", sf.x1, sf.x2);
-    println!("  V = x'Px with P = [[{:.9}, {:.9}], [{:.9}, {:.9}]]", est.p[0][0], est.p[0][1], est.p[1][0], est.p[1][1]);
-    println!("  {{V <= {:.9}}} is inside the window and inside {{dV/dt < 0}} (limited by {})", est.c, est.limited_by.name());
+    println!(
+        "  V = x'Px with P = [[{:.9}, {:.9}], [{:.9}, {:.9}]]",
+        est.p[0][0], est.p[0][1], est.p[1][0], est.p[1][1]
+    );
+    println!(
+        "  {{V <= {:.9}}} is inside the window and inside {{dV/dt < 0}} (limited by {})",
+        est.c,
+        est.limited_by.name()
+    );
     println!("  {}", if est.certified { "certified by interval arithmetic" } else { "not certified (sampled only)" });
     println!("  {}", est.method);
     Ok(())

@@ -19,7 +19,12 @@ pub fn max_frequency(g: &Tf, given: Option<f64>) -> Outcome<f64> {
 fn crossings_json(list: &[Crossing]) -> Outcome<Value> {
     Ok(Value::Array(
         list.iter()
-            .map(|c| Ok(obj(vec![("frequency", num(c.frequency, "a crossing frequency")?), ("g", complex(c.g, "G at a crossing")?)])))
+            .map(|c| {
+                Ok(obj(vec![
+                    ("frequency", num(c.frequency, "a crossing frequency")?),
+                    ("g", complex(c.g, "G at a crossing")?),
+                ]))
+            })
             .collect::<Outcome<Vec<_>>>()?,
     ))
 }
@@ -64,9 +69,27 @@ pub fn run(file: &Path, wmax: Option<f64>, as_json: bool) -> Outcome<()> {
         print(&v);
         return Ok(());
     }
-    println!("Plant G(s) of order {}{}", g.order(), if g.delay() > 0.0 { format!(" with dead time {} s", g.delay()) } else { String::new() });
-    println!("  poles: {}", if poles.is_empty() { "none".into() } else { poles.iter().map(|z| fmt_complex(*z)).collect::<Vec<_>>().join(", ") });
-    println!("  zeros: {}", if zeros.is_empty() { "none".into() } else { zeros.iter().map(|z| fmt_complex(*z)).collect::<Vec<_>>().join(", ") });
+    println!(
+        "Plant G(s) of order {}{}",
+        g.order(),
+        if g.delay() > 0.0 { format!(" with dead time {} s", g.delay()) } else { String::new() }
+    );
+    println!(
+        "  poles: {}",
+        if poles.is_empty() {
+            "none".into()
+        } else {
+            poles.iter().map(|z| fmt_complex(*z)).collect::<Vec<_>>().join(", ")
+        }
+    );
+    println!(
+        "  zeros: {}",
+        if zeros.is_empty() {
+            "none".into()
+        } else {
+            zeros.iter().map(|z| fmt_complex(*z)).collect::<Vec<_>>().join(", ")
+        }
+    );
     println!("  right-half-plane poles: {}", g.rhp_poles().map_err(internal)?);
     if all.degenerate {
         println!("  Im G(jw) vanishes identically: G(jw) is real at every frequency (no isolated crossings).");

@@ -78,7 +78,8 @@ pub fn read_system(path: &Path) -> Outcome<SystemFile> {
         }
         Some(_) => return Err(Failure::input("[window] must be a table")),
     };
-    let window = Window::new(r1.unwrap_or([-5.0, 5.0]), r2.unwrap_or([-5.0, 5.0])).map_err(|e| Failure::input(e.to_string()))?;
+    let window =
+        Window::new(r1.unwrap_or([-5.0, 5.0]), r2.unwrap_or([-5.0, 5.0])).map_err(|e| Failure::input(e.to_string()))?;
     Ok(SystemFile { x1, x2, system, window, doc })
 }
 
@@ -104,7 +105,13 @@ pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize)
             .map(|e| {
                 Ok(obj(vec![
                     ("x", Value::Array(vec![num(e.x[0], "an equilibrium")?, num(e.x[1], "an equilibrium")?])),
-                    ("eigenvalues", Value::Array(vec![complex(e.eigenvalues[0], "an eigenvalue")?, complex(e.eigenvalues[1], "an eigenvalue")?])),
+                    (
+                        "eigenvalues",
+                        Value::Array(vec![
+                            complex(e.eigenvalues[0], "an eigenvalue")?,
+                            complex(e.eigenvalues[1], "an eigenvalue")?,
+                        ]),
+                    ),
                     ("kind", Value::from(e.kind.name())),
                     ("residual", num(e.residual, "a residual")?),
                 ]))
@@ -114,7 +121,12 @@ pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize)
             .equilibria
             .curves
             .iter()
-            .map(|c| c.iter().map(|q| Ok(Value::Array(vec![num(q[0], "a curve point")?, num(q[1], "a curve point")?]))).collect::<Outcome<Vec<_>>>().map(Value::Array))
+            .map(|c| {
+                c.iter()
+                    .map(|q| Ok(Value::Array(vec![num(q[0], "a curve point")?, num(q[1], "a curve point")?])))
+                    .collect::<Outcome<Vec<_>>>()
+                    .map(Value::Array)
+            })
             .collect::<Outcome<Vec<_>>>()?;
         let cycles = p
             .limit_cycles
@@ -123,16 +135,26 @@ pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize)
                 Ok(obj(vec![
                     ("period", num(c.period, "a period")?),
                     ("stable", Value::Bool(c.stable)),
-                    ("amplitude", Value::Array(vec![num(c.amplitude[0], "an amplitude")?, num(c.amplitude[1], "an amplitude")?])),
+                    (
+                        "amplitude",
+                        Value::Array(vec![num(c.amplitude[0], "an amplitude")?, num(c.amplitude[1], "an amplitude")?]),
+                    ),
                     ("multiplier", num(c.multiplier, "a multiplier")?),
                 ]))
             })
             .collect::<Outcome<Vec<_>>>()?;
-        print(&obj(vec![("equilibria", Value::Array(eq)), ("equilibrium_curves", Value::Array(curves)), ("limit_cycles", Value::Array(cycles))]));
+        print(&obj(vec![
+            ("equilibria", Value::Array(eq)),
+            ("equilibrium_curves", Value::Array(curves)),
+            ("limit_cycles", Value::Array(cycles)),
+        ]));
         return Ok(());
     }
     let w = sf.window;
-    println!("Phase portrait of x1' = {}, x2' = {} on [{}, {}] x [{}, {}]", sf.x1, sf.x2, w.x1[0], w.x1[1], w.x2[0], w.x2[1]);
+    println!(
+        "Phase portrait of x1' = {}, x2' = {} on [{}, {}] x [{}, {}]",
+        sf.x1, sf.x2, w.x1[0], w.x1[1], w.x2[0], w.x2[1]
+    );
     if p.equilibria.points.is_empty() && p.equilibria.curves.is_empty() {
         println!("  no equilibrium in the window");
     }
@@ -152,7 +174,14 @@ pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize)
         );
     }
     for c in &p.equilibria.curves {
-        println!("  a curve of equilibria through {} points from ({:.4}, {:.4}) to ({:.4}, {:.4})", c.len(), c[0][0], c[0][1], c[c.len() - 1][0], c[c.len() - 1][1]);
+        println!(
+            "  a curve of equilibria through {} points from ({:.4}, {:.4}) to ({:.4}, {:.4})",
+            c.len(),
+            c[0][0],
+            c[0][1],
+            c[c.len() - 1][0],
+            c[c.len() - 1][1]
+        );
     }
     for c in &p.limit_cycles {
         println!(

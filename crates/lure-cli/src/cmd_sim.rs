@@ -31,7 +31,9 @@ pub fn run(file: &Path, t_end: f64, y0: f64, dt: Option<f64>, as_json: bool, plo
         other => Failure::internal(format!("simulate: {other}")),
     })?;
     if as_json {
-        let arr = |v: &[f64], what: &str| -> Outcome<Value> { Ok(Value::Array(v.iter().map(|x| num(*x, what)).collect::<Outcome<_>>()?)) };
+        let arr = |v: &[f64], what: &str| -> Outcome<Value> {
+            Ok(Value::Array(v.iter().map(|x| num(*x, what)).collect::<Outcome<_>>()?))
+        };
         print(&obj(vec![
             ("t", arr(&tr.t, "a time")?),
             ("e", arr(&tr.e, "e")?),
@@ -45,7 +47,10 @@ pub fn run(file: &Path, t_end: f64, y0: f64, dt: Option<f64>, as_json: bool, plo
     println!("Closed-loop response of {} with r = 0, y(0) = {y0}, 0 <= t <= {t_end} s", e.kind().name());
     println!("  {} samples, {} switching events", tr.t.len(), tr.switches);
     if !tr.sliding_starts.is_empty() {
-        println!("  sliding motion begins at t = {}", tr.sliding_starts.iter().map(|t| format!("{t:.9}")).collect::<Vec<_>>().join(", "));
+        println!(
+            "  sliding motion begins at t = {}",
+            tr.sliding_starts.iter().map(|t| format!("{t:.9}")).collect::<Vec<_>>().join(", ")
+        );
     }
     match tr.oscillation(0.25) {
         Some(o) => println!("  steady oscillation over the last quarter: amplitude {:.6} (half peak-to-peak of e), frequency {:.6} rad/s", o.amplitude, o.frequency),

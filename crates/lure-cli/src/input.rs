@@ -8,11 +8,12 @@ use toml::{Table, Value};
 
 /// Reads and parses a TOML file.
 pub fn read_toml(path: &Path) -> Outcome<Table> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
     text.parse::<Table>().map_err(|e| {
         let msg = e.to_string();
         let first = msg.lines().next().unwrap_or("invalid TOML").to_string();
-        let detail = msg.lines().filter(|l| !l.trim().is_empty()).last().unwrap_or("").to_string();
+        let detail = msg.lines().rfind(|l| !l.trim().is_empty()).unwrap_or("").to_string();
         Failure::input(format!("{} is not valid TOML: {first} {detail}", path.display()))
     })
 }
@@ -129,7 +130,8 @@ pub fn element(doc: &Table) -> Outcome<Option<Element>> {
 /// A loop file: plant and (optional) element.
 pub fn read_loop(path: &Path) -> Outcome<(Tf, Option<Element>)> {
     let doc = read_toml(path)?;
-    check_keys(&doc, "file", &["plant", "nonlinearity", "simulation"]).map_err(|f| Failure::input(f.message.replace("file.", "")))?;
+    check_keys(&doc, "file", &["plant", "nonlinearity", "simulation"])
+        .map_err(|f| Failure::input(f.message.replace("file.", "")))?;
     Ok((plant(&doc)?, element(&doc)?))
 }
 

@@ -135,8 +135,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Plant { file, max_frequency, json } => cmd_plant::run(&file, max_frequency, json),
         Command::Df { element, amplitudes, method, json } => cmd_df::df(&element, &amplitudes, method.as_deref(), json),
         Command::Analyze { file, json, plot } => cmd_df::analyze(&file, json, plot.as_deref()),
-        Command::Simulate { file, t_end, y0, dt, json, plot } => cmd_sim::run(&file, t_end, y0, dt, json, plot.as_deref()),
-        Command::Portrait { file, json, plot, trajectories } => cmd_portrait::run(&file, json, plot.as_deref(), trajectories),
+        Command::Simulate { file, t_end, y0, dt, json, plot } => {
+            cmd_sim::run(&file, t_end, y0, dt, json, plot.as_deref())
+        }
+        Command::Portrait { file, json, plot, trajectories } => {
+            cmd_portrait::run(&file, json, plot.as_deref(), trajectories)
+        }
         Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
         Command::Vdot { file, v, json } => cmd_lyapunov::run_vdot(&file, &v, json),
         Command::Roa { file, json } => cmd_lyapunov::run_roa(&file, json),

@@ -1,11 +1,16 @@
 //! The binary against CLI.md: JSON fields, exit codes and one-line errors naming the field.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::Write;
 use std::process::Command;
 
 fn lure(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_lure")).args(args).output().expect("run lure");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 fn file(text: &str) -> tempfile_path::TempPath {
@@ -29,7 +34,11 @@ mod tempfile_path {
         }
     }
     pub fn write(text: &str) -> TempPath {
-        let p = std::env::temp_dir().join(format!("lure-cli-test-{}-{}.toml", std::process::id(), N.fetch_add(1, Ordering::SeqCst)));
+        let p = std::env::temp_dir().join(format!(
+            "lure-cli-test-{}-{}.toml",
+            std::process::id(),
+            N.fetch_add(1, Ordering::SeqCst)
+        ));
         let mut f = std::fs::File::create(&p).expect("create");
         f.write_all(text.as_bytes()).expect("write");
         TempPath(p)
@@ -40,7 +49,8 @@ fn json(s: &str) -> serde_json::Value {
     serde_json::from_str(s).expect("valid JSON")
 }
 
-const EX3: &str = "[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"saturation\"\nslope=1.0\nbreakpoint=1.0\n";
+const EX3: &str =
+    "[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"saturation\"\nslope=1.0\nbreakpoint=1.0\n";
 
 #[test]
 fn plant_json_fields() {
@@ -62,8 +72,10 @@ fn plant_delay_and_degenerate() {
     let (code, out, _) = lure(&["plant", f.s(), "--json"]);
     assert_eq!(code, 0);
     let v = json(&out);
-    let pc: Vec<f64> = v["phase_crossovers"].as_array().unwrap().iter().map(|c| c["frequency"].as_f64().unwrap()).collect();
-    let all: Vec<f64> = v["real_axis_crossings"].as_array().unwrap().iter().map(|c| c["frequency"].as_f64().unwrap()).collect();
+    let pc: Vec<f64> =
+        v["phase_crossovers"].as_array().unwrap().iter().map(|c| c["frequency"].as_f64().unwrap()).collect();
+    let all: Vec<f64> =
+        v["real_axis_crossings"].as_array().unwrap().iter().map(|c| c["frequency"].as_f64().unwrap()).collect();
     assert!((pc[0] - 2.028_757_838_110_434).abs() < 1e-9 && (pc[1] - 7.978_665_712_413_241).abs() < 1e-9);
     assert!((all[1] - 4.913_180_439_434_884).abs() < 1e-9);
     let f = file("[plant]\nzeros=[]\npoles=[0.0, 0.0]\ngain=1.0\n");

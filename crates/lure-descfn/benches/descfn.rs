@@ -1,4 +1,5 @@
 //! Describing-function benchmarks (figures in docs/PERFORMANCE.md).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use lure_descfn::{describing_function, predict, Method};
 use lure_lti::Tf;
@@ -11,10 +12,18 @@ fn bench(c: &mut Criterion) {
         b.iter(|| lure_descfn::sweep(black_box(&sat), &amps, Method::Numeric))
     });
     c.bench_function("df/saturation/numeric/10k/serial", |b| {
-        b.iter(|| amps.iter().map(|&a| describing_function(black_box(&sat), a, Method::Numeric)).collect::<Result<Vec<_>, _>>())
+        b.iter(|| {
+            amps.iter()
+                .map(|&a| describing_function(black_box(&sat), a, Method::Numeric))
+                .collect::<Result<Vec<_>, _>>()
+        })
     });
     c.bench_function("df/saturation/analytic/10k", |b| {
-        b.iter(|| amps.iter().map(|&a| describing_function(black_box(&sat), a, Method::Analytic)).collect::<Result<Vec<_>, _>>())
+        b.iter(|| {
+            amps.iter()
+                .map(|&a| describing_function(black_box(&sat), a, Method::Analytic))
+                .collect::<Result<Vec<_>, _>>()
+        })
     });
     let g3 = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0]).expect("valid");
     c.bench_function("predict/example3", |b| b.iter(|| predict(black_box(&g3), black_box(&sat))));

@@ -84,7 +84,8 @@ fn memory(e: &Element, a: f64) -> Complex64 {
     // Two cycles: the first settles the state, the second is measured.
     for cycle in 0..2 {
         for leg in 0..2 {
-            let (dir, x_end, t0) = if leg == 0 { (Direction::Rising, a, -FRAC_PI_2) } else { (Direction::Falling, -a, FRAC_PI_2) };
+            let (dir, x_end, t0) =
+                if leg == 0 { (Direction::Rising, a, -FRAC_PI_2) } else { (Direction::Falling, -a, FRAC_PI_2) };
             let angle = |level: f64| {
                 let base = (level / a).atan2((((a - level.abs()) * (a + level.abs())).max(0.0)).sqrt() / a);
                 if leg == 0 {

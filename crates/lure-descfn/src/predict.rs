@@ -98,7 +98,10 @@ pub fn predict_with(g: &Tf, e: &Element, opts: &PredictOptions) -> Result<Predic
     } else {
         let crossings = g.real_axis_crossings(wmax)?;
         if crossings.degenerate {
-            warnings.push("G(jw) is real at every frequency: the describing function gives a continuum, not isolated cycles".into());
+            warnings.push(
+                "G(jw) is real at every frequency: the describing function gives a continuum, not isolated cycles"
+                    .into(),
+            );
         }
         real_n(e, &crossings.crossings)?
     };
@@ -346,7 +349,9 @@ pub fn complex_roots(c: &[Complex64]) -> Result<Vec<Complex64>, DfError> {
     for i in 1..n {
         m[(i, i - 1)] = Complex64::new(1.0, 0.0);
     }
-    let schur = m.try_schur(f64::EPSILON, 100 * n.max(1)).ok_or(DfError::NotConverged { what: "complex Schur iteration", iterations: 100 * n })?;
+    let schur = m
+        .try_schur(f64::EPSILON, 100 * n.max(1))
+        .ok_or(DfError::NotConverged { what: "complex Schur iteration", iterations: 100 * n })?;
     let (_, t) = schur.unpack();
     let eval = |z: Complex64| c.iter().rev().fold(Complex64::new(0.0, 0.0), |acc, ck| acc * z + ck);
     let dc: Vec<Complex64> = c.iter().enumerate().skip(1).map(|(k, ck)| ck * k as f64).collect();
@@ -576,4 +581,3 @@ fn real_product_frequencies(g: &Tf, n: Complex64, wmax: f64) -> Result<Vec<f64>,
         Ok(out)
     }
 }
-

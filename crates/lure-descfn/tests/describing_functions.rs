@@ -1,4 +1,5 @@
 //! Closed forms against the numeric engine, identities, limits and bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_descfn::{describing_function, numeric, DfError, Method};
 use lure_nonlinearities::Element;
@@ -65,7 +66,8 @@ fn deadzone_and_saturation_sum_to_the_slope() {
         let dz = Element::deadzone(k, d).unwrap();
         let sat = Element::saturation(k, d).unwrap();
         for a in [d * (1.0 + 1e-10), d * (1.0 + 1e-5), d * 1.5, d * 10.0, d * 1e4, d * 0.5] {
-            let sum = describing_function(&dz, a, Method::Analytic).unwrap() + describing_function(&sat, a, Method::Analytic).unwrap();
+            let sum = describing_function(&dz, a, Method::Analytic).unwrap()
+                + describing_function(&sat, a, Method::Analytic).unwrap();
             assert!((sum.re - k).abs() <= 2e-16 * k * 4.0, "A = {a}: {sum}");
         }
     }

@@ -1,4 +1,5 @@
 //! Limit-cycle prediction on the chapter's worked examples and on harder loops.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_descfn::{predict, DfError};
 use lure_lti::Tf;
@@ -141,6 +142,10 @@ fn delay_plant_with_saturation() {
 fn improper_or_invalid_plants_fail_before_prediction() {
     assert!(Tf::new(&[1.0, 2.0, 3.0], &[1.0, 1.0]).is_err());
     let g = plant(&[1.0], &[1.0, 1.0]);
-    let r = lure_descfn::predict_with(&g, &Element::saturation(1.0, 1.0).unwrap(), &lure_descfn::PredictOptions { max_frequency: Some(-1.0), ..Default::default() });
+    let r = lure_descfn::predict_with(
+        &g,
+        &Element::saturation(1.0, 1.0).unwrap(),
+        &lure_descfn::PredictOptions { max_frequency: Some(-1.0), ..Default::default() },
+    );
     assert!(matches!(r, Err(DfError::Lti(_))));
 }

@@ -124,7 +124,10 @@ impl Interval {
                 if self.hi <= 0.0 {
                     Interval { lo: f64::NAN, hi: f64::NAN }
                 } else {
-                    Interval { lo: if self.lo <= 0.0 { f64::NEG_INFINITY } else { down_n(self.lo.ln(), 2) }, hi: up_n(self.hi.ln(), 2) }
+                    Interval {
+                        lo: if self.lo <= 0.0 { f64::NEG_INFINITY } else { down_n(self.lo.ln(), 2) },
+                        hi: up_n(self.hi.ln(), 2),
+                    }
                 }
             }
             Func::Sqrt => {
@@ -255,7 +258,13 @@ mod tests {
 
     #[test]
     fn enclosures_contain_sampled_values() {
-        let srcs = ["x1^2 - 3*x1*x2 + sin(x2)", "exp(x1)*cos(x2) - x1^3", "(x1 - x2)/(3 + x1^2)", "abs(x1)*sgn(x2) + sat(x1 + x2)", "-x1^2 - 10*sin(x1)*x2"];
+        let srcs = [
+            "x1^2 - 3*x1*x2 + sin(x2)",
+            "exp(x1)*cos(x2) - x1^3",
+            "(x1 - x2)/(3 + x1^2)",
+            "abs(x1)*sgn(x2) + sat(x1 + x2)",
+            "-x1^2 - 10*sin(x1)*x2",
+        ];
         for src in srcs {
             let f = Function::parse(src, &["x1", "x2"]).unwrap();
             for (lo1, hi1, lo2, hi2) in [(-1.0, 0.5, 0.2, 0.3), (-7.0, 7.0, -6.0, 6.0), (1.0, 1.0001, -2.0, -1.9999)] {

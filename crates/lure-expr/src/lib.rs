@@ -260,7 +260,9 @@ impl Function {
                 Expr::Num(_) | Expr::Var(_) => true,
                 Expr::Call(f, a) => !matches!(f, Func::Abs | Func::Sgn | Func::Sat | Func::SatSlope) && walk(a),
                 Expr::Neg(a) => walk(a),
-                Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => walk(a) && walk(c),
+                Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
+                    walk(a) && walk(c)
+                }
             }
         }
         walk(&self.expr)
@@ -374,7 +376,9 @@ impl Expr {
             Expr::Num(_) => false,
             Expr::Var(j) => *j == i,
             Expr::Neg(a) | Expr::Call(_, a) => a.uses(i),
-            Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => a.uses(i) || c.uses(i),
+            Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
+                a.uses(i) || c.uses(i)
+            }
         }
     }
 
@@ -438,6 +442,7 @@ impl Expr {
     }
 
     /// Constant folding and removal of additive zeros and multiplicative ones.
+    #[allow(clippy::redundant_guards)] // guards on float values read more clearly than float patterns
     pub fn simplify(self) -> Expr {
         use Expr::*;
         match self {
@@ -607,8 +612,12 @@ mod tests {
 
     #[test]
     fn errors_name_the_problem() {
-        assert!(matches!(Function::parse("x1 + y", &["x1", "x2"]), Err(ExprError::UnknownVariable { name, .. }) if name == "y"));
-        assert!(matches!(Function::parse("foo(x1)", &["x1"]), Err(ExprError::UnknownFunction { name, .. }) if name == "foo"));
+        assert!(
+            matches!(Function::parse("x1 + y", &["x1", "x2"]), Err(ExprError::UnknownVariable { name, .. }) if name == "y")
+        );
+        assert!(
+            matches!(Function::parse("foo(x1)", &["x1"]), Err(ExprError::UnknownFunction { name, .. }) if name == "foo")
+        );
         for bad in ["", "1 +", "(1", "1)", "x1 x2", "*2", "sin", "sin()", "1..2", "2 $ 3", "sin(1,2)"] {
             assert!(matches!(Function::parse(bad, &["x1", "x2"]), Err(ExprError::Syntax { .. })), "{bad}");
         }
@@ -626,7 +635,14 @@ mod tests {
 
     #[test]
     fn derivatives_match_central_differences() {
-        let cases = ["x1*x2^3 - x1/(1 + x2^2)", "exp(-x1)*sin(2*x2)", "sqrt(1 + x1^2) + ln(2 + x2)", "x1^x2", "abs(x1)*sat(x2)", "tan(x1)*x2"];
+        let cases = [
+            "x1*x2^3 - x1/(1 + x2^2)",
+            "exp(-x1)*sin(2*x2)",
+            "sqrt(1 + x1^2) + ln(2 + x2)",
+            "x1^x2",
+            "abs(x1)*sat(x2)",
+            "tan(x1)*x2",
+        ];
         for src in cases {
             let g = f(src);
             for p in [[0.3, 0.7], [1.1, -0.4], [-0.8, 0.45]] {
@@ -639,7 +655,10 @@ mod tests {
                     let fd = (g.eval(&a) - g.eval(&c)) / (2.0 * h);
                     let exact = g.derivative(i).eval(&p);
                     if !exact.is_nan() {
-                        assert!((fd - exact).abs() < 1e-7 * (1.0 + exact.abs()), "{src} d/dx{i} at {p:?}: {fd} vs {exact}");
+                        assert!(
+                            (fd - exact).abs() < 1e-7 * (1.0 + exact.abs()),
+                            "{src} d/dx{i} at {p:?}: {fd} vs {exact}"
+                        );
                     }
                 }
             }
@@ -648,7 +667,9 @@ mod tests {
 
     #[test]
     fn printing_round_trips() {
-        for src in ["-x1^2", "x1 - (x2 - 1)", "x1/(x2*t)", "(x1 + 1)^2", "-(x1 + x2)", "2^3^2", "(2^3)^2", "-2*x1", "x1*-2"] {
+        for src in
+            ["-x1^2", "x1 - (x2 - 1)", "x1/(x2*t)", "(x1 + 1)^2", "-(x1 + x2)", "2^3^2", "(2^3)^2", "-2*x1", "x1*-2"]
+        {
             let g = f(src);
             let again = f(&g.to_string());
             for p in [[0.3, 0.7, 1.3], [1.1, -0.4, 2.0]] {

@@ -180,7 +180,9 @@ impl Parser<'_> {
         match name {
             "pi" => Ok(Expr::Num(std::f64::consts::PI)),
             "e" => Ok(Expr::Num(std::f64::consts::E)),
-            _ if Func::from_name(name).is_some() => Err(self.err(&format!("function `{name}` needs an argument in parentheses"))),
+            _ if Func::from_name(name).is_some() => {
+                Err(self.err(&format!("function `{name}` needs an argument in parentheses")))
+            }
             _ => Err(ExprError::UnknownVariable {
                 source_text: self.src.to_string(),
                 name: name.to_string(),

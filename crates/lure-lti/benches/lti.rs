@@ -1,4 +1,5 @@
 //! Benchmarks of the linear-plant primitives.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use lure_lti::Tf;
 

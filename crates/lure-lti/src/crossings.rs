@@ -98,7 +98,13 @@ impl Tf {
         let mag = dr.mul(&dr).add(&di.mul(&di));
         let p = ni.mul(&dr).sub(&nr.mul(&di)).sub(&mag.scale(c));
         // Scale of the terms that were combined: a result below rounding level is zero.
-        let scale = ni.mul(&dr).coeffs().iter().chain(nr.mul(&di).coeffs()).map(|v| v.abs()).fold(0.0, f64::max)
+        let scale = ni
+            .mul(&dr)
+            .coeffs()
+            .iter()
+            .chain(nr.mul(&di).coeffs())
+            .map(|v| v.abs())
+            .fold(0.0, f64::max)
             .max(c.abs() * mag.coeffs().iter().map(|v| v.abs()).fold(0.0, f64::max));
         let cleaned = Poly::from_ascending(
             p.coeffs().iter().map(|&v| if v.abs() <= 64.0 * f64::EPSILON * scale { 0.0 } else { v }).collect(),

@@ -46,7 +46,9 @@ pub enum LtiError {
     #[error("gain must be non-zero")]
     ZeroGain,
     /// deg num > deg den: the plant is improper (not realisable, unbounded at high frequency).
-    #[error("improper transfer function: deg num = {num} > deg den = {den} (num must not have higher degree than den)")]
+    #[error(
+        "improper transfer function: deg num = {num} > deg den = {den} (num must not have higher degree than den)"
+    )]
     Improper {
         /// Degree of the numerator.
         num: usize,

@@ -39,7 +39,12 @@ impl NyquistOptions {
     /// As [`Tf::poles`].
     pub fn for_plant(g: &Tf) -> Result<Self, LtiError> {
         let scale = g.frequency_scale()?.max(1e-3);
-        Ok(NyquistOptions { min_frequency: scale * 1e-3, max_frequency: scale * 1e2, max_turn: 5f64.to_radians(), max_points: 4000 })
+        Ok(NyquistOptions {
+            min_frequency: scale * 1e-3,
+            max_frequency: scale * 1e2,
+            max_turn: 5f64.to_radians(),
+            max_points: 4000,
+        })
     }
 }
 
@@ -93,7 +98,11 @@ impl Tf {
                 let turn = if i > 0 {
                     let prev = a.g - pts[i - 1].g;
                     let cur = b.g - a.g;
-                    if prev.norm() > 0.0 && cur.norm() > 0.0 { (cur / prev).arg().abs() } else { 0.0 }
+                    if prev.norm() > 0.0 && cur.norm() > 0.0 {
+                        (cur / prev).arg().abs()
+                    } else {
+                        0.0
+                    }
                 } else {
                     0.0
                 };

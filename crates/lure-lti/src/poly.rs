@@ -129,9 +129,7 @@ impl Poly {
     pub fn add(&self, q: &Poly) -> Poly {
         let n = self.c.len().max(q.c.len());
         Poly::from_ascending(
-            (0..n)
-                .map(|k| self.c.get(k).copied().unwrap_or(0.0) + q.c.get(k).copied().unwrap_or(0.0))
-                .collect(),
+            (0..n).map(|k| self.c.get(k).copied().unwrap_or(0.0) + q.c.get(k).copied().unwrap_or(0.0)).collect(),
         )
     }
 

@@ -69,9 +69,8 @@ fn companion_eigenvalues(q: &Poly) -> Result<Vec<Complex64>, LtiError> {
         a[(i, i - 1)] = 1.0;
     }
     balance(&mut a);
-    let schur = a
-        .try_schur(f64::EPSILON, SCHUR_ITERATIONS_PER_ROW * n)
-        .ok_or(LtiError::RootsNotConverged { degree: n })?;
+    let schur =
+        a.try_schur(f64::EPSILON, SCHUR_ITERATIONS_PER_ROW * n).ok_or(LtiError::RootsNotConverged { degree: n })?;
     let ev = schur.complex_eigenvalues();
     let v: Vec<Complex64> = ev.iter().copied().collect();
     if v.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
@@ -191,11 +190,11 @@ fn refine(p: &Poly, raw: Vec<Complex64>) -> Vec<Complex64> {
             let centroid = group.iter().map(|&j| raw[j]).sum::<Complex64>() / m as f64;
             let c = newton(&ders[m - 1], &ders[m], centroid, 30);
             let tol = 64.0 * (n as f64) * f64::EPSILON;
-            let ok = (0..m).all(|k| ders[k].eval_complex(c).norm() <= tol * ders[k].abs_scale(c.norm()) * 10f64.powi(k as i32));
+            let ok = (0..m)
+                .all(|k| ders[k].eval_complex(c).norm() <= tol * ders[k].abs_scale(c.norm()) * 10f64.powi(k as i32));
             if ok && (c - centroid).norm() <= radius {
-                let conj_closed = group.iter().all(|&j| {
-                    group.iter().any(|&l| (raw[l] - raw[j].conj()).norm() <= radius)
-                });
+                let conj_closed =
+                    group.iter().all(|&j| group.iter().any(|&l| (raw[l] - raw[j].conj()).norm() <= radius));
                 let c = if conj_closed { Complex64::new(c.re, 0.0) } else { c };
                 for &j in &group {
                     used[j] = true;

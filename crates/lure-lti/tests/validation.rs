@@ -1,4 +1,5 @@
 //! Bad input to the constructors and random input to everything: typed errors, never a panic.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_lti::{Complex64, LtiError, Poly, Tf};
 use proptest::prelude::*;
@@ -37,7 +38,10 @@ fn negative_or_non_finite_delay() {
 #[test]
 fn zpk_validation() {
     let c = |re, im| Complex64::new(re, im);
-    assert!(matches!(Tf::from_zpk(&[], &[c(-1.0, 2.0)], 1.0), Err(LtiError::MissingConjugate { field: "poles", index: 0 })));
+    assert!(matches!(
+        Tf::from_zpk(&[], &[c(-1.0, 2.0)], 1.0),
+        Err(LtiError::MissingConjugate { field: "poles", index: 0 })
+    ));
     assert_eq!(Tf::from_zpk(&[], &[c(-1.0, 0.0)], 0.0).unwrap_err(), LtiError::ZeroGain);
     assert!(matches!(Tf::from_zpk(&[c(1.0, 0.0), c(2.0, 0.0)], &[c(-1.0, 0.0)], 1.0), Err(LtiError::Improper { .. })));
     let g = Tf::from_zpk(&[], &[c(0.0, 0.0), c(-1.0, 0.0), c(-2.0, 0.0)], 12.0).unwrap();
@@ -77,7 +81,12 @@ fn degree_forty_polynomials_finish_quickly() {
     let cases: Vec<Vec<f64>> = vec![
         (0..=40).map(|k| if k % 7 == 0 { 1e8 } else { 1e-8 }).collect(),
         (0..=40).map(|k| (k as f64).sin()).collect(),
-        { let mut v = vec![0.0; 41]; v[0] = 1.0; v[40] = 1.0; v },
+        {
+            let mut v = vec![0.0; 41];
+            v[0] = 1.0;
+            v[40] = 1.0;
+            v
+        },
     ];
     for c in cases {
         let t = Instant::now();

@@ -1,4 +1,5 @@
 //! Lyapunov-equation benchmarks at n = 10, 50, 200, 500 (figures in docs/PERFORMANCE.md).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use lure_lyapunov::solve_continuous;
 use nalgebra::DMatrix;

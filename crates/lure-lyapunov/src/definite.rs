@@ -24,9 +24,15 @@ pub fn definiteness(p: &DMatrix<f64>) -> Result<Definiteness, LyapunovError> {
     let n = p.nrows();
     let positive_definite = nalgebra::Cholesky::new(p.clone()).is_some();
     let leading_minors = (1..=n).map(|k| p.view((0, 0), (k, k)).into_owned().lu().determinant()).collect();
-    let eig = nalgebra::SymmetricEigen::try_new(p.clone(), f64::EPSILON, 100 * n.max(1))
-        .ok_or(LyapunovError::NotConverged { what: "the symmetric eigenvalue iteration", iterations: 100 * n.max(1) })?;
+    let eig = nalgebra::SymmetricEigen::try_new(p.clone(), f64::EPSILON, 100 * n.max(1)).ok_or(
+        LyapunovError::NotConverged { what: "the symmetric eigenvalue iteration", iterations: 100 * n.max(1) },
+    )?;
     let min_eigenvalue = eig.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
     let max_eigenvalue = eig.eigenvalues.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    Ok(Definiteness { positive_definite: positive_definite && min_eigenvalue > 0.0, leading_minors, min_eigenvalue, max_eigenvalue })
+    Ok(Definiteness {
+        positive_definite: positive_definite && min_eigenvalue > 0.0,
+        leading_minors,
+        min_eigenvalue,
+        max_eigenvalue,
+    })
 }

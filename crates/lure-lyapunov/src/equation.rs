@@ -119,10 +119,10 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
     let n = a.nrows();
     check_matrix("q", q, Some(n))?;
     check_symmetric("q", q)?;
-    let schur = a
-        .clone()
-        .try_schur(f64::EPSILON, SCHUR_ITERATIONS_PER_ROW * n)
-        .ok_or(LyapunovError::NotConverged { what: "the real Schur iteration", iterations: SCHUR_ITERATIONS_PER_ROW * n })?;
+    let schur = a.clone().try_schur(f64::EPSILON, SCHUR_ITERATIONS_PER_ROW * n).ok_or(LyapunovError::NotConverged {
+        what: "the real Schur iteration",
+        iterations: SCHUR_ITERATIONS_PER_ROW * n,
+    })?;
     let eig: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
     let (u, t) = schur.unpack();
     let anorm = a.norm();
@@ -237,7 +237,12 @@ fn solve_quasi_triangular(t: &DMatrix<f64>, c: &DMatrix<f64>, kind: Kind) -> Res
 
 /// Solves $T_{ii}^TY + YT_{jj} = R$ (continuous) or $T_{ii}^TYT_{jj} - Y = R$ (discrete) for
 /// blocks of size at most 2, via the Kronecker form.
-fn small_sylvester(tii: &DMatrix<f64>, tjj: &DMatrix<f64>, r: &DMatrix<f64>, kind: Kind) -> Result<DMatrix<f64>, LyapunovError> {
+fn small_sylvester(
+    tii: &DMatrix<f64>,
+    tjj: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    kind: Kind,
+) -> Result<DMatrix<f64>, LyapunovError> {
     let (p, q) = (tii.nrows(), tjj.nrows());
     let m = p * q;
     let mut k = DMatrix::<f64>::zeros(m, m);
@@ -284,7 +289,8 @@ fn gauss_solve(mut a: DMatrix<f64>, mut b: DVector<f64>) -> Option<DVector<f64>>
     let n = a.nrows();
     let scale = a.amax();
     for col in 0..n {
-        let (piv, mx) = (col..n).map(|r| (r, a[(r, col)].abs())).fold((col, -1.0), |acc, v| if v.1 > acc.1 { v } else { acc });
+        let (piv, mx) =
+            (col..n).map(|r| (r, a[(r, col)].abs())).fold((col, -1.0), |acc, v| if v.1 > acc.1 { v } else { acc });
         if mx <= f64::EPSILON * scale * 1e-3 || mx == 0.0 {
             return None;
         }

@@ -8,7 +8,6 @@
 //! | [`vdot()`] | $\dot V = \nabla V\cdot f$ and its sign on a region (sampled) |
 //! | [`roa()`] | the largest $c$ with $\{V \le c\} \subset \{\dot V < 0\}\cup\{0\}$, proved by interval arithmetic |
 
-
 //!
 //! ```
 //! use lure_lyapunov::{definiteness, solve_continuous};

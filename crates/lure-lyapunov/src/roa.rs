@@ -63,7 +63,10 @@ fn quad(p: [[f64; 2]; 2]) -> Function {
     let x1 = || Box::new(Var(0));
     let x2 = || Box::new(Var(1));
     let e = Add(
-        Box::new(Add(Box::new(Mul(Box::new(Num(p[0][0])), Box::new(Mul(x1(), x1())))), Box::new(Mul(Box::new(Num(2.0 * p[0][1])), Box::new(Mul(x1(), x2())))))),
+        Box::new(Add(
+            Box::new(Mul(Box::new(Num(p[0][0])), Box::new(Mul(x1(), x1())))),
+            Box::new(Mul(Box::new(Num(2.0 * p[0][1])), Box::new(Mul(x1(), x2())))),
+        )),
         Box::new(Mul(Box::new(Num(p[1][1])), Box::new(Mul(x2(), x2())))),
     );
     Function::from_expr(e, &VARS)
@@ -78,31 +81,57 @@ fn quad(p: [[f64; 2]; 2]) -> Function {
 /// [`LyapunovError::Invalid`] when the origin is not an equilibrium, is not asymptotically
 /// stable by its linearisation (without a given `p`), when a given `p` is not symmetric
 /// positive definite, or for a window that does not contain the origin.
-pub fn roa(f: [&Function; 2], p: Option<[[f64; 2]; 2]>, x1: [f64; 2], x2: [f64; 2]) -> Result<RoaEstimate, LyapunovError> {
+pub fn roa(
+    f: [&Function; 2],
+    p: Option<[[f64; 2]; 2]>,
+    x1: [f64; 2],
+    x2: [f64; 2],
+) -> Result<RoaEstimate, LyapunovError> {
     let at0 = [f[0].eval(&[0.0, 0.0, 0.0]), f[1].eval(&[0.0, 0.0, 0.0])];
     if !(at0[0].abs() <= 1e-12 && at0[1].abs() <= 1e-12) {
-        return Err(LyapunovError::Invalid { field: "system", reason: format!("the origin is not an equilibrium (f(0) = ({}, {}))", at0[0], at0[1]) });
+        return Err(LyapunovError::Invalid {
+            field: "system",
+            reason: format!("the origin is not an equilibrium (f(0) = ({}, {}))", at0[0], at0[1]),
+        });
     }
     if !(x1[0] < 0.0 && x1[1] > 0.0 && x2[0] < 0.0 && x2[1] > 0.0) {
-        return Err(LyapunovError::Invalid { field: "window", reason: "must contain the origin in its interior".into() });
+        return Err(LyapunovError::Invalid {
+            field: "window",
+            reason: "must contain the origin in its interior".into(),
+        });
     }
     let p = match p {
         Some(p) => {
             let m = DMatrix::from_row_slice(2, 2, &[p[0][0], p[0][1], p[1][0], p[1][1]]);
             if (p[0][1] - p[1][0]).abs() > 1e-12 * m.amax() || !definiteness(&m)?.positive_definite {
-                return Err(LyapunovError::Invalid { field: "lyapunov.p", reason: "must be symmetric positive definite".into() });
+                return Err(LyapunovError::Invalid {
+                    field: "lyapunov.p",
+                    reason: "must be symmetric positive definite".into(),
+                });
             }
             p
         }
         None => {
             let z = [0.0, 0.0, 0.0];
-            let a = DMatrix::from_row_slice(2, 2, &[f[0].derivative(0).eval(&z), f[0].derivative(1).eval(&z), f[1].derivative(0).eval(&z), f[1].derivative(1).eval(&z)]);
+            let a = DMatrix::from_row_slice(
+                2,
+                2,
+                &[
+                    f[0].derivative(0).eval(&z),
+                    f[0].derivative(1).eval(&z),
+                    f[1].derivative(0).eval(&z),
+                    f[1].derivative(1).eval(&z),
+                ],
+            );
             let s = solve_continuous(&a, &DMatrix::identity(2, 2)).map_err(|e| LyapunovError::Invalid {
                 field: "system",
                 reason: format!("the origin is not asymptotically stable by its linearisation ({e})"),
             })?;
             if !s.a_stable {
-                return Err(LyapunovError::Invalid { field: "system", reason: "the origin is not asymptotically stable by its linearisation (A is not Hurwitz)".into() });
+                return Err(LyapunovError::Invalid {
+                    field: "system",
+                    reason: "the origin is not asymptotically stable by its linearisation (A is not Hurwitz)".into(),
+                });
             }
             [[s.p[(0, 0)], s.p[(0, 1)]], [s.p[(1, 0)], s.p[(1, 1)]]]
         }
@@ -111,9 +140,11 @@ pub fn roa(f: [&Function; 2], p: Option<[[f64; 2]; 2]>, x1: [f64; 2], x2: [f64; 
     let vd = vdot(&v, f);
     let det = p[0][0] * p[1][1] - p[0][1] * p[0][1];
     // Window: min of V on the lines x1 = a is a^2 det/p22, on x2 = b it is b^2 det/p11.
-    let window_c = (x1[0].powi(2).min(x1[1].powi(2)) * det / p[1][1]).min(x2[0].powi(2).min(x2[1].powi(2)) * det / p[0][0]);
+    let window_c =
+        (x1[0].powi(2).min(x1[1].powi(2)) * det / p[1][1]).min(x2[0].powi(2).min(x2[1].powi(2)) * det / p[0][0]);
     let candidate = ray_candidate(&vd, p, window_c);
-    let (mut c, limited_by) = if candidate < window_c { (candidate * (1.0 - 1e-4), LimitedBy::Vdot) } else { (window_c, LimitedBy::Window) };
+    let (mut c, limited_by) =
+        if candidate < window_c { (candidate * (1.0 - 1e-4), LimitedBy::Vdot) } else { (window_c, LimitedBy::Window) };
     let smooth = f[0].is_smooth() && f[1].is_smooth();
     let hess = [vd.derivative(0).derivative(0), vd.derivative(0).derivative(1), vd.derivative(1).derivative(1)];
     let mut boxes = 0;

@@ -39,8 +39,11 @@ pub struct SignCheck {
 /// # Errors
 /// [`LyapunovError::Invalid`] for an empty or inverted box.
 pub fn check_negative(vd: &Function, x1: [f64; 2], x2: [f64; 2]) -> Result<SignCheck, LyapunovError> {
-    if !(x1[0] < x1[1] && x2[0] < x2[1]) || ![x1[0], x1[1], x2[0], x2[1]].iter().all(|v| v.is_finite()) {
-        return Err(LyapunovError::Invalid { field: "window", reason: "must be finite [min, max] ranges with min < max".into() });
+    if !(x1[0] < x1[1] && x2[0] < x2[1] && [x1[0], x1[1], x2[0], x2[1]].iter().all(|v| v.is_finite())) {
+        return Err(LyapunovError::Invalid {
+            field: "window",
+            reason: "must be finite [min, max] ranges with min < max".into(),
+        });
     }
     let size = (x1[1] - x1[0]).hypot(x2[1] - x2[0]);
     let r0 = 1e-6 * size;
@@ -48,7 +51,10 @@ pub fn check_negative(vd: &Function, x1: [f64; 2], x2: [f64; 2]) -> Result<SignC
     let mut samples: Vec<(f64, [f64; 2])> = Vec::with_capacity(n * n);
     for i in 0..n {
         for j in 0..n {
-            let p = [x1[0] + (x1[1] - x1[0]) * i as f64 / (n - 1) as f64, x2[0] + (x2[1] - x2[0]) * j as f64 / (n - 1) as f64];
+            let p = [
+                x1[0] + (x1[1] - x1[0]) * i as f64 / (n - 1) as f64,
+                x2[0] + (x2[1] - x2[0]) * j as f64 / (n - 1) as f64,
+            ];
             if p[0].hypot(p[1]) < r0 {
                 continue;
             }

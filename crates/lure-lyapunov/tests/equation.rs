@@ -1,4 +1,5 @@
 //! Lyapunov solutions against residuals, closed forms and the chapter's Example 6.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_lyapunov::{definiteness, solve_continuous, solve_discrete, LyapunovError};
 use nalgebra::DMatrix;
@@ -83,7 +84,14 @@ fn discrete_equation() {
     assert!((s.p[(0, 0)] - 4.0).abs() < 1e-15);
     for n in [2usize, 7, 30] {
         let mut a = stable(n, 7 + n as u64, 0.5);
-        let rho = a.clone().try_schur(f64::EPSILON, 1000).unwrap().complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let rho = a
+            .clone()
+            .try_schur(f64::EPSILON, 1000)
+            .unwrap()
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
         a /= rho * 1.25;
         let q = DMatrix::identity(n, n);
         let s = solve_discrete(&a, &q).unwrap();
@@ -113,7 +121,10 @@ fn bad_matrices() {
     let a = DMatrix::from_row_slice(2, 3, &[0.0; 6]);
     assert!(matches!(solve_continuous(&a, &DMatrix::identity(2, 2)), Err(LyapunovError::Shape { field: "a", .. })));
     let a = DMatrix::from_row_slice(2, 2, &[0.0, f64::NAN, -1.0, -1.0]);
-    assert!(matches!(solve_continuous(&a, &DMatrix::identity(2, 2)), Err(LyapunovError::NonFinite { field: "a", row: 0, col: 1, .. })));
+    assert!(matches!(
+        solve_continuous(&a, &DMatrix::identity(2, 2)),
+        Err(LyapunovError::NonFinite { field: "a", row: 0, col: 1, .. })
+    ));
     let a = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -1.0]);
     let q = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 1.0]);
     assert!(matches!(solve_continuous(&a, &q), Err(LyapunovError::NotSymmetric { field: "q", .. })));

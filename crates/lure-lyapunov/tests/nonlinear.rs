@@ -1,4 +1,5 @@
 //! dV/dt and region-of-attraction estimates.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_expr::Function;
 use lure_lyapunov::{check_negative, roa, vdot, LimitedBy, LyapunovError};
@@ -59,7 +60,11 @@ fn true_c(vd: &Function, p: [[f64; 2]; 2]) -> f64 {
         if let Some(mut h) = hi {
             for _ in 0..60 {
                 let m = 0.5 * (lo + h);
-                if g(m) < 0.0 { lo = m } else { h = m }
+                if g(m) < 0.0 {
+                    lo = m
+                } else {
+                    h = m
+                }
             }
             let vv = p[0][0] * d[0] * d[0] + 2.0 * p[0][1] * d[0] * d[1] + p[1][1] * d[1] * d[1];
             best = best.min(vv * h * h);
@@ -74,7 +79,9 @@ fn reversed_van_der_pol_region_of_attraction() {
     let f2 = f("x1 + (x1^2 - 1)*x2");
     let est = roa([&f1, &f2], None, [-3.0, 3.0], [-3.0, 3.0]).unwrap();
     // P from A = [[0, -1], [1, -1]]: [[1.5, -0.5], [-0.5, 1]].
-    assert!((est.p[0][0] - 1.5).abs() < 1e-12 && (est.p[0][1] + 0.5).abs() < 1e-12 && (est.p[1][1] - 1.0).abs() < 1e-12);
+    assert!(
+        (est.p[0][0] - 1.5).abs() < 1e-12 && (est.p[0][1] + 0.5).abs() < 1e-12 && (est.p[1][1] - 1.0).abs() < 1e-12
+    );
     let vd = vdot(&lure_expr::Function::parse("1.5*x1^2 - x1*x2 + x2^2", &V).unwrap(), [&f1, &f2]);
     let truth = true_c(&vd, est.p);
     assert!(est.certified, "{}", est.method);
@@ -98,8 +105,20 @@ fn window_limited_estimate() {
 
 #[test]
 fn roa_errors() {
-    assert!(matches!(roa([&f("x2 + 1"), &f("-x1")], None, [-1.0, 1.0], [-1.0, 1.0]), Err(LyapunovError::Invalid { field: "system", .. })));
-    assert!(matches!(roa([&f("x1"), &f("x2")], None, [-1.0, 1.0], [-1.0, 1.0]), Err(LyapunovError::Invalid { field: "system", .. })));
-    assert!(matches!(roa([&f("-x1"), &f("-x2")], Some([[1.0, 2.0], [2.0, 1.0]]), [-1.0, 1.0], [-1.0, 1.0]), Err(LyapunovError::Invalid { field: "lyapunov.p", .. })));
-    assert!(matches!(roa([&f("-x1"), &f("-x2")], None, [0.5, 1.0], [-1.0, 1.0]), Err(LyapunovError::Invalid { field: "window", .. })));
+    assert!(matches!(
+        roa([&f("x2 + 1"), &f("-x1")], None, [-1.0, 1.0], [-1.0, 1.0]),
+        Err(LyapunovError::Invalid { field: "system", .. })
+    ));
+    assert!(matches!(
+        roa([&f("x1"), &f("x2")], None, [-1.0, 1.0], [-1.0, 1.0]),
+        Err(LyapunovError::Invalid { field: "system", .. })
+    ));
+    assert!(matches!(
+        roa([&f("-x1"), &f("-x2")], Some([[1.0, 2.0], [2.0, 1.0]]), [-1.0, 1.0], [-1.0, 1.0]),
+        Err(LyapunovError::Invalid { field: "lyapunov.p", .. })
+    ));
+    assert!(matches!(
+        roa([&f("-x1"), &f("-x2")], None, [0.5, 1.0], [-1.0, 1.0]),
+        Err(LyapunovError::Invalid { field: "window", .. })
+    ));
 }

@@ -253,7 +253,10 @@ impl Element {
     /// # Errors
     /// $K \le 0$, $b < 0$, or a non-finite value.
     pub fn backlash(slope: f64, gap: f64) -> Result<Self, NlError> {
-        Ok(Element::Backlash { slope: positive(Kind::Backlash, "slope", slope)?, gap: non_negative(Kind::Backlash, "gap", gap)? })
+        Ok(Element::Backlash {
+            slope: positive(Kind::Backlash, "slope", slope)?,
+            gap: non_negative(Kind::Backlash, "gap", gap)?,
+        })
     }
 
     /// Coulomb force $F$ plus viscous friction $c$.
@@ -264,7 +267,12 @@ impl Element {
         let force = non_negative(Kind::Coulomb, "force", force)?;
         let viscous = non_negative(Kind::Coulomb, "viscous", viscous)?;
         if force == 0.0 && viscous == 0.0 {
-            return Err(NlError::InvalidValue { kind: "coulomb", param: "force", requirement: "> 0 when viscous is 0", value: 0.0 });
+            return Err(NlError::InvalidValue {
+                kind: "coulomb",
+                param: "force",
+                requirement: "> 0 when viscous is 0",
+                value: 0.0,
+            });
         }
         Ok(Element::Coulomb { force, viscous })
     }
@@ -357,7 +365,9 @@ impl Element {
             Element::Relay { output, deadzone, .. } => {
                 Sector { k1: 0.0, k2: if *deadzone > 0.0 { output / deadzone } else { f64::INFINITY } }
             }
-            Element::Coulomb { force, viscous } => Sector { k1: *viscous, k2: if *force > 0.0 { f64::INFINITY } else { *viscous } },
+            Element::Coulomb { force, viscous } => {
+                Sector { k1: *viscous, k2: if *force > 0.0 { f64::INFINITY } else { *viscous } }
+            }
             Element::Quantizer { .. } => Sector { k1: 0.0, k2: 2.0 },
             Element::SquareLaw { .. } | Element::Cubic { .. } => Sector { k1: 0.0, k2: f64::INFINITY },
             Element::Custom(c) => {
@@ -388,7 +398,9 @@ impl Element {
     /// (used to state tolerances).
     pub fn scale(&self) -> f64 {
         match self {
-            Element::Saturation { slope, .. } | Element::DeadZone { slope, .. } | Element::Backlash { slope, .. } => *slope,
+            Element::Saturation { slope, .. } | Element::DeadZone { slope, .. } | Element::Backlash { slope, .. } => {
+                *slope
+            }
             Element::Relay { output, deadzone, hysteresis } => {
                 let t = deadzone + hysteresis;
                 if t > 0.0 {
@@ -461,9 +473,7 @@ impl Element {
                 }
             }
             Element::Relay { output, deadzone, .. } => {
-                if *deadzone == 0.0 {
-                    output * sgn(x)
-                } else if x.abs() >= *deadzone {
+                if *deadzone == 0.0 || x.abs() >= *deadzone {
                     output * sgn(x)
                 } else {
                     0.0

@@ -82,12 +82,21 @@ impl Element {
             Kind::Saturation => {
                 let slope = t.or("slope", 1.0)?;
                 match (t.number("breakpoint")?, t.number("output_limit")?) {
-                    (Some(_), Some(_)) => Err(NlError::Conflict { kind: "saturation", first: "breakpoint", second: "output_limit".into() }),
+                    (Some(_), Some(_)) => Err(NlError::Conflict {
+                        kind: "saturation",
+                        first: "breakpoint",
+                        second: "output_limit".into(),
+                    }),
                     (None, None) => Err(NlError::MissingParameter { kind: "saturation", param: "breakpoint" }),
                     (Some(s), None) => Element::saturation(slope, s),
                     (None, Some(l)) => {
                         if !(l.is_finite() && l > 0.0) {
-                            return Err(NlError::InvalidValue { kind: "saturation", param: "output_limit", requirement: "a finite number > 0", value: l });
+                            return Err(NlError::InvalidValue {
+                                kind: "saturation",
+                                param: "output_limit",
+                                requirement: "a finite number > 0",
+                                value: l,
+                            });
                         }
                         // Validate the slope first so that the breakpoint error cannot mask it.
                         Element::saturation(slope, 1.0)?;
@@ -112,7 +121,12 @@ impl Element {
                         expr = Some(match v {
                             ParamValue::Text(s) => s.clone(),
                             ParamValue::Number(x) => {
-                                return Err(NlError::WrongType { kind: "custom", param: "expr".into(), expected: "a string", got: x.to_string() })
+                                return Err(NlError::WrongType {
+                                    kind: "custom",
+                                    param: "expr".into(),
+                                    expected: "a string",
+                                    got: x.to_string(),
+                                })
                             }
                         });
                     }

@@ -152,10 +152,8 @@ impl Element {
                     (l, _) => l,
                 };
             }
-            (Element::Backlash { .. }, State::Backlash { mode, .. }) => {
-                if *mode == 0 {
-                    *mode = if dir == Direction::Rising { 1 } else { -1 };
-                }
+            (Element::Backlash { .. }, State::Backlash { mode, .. }) if *mode == 0 => {
+                *mode = if dir == Direction::Rising { 1 } else { -1 };
             }
             _ => {}
         }
@@ -187,7 +185,9 @@ impl Element {
         }
         for _ in 0..4 {
             match self.next_switch(s, dir) {
-                Some(level) if (dir == Direction::Rising && level <= to) || (dir == Direction::Falling && level >= to) => {
+                Some(level)
+                    if (dir == Direction::Rising && level <= to) || (dir == Direction::Falling && level >= to) =>
+                {
                     self.cross(s, dir)
                 }
                 _ => break,

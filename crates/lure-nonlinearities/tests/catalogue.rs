@@ -1,4 +1,5 @@
 //! The catalogue's characteristics, loops traced by triangle waves, sectors and bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_nonlinearities::{Direction, Element, Guard, Kind, NlError, ParamValue, State};
 use proptest::prelude::*;
@@ -100,7 +101,8 @@ fn three_level_relay_thresholds() {
     assert_eq!(r.next_switch(&s0, Direction::Rising), Some(0.6));
     assert_eq!(r.next_switch(&s0, Direction::Falling), Some(-0.6));
     let tr = triangle(&r, 1.0, 3, 2000);
-    let switches: Vec<(f64, f64, f64)> = tr.windows(2).filter(|w| w[0].1 != w[1].1).map(|w| (w[0].0, w[1].0, w[1].1)).collect();
+    let switches: Vec<(f64, f64, f64)> =
+        tr.windows(2).filter(|w| w[0].1 != w[1].1).map(|w| (w[0].0, w[1].0, w[1].1)).collect();
     // 0 -> 1 at 0.6 rising, 1 -> 0 at 0.4 falling, 0 -> -1 at -0.6, -1 -> 0 at -0.4 rising, ...
     let expect = [(0.6, 1.0), (0.4, 0.0), (-0.6, -1.0), (-0.4, 0.0), (0.6, 1.0)];
     for ((x0, x1, y), (lvl, want)) in switches.iter().zip(expect) {
@@ -171,7 +173,8 @@ fn coulomb_quantizer_polynomials() {
 
 #[test]
 fn table_and_inline_forms_agree() {
-    let params = vec![("slope".to_string(), ParamValue::Number(2.0)), ("half_width".to_string(), ParamValue::Number(0.5))];
+    let params =
+        vec![("slope".to_string(), ParamValue::Number(2.0)), ("half_width".to_string(), ParamValue::Number(0.5))];
     assert_eq!(Element::from_params("deadzone", &params).unwrap(), el("deadzone( slope = 2 , half_width=0.5 )"));
     assert_eq!(el("relay").kind(), Kind::Relay);
 }
@@ -213,7 +216,9 @@ fn memoryless() -> impl Strategy<Value = Element> {
         (p.clone(), p.clone()).prop_map(|(k, s)| Element::saturation(k, s).unwrap()),
         (p.clone(), p.clone()).prop_map(|(k, d)| Element::deadzone(k, d).unwrap()),
         (p.clone(), 0.0..5.0f64).prop_map(|(m, d)| Element::relay(m, d, 0.0).unwrap()),
-        (0.0..5.0f64, 0.0..5.0f64).prop_filter("non-zero", |(f, c)| f + c > 0.0).prop_map(|(f, c)| Element::coulomb(f, c).unwrap()),
+        (0.0..5.0f64, 0.0..5.0f64)
+            .prop_filter("non-zero", |(f, c)| f + c > 0.0)
+            .prop_map(|(f, c)| Element::coulomb(f, c).unwrap()),
         p.clone().prop_map(|q| Element::quantizer(q).unwrap()),
         p.clone().prop_map(|c| Element::square_law(c).unwrap()),
         p.prop_map(|c| Element::cubic(c).unwrap()),

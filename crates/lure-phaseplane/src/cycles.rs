@@ -36,7 +36,15 @@ struct Section {
 }
 
 /// One return to the section: the coordinate along it and the time, or `None`.
-fn ret(sys: &dyn Field, sec: &Section, z: f64, dir: f64, t_max: f64, ode: &Options, orbit: Option<&mut Vec<[f64; 2]>>) -> Option<(f64, f64)> {
+fn ret(
+    sys: &dyn Field,
+    sec: &Section,
+    z: f64,
+    dir: f64,
+    t_max: f64,
+    ode: &Options,
+    orbit: Option<&mut Vec<[f64; 2]>>,
+) -> Option<(f64, f64)> {
     let x0 = [sec.p[0] + z * sec.d[0], sec.p[1] + z * sec.d[1]];
     let mut pts = Vec::new();
     let want = orbit.is_some();
@@ -95,7 +103,12 @@ fn ret(sys: &dyn Field, sec: &Section, z: f64, dir: f64, t_max: f64, ode: &Optio
 ///
 /// # Errors
 /// Integration failures other than divergence.
-pub fn limit_cycles(sys: &dyn Field, w: &Window, field_scale: f64, equilibria: &[[f64; 2]]) -> Result<Vec<LimitCycle>, PhaseError> {
+pub fn limit_cycles(
+    sys: &dyn Field,
+    w: &Window,
+    field_scale: f64,
+    equilibria: &[[f64; 2]],
+) -> Result<Vec<LimitCycle>, PhaseError> {
     let starts = w.grid(6);
     let ode = Options { rtol: 1e-11, atol: 1e-12, ..Default::default() };
     let mut candidates: Vec<(f64, [f64; 2])> = Vec::new();
@@ -106,7 +119,13 @@ pub fn limit_cycles(sys: &dyn Field, w: &Window, field_scale: f64, equilibria: &
         let ends: Vec<Option<[f64; 2]>> = starts
             .par_iter()
             .map(|&x0| {
-                let opts = TrajectoryOptions { duration: dir * transient, ode: Options { rtol: 1e-9, atol: 1e-11, ..Default::default() }, field_scale, samples_per_step: 1, stop_at_window: true };
+                let opts = TrajectoryOptions {
+                    duration: dir * transient,
+                    ode: Options { rtol: 1e-9, atol: 1e-11, ..Default::default() },
+                    field_scale,
+                    samples_per_step: 1,
+                    stop_at_window: true,
+                };
                 match trajectory(sys, w, 0.0, x0, &opts) {
                     Ok(tr) if tr.end == End::Time => tr.x.last().copied(),
                     _ => None,
@@ -159,7 +178,11 @@ pub fn limit_cycles(sys: &dyn Field, w: &Window, field_scale: f64, equilibria: &
             continue;
         }
         let dz = 1e-6 * w.size();
-        let (Some((pp, _)), Some((pm, _))) = (ret(sys, &sec, z1 + dz, dir, t_max, &ode, None), ret(sys, &sec, z1 - dz, dir, t_max, &ode, None)) else { continue };
+        let (Some((pp, _)), Some((pm, _))) =
+            (ret(sys, &sec, z1 + dz, dir, t_max, &ode, None), ret(sys, &sec, z1 - dz, dir, t_max, &ode, None))
+        else {
+            continue;
+        };
         let mu_dir = (pp - pm) / (2.0 * dz);
         let mut orbit = Vec::new();
         let Some((_, period)) = ret(sys, &sec, z1, dir, t_max, &ode, Some(&mut orbit)) else { continue };
@@ -174,7 +197,13 @@ pub fn limit_cycles(sys: &dyn Field, w: &Window, field_scale: f64, equilibria: &
                 hi[i] = hi[i].max(q[i]);
             }
         }
-        cycles.push(LimitCycle { period, stable: multiplier.abs() < 1.0, multiplier, amplitude: [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])], orbit });
+        cycles.push(LimitCycle {
+            period,
+            stable: multiplier.abs() < 1.0,
+            multiplier,
+            amplitude: [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])],
+            orbit,
+        });
     }
     cycles.sort_by(|a, b| a.amplitude[0].total_cmp(&b.amplitude[0]));
     Ok(cycles)

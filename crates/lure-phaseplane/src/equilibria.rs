@@ -194,7 +194,12 @@ pub fn field_scale(sys: &dyn Field, w: &Window) -> Result<f64, PhaseError> {
         let f = sys.f(0.0, p);
         for (k, v) in f.iter().enumerate() {
             if !v.is_finite() {
-                return Err(PhaseError::NotFinite { field: if k == 0 { "x1" } else { "x2" }, x1: p[0], x2: p[1], value: *v });
+                return Err(PhaseError::NotFinite {
+                    field: if k == 0 { "x1" } else { "x2" },
+                    x1: p[0],
+                    x2: p[1],
+                    value: *v,
+                });
             }
         }
         m = m.max(norm(f));
@@ -210,7 +215,8 @@ pub fn equilibria(sys: &dyn Field, w: &Window) -> Result<Equilibria, PhaseError>
     let scale = field_scale(sys, w)?;
     let tol = 1e-9 * (1.0 + scale);
     let starts = w.grid(40);
-    let found: Vec<[f64; 2]> = starts.par_iter().filter_map(|&p| newton(sys, p, tol * 1e-3).or_else(|| newton(sys, p, tol))).collect();
+    let found: Vec<[f64; 2]> =
+        starts.par_iter().filter_map(|&p| newton(sys, p, tol * 1e-3).or_else(|| newton(sys, p, tol))).collect();
     let merge = 1e-7 * w.size();
     let mut pts: Vec<[f64; 2]> = Vec::new();
     for p in found {

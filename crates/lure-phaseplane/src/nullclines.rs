@@ -6,7 +6,9 @@ use crate::system::{Field, Window};
 /// Segments of the curve $g(x) = 0$ on an $n \times n$ grid of the window.
 pub fn contour(g: &dyn Fn([f64; 2]) -> f64, w: &Window, n: usize) -> Vec<[[f64; 2]; 2]> {
     let n = n.max(2);
-    let px = |i: usize, j: usize| [w.x1[0] + (w.x1[1] - w.x1[0]) * i as f64 / n as f64, w.x2[0] + (w.x2[1] - w.x2[0]) * j as f64 / n as f64];
+    let px = |i: usize, j: usize| {
+        [w.x1[0] + (w.x1[1] - w.x1[0]) * i as f64 / n as f64, w.x2[0] + (w.x2[1] - w.x2[0]) * j as f64 / n as f64]
+    };
     let vals: Vec<Vec<f64>> = (0..=n).map(|i| (0..=n).map(|j| g(px(i, j))).collect()).collect();
     let edge = |a: [f64; 2], fa: f64, b: [f64; 2], fb: f64| -> [f64; 2] {
         // Bisection refinement of the crossing on the edge (30 halvings).
@@ -57,8 +59,12 @@ pub fn nullclines(sys: &dyn Field, w: &Window, n: usize) -> [Vec<[[f64; 2]; 2]>;
 
 /// The isocline of slope $m$: the curve $f_2 = m f_1$ where trajectories have $dx_2/dx_1 = m$.
 pub fn isocline(sys: &dyn Field, w: &Window, m: f64, n: usize) -> Vec<[[f64; 2]; 2]> {
-    contour(&|x| {
-        let f = sys.f(0.0, x);
-        f[1] - m * f[0]
-    }, w, n)
+    contour(
+        &|x| {
+            let f = sys.f(0.0, x);
+            f[1] - m * f[0]
+        },
+        w,
+        n,
+    )
 }

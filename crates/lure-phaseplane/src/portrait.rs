@@ -48,7 +48,10 @@ pub struct Portrait {
 /// A field that is not finite on the window; integration failures.
 pub fn portrait(sys: &dyn Field, w: &Window, opts: &PortraitOptions) -> Result<Portrait, PhaseError> {
     if !(opts.duration.is_finite() && opts.duration > 0.0) {
-        return Err(PhaseError::Invalid { field: "duration", reason: format!("must be a finite number > 0 (got {})", opts.duration) });
+        return Err(PhaseError::Invalid {
+            field: "duration",
+            reason: format!("must be a finite number > 0 (got {})", opts.duration),
+        });
     }
     let eq = equilibria(sys, w)?;
     let scale = eq.field_scale;
@@ -68,7 +71,8 @@ pub fn portrait(sys: &dyn Field, w: &Window, opts: &PortraitOptions) -> Result<P
     }
     let side = (opts.trajectories as f64).sqrt().ceil().max(1.0) as usize;
     let starts: Vec<[f64; 2]> = w.grid(side).into_iter().take(opts.trajectories).collect();
-    let trajs: Vec<Trajectory> = starts.par_iter().map(|&x0| trajectory(sys, w, 0.0, x0, &topts)).collect::<Result<_, _>>()?;
+    let trajs: Vec<Trajectory> =
+        starts.par_iter().map(|&x0| trajectory(sys, w, 0.0, x0, &topts)).collect::<Result<_, _>>()?;
     let ncl = nullclines(sys, w, 120);
     let cycles = if opts.cycles {
         let pts: Vec<[f64; 2]> = eq.points.iter().map(|e| e.x).collect();
@@ -76,5 +80,12 @@ pub fn portrait(sys: &dyn Field, w: &Window, opts: &PortraitOptions) -> Result<P
     } else {
         Vec::new()
     };
-    Ok(Portrait { window: *w, equilibria: eq, separatrices: seps, trajectories: trajs, nullclines: ncl, limit_cycles: cycles })
+    Ok(Portrait {
+        window: *w,
+        equilibria: eq,
+        separatrices: seps,
+        trajectories: trajs,
+        nullclines: ncl,
+        limit_cycles: cycles,
+    })
 }

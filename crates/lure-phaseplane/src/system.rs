@@ -156,7 +156,10 @@ impl Window {
                 return Err(PhaseError::Window { field, reason: "bounds must be finite".into() });
             }
             if !(r[0] < r[1]) {
-                return Err(PhaseError::Window { field, reason: format!("must be [min, max] with min < max (got [{}, {}])", r[0], r[1]) });
+                return Err(PhaseError::Window {
+                    field,
+                    reason: format!("must be [min, max] with min < max (got [{}, {}])", r[0], r[1]),
+                });
             }
         }
         Ok(Window { x1, x2 })

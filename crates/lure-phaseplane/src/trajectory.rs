@@ -54,7 +54,13 @@ pub struct TrajectoryOptions {
 
 impl Default for TrajectoryOptions {
     fn default() -> Self {
-        TrajectoryOptions { duration: 20.0, ode: Options { rtol: 1e-8, atol: 1e-10, ..Default::default() }, field_scale: 1.0, samples_per_step: 4, stop_at_window: true }
+        TrajectoryOptions {
+            duration: 20.0,
+            ode: Options { rtol: 1e-8, atol: 1e-10, ..Default::default() },
+            field_scale: 1.0,
+            samples_per_step: 4,
+            stop_at_window: true,
+        }
     }
 }
 
@@ -100,10 +106,20 @@ fn one_sided(sys: &dyn Field, signs: &[f64], k: usize, t: f64, x: [f64; 2]) -> (
 /// # Errors
 /// Integrator failures (divergence is reported as leaving the window when the window stop is
 /// on).
-pub fn trajectory(sys: &dyn Field, w: &Window, t0: f64, x0: [f64; 2], opts: &TrajectoryOptions) -> Result<Trajectory, PhaseError> {
+pub fn trajectory(
+    sys: &dyn Field,
+    w: &Window,
+    t0: f64,
+    x0: [f64; 2],
+    opts: &TrajectoryOptions,
+) -> Result<Trajectory, PhaseError> {
     let t_end = t0 + opts.duration;
     let sw0 = sys.switching(x0);
-    let mut mode = if sw0.is_empty() { Mode::Signs(Vec::new()) } else { Mode::Signs(sw0.iter().map(|v| if *v >= 0.0 { 1.0 } else { -1.0 }).collect()) };
+    let mut mode = if sw0.is_empty() {
+        Mode::Signs(Vec::new())
+    } else {
+        Mode::Signs(sw0.iter().map(|v| if *v >= 0.0 { 1.0 } else { -1.0 }).collect())
+    };
     let mut tr = Trajectory { t: vec![t0], x: vec![x0], end: End::Time, sliding: Vec::new() };
     let mut t = t0;
     let mut x = x0;
@@ -117,7 +133,8 @@ pub fn trajectory(sys: &dyn Field, w: &Window, t0: f64, x0: [f64; 2], opts: &Tra
         }
         let nsw = sys.switching(x).len();
         // Guards: 4 window edges, rest, switching curves (or sliding exits).
-        let mut dirs = vec![Crossing::Falling, Crossing::Rising, Crossing::Falling, Crossing::Rising, Crossing::Falling];
+        let mut dirs =
+            vec![Crossing::Falling, Crossing::Rising, Crossing::Falling, Crossing::Rising, Crossing::Falling];
         match &mode {
             Mode::Signs(_) => dirs.extend(std::iter::repeat_n(Crossing::Both, nsw)),
             Mode::Sliding { .. } => dirs.extend([Crossing::Rising, Crossing::Falling]),

@@ -1,4 +1,5 @@
 //! The chapter's phase-plane examples and classic systems.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_phaseplane::*;
 use std::f64::consts::PI;
@@ -18,7 +19,9 @@ fn example1_pendulum() {
         if k % 2 == 0 {
             // lambda^2 + lambda + 10 = 0: -0.5 +- j sqrt(39)/2 = -0.5 +- j3.1225.
             assert_eq!(e.kind, Kind::StableFocus);
-            assert!((e.eigenvalues[1].re + 0.5).abs() < 1e-12 && (e.eigenvalues[1].im - 39f64.sqrt() / 2.0).abs() < 1e-12);
+            assert!(
+                (e.eigenvalues[1].re + 0.5).abs() < 1e-12 && (e.eigenvalues[1].im - 39f64.sqrt() / 2.0).abs() < 1e-12
+            );
         } else {
             // lambda^2 + lambda - 10 = 0: (-1 +- sqrt(41))/2 = 2.7016, -3.7016.
             assert_eq!(e.kind, Kind::Saddle);
@@ -53,7 +56,8 @@ fn a_line_of_equilibria_and_an_empty_window() {
     assert_eq!(eq.curves.len(), 1);
     let c = &eq.curves[0];
     assert!(c.iter().all(|p| p[1].abs() < 1e-9));
-    let span = c.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) - c.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    let span =
+        c.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) - c.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
     assert!(span > 3.9, "{span}");
     let sys = ExprSystem::parse("1 + x1^2", "x2").unwrap();
     let eq = equilibria(&sys, &w([-2.0, 2.0], [-1.0, 1.0])).unwrap();
@@ -88,7 +92,11 @@ fn example2_sliding_on_the_switching_line() {
     // slides along x2 = -x1 (x1 decays like e^{-t}).
     let sys = ExprSystem::parse("x2", "-sgn(x1 + x2)").unwrap();
     let win = w([-3.0, 3.0], [-3.0, 3.0]);
-    let opts = TrajectoryOptions { duration: 5.0, ode: lure_sim::Options { rtol: 1e-12, atol: 1e-14, ..Default::default() }, ..Default::default() };
+    let opts = TrajectoryOptions {
+        duration: 5.0,
+        ode: lure_sim::Options { rtol: 1e-12, atol: 1e-14, ..Default::default() },
+        ..Default::default()
+    };
     let tr = trajectory(&sys, &win, 0.0, [1.0, 0.0], &opts).unwrap();
     assert_eq!(tr.sliding.len(), 1, "{:?}", tr.sliding);
     let ts = tr.sliding[0][0];
@@ -98,7 +106,8 @@ fn example2_sliding_on_the_switching_line() {
     assert!((x_end[0] - want).abs() < 1e-8 && (x_end[1] + want).abs() < 1e-8, "{x_end:?} vs {want}");
     // u = -sgn(x1) alone: a closed orbit of amplitude 1.
     let sys = ExprSystem::parse("x2", "-sgn(x1)").unwrap();
-    let tr = trajectory(&sys, &win, 0.0, [1.0, 0.0], &TrajectoryOptions { duration: 50.0 * 4.0 * 2f64.sqrt(), ..opts }).unwrap();
+    let tr = trajectory(&sys, &win, 0.0, [1.0, 0.0], &TrajectoryOptions { duration: 50.0 * 4.0 * 2f64.sqrt(), ..opts })
+        .unwrap();
     let amp = tr.x.iter().map(|p| p[0].abs()).fold(0.0, f64::max);
     assert!((amp - 1.0).abs() < 1e-9);
     assert!(tr.sliding.is_empty());

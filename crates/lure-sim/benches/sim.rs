@@ -1,4 +1,5 @@
 //! Simulation benchmarks (figures in docs/PERFORMANCE.md).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;

@@ -161,6 +161,9 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// A right-hand side or guard function: `(t, x, out)`.
+pub type VectorFn<'a> = dyn FnMut(f64, &[f64], &mut [f64]) + 'a;
+
 /// Integrates $\dot x = f(t, x)$ from `t0` to `t_end` (forward or backward), stopping early at
 /// the first guard crossing.
 ///
@@ -173,13 +176,13 @@ const D7: f64 = 69997945.0 / 29380423.0;
 /// divergence (a non-finite state or one beyond [`Options::divergence_bound`]).
 #[allow(clippy::too_many_arguments)]
 pub fn integrate(
-    f: &mut dyn FnMut(f64, &[f64], &mut [f64]),
+    f: &mut VectorFn<'_>,
     t0: f64,
     x0: &[f64],
     t_end: f64,
     opts: &Options,
     directions: &[Crossing],
-    guards: &mut dyn FnMut(f64, &[f64], &mut [f64]),
+    guards: &mut VectorFn<'_>,
     on_step: &mut dyn FnMut(&Step),
 ) -> Result<Outcome, SimError> {
     opts.validate()?;
@@ -206,7 +209,8 @@ pub fn integrate(
     // Initial step (Hairer's heuristic).
     let mut h = {
         let d0 = (x.iter().enumerate().map(|(i, v)| (v / sk(&x, &x, i)).powi(2)).sum::<f64>() / n.max(1) as f64).sqrt();
-        let d1 = (k[0].iter().enumerate().map(|(i, v)| (v / sk(&x, &x, i)).powi(2)).sum::<f64>() / n.max(1) as f64).sqrt();
+        let d1 =
+            (k[0].iter().enumerate().map(|(i, v)| (v / sk(&x, &x, i)).powi(2)).sum::<f64>() / n.max(1) as f64).sqrt();
         let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
         let h0 = h0.min(opts.max_step).min((t_end - t0).abs());
         for i in 0..n {
@@ -215,7 +219,10 @@ pub fn integrate(
         let mut f1 = vec![0.0; n];
         f(t + dir * h0, &tmp, &mut f1);
         evals += 1;
-        let d2 = (f1.iter().zip(&k[0]).enumerate().map(|(i, (a, b))| ((a - b) / sk(&x, &x, i)).powi(2)).sum::<f64>() / n.max(1) as f64).sqrt() / h0;
+        let d2 = (f1.iter().zip(&k[0]).enumerate().map(|(i, (a, b))| ((a - b) / sk(&x, &x, i)).powi(2)).sum::<f64>()
+            / n.max(1) as f64)
+            .sqrt()
+            / h0;
         let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(0.2) };
         (100.0 * h0).min(h1).min(opts.max_step).min((t_end - t0).abs())
     };
@@ -283,7 +290,8 @@ pub fn integrate(
                 r[1][i] = dy;
                 r[2][i] = bspl;
                 r[3][i] = dy - hs * k[6][i] - bspl;
-                r[4][i] = hs * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]);
+                r[4][i] =
+                    hs * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]);
             }
             let step = Step { t0: t, t1: t_new, r };
             steps += 1;
@@ -317,7 +325,13 @@ pub fn integrate(
                     let mut xe = vec![0.0; n];
                     partial.eval(te, &mut xe);
                     on_step(&Step { t0: t, t1: te, r: restrict(&partial, t, te) });
-                    return Ok(Outcome { t: te, x: xe, stop: Stop::Event { index: j, t: te }, steps, evaluations: evals });
+                    return Ok(Outcome {
+                        t: te,
+                        x: xe,
+                        stop: Stop::Event { index: j, t: te },
+                        steps,
+                        evaluations: evals,
+                    });
                 }
                 std::mem::swap(&mut g0, &mut g1);
             }

@@ -228,12 +228,14 @@ impl Loop<'_> {
                 .guards(s)
                 .into_iter()
                 .map(|gd| match gd {
-                    Guard::Level { level, direction } => {
-                        (GuardKind::Level(level), if direction == Direction::Rising { Crossing::Rising } else { Crossing::Falling })
-                    }
-                    Guard::Reversal { from } => {
-                        (GuardKind::Reversal, if from == Direction::Rising { Crossing::Falling } else { Crossing::Rising })
-                    }
+                    Guard::Level { level, direction } => (
+                        GuardKind::Level(level),
+                        if direction == Direction::Rising { Crossing::Rising } else { Crossing::Falling },
+                    ),
+                    Guard::Reversal { from } => (
+                        GuardKind::Reversal,
+                        if from == Direction::Rising { Crossing::Falling } else { Crossing::Rising },
+                    ),
                 })
                 .collect(),
             Mode::Sliding(k) => {
@@ -275,7 +277,9 @@ fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimError> {
     }
     let mut rhs = DVector::<f64>::zeros(n);
     rhs[0] = y0;
-    o.lu().solve(&rhs).map(|v| v.iter().copied().collect()).ok_or_else(|| SimError::Plant("the plant realisation is not observable (cancelling pole and zero?): cannot set y(0)".into()))
+    o.lu().solve(&rhs).map(|v| v.iter().copied().collect()).ok_or_else(|| {
+        SimError::Plant("the plant realisation is not observable (cancelling pole and zero?): cannot set y(0)".into())
+    })
 }
 
 /// Simulates the loop with the given options.

@@ -65,7 +65,13 @@ impl Flow<'_> {
 
     /// Integrates the hybrid flow from `x` for at least `t_min`, then to the next upward
     /// crossing of the section, within `t_max`; records (t, e) when `rec` is given.
-    fn run(&self, x0: &[f64], t_min: f64, t_max: f64, mut rec: Option<&mut Vec<(f64, f64)>>) -> Result<Option<Return>, SimError> {
+    fn run(
+        &self,
+        x0: &[f64],
+        t_min: f64,
+        t_max: f64,
+        mut rec: Option<&mut Vec<(f64, f64)>>,
+    ) -> Result<Option<Return>, SimError> {
         let mut mode = maybe_slide(&self.lp, self.section_mode(x0), x0);
         let mut x = x0.to_vec();
         let mut t = 0.0;
@@ -178,7 +184,13 @@ fn section_basis(c: &[f64], rhs: f64) -> (DVector<f64>, DMatrix<f64>) {
 ///
 /// # Errors
 /// A plant that cannot be simulated; Zeno behaviour.
-pub fn find_orbit(g: &Tf, e: &Element, amplitude: f64, frequency: f64, n: Complex64) -> Result<Option<PeriodicOrbit>, SimError> {
+pub fn find_orbit(
+    g: &Tf,
+    e: &Element,
+    amplitude: f64,
+    frequency: f64,
+    n: Complex64,
+) -> Result<Option<PeriodicOrbit>, SimError> {
     let lp = Loop::new(g, e, 0.0)?;
     let nx = lp.ss.order();
     if nx == 0 || !(amplitude > 0.0 && frequency > 0.0) {
@@ -189,8 +201,13 @@ pub fn find_orbit(g: &Tf, e: &Element, amplitude: f64, frequency: f64, n: Comple
     let period0 = 2.0 * std::f64::consts::PI / frequency;
     // Quasi-linear starting state.
     let s = Complex64::new(0.0, frequency);
-    let m = DMatrix::<Complex64>::from_fn(nx, nx, |i, j| if i == j { s } else { Complex64::new(0.0, 0.0) } - Complex64::new(flow.lp.ss.a[(i, j)], 0.0));
-    let b = DVector::<Complex64>::from_iterator(nx, flow.lp.ss.b.iter().map(|v| Complex64::new(*v, 0.0) * n * amplitude));
+    let m = DMatrix::<Complex64>::from_fn(
+        nx,
+        nx,
+        |i, j| if i == j { s } else { Complex64::new(0.0, 0.0) } - Complex64::new(flow.lp.ss.a[(i, j)], 0.0),
+    );
+    let b =
+        DVector::<Complex64>::from_iterator(nx, flow.lp.ss.b.iter().map(|v| Complex64::new(*v, 0.0) * n * amplitude));
     let Some(xc) = m.lu().solve(&b) else { return Ok(None) };
     let x0: Vec<f64> = xc.iter().map(|z| z.im).collect();
     let c: Vec<f64> = flow.lp.ss.c.iter().copied().collect();
@@ -283,5 +300,14 @@ pub fn find_orbit(g: &Tf, e: &Element, amplitude: f64, frequency: f64, n: Comple
             .collect()
     };
     let stable = floquet.iter().all(|m| m.norm() < 1.0);
-    Ok(Some(PeriodicOrbit { period, frequency: w, amplitude: 0.5 * (hi - lo), fundamental_amplitude, floquet, stable, state: x, residual }))
+    Ok(Some(PeriodicOrbit {
+        period,
+        frequency: w,
+        amplitude: 0.5 * (hi - lo),
+        fundamental_amplitude,
+        floquet,
+        stable,
+        state: x,
+        residual,
+    }))
 }

@@ -1,8 +1,9 @@
 //! The integrator on problems with known solutions, and its events.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_sim::{integrate, Crossing, Options, SimError, Stop};
 
-fn run(f: &mut dyn FnMut(f64, &[f64], &mut [f64]), x0: &[f64], t_end: f64, rtol: f64) -> Vec<f64> {
+fn run(f: &mut lure_sim::dopri::VectorFn<'_>, x0: &[f64], t_end: f64, rtol: f64) -> Vec<f64> {
     let opts = Options { rtol, atol: rtol * 1e-2, ..Default::default() };
     integrate(f, 0.0, x0, t_end, &opts, &[], &mut |_, _, _| {}, &mut |_| {}).unwrap().x
 }
@@ -14,7 +15,15 @@ fn harmonic_oscillator_over_100_periods() {
     // 1e-12 -> ~1e-10.
     let t = 200.0 * std::f64::consts::PI;
     for (rtol, bound) in [(1e-6, 1e-3), (1e-10, 1e-7), (1e-12, 1e-9)] {
-        let x = run(&mut |_, x, d| { d[0] = x[1]; d[1] = -x[0]; }, &[1.0, 0.0], t, rtol);
+        let x = run(
+            &mut |_, x, d| {
+                d[0] = x[1];
+                d[1] = -x[0];
+            },
+            &[1.0, 0.0],
+            t,
+            rtol,
+        );
         let err = ((x[0] - 1.0).powi(2) + x[1].powi(2)).sqrt();
         assert!(err < bound, "rtol {rtol}: error {err:e}");
     }
@@ -29,7 +38,9 @@ fn nonlinear_problem_against_its_closed_form() {
     assert!((x[0] - 1.0 / (1.0 + 9.0 * (-10f64).exp())).abs() < 1e-11);
     // Backwards in time.
     let opts = Options::default();
-    let out = integrate(&mut |_, x, d| d[0] = -x[0], 2.0, &[(-2f64).exp()], 0.0, &opts, &[], &mut |_, _, _| {}, &mut |_| {}).unwrap();
+    let out =
+        integrate(&mut |_, x, d| d[0] = -x[0], 2.0, &[(-2f64).exp()], 0.0, &opts, &[], &mut |_, _, _| {}, &mut |_| {})
+            .unwrap();
     assert!((out.x[0] - 1.0).abs() < 1e-10);
 }
 
@@ -38,13 +49,19 @@ fn events_are_located_to_rounding() {
     // x'' = -x from (1, 0): x crosses 0 falling at t = pi/2.
     let opts = Options { rtol: 1e-12, atol: 1e-14, ..Default::default() };
     let out = integrate(
-        &mut |_, x, d| { d[0] = x[1]; d[1] = -x[0]; },
+        &mut |_, x, d| {
+            d[0] = x[1];
+            d[1] = -x[0];
+        },
         0.0,
         &[1.0, 0.0],
         10.0,
         &opts,
         &[Crossing::Falling, Crossing::Rising],
-        &mut |_, x, g| { g[0] = x[0]; g[1] = x[0] - 2.0; },
+        &mut |_, x, g| {
+            g[0] = x[0];
+            g[1] = x[0] - 2.0;
+        },
         &mut |_| {},
     )
     .unwrap();
@@ -61,6 +78,15 @@ fn bad_options_and_divergence() {
         assert!(matches!(r, Err(SimError::InvalidOption { .. })));
     }
     // x' = x^2 from 1 blows up at t = 1.
-    let r = integrate(&mut |_, x, d| d[0] = x[0] * x[0], 0.0, &[1.0], 2.0, &Options::default(), &[], &mut |_, _, _| {}, &mut |_| {});
+    let r = integrate(
+        &mut |_, x, d| d[0] = x[0] * x[0],
+        0.0,
+        &[1.0],
+        2.0,
+        &Options::default(),
+        &[],
+        &mut |_, _, _| {},
+        &mut |_| {},
+    );
     assert!(matches!(r, Err(SimError::Diverged { .. }) | Err(SimError::StepSizeTooSmall { .. })), "{r:?}");
 }

@@ -1,4 +1,5 @@
 //! Lur'e-loop simulation: the chapter's Examples 2, 3 and 4 against exact results.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_descfn::predict;
 use lure_lti::Tf;
@@ -17,7 +18,8 @@ fn example2_position_feedback_is_a_closed_orbit() {
     let amp = tr.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!((amp - 1.0).abs() < 1e-9, "amplitude after 50 periods {amp}");
     // Switching instants at odd multiples of sqrt 2.
-    let switch_times: Vec<f64> = tr.t.windows(2).zip(tr.u.windows(2)).filter(|(_, u)| u[0] != u[1]).map(|(t, _)| t[1]).collect();
+    let switch_times: Vec<f64> =
+        tr.t.windows(2).zip(tr.u.windows(2)).filter(|(_, u)| u[0] != u[1]).map(|(t, _)| t[1]).collect();
     assert_eq!(tr.switches, 100);
     for (k, ts) in switch_times.iter().enumerate() {
         assert!((ts - (2 * k + 1) as f64 * 2f64.sqrt()).abs() < 1e-8, "switch {k} at {ts}");
@@ -59,7 +61,14 @@ fn example3_and_example4_settle_near_the_prediction() {
         let osc = tr.oscillation(0.25).unwrap();
         let da = (osc.amplitude - lc.amplitude) / lc.amplitude;
         let dw = (osc.frequency - lc.frequency) / lc.frequency;
-        assert!(da.abs() < 0.06 && dw.abs() < 0.03, "{e:?}: sim A {} w {} vs DF A {} w {}", osc.amplitude, osc.frequency, lc.amplitude, lc.frequency);
+        assert!(
+            da.abs() < 0.06 && dw.abs() < 0.03,
+            "{e:?}: sim A {} w {} vs DF A {} w {}",
+            osc.amplitude,
+            osc.frequency,
+            lc.amplitude,
+            lc.frequency
+        );
     }
 }
 
@@ -68,9 +77,15 @@ fn bad_options_and_plants() {
     let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap();
     let e = Element::saturation(1.0, 1.0).unwrap();
     for t_end in [0.0, -1.0, f64::NAN] {
-        assert!(matches!(simulate(&g, &e, &SimOptions { t_end, ..Default::default() }), Err(SimError::InvalidOption { field: "t_end", .. })));
+        assert!(matches!(
+            simulate(&g, &e, &SimOptions { t_end, ..Default::default() }),
+            Err(SimError::InvalidOption { field: "t_end", .. })
+        ));
     }
-    assert!(matches!(simulate(&g, &e, &SimOptions { dt: Some(0.0), ..Default::default() }), Err(SimError::InvalidOption { field: "dt", .. })));
+    assert!(matches!(
+        simulate(&g, &e, &SimOptions { dt: Some(0.0), ..Default::default() }),
+        Err(SimError::InvalidOption { field: "dt", .. })
+    ));
     let biproper = Tf::new(&[1.0, 1.0], &[1.0, 2.0]).unwrap();
     assert!(matches!(simulate(&biproper, &e, &SimOptions::default()), Err(SimError::Plant(_))));
     // An unstable loop diverges and says so: 1/(s - 1) with unit saturation, x' = x - sat(x),

@@ -1,4 +1,5 @@
 //! Exact periodic orbits against simulation and against the describing function.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use lure_descfn::predict;
 use lure_lti::Tf;
@@ -18,7 +19,12 @@ fn orbit_and_sim(num: f64, e: Element) -> (lure_descfn::LimitCycle, lure_sim::Pe
 fn example3_exact_orbit() {
     let (lc, orbit, osc) = orbit_and_sim(12.0, Element::saturation(1.0, 1.0).unwrap());
     // The simulated steady state is the orbit (to the sampling of the trace).
-    assert!((orbit.amplitude - osc.amplitude).abs() < 1e-4 * orbit.amplitude, "{} vs {}", orbit.amplitude, osc.amplitude);
+    assert!(
+        (orbit.amplitude - osc.amplitude).abs() < 1e-4 * orbit.amplitude,
+        "{} vs {}",
+        orbit.amplitude,
+        osc.amplitude
+    );
     assert!((orbit.frequency - osc.frequency).abs() < 1e-4 * orbit.frequency);
     assert!(orbit.stable && orbit.floquet.len() == 2 && orbit.floquet.iter().all(|m| m.norm() < 1.0));
     // The describing function is a few percent off (dropped harmonics).
@@ -32,7 +38,12 @@ fn example3_exact_orbit() {
 #[test]
 fn example4_exact_orbit() {
     let (lc, orbit, osc) = orbit_and_sim(6.0, Element::relay(1.0, 0.0, 0.2).unwrap());
-    assert!((orbit.amplitude - osc.amplitude).abs() < 1e-4 * orbit.amplitude, "{} vs {}", orbit.amplitude, osc.amplitude);
+    assert!(
+        (orbit.amplitude - osc.amplitude).abs() < 1e-4 * orbit.amplitude,
+        "{} vs {}",
+        orbit.amplitude,
+        osc.amplitude
+    );
     assert!((orbit.frequency - osc.frequency).abs() < 1e-4 * orbit.frequency);
     assert!(orbit.stable);
     let da = (orbit.amplitude - lc.amplitude) / lc.amplitude;
