@@ -28,7 +28,7 @@ struct Cli {
 enum Command {
     /// The linear part alone: poles, zeros, phase crossovers and real-axis crossings.
     Plant {
-        /// Loop file (TOML) with a [plant] table.
+        /// Loop file (TOML) with a `[plant]` table.
         file: PathBuf,
         /// Upper frequency of the crossing search, rad/s.
         #[arg(long)]
@@ -54,7 +54,7 @@ enum Command {
     /// Describing-function analysis of a loop: every predicted limit cycle, its stability and
     /// the critical gain.
     Analyze {
-        /// Loop file (TOML) with [plant] and [nonlinearity].
+        /// Loop file (TOML) with `[plant]` and `[nonlinearity]`.
         file: PathBuf,
         /// Print one JSON object instead of the text report.
         #[arg(long)]
@@ -85,7 +85,7 @@ enum Command {
     },
     /// Phase-plane analysis of a planar system: equilibria, their kinds, limit cycles.
     Portrait {
-        /// System file (TOML) with [system] and optional [window].
+        /// System file (TOML) with `[system]` and optional `[window]`.
         file: PathBuf,
         /// Print one JSON object instead of the text report.
         #[arg(long)]
@@ -122,7 +122,7 @@ enum Command {
     },
     /// Certified region-of-attraction estimate {V <= c} of the origin.
     Roa {
-        /// System file (TOML), optionally with [lyapunov] p = [[..],[..]].
+        /// System file (TOML), optionally with `[lyapunov] p = [[..],[..]]`.
         file: PathBuf,
         /// Print one JSON object instead of the text report.
         #[arg(long)]

@@ -6,7 +6,7 @@
 //! | [`analytic`] | closed forms for every catalogue element |
 //! | [`numeric`] | Gauss–Legendre on pieces split at breakpoints / switching angles |
 //! | [`locus`] | the critical locus $-1/N(A)$ |
-//! | [`predict`] | all solutions of $1 + N(A)\,G(j\omega) = 0$, Loeb stability, harmonic check, critical gain |
+//! | [`predict()`] | all solutions of $1 + N(A)\,G(j\omega) = 0$, Loeb stability, harmonic check, critical gain |
 //!
 //! ```
 //! use lure_descfn::predict;

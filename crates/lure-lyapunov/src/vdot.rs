@@ -4,7 +4,7 @@
 //! grid of the region and then climbing from the largest samples with a bounded gradient
 //! ascent on $\dot V$ — which can find a counterexample but cannot prove there is none: the
 //! verdict `negative_definite = true` from sampling is evidence, not proof
-//! ([`crate::roa`] gives certified answers by interval arithmetic).
+//! ([`crate::roa()`] gives certified answers by interval arithmetic).
 
 use crate::error::LyapunovError;
 use lure_expr::{Expr, Function};

@@ -5,9 +5,9 @@
 //! | [`ExprSystem`] | $\dot x_1 = f_1(x_1, x_2, t)$, $\dot x_2 = f_2(x_1, x_2, t)$ from expressions, exact Jacobian |
 //! | [`equilibria()`] | all $x^*$ with $f(x^*) = 0$ in a window, classified from the eigenvalues of $\partial f/\partial x$ |
 //! | [`trajectory()`] | forward/backward integration with Filippov sliding on `sgn` switching curves |
-//! | [`limit_cycles`] | isolated closed orbits with period and Floquet multiplier |
+//! | [`limit_cycles()`] | isolated closed orbits with period and Floquet multiplier |
 //! | [`nullclines()`] | the curves $f_1 = 0$, $f_2 = 0$ (and isoclines $f_2 = m f_1$) |
-//! | [`portrait`] | all of the above for one window, trajectories in parallel |
+//! | [`portrait()`] | all of the above for one window, trajectories in parallel |
 //!
 //! ```
 //! use lure_phaseplane::{equilibria, ExprSystem, Window, Kind};

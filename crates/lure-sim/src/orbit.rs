@@ -82,15 +82,18 @@ impl Flow<'_> {
                 return Err(SimError::Zeno { time: t, count: switches, window: t });
             }
             let (t_stop, with_section) = if armed { (t_max, true) } else { (t_min, false) };
-            let mut spec = self.lp.guard_spec(&mode);
+            // The section guard comes first, so that it wins a tie with a switching guard on the
+            // same surface (an ideal relay switches exactly on the section).
+            let mut spec = Vec::new();
             if with_section {
                 spec.push((GuardKind::Level(self.level), Crossing::Rising));
             }
+            spec.extend(self.lp.guard_spec(&mode));
+            let offset = usize::from(with_section);
             let dirs: Vec<Crossing> = spec.iter().map(|s| s.1).collect();
             let m = mode;
             let lp = &self.lp;
             let level = self.level;
-            let n_el = spec.len() - usize::from(with_section);
             let mut local: Vec<(f64, f64)> = Vec::new();
             let want = rec.is_some();
             let out = integrate(
@@ -102,7 +105,7 @@ impl Flow<'_> {
                 &dirs,
                 &mut |_, xx, gv| {
                     for (k, s) in spec.iter().enumerate() {
-                        gv[k] = if k < n_el { lp.guard_value(&s.0, &m, xx) } else { lp.err(xx) - level };
+                        gv[k] = if k >= offset { lp.guard_value(&s.0, &m, xx) } else { lp.err(xx) - level };
                     }
                 },
                 &mut |step| {
@@ -129,7 +132,7 @@ impl Flow<'_> {
                     armed = true;
                 }
                 Stop::Event { index, .. } => {
-                    if with_section && index == spec.len() - 1 {
+                    if with_section && index == 0 {
                         if let Some(r) = rec.as_deref_mut() {
                             r.push((t, self.lp.err(&x)));
                         }

@@ -1,0 +1,1 @@
+//! Workspace-wide tests of the chapter's worked examples live in `tests/`.
