@@ -50,7 +50,8 @@ fn example1_and_example5_phase_plane() {
     let a = nalgebra::DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
     assert!(lure_lyapunov::solve_continuous(&a, &nalgebra::DMatrix::identity(2, 2)).is_err());
     let fs = s5.functions();
-    let vd = lure_lyapunov::vdot(&lure_expr::Function::parse("x1^2 + x2^2", &["x1", "x2", "t"]).unwrap(), [&fs[0], &fs[1]]);
+    let vd =
+        lure_lyapunov::vdot(&lure_expr::Function::parse("x1^2 + x2^2", &["x1", "x2", "t"]).unwrap(), [&fs[0], &fs[1]]);
     assert!(lure_lyapunov::check_negative(&vd, [-1.0, 1.0], [-1.0, 1.0]).unwrap().negative_definite);
 }
 

@@ -32,7 +32,10 @@ fn read_plant(path: &Path) -> Result<Option<(Tf, Option<Element>)>> {
     let doc: toml::Table = text.parse().with_context(|| format!("parsing {}", path.display()))?;
     let Some(toml::Value::Table(p)) = doc.get("plant") else { return Ok(None) };
     let nums = |k: &str| -> Vec<f64> {
-        p.get(k).and_then(|v| v.as_array()).map(|a| a.iter().filter_map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64))).collect()).unwrap_or_default()
+        p.get(k)
+            .and_then(|v| v.as_array())
+            .map(|a| a.iter().filter_map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64))).collect())
+            .unwrap_or_default()
     };
     let g = if p.contains_key("num") {
         Tf::new(&nums("num"), &nums("den")).map_err(|e| anyhow!("{}: {e}", path.display()))?
@@ -54,7 +57,9 @@ fn read_plant(path: &Path) -> Result<Option<(Tf, Option<Element>)>> {
                 .map(|(k, v)| {
                     let pv = match v {
                         toml::Value::String(s) => ParamValue::Text(s.clone()),
-                        other => ParamValue::Number(other.as_float().or_else(|| other.as_integer().map(|i| i as f64)).unwrap_or(f64::NAN)),
+                        other => ParamValue::Number(
+                            other.as_float().or_else(|| other.as_integer().map(|i| i as f64)).unwrap_or(f64::NAN),
+                        ),
                     };
                     (k.clone(), pv)
                 })
@@ -67,7 +72,10 @@ fn read_plant(path: &Path) -> Result<Option<(Tf, Option<Element>)>> {
 }
 
 fn example_files(root: &Path) -> Result<Vec<std::path::PathBuf>> {
-    let mut v: Vec<_> = std::fs::read_dir(root.join("examples"))?.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+    let mut v: Vec<_> = std::fs::read_dir(root.join("examples"))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
     v.sort();
     Ok(v)
 }
@@ -90,7 +98,13 @@ fn plants(root: &Path) -> Result<String> {
         }
         writeln!(s, "\n| w (rad/s) | G(jw) | kind |\n|---|---|---|")?;
         for x in all.crossings.iter().take(8) {
-            writeln!(s, "| {:.9} | {:.9} | {} |", x.frequency, x.g.re, if x.g.re < 0.0 { "phase crossover" } else { "positive real axis" })?;
+            writeln!(
+                s,
+                "| {:.9} | {:.9} | {} |",
+                x.frequency,
+                x.g.re,
+                if x.g.re < 0.0 { "phase crossover" } else { "positive real axis" }
+            )?;
         }
         if all.crossings.len() > 8 {
             writeln!(s, "| ... | ({} more) | |", all.crossings.len() - 8)?;
@@ -124,7 +138,15 @@ fn describing_functions() -> Result<String> {
             let y = describing_function(&e, a, Method::Numeric)?;
             let d = (x - y).norm() / x.norm().max(e.scale());
             // The difference is printed as a bound (rounding level), so the table is stable.
-            let dstr = if d < 1e-14 { "< 1e-14".to_string() } else if d < 1e-13 { "< 1e-13".to_string() } else if d < 1e-12 { "< 1e-12".to_string() } else { format!("{d:.1e}") };
+            let dstr = if d < 1e-14 {
+                "< 1e-14".to_string()
+            } else if d < 1e-13 {
+                "< 1e-13".to_string()
+            } else if d < 1e-12 {
+                "< 1e-12".to_string()
+            } else {
+                format!("{d:.1e}")
+            };
             writeln!(s, "| {a} | {} | {} | {dstr} |", c(x), c(y))?;
         }
         s.push('\n');
@@ -141,13 +163,27 @@ fn worked_examples() -> Result<String> {
     let eq = lure_phaseplane::equilibria(&sys, &w)?;
     s.push_str("## Example 1 — damped pendulum, $\\ddot\\theta + \\dot\\theta + 10\\sin\\theta = 0$\n\n| equilibrium | eigenvalues | kind |\n|---|---|---|\n");
     for e in &eq.points {
-        writeln!(s, "| ({:.9}, {:.9}) | {}, {} | {} |", e.x[0] + 0.0, e.x[1] + 0.0, c(e.eigenvalues[0]), c(e.eigenvalues[1]), e.kind.name())?;
+        writeln!(
+            s,
+            "| ({:.9}, {:.9}) | {}, {} | {} |",
+            e.x[0] + 0.0,
+            e.x[1] + 0.0,
+            c(e.eigenvalues[0]),
+            c(e.eigenvalues[1]),
+            e.kind.name()
+        )?;
     }
     // Example 2.
     let g = Tf::new(&[1.0, 1.0], &[1.0, 0.0, 0.0])?;
     let relay = Element::relay(1.0, 0.0, 0.0)?;
-    let tr = lure_sim::simulate(&g, &relay, &lure_sim::SimOptions { t_end: 6.0, y0: 1.0, dt: Some(0.01), ..Default::default() })?;
-    s.push_str("\n## Example 2 — thrusters with rate feedback, $u = -\\operatorname{sgn}(x + \\dot x)$ from $(1, 0)$\n\n");
+    let tr = lure_sim::simulate(
+        &g,
+        &relay,
+        &lure_sim::SimOptions { t_end: 6.0, y0: 1.0, dt: Some(0.01), ..Default::default() },
+    )?;
+    s.push_str(
+        "\n## Example 2 — thrusters with rate feedback, $u = -\\operatorname{sgn}(x + \\dot x)$ from $(1, 0)$\n\n",
+    );
     if let Some(ts) = tr.sliding_starts.first() {
         writeln!(s, "Sliding begins at t = {ts:.9} s (exact: $\\sqrt3 - 1$ = {:.9}) at x = {:.9}; x(6) = {:.9e} (exact $x_s e^{{-(6 - t_s)}}$ = {:.9e}).", 3f64.sqrt() - 1.0, 1.0 - ts * ts / 2.0, tr.final_state[0], (1.0 - ts * ts / 2.0) * (-(6.0 - ts)).exp())?;
     }
@@ -163,8 +199,17 @@ fn worked_examples() -> Result<String> {
         for lc in &p.limit_cycles {
             writeln!(s, "| describing function | {:.9} | {:.9} | {} |", lc.amplitude, lc.frequency, lc.stable)?;
             if let Some(o) = lure_sim::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n)? {
-                writeln!(s, "| exact orbit | {:.6} (fundamental {:.6}) | {:.6} | {} |", o.amplitude, o.fundamental_amplitude, o.frequency, o.stable)?;
-                writeln!(s, "| difference | {:+.2} % | {:+.2} % | |", 100.0 * (lc.amplitude - o.amplitude) / o.amplitude, 100.0 * (lc.frequency - o.frequency) / o.frequency)?;
+                writeln!(
+                    s,
+                    "| exact orbit | {:.6} (fundamental {:.6}) | {:.6} | {} |",
+                    o.amplitude, o.fundamental_amplitude, o.frequency, o.stable
+                )?;
+                writeln!(
+                    s,
+                    "| difference | {:+.2} % | {:+.2} % | |",
+                    100.0 * (lc.amplitude - o.amplitude) / o.amplitude,
+                    100.0 * (lc.frequency - o.frequency) / o.frequency
+                )?;
             }
         }
         if let Some(k) = p.critical_gain {

@@ -3,6 +3,7 @@
 //! generators produce now.
 
 mod generate;
+mod timings;
 
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
@@ -45,7 +46,8 @@ fn main() -> Result<()> {
             }
             Ok(())
         }
-        _ => bail!("usage: cargo xtask regen [--check]"),
+        Some("timings") => timings::run(),
+        _ => bail!("usage: cargo xtask regen [--check] | cargo run --release -p xtask -- timings"),
     }
 }
 
