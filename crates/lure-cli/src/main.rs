@@ -5,6 +5,7 @@ mod cmd_lyap;
 mod cmd_lyapunov;
 mod cmd_plant;
 mod cmd_portrait;
+mod cmd_sector;
 mod cmd_sim;
 mod fail;
 mod input;
@@ -120,6 +121,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Absolute stability: circle and Popov criteria for a sector, and the Hurwitz sector.
+    Sector {
+        /// Loop file (TOML).
+        file: PathBuf,
+        /// The sector K1,K2 (K2 may be inf); default: the element's own sector.
+        #[arg(long, allow_hyphen_values = true)]
+        sector: Option<String>,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
     /// Certified region-of-attraction estimate {V <= c} of the origin.
     Roa {
         /// System file (TOML), optionally with `[lyapunov] p = [[..],[..]]`.
@@ -144,6 +156,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
         Command::Vdot { file, v, json } => cmd_lyapunov::run_vdot(&file, &v, json),
         Command::Roa { file, json } => cmd_lyapunov::run_roa(&file, json),
+        Command::Sector { file, sector, json } => cmd_sector::run(&file, sector.as_deref(), json),
     }
 }
 

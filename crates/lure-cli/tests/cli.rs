@@ -180,3 +180,118 @@ fn version_and_help() {
     assert_eq!(code, 0);
     assert!(out.contains("analyze"));
 }
+
+#[test]
+fn lyap_json_and_errors() {
+    let (code, out, _) = lure(&["lyap", "--a", "0,1;-2,-3", "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert!((v["p"][0][0].as_f64().unwrap() - 1.25).abs() < 1e-12);
+    assert_eq!(v["positive_definite"], true);
+    assert_eq!(v["asymptotically_stable"], true);
+    assert!(v["residual"].as_f64().unwrap() < 1e-15);
+    // +-j: no unique solution, exit 0 with p null.
+    let (code, out, _) = lure(&["lyap", "--a", "0,1;-1,0", "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert!(
+        v["p"].is_null() && v["asymptotically_stable"] == false && v["note"].as_str().unwrap().contains("no unique")
+    );
+    // Unstable: never "stable".
+    let (_, out, _) = lure(&["lyap", "--a", "1,0;0,-2", "--json"]);
+    assert_eq!(json(&out)["asymptotically_stable"], false);
+    for (args, needle) in [
+        (vec!["lyap", "--a", "0,1;-2"], "--a"),
+        (vec!["lyap", "--a", "0,1,2;-2,-3,1"], "--a"),
+        (vec!["lyap", "--a", "0,nan;-2,-3"], "--a"),
+        (vec!["lyap", "--a", "-1,0;0,-1", "--q", "1,2;0,1"], "symmetric"),
+        (vec!["lyap", "--a", "-1,0;0,-1", "--q", "1"], "--q"),
+    ] {
+        let (code, _, err) = lure(&args);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+const PEND: &str = "[system]\nx1=\"x2\"\nx2=\"-x2 - 10*sin(x1)\"\n[window]\nx1=[-7.0,7.0]\nx2=[-6.0,6.0]\n";
+
+#[test]
+fn portrait_vdot_roa() {
+    let f = file(PEND);
+    let (code, out, _) = lure(&["portrait", f.s(), "--json", "--trajectories", "9"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["equilibria"].as_array().unwrap().len(), 5);
+    assert_eq!(v["equilibria"][1]["kind"], "saddle");
+    let f5 = file("[system]\nx1=\"x2 - x1*(x1^2 + x2^2)\"\nx2=\"-x1 - x2*(x1^2 + x2^2)\"\n[window]\nx1=[-2.0,2.0]\nx2=[-2.0,2.0]\n");
+    let (code, out, _) = lure(&["vdot", f5.s(), "--v", "x1^2 + x2^2", "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["negative_definite"], true);
+    assert!(v["counterexample"].is_null());
+    let (_, out, _) = lure(&["vdot", f5.s(), "--v", "x1^2", "--json"]);
+    assert!(json(&out)["counterexample"].is_array());
+    let fr = file("[system]\nx1=\"-x2\"\nx2=\"x1 + (x1^2 - 1)*x2\"\n[window]\nx1=[-3.0,3.0]\nx2=[-3.0,3.0]\n");
+    let (code, out, _) = lure(&["roa", fr.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["certified"], true);
+    assert_eq!(v["limited_by"], "vdot");
+    let c = v["c"].as_f64().unwrap();
+    assert!(c < 2.3045 && c > 0.99 * 2.3044);
+    for (text, needle) in [
+        ("[system]\nx1=\"x2 +\"\nx2=\"x1\"\n", "system.x1"),
+        ("[system]\nx1=\"x2\"\nx2=\"y\"\n", "system.x2"),
+        ("[system]\nx1=\"x2\"\nx2=\"x1\"\n[window]\nx1=[1.0,-1.0]\n", "window.x1"),
+        ("[system]\nx1=\"x2\"\nx2=\"x1\"\n[window]\nx2=[0.0,0.0]\n", "window.x2"),
+        ("[system]\nx1=\"ln(x1)\"\nx2=\"x1\"\n", "x1"),
+        ("[system]\nx1=\"x2\"\n", "system.x2"),
+    ] {
+        let f = file(text);
+        let (code, _, err) = lure(&["portrait", f.s(), "--json"]);
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(err.contains(needle), "{text}: {err}");
+    }
+    let (code, _, err) = lure(&["vdot", f5.s(), "--v", "x1 +", "--json"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--v"));
+}
+
+#[test]
+fn sector_and_simulate() {
+    let f = file("[plant]\nnum=[1.0]\nden=[1.0,3.0,3.0,1.0]\n");
+    let (code, out, _) = lure(&["sector", f.s(), "--sector", "0,5", "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["circle"]["proved"], false);
+    assert!((v["circle"]["max_k2"].as_f64().unwrap() - 4.0).abs() < 1e-9);
+    assert_eq!(v["popov"]["proved"], true);
+    assert!((v["hurwitz_k"].as_f64().unwrap() - 8.0).abs() < 1e-12);
+    let f2 = file("[plant]\nnum=[1.0]\nden=[1.0,2.0,1.0]\n");
+    let (_, out, _) = lure(&["sector", f2.s(), "--sector", "0,inf", "--json"]);
+    let v = json(&out);
+    assert!(v["popov"]["max_k2"].is_null() && v["sector"]["k2"].is_null() && v["hurwitz_k"].is_null());
+    let fm = file("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"backlash\"\ngap=0.1\n");
+    let (code, _, err) = lure(&["sector", fm.s()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("memory"));
+    for s in ["2,1", "nan,1", "0,abc", "1"] {
+        let (code, _, _) = lure(&["sector", f.s(), "--sector", s]);
+        assert_eq!(code, 2, "{s}");
+    }
+    let f4 = file("[plant]\nnum=[6.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"relay\"\nhysteresis=0.2\n");
+    let (code, out, _) = lure(&["simulate", f4.s(), "--t-end", "10", "--dt", "0.5", "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    let t = v["t"].as_array().unwrap();
+    assert!(t.len() >= 21 && v["switches"].as_u64().unwrap() >= 2);
+    assert_eq!(t.len(), v["e"].as_array().unwrap().len());
+    for args in [
+        vec!["simulate", f4.s(), "--t-end", "0"],
+        vec!["simulate", f4.s(), "--dt", "-1"],
+        vec!["simulate", f4.s(), "--y0", "nan"],
+    ] {
+        let (code, _, _) = lure(&args);
+        assert_eq!(code, 2, "{args:?}");
+    }
+}

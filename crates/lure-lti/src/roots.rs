@@ -44,7 +44,10 @@ pub fn roots(p: &Poly) -> Result<Vec<Complex64>, LtiError> {
     let q = Poly::from_ascending(c[zeros..].to_vec());
     let m = n - zeros;
     if m > 0 {
-        let raw = companion_eigenvalues(&q)?;
+        let raw = match companion_eigenvalues(&q) {
+            Ok(r) => r,
+            Err(e) => shifted_eigenvalues(&q).ok_or(e)?,
+        };
         out.extend(refine(&q, raw));
     }
     out.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
@@ -77,6 +80,34 @@ fn companion_eigenvalues(q: &Poly) -> Result<Vec<Complex64>, LtiError> {
         return Err(LtiError::RootsNotConverged { degree: n });
     }
     Ok(v)
+}
+
+/// Fallback for companion matrices on which the QR iteration stalls (structured ones such as
+/// that of $s^4 + c$, a scaled cyclic permutation): the roots of $p(t + \sigma)$ for a few
+/// shifts $\sigma$ of the size of the roots (Cauchy's bound), shifted back.
+fn shifted_eigenvalues(q: &Poly) -> Option<Vec<Complex64>> {
+    let c = q.coeffs();
+    let n = c.len() - 1;
+    let lead = c[n];
+    let bound = 1.0 + c[..n].iter().map(|v| (v / lead).abs()).fold(0.0, f64::max);
+    for f in [0.173, -0.291, 0.417, -0.533] {
+        let sigma = f * bound.min(1e6);
+        // Taylor shift: coefficients of p(t + sigma) by repeated synthetic division.
+        let mut a: Vec<f64> = c.to_vec();
+        for i in 0..n {
+            for j in (i..n).rev() {
+                a[j] += sigma * a[j + 1];
+            }
+        }
+        let shifted = Poly::from_ascending(a);
+        if shifted.degree() != Some(n) {
+            continue;
+        }
+        if let Ok(r) = companion_eigenvalues(&shifted) {
+            return Some(r.into_iter().map(|z| z + sigma).collect());
+        }
+    }
+    None
 }
 
 /// Roots of $a s^2 + b s + c$ without cancellation.
@@ -264,6 +295,19 @@ mod tests {
         for (a, b) in r.iter().zip(&want) {
             assert!((a - b).norm() / b.norm() < 1e-6, "{a} vs {b}");
             assert!(p.eval_complex(*a).norm() <= 1e-10 * p.abs_scale(a.norm()));
+        }
+    }
+
+    #[test]
+    fn structured_companion_matrices() {
+        // s^8 + 1 and s^4 - 2: companion matrices that are scaled cyclic permutations.
+        for c in [vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], vec![-2.0, 0.0, 0.0, 0.0, 1.0]] {
+            let p = Poly::from_ascending(c);
+            let r = roots(&p).unwrap();
+            assert_eq!(r.len(), p.degree().unwrap());
+            for z in r {
+                assert!(p.eval_complex(z).norm() < 1e-13 * p.abs_scale(z.norm()), "{z}");
+            }
         }
     }
 
