@@ -6,6 +6,7 @@
 //! | [`solve_discrete`] | $A^TPA - P = -Q$ |
 //! | [`definiteness`] | Cholesky $P = LL^T$; Sylvester's minors $\det P_{1:k,1:k} > 0$ |
 //! | [`vdot()`] | $\dot V = \nabla V\cdot f$ and its sign on a region (sampled) |
+//! | [`krasovskii()`] | $V = f^TPf$: $J^TP + PJ \prec 0$ on a region, proved by interval arithmetic |
 //! | [`roa()`] | the largest $c$ with $\{V \le c\} \subset \{\dot V < 0\}\cup\{0\}$, proved by interval arithmetic |
 
 //!
@@ -24,11 +25,13 @@
 pub mod definite;
 pub mod equation;
 pub mod error;
+pub mod krasovskii;
 pub mod roa;
 pub mod vdot;
 
 pub use definite::{definiteness, Definiteness};
 pub use equation::{solve, solve_continuous, solve_discrete, Kind, LyapunovSolution};
 pub use error::LyapunovError;
+pub use krasovskii::{krasovskii, KrasovskiiVerdict};
 pub use roa::{roa, LimitedBy, RoaEstimate};
 pub use vdot::{check_negative, vdot, SignCheck};

@@ -14,7 +14,8 @@
 //!
 //! A sector $[k_1, k_2]$ means $k_1x^2 \le x f(x) \le k_2 x^2$ for all $x$.
 //! Elements with memory ([`Element::has_memory`]) carry an explicit [`State`] and report the
-//! [`Guard`]s at which it switches.
+//! [`Guard`]s at which it switches. [`Element::classify`] splits an element into the
+//! [`Memoryless`] type (with a sector) and the [`WithMemory`] type (without one).
 //!
 //! ```
 //! use lure_nonlinearities::Element;
@@ -27,10 +28,12 @@
 
 pub mod element;
 pub mod error;
+pub mod kinds;
 pub mod params;
 pub mod state;
 
 pub use element::{Custom, Element, Kind, Sector};
 pub use error::NlError;
+pub use kinds::{Classified, HystereticNonlinearity, Memoryless, Nonlinearity, StaticNonlinearity, WithMemory};
 pub use params::ParamValue;
 pub use state::{Direction, Guard, State};

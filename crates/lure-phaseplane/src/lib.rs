@@ -32,7 +32,7 @@ pub mod trajectory;
 pub use cycles::{limit_cycles, LimitCycle};
 pub use equilibria::{classify, equilibria, Equilibria, Equilibrium, Kind};
 pub use error::PhaseError;
-pub use nullclines::{isocline, nullclines};
+pub use nullclines::{isocline, nullclines, vector_field};
 pub use portrait::{portrait, Portrait, PortraitOptions};
 pub use system::{ClosureSystem, ExprSystem, Field, Window};
 pub use trajectory::{trajectory, End, Trajectory, TrajectoryOptions};

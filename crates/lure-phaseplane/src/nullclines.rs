@@ -17,7 +17,7 @@ pub fn contour(g: &dyn Fn([f64; 2]) -> f64, w: &Window, n: usize) -> Vec<[[f64; 
         for _ in 0..30 {
             let m = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
             let fm = g(m);
-            if fm.signum() == flo.signum() {
+            if (fm < 0.0) == (flo < 0.0) {
                 lo = m;
                 flo = fm;
             } else {
@@ -67,4 +67,9 @@ pub fn isocline(sys: &dyn Field, w: &Window, m: f64, n: usize) -> Vec<[[f64; 2];
         w,
         n,
     )
+}
+
+/// The vector field on an $n \times n$ grid of cell centres: `(point, f(point))`.
+pub fn vector_field(sys: &dyn Field, w: &Window, n: usize) -> Vec<([f64; 2], [f64; 2])> {
+    w.grid(n.max(1)).into_iter().map(|p| (p, sys.f(0.0, p))).collect()
 }

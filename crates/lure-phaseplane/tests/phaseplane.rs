@@ -135,3 +135,22 @@ fn bad_input() {
     let sys = ExprSystem::parse("ln(x1)", "x2").unwrap();
     assert!(matches!(equilibria(&sys, &w([-1.0, 1.0], [-1.0, 1.0])), Err(PhaseError::NotFinite { field: "x1", .. })));
 }
+
+#[test]
+fn nullclines_isoclines_and_the_vector_field() {
+    // Pendulum: x1' = 0 on x2 = 0; x2' = 0 on x2 = -10 sin x1; isocline of slope m: -x2 - 10 sin x1 = m x2.
+    let sys = ExprSystem::parse("x2", "-x2 - 10*sin(x1)").unwrap();
+    let win = w([-3.0, 3.0], [-4.0, 4.0]);
+    let [n1, n2] = nullclines(&sys, &win, 60);
+    assert!(!n1.is_empty() && n1.iter().flatten().all(|p| p[1].abs() < 1e-8));
+    let worst = n2.iter().flatten().map(|p| (p[1] + 10.0 * p[0].sin()).abs()).fold(0.0, f64::max);
+    let bad: Vec<_> = n2.iter().flatten().filter(|p| (p[1] + 10.0 * p[0].sin()).abs() > 1e-7).take(3).collect();
+    assert!(worst < 1e-7, "{worst} {bad:?}");
+    let iso = isocline(&sys, &win, 2.0, 60);
+    assert!(iso.iter().flatten().all(|p| (-p[1] - 10.0 * p[0].sin() - 2.0 * p[1]).abs() < 1e-7));
+    let vf = vector_field(&sys, &win, 5);
+    assert_eq!(vf.len(), 25);
+    for (p, f) in vf {
+        assert_eq!(f, [p[1], -p[1] - 10.0 * p[0].sin()]);
+    }
+}

@@ -359,3 +359,31 @@ pub fn hurwitz_sector(g: &Tf) -> Result<f64, SectorError> {
     }
     Ok(f64::INFINITY)
 }
+
+/// A point of the Popov plot: $(\operatorname{Re}G(j\omega), \omega\operatorname{Im}G(j\omega))$.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PopovPoint {
+    /// $\omega$, rad/s.
+    pub frequency: f64,
+    /// $X = \operatorname{Re}G(j\omega)$.
+    pub x: f64,
+    /// $Y = \omega\operatorname{Im}G(j\omega)$.
+    pub y: f64,
+}
+
+/// The Popov plot of $G$ sampled on its Nyquist frequencies, and the Popov line
+/// $X - qY = -1/k$ through $(-1/k, 0)$ with slope $1/q$ as `(point, slope)`: the criterion holds
+/// when the plot lies strictly to the right of the line.
+///
+/// # Errors
+/// Root-finding failures of the frequency range.
+pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Result<(Vec<PopovPoint>, ((f64, f64), f64)), SectorError> {
+    let opts = lure_lti::NyquistOptions::for_plant(g)?;
+    let pts = g
+        .nyquist(&opts)?
+        .into_iter()
+        .map(|p| PopovPoint { frequency: p.frequency, x: p.g.re, y: p.frequency * p.g.im })
+        .collect();
+    let slope = if q > 0.0 { 1.0 / q } else { f64::INFINITY };
+    Ok((pts, ((-1.0 / k, 0.0), slope)))
+}

@@ -89,3 +89,16 @@ fn bad_sectors() {
     assert!(SectorBounds::new(0.0, f64::NAN).is_err());
     assert!(SectorBounds::new(f64::NEG_INFINITY, 1.0).is_err());
 }
+
+#[test]
+fn popov_plot_lies_right_of_the_line_when_proved() {
+    let g = tf(&[1.0], &[1.0, 3.0, 3.0, 1.0]);
+    let p = popov(&g, SectorBounds::new(0.0, 7.5).unwrap()).unwrap();
+    let q = p.q.unwrap();
+    let (pts, ((x0, _), _)) = lure_sector::popov_plot(&g, q, 7.5).unwrap();
+    assert!(pts.len() > 100);
+    for pt in pts {
+        // X - q Y > -1/k on every sampled frequency (the exact test covers all of them).
+        assert!(pt.x - q * pt.y > x0, "{pt:?}");
+    }
+}
