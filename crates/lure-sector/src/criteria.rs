@@ -371,13 +371,16 @@ pub struct PopovPoint {
     pub y: f64,
 }
 
+/// The Popov line as (a point on it, its slope $dY/dX = 1/q$).
+pub type PopovLine = ((f64, f64), f64);
+
 /// The Popov plot of $G$ sampled on its Nyquist frequencies, and the Popov line
 /// $X - qY = -1/k$ through $(-1/k, 0)$ with slope $1/q$ as `(point, slope)`: the criterion holds
 /// when the plot lies strictly to the right of the line.
 ///
 /// # Errors
 /// Root-finding failures of the frequency range.
-pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Result<(Vec<PopovPoint>, ((f64, f64), f64)), SectorError> {
+pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Result<(Vec<PopovPoint>, PopovLine), SectorError> {
     let opts = lure_lti::NyquistOptions::for_plant(g)?;
     let pts = g
         .nyquist(&opts)?

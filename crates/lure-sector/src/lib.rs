@@ -20,7 +20,9 @@
 pub mod criteria;
 pub mod rational;
 
-pub use criteria::{circle, hurwitz_sector, popov, popov_plot, CircleVerdict, PopovPoint, PopovVerdict, SectorBounds};
+pub use criteria::{
+    circle, hurwitz_sector, popov, popov_plot, CircleVerdict, PopovLine, PopovPoint, PopovVerdict, SectorBounds,
+};
 pub use rational::{inf_on_half_line, Infimum};
 
 use thiserror::Error;
