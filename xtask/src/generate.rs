@@ -15,6 +15,8 @@ pub fn all(root: &Path) -> Result<Vec<(String, String)>> {
         ("docs/reference/plants.md".into(), plants(root)?),
         ("docs/reference/describing-functions.md".into(), describing_functions()?),
         ("docs/reference/worked-examples.md".into(), worked_examples()?),
+        ("docs/figures/example4-nyquist.svg".into(), figure_example4()?),
+        ("docs/figures/pendulum-portrait.svg".into(), figure_pendulum()?),
     ])
 }
 
@@ -230,4 +232,19 @@ fn worked_examples() -> Result<String> {
     s.push_str("\n## Example 6 — the Lyapunov equation for $A = [[0, 1], [-2, -3]]$\n\n");
     writeln!(s, "$P = [[{:.12}, {:.12}], [{:.12}, {:.12}]]$, leading minors {:.12} and {:.12}, positive definite: {}; normalised residual < 1e-15: {}.", sol.p[(0, 0)], sol.p[(0, 1)], sol.p[(1, 0)], sol.p[(1, 1)], d.leading_minors[0], d.leading_minors[1], d.positive_definite, sol.residual < 1e-15)?;
     Ok(s)
+}
+
+fn figure_example4() -> Result<String> {
+    let g = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0])?;
+    let e = Element::relay(1.0, 0.0, 0.2)?;
+    let p = predict(&g, &e)?;
+    Ok(lure_plot::nyquist_with_locus(&g, &e, &p).to_svg())
+}
+
+fn figure_pendulum() -> Result<String> {
+    let sys = lure_phaseplane::ExprSystem::parse("x2", "-x2 - 10*sin(x1)")?;
+    let w = lure_phaseplane::Window::new([-7.0, 7.0], [-6.0, 6.0])?;
+    let opts = lure_phaseplane::PortraitOptions { trajectories: 36, duration: 8.0, cycles: false };
+    let p = lure_phaseplane::portrait(&sys, &w, &opts)?;
+    Ok(lure_plot::phase_portrait(&p).to_svg())
 }

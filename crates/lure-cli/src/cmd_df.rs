@@ -85,7 +85,8 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
         })
         .collect();
     if let Some(dir) = plot {
-        return Err(Failure::input(format!("--plot {}: figures are not available in this build", dir.display())));
+        crate::plot::dir(dir)?;
+        crate::plot::write(&dir.join("nyquist.svg"), &lure_plot::nyquist_with_locus(&g, &e, &p).to_svg())?;
     }
     if as_json {
         let cycles = p

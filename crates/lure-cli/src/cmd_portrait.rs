@@ -89,14 +89,14 @@ pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize)
     if trajectories > 100_000 {
         return Err(Failure::input(format!("--trajectories must be at most 100000 (got {trajectories})")));
     }
-    if let Some(p) = plot {
-        return Err(Failure::input(format!("--plot {}: figures are not available in this build", p.display())));
-    }
     let opts = PortraitOptions { trajectories, ..Default::default() };
     let p = portrait(&sf.system, &sf.window, &opts).map_err(|e| match e {
         lure_phaseplane::PhaseError::NotFinite { .. } => Failure::input(e.to_string()),
         other => Failure::internal(other.to_string()),
     })?;
+    if let Some(path) = plot {
+        crate::plot::write(path, &lure_plot::phase_portrait(&p).to_svg())?;
+    }
     if as_json {
         let eq = p
             .equilibria

@@ -30,7 +30,7 @@ fn fmt_k(k: f64) -> String {
 }
 
 /// Runs `lure sector`.
-pub fn run(file: &Path, sector: Option<&str>, as_json: bool) -> Outcome<()> {
+pub fn run(file: &Path, sector: Option<&str>, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let (g, e) = input::read_loop(file)?;
     let (k1, k2) = match (sector, &e) {
         (Some(s), _) => parse_sector(s)?,
@@ -50,6 +50,23 @@ pub fn run(file: &Path, sector: Option<&str>, as_json: bool) -> Outcome<()> {
     let c = circle(&g, s).map_err(internal)?;
     let p = popov(&g, s).map_err(internal)?;
     let h = hurwitz_sector(&g).map_err(internal)?;
+    if let Some(dir) = plot {
+        crate::plot::dir(dir)?;
+        crate::plot::write(&dir.join("circle.svg"), &lure_plot::circle_plot(&g, k1, k2).to_svg())?;
+        let k = if k2.is_finite() {
+            k2 - k1
+        } else if p.max_k2.is_finite() {
+            p.max_k2 - k1
+        } else {
+            1e3
+        };
+        if p.applicable && k > 0.0 {
+            crate::plot::write(
+                &dir.join("popov.svg"),
+                &lure_plot::popov_plot(&g, p.q.unwrap_or(p.q_best), k).to_svg(),
+            )?;
+        }
+    }
     if as_json {
         print(&obj(vec![
             ("sector", obj(vec![("k1", num(k1, "k1")?), ("k2", num_or_unbounded(k2, "k2")?)])),

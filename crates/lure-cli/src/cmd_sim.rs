@@ -22,14 +22,14 @@ pub fn run(file: &Path, t_end: f64, y0: f64, dt: Option<f64>, as_json: bool, plo
             return Err(Failure::input(format!("--dt must be a finite number > 0 (got {d})")));
         }
     }
-    if let Some(p) = plot {
-        return Err(Failure::input(format!("--plot {}: figures are not available in this build", p.display())));
-    }
     let opts = SimOptions { t_end, dt, y0, ..Default::default() };
     let tr = simulate(&g, &e, &opts).map_err(|err| match err {
         SimError::InvalidOption { .. } | SimError::Plant(_) => Failure::input(format!("simulate: {err}")),
         other => Failure::internal(format!("simulate: {other}")),
     })?;
+    if let Some(p) = plot {
+        crate::plot::write(p, &lure_plot::time_response(&tr).to_svg())?;
+    }
     if as_json {
         let arr = |v: &[f64], what: &str| -> Outcome<Value> {
             Ok(Value::Array(v.iter().map(|x| num(*x, what)).collect::<Outcome<_>>()?))

@@ -10,6 +10,7 @@ mod cmd_sim;
 mod fail;
 mod input;
 mod json;
+mod plot;
 
 use clap::{Parser, Subcommand};
 use fail::Failure;
@@ -131,6 +132,9 @@ enum Command {
         /// Print one JSON object instead of the text report.
         #[arg(long)]
         json: bool,
+        /// Write circle.svg and popov.svg into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Certified region-of-attraction estimate {V <= c} of the origin.
     Roa {
@@ -156,7 +160,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
         Command::Vdot { file, v, json } => cmd_lyapunov::run_vdot(&file, &v, json),
         Command::Roa { file, json } => cmd_lyapunov::run_roa(&file, json),
-        Command::Sector { file, sector, json } => cmd_sector::run(&file, sector.as_deref(), json),
+        Command::Sector { file, sector, json, plot } => {
+            cmd_sector::run(&file, sector.as_deref(), json, plot.as_deref())
+        }
     }
 }
 

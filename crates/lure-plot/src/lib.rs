@@ -1,0 +1,17 @@
+//! SVG figures for lure. Each figure is first built as data ([`Figure`]: ranges, polylines,
+//! markers, labels) from an analysis result, then rendered by [`Figure::to_svg`] — a small
+//! deterministic SVG writer (no system libraries, no fonts needed to produce the file).
+//!
+//! | figure | content |
+//! |---|---|
+//! | [`nyquist_with_locus`] | $G(j\omega)$, $-1/N(A)$ with amplitude ticks, predicted cycles |
+//! | [`time_response`] | $e$, $u$, $y$ against $t$ |
+//! | [`phase_portrait`] | trajectories with arrows, separatrices, nullclines, limit cycles, equilibria by kind |
+//! | [`circle_plot`] | $G(j\omega)$ and the circle criterion's disc |
+//! | [`popov_plot`] | $(\operatorname{Re}G, \omega\operatorname{Im}G)$ and the Popov line |
+
+pub mod figures;
+pub mod svg;
+
+pub use figures::{circle_plot, locus_points, nyquist_with_locus, phase_portrait, popov_plot, time_response};
+pub use svg::{ticks, Figure, Item, Shape, Style};
