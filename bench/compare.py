@@ -75,8 +75,10 @@ def main():
     for n in ("10", "50", "200", "500"):
         print("%-28s %14.3e %14.3e %9.1fx" % ("lyap n=" + n, lure["lyap"][n], peer["lyap"][n], peer["lyap"][n] / lure["lyap"][n]))
     print("numeric DF max error: lure %.1e, python-control %.1e" % (lure["df_numeric_max_error"], peer["df_numeric_max_error"]))
-    print("lure serial numeric DF (10k): %.3e s; Example 4 simulation + exact orbit: %.3e s (steady amplitude %.6f)"
-          % (lure["df_numeric_10k_serial"], lure["example4_sim_and_orbit"], lure["example4_sim_amplitude"]))
+    print("lure serial numeric DF (10k): %.3e s" % lure["df_numeric_10k_serial"])
+    print("Example 4: simulation (60 s) + exact relay orbit %.3e s (simulation alone %.3e s, shooting orbit %.3e s); steady amplitude %.6f"
+          % (lure["example4_sim_and_orbit"], lure["example4_sim"], lure["example4_shooting"], lure["example4_sim_amplitude"]))
+    print("full sector analysis (circle, Popov with q search, Hurwitz sector) of 1/(s+1)^3: %.3e s" % lure["sector_full"])
     print("threads: %d" % lure["threads"])
 
 

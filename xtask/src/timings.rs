@@ -57,9 +57,16 @@ pub fn run() -> Result<()> {
     let opts = lure_sim::SimOptions { t_end: 60.0, dt: Some(0.05), ..Default::default() };
     let t_ex4 = median(11, || {
         let tr = lure_sim::simulate(&g4, &relay, &opts);
-        let o = lure_sim::find_orbit(&g4, &relay, lc.amplitude, lc.frequency, lc.n);
+        let o = lure_sim::relay_orbit(&g4, &relay, std::f64::consts::PI / lc.frequency, 1.0);
         (tr.map(|t| t.oscillation(0.25)), o)
     });
+    let t_ex4_sim = median(11, || lure_sim::simulate(&g4, &relay, &opts));
+    let t_ex4_shooting = median(11, || lure_sim::find_orbit(&g4, &relay, lc.amplitude, lc.frequency, lc.n));
+    let t_sector = {
+        let g = Tf::new(&[1.0], &[1.0, 3.0, 3.0, 1.0])?;
+        let s = lure_sector::SectorBounds::new(0.0, 5.0)?;
+        median(101, || (lure_sector::circle(&g, s), lure_sector::popov(&g, s), lure_sector::hurwitz_sector(&g)))
+    };
     let osc = lure_sim::simulate(&g4, &relay, &opts)?.oscillation(0.25).map(|o| o.amplitude).unwrap_or(f64::NAN);
     let sys = lure_phaseplane::ExprSystem::parse("x2", "-x2 - 10*sin(x1)")?;
     let w = lure_phaseplane::Window::new([-7.0, 7.0], [-6.0, 6.0])?;
@@ -87,7 +94,7 @@ pub fn run() -> Result<()> {
         lyap.push(format!("\"{n}\": {}", median(reps, || lure_lyapunov::solve_continuous(&a, &q))));
     }
     println!(
-        "{{\"df_numeric_10k\": {t_num}, \"df_numeric_10k_serial\": {t_num_serial}, \"df_numeric_max_error\": {max_err}, \"df_analytic_10k\": {t_ana}, \"predict_example3\": {t_pred}, \"example4_sim_and_orbit\": {t_ex4}, \"example4_sim_amplitude\": {osc}, \"portrait_1000\": {t_portrait}, \"lyap\": {{{}}}, \"threads\": {}}}",
+        "{{\"df_numeric_10k\": {t_num}, \"df_numeric_10k_serial\": {t_num_serial}, \"df_numeric_max_error\": {max_err}, \"df_analytic_10k\": {t_ana}, \"predict_example3\": {t_pred}, \"example4_sim_and_orbit\": {t_ex4}, \"example4_sim_amplitude\": {osc}, \"example4_sim\": {t_ex4_sim}, \"example4_shooting\": {t_ex4_shooting}, \"sector_full\": {t_sector}, \"portrait_1000\": {t_portrait}, \"lyap\": {{{}}}, \"threads\": {}}}",
         lyap.join(", "),
         rayon::current_num_threads()
     );

@@ -35,3 +35,6 @@ pub use error::LyapunovError;
 pub use krasovskii::{krasovskii, KrasovskiiVerdict};
 pub use roa::{roa, LimitedBy, RoaEstimate};
 pub use vdot::{check_negative, vdot, SignCheck};
+
+/// nalgebra, as used by the Lyapunov solvers (matrices in and out).
+pub use nalgebra as nalgebra_reexport;

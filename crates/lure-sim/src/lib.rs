@@ -5,14 +5,17 @@
 //! | [`dopri::integrate`] | Dormand–Prince 5(4), dense output, directional events located by Brent's method |
 //! | [`simulate`] | $\dot x = Ax + Bu,\ e = r - Cx,\ u = f(e)$ with switches only at events, Filippov sliding, Zeno detection |
 //! | [`find_orbit`] | the exact periodic orbit near a describing-function prediction, with its Floquet multipliers |
+//! | [`relay_orbit`] | exact symmetric relay oscillations from matrix exponentials (two- and three-level, with hysteresis) |
 //! | [`Trace::oscillation`] | the steady oscillation's amplitude (half peak-to-peak of $e$) and frequency |
 
 pub mod dopri;
 pub mod error;
 pub mod lure_loop;
 pub mod orbit;
+pub mod relay;
 
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
 pub use lure_loop::{simulate, Oscillation, SimOptions, Trace};
 pub use orbit::{find_orbit, PeriodicOrbit};
+pub use relay::{relay_orbit, RelayOrbit};

@@ -66,3 +66,39 @@ fn unstable_cycle_of_a_relay_with_dead_zone() {
         assert!(!o.stable, "{:?}", o.floquet);
     }
 }
+
+#[test]
+fn relay_conditions_agree_with_shooting() {
+    // Example 4 (two-level with hysteresis), the ideal relay, and a three-level relay with
+    // hysteresis above its critical gain: the exact switching-time conditions and the shooting
+    // orbit give the same period to 1e-9.
+    let cases = [
+        (vec![6.0], vec![1.0, 3.0, 2.0, 0.0], Element::relay(1.0, 0.0, 0.2).unwrap()),
+        (vec![6.0], vec![1.0, 3.0, 2.0, 0.0], Element::relay(1.0, 0.0, 0.0).unwrap()),
+        (
+            vec![10.0 * 7.0 * std::f64::consts::PI / 4.0 * 1.5],
+            vec![1.0, 7.0, 10.0, 0.0],
+            Element::relay(1.0, 0.5, 0.05).unwrap(),
+        ),
+    ];
+    for (num, den, e) in cases {
+        let g = Tf::new(&num, &den).unwrap();
+        let p = predict(&g, &e).unwrap();
+        let lc = p.limit_cycles.iter().rev().find(|l| l.stable).unwrap();
+        let shot = find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().expect("shooting orbit");
+        // On-time fraction of the half-period from the describing-function switching angles.
+        let (d, h) = match e {
+            Element::Relay { deadzone, hysteresis, .. } => (deadzone, hysteresis),
+            _ => unreachable!(),
+        };
+        let a = lc.amplitude;
+        let frac = if d == 0.0 {
+            1.0
+        } else {
+            (std::f64::consts::PI - ((d - h) / a).asin() - ((d + h) / a).asin()) / std::f64::consts::PI
+        };
+        let exact =
+            lure_sim::relay_orbit(&g, &e, std::f64::consts::PI / lc.frequency, frac).unwrap().expect("relay orbit");
+        assert!((exact.period - shot.period).abs() < 1e-9 * shot.period, "{e:?}: {} vs {}", exact.period, shot.period);
+    }
+}

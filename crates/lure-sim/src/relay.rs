@@ -1,0 +1,148 @@
+//! Exact symmetric oscillations of relay loops from the state-space matrices (the time-domain
+//! counterpart of Tsypkin's method; Hamel 1949, Tsypkin 1984).
+//!
+//! With $u = \pm M$ constant between switches, the state after holding $u$ for a time $\tau$ is
+//! $x(\tau) = \Phi(\tau)x_0 + \Gamma(\tau)u$, where
+//! $\exp\!\left(\begin{bmatrix}A & B\\ 0 & 0\end{bmatrix}\tau\right) = \begin{bmatrix}\Phi & \Gamma\\ 0 & 1\end{bmatrix}$
+//! (the block form needs no inverse of $A$, so integrators are fine).
+//!
+//! *Two-level relay* (output $\pm M$, switching at $e = \pm h$): a symmetric orbit of half-period
+//! $\tau$ satisfies $x(\tau) = -x_0$, so $x_0 = -(I + \Phi)^{-1}\Gamma M$, and the switching
+//! condition $e(0) = -Cx_0 = h$ is one equation in $\tau$.
+//!
+//! *Three-level relay* (dead zone $\delta$): $+M$ for $\tau_1$ then $0$ for $\tau_2$;
+//! $x_0 = -(I + \Phi_2\Phi_1)^{-1}\Phi_2\Gamma_1M$ with $e(0) = \delta + h$ and
+//! $e(\tau_1) = \delta - h$: two equations in $(\tau_1, \tau_2)$, solved by Newton from the
+//! describing-function guess.
+
+use crate::error::SimError;
+use lure_lti::Tf;
+use lure_nonlinearities::Element;
+use nalgebra::{DMatrix, DVector};
+
+/// A symmetric relay oscillation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RelayOrbit {
+    /// Period $T = 2(\tau_1 + \tau_2)$.
+    pub period: f64,
+    /// Time at $+M$ in each half-period.
+    pub on_time: f64,
+    /// Time at $0$ in each half-period (0 for a two-level relay).
+    pub off_time: f64,
+    /// The plant state at the switch to $+M$.
+    pub state: Vec<f64>,
+}
+
+struct Mats {
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    c: DVector<f64>,
+}
+
+impl Mats {
+    /// $(\Phi(\tau), \Gamma(\tau))$ by the block exponential.
+    fn flow(&self, tau: f64) -> (DMatrix<f64>, DVector<f64>) {
+        let n = self.a.nrows();
+        let mut m = DMatrix::<f64>::zeros(n + 1, n + 1);
+        m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * tau));
+        m.view_mut((0, n), (n, 1)).copy_from(&(&self.b * tau));
+        let e = m.exp();
+        (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, 1)).column(0).into_owned())
+    }
+}
+
+fn mats(g: &Tf) -> Result<Mats, SimError> {
+    let ss = g.to_state_space().map_err(|e| SimError::Plant(e.to_string()))?;
+    if ss.d != 0.0 {
+        return Err(SimError::Plant("the plant must be strictly proper".into()));
+    }
+    Ok(Mats { a: ss.a.clone(), b: ss.b.clone(), c: ss.c.transpose() })
+}
+
+/// Two-level relay: the residual $-Cx_0(\tau) - h$ and $x_0$.
+fn two_level(m: &Mats, out: f64, h: f64, tau: f64) -> Option<(f64, DVector<f64>)> {
+    let n = m.a.nrows();
+    let (phi, gam) = m.flow(tau);
+    let x0 = -(DMatrix::identity(n, n) + phi).lu().solve(&(gam * out))?;
+    Some((-m.c.dot(&x0) - h, x0))
+}
+
+/// Three-level relay: residuals $(e(0) - (\delta + h), e(\tau_1) - (\delta - h))$ and $x_0$.
+fn three_level(m: &Mats, out: f64, d: f64, h: f64, t1: f64, t2: f64) -> Option<([f64; 2], DVector<f64>)> {
+    let n = m.a.nrows();
+    let (p1, g1) = m.flow(t1);
+    let (p2, _) = m.flow(t2);
+    let lhs = DMatrix::identity(n, n) + &p2 * &p1;
+    let x0 = -lhs.lu().solve(&(&p2 * &g1 * out))?;
+    let x1 = &p1 * &x0 + &g1 * out;
+    Some(([-m.c.dot(&x0) - (d + h), -m.c.dot(&x1) - (d - h)], x0))
+}
+
+/// The symmetric oscillation of a loop with a relay element near the half-period guess
+/// `half_period` (and on-time fraction `on_fraction` for a relay with dead zone). `Ok(None)`
+/// when the conditions have no solution near the guess.
+///
+/// # Errors
+/// A plant that is not rational and strictly proper, or an element that is not a relay.
+pub fn relay_orbit(g: &Tf, e: &Element, half_period: f64, on_fraction: f64) -> Result<Option<RelayOrbit>, SimError> {
+    let Element::Relay { output, deadzone, hysteresis } = *e else {
+        return Err(SimError::Plant("relay_orbit needs a relay element".into()));
+    };
+    let m = mats(g)?;
+    if deadzone == 0.0 {
+        // Scan tau in [0.3, 3] x guess for a sign change, then bisect/secant (Brent).
+        let f = |tau: f64| two_level(&m, output, hysteresis, tau).map_or(f64::NAN, |v| v.0);
+        let n = 120;
+        let grid: Vec<f64> = (0..=n).map(|k| half_period * (0.3 + 2.7 * k as f64 / n as f64)).collect();
+        let mut best: Option<f64> = None;
+        for w in grid.windows(2) {
+            let (fa, fb) = (f(w[0]), f(w[1]));
+            if fa.is_finite() && fb.is_finite() && fa.signum() != fb.signum() {
+                let mut conv = roots::SimpleConvergency { eps: 1e-15, max_iter: 200 };
+                if let Ok(t) = roots::find_root_brent(w[0], w[1], f, &mut conv) {
+                    if best.is_none_or(|b| (t - half_period).abs() < (b - half_period).abs()) {
+                        best = Some(t);
+                    }
+                }
+            }
+        }
+        let Some(tau) = best else { return Ok(None) };
+        let Some((_, x0)) = two_level(&m, output, hysteresis, tau) else { return Ok(None) };
+        return Ok(Some(RelayOrbit {
+            period: 2.0 * tau,
+            on_time: tau,
+            off_time: 0.0,
+            state: x0.iter().copied().collect(),
+        }));
+    }
+    // Three-level: Newton in (t1, t2) with a finite-difference Jacobian, at most 50 steps.
+    let mut t = [half_period * on_fraction, half_period * (1.0 - on_fraction)];
+    for _ in 0..50 {
+        let Some((r, x0)) = three_level(&m, output, deadzone, hysteresis, t[0], t[1]) else { return Ok(None) };
+        if r[0].abs().max(r[1].abs()) <= 1e-13 * (1.0 + deadzone + hysteresis) {
+            return Ok(Some(RelayOrbit {
+                period: 2.0 * (t[0] + t[1]),
+                on_time: t[0],
+                off_time: t[1],
+                state: x0.iter().copied().collect(),
+            }));
+        }
+        let mut jac = [[0.0; 2]; 2];
+        for k in 0..2 {
+            let hstep = 1e-7 * (1.0 + t[k]);
+            let mut tp = t;
+            tp[k] += hstep;
+            let Some((rp, _)) = three_level(&m, output, deadzone, hysteresis, tp[0], tp[1]) else { return Ok(None) };
+            jac[0][k] = (rp[0] - r[0]) / hstep;
+            jac[1][k] = (rp[1] - r[1]) / hstep;
+        }
+        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+        if det == 0.0 || !det.is_finite() {
+            return Ok(None);
+        }
+        let d0 = -(jac[1][1] * r[0] - jac[0][1] * r[1]) / det;
+        let d1 = -(-jac[1][0] * r[0] + jac[0][0] * r[1]) / det;
+        t = [(t[0] + d0).max(1e-9 * half_period), (t[1] + d1).max(0.0)];
+    }
+    Ok(None)
+}

@@ -1,0 +1,148 @@
+//! **lure** — analysis of nonlinear feedback systems: a linear plant $G(s)$ with a hard
+//! nonlinearity $f$ in unity negative feedback (the Lur'e problem), and planar systems.
+//!
+//! This crate re-exports the workspace, one module per crate, and adds [`Loop`], whose
+//! [`Loop::report`] runs everything that applies to a loop.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`lti`] | $G(s) = N(s)/D(s)\,e^{-sT}$, exact crossings of the real axis |
+//! | [`nonlinearities`] | the catalogue, sectors $k_1x^2 \le xf(x) \le k_2x^2$, memory and guards |
+//! | [`descfn`] | $N(A)$ and the solutions of $1 + N(A)G(j\omega) = 0$ |
+//! | [`sim`] | event-exact simulation, exact periodic orbits and Floquet multipliers |
+//! | [`phaseplane`] | equilibria, portraits, limit cycles |
+//! | [`lyapunov`] | $A^TP + PA = -Q$, $\dot V$, certified regions of attraction |
+//! | [`sector`] | circle and Popov criteria |
+//! | [`plot`] | SVG figures |
+//!
+//! ```
+//! use lure::prelude::*;
+//! // The chapter's Example 3: unit saturation before 12/(s(s+1)(s+2)).
+//! let lp = Loop::new(Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0])?, Element::saturation(1.0, 1.0)?);
+//! let r = lp.report()?;
+//! let lc = &r.prediction.limit_cycles[0];
+//! assert!((lc.amplitude - 2.4754).abs() < 1e-4 && lc.stable);
+//! // The exact orbit is about 2 % larger.
+//! let exact = r.exact[0].as_ref().unwrap();
+//! assert!((exact.amplitude / lc.amplitude - 1.0 - 0.0206).abs() < 0.002);
+//! assert!((r.prediction.critical_gain.unwrap() - 0.5).abs() < 1e-12);
+//! // The loop is not absolutely stable for the whole sector [0, 1]: the Hurwitz sector is 0.5.
+//! assert!((r.hurwitz_k - 0.5).abs() < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! A phase portrait:
+//!
+//! ```
+//! use lure::phaseplane::{equilibria, ExprSystem, Kind, Window};
+//! let sys = ExprSystem::parse("x2", "(1 - x1^2)*x2 - x1")?;
+//! let eq = equilibria(&sys, &Window::new([-4.0, 4.0], [-4.0, 4.0])?)?;
+//! assert_eq!(eq.points[0].kind, Kind::UnstableFocus);
+//! # Ok::<(), lure::phaseplane::PhaseError>(())
+//! ```
+//!
+//! A Lyapunov equation:
+//!
+//! ```
+//! use lure::lyapunov::solve_continuous;
+//! use lure::nalgebra::DMatrix;
+//! let s = solve_continuous(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -3.0]), &DMatrix::identity(2, 2))?;
+//! assert!((s.p[(0, 0)] - 1.25).abs() < 1e-14);
+//! # Ok::<(), lure::lyapunov::LyapunovError>(())
+//! ```
+
+pub use lure_descfn as descfn;
+pub use lure_expr as expr;
+pub use lure_lti as lti;
+pub use lure_lyapunov as lyapunov;
+pub use lure_lyapunov::nalgebra_reexport as nalgebra;
+pub use lure_nonlinearities as nonlinearities;
+pub use lure_phaseplane as phaseplane;
+pub use lure_plot as plot;
+pub use lure_sector as sector;
+pub use lure_sim as sim;
+
+use thiserror::Error;
+
+/// The most used items.
+pub mod prelude {
+    pub use crate::{Loop, LoopReport};
+    pub use lure_descfn::{describing_function, predict, LimitCycle, Method, Prediction};
+    pub use lure_lti::{Complex64, Tf};
+    pub use lure_nonlinearities::{Element, Sector};
+    pub use lure_sector::SectorBounds;
+}
+
+/// Errors of a loop report (from the crate that failed).
+#[derive(Debug, Error)]
+pub enum LoopError {
+    /// Describing-function analysis.
+    #[error(transparent)]
+    Df(#[from] lure_descfn::DfError),
+    /// Simulation and orbits.
+    #[error(transparent)]
+    Sim(#[from] lure_sim::SimError),
+    /// Sector criteria.
+    #[error(transparent)]
+    Sector(#[from] lure_sector::SectorError),
+}
+
+/// A Lur'e loop: plant $G$ and element $f$, $u = f(r - y)$.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loop {
+    /// The plant.
+    pub plant: lure_lti::Tf,
+    /// The element.
+    pub element: lure_nonlinearities::Element,
+}
+
+/// Everything lure says about a loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopReport {
+    /// Describing-function prediction (limit cycles, stability, critical gain).
+    pub prediction: lure_descfn::Prediction,
+    /// The exact periodic orbit near each predicted cycle (`None`: none found, or not
+    /// computable for this plant or element).
+    pub exact: Vec<Option<lure_sim::PeriodicOrbit>>,
+    /// Circle criterion for the element's sector (memoryless elements).
+    pub circle: Option<lure_sector::CircleVerdict>,
+    /// Popov criterion for the element's sector (memoryless elements).
+    pub popov: Option<lure_sector::PopovVerdict>,
+    /// The Hurwitz sector of the plant.
+    pub hurwitz_k: f64,
+}
+
+impl Loop {
+    /// A loop.
+    pub fn new(plant: lure_lti::Tf, element: lure_nonlinearities::Element) -> Self {
+        Loop { plant, element }
+    }
+
+    /// The whole report.
+    ///
+    /// # Errors
+    /// Failures of the underlying analyses (non-convergence of a bounded iteration, ...).
+    pub fn report(&self) -> Result<LoopReport, LoopError> {
+        let prediction = lure_descfn::predict(&self.plant, &self.element)?;
+        let exact_ok = self.plant.is_rational()
+            && self.plant.relative_degree() > 0
+            && !matches!(self.element, lure_nonlinearities::Element::Backlash { .. });
+        let mut exact = Vec::new();
+        for lc in &prediction.limit_cycles {
+            exact.push(if exact_ok {
+                lure_sim::find_orbit(&self.plant, &self.element, lc.amplitude, lc.frequency, lc.n)?
+            } else {
+                None
+            });
+        }
+        let (circle, popov) = match self.element.sector() {
+            Some(s) => {
+                let b = lure_sector::SectorBounds::new(s.k1, s.k2)?;
+                (Some(lure_sector::circle(&self.plant, b)?), Some(lure_sector::popov(&self.plant, b)?))
+            }
+            None => (None, None),
+        };
+        let hurwitz_k = lure_sector::hurwitz_sector(&self.plant)?;
+        Ok(LoopReport { prediction, exact, circle, popov, hurwitz_k })
+    }
+}
