@@ -191,12 +191,121 @@ pub enum Expr {
     Call(Func, Box<Expr>),
 }
 
-/// An expression together with the names of its variables (for printing).
+/// An expression together with the names of its variables (for printing), and the same
+/// expression compiled to a postfix program for fast evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Function {
     expr: Expr,
     vars: Vec<String>,
     source: String,
+    program: Program,
+}
+
+/// One instruction of a compiled expression (postfix, evaluated on a small stack).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
+    Num(f64),
+    Var(usize),
+    Neg,
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    PowI(i32),
+    Call(Func),
+}
+
+/// A postfix program and the stack depth it needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Program {
+    ops: Vec<Op>,
+    depth: usize,
+}
+
+/// Largest stack the fast evaluator uses; deeper programs fall back to the tree.
+const STACK: usize = 32;
+
+impl Program {
+    fn compile(e: &Expr) -> Program {
+        fn go(e: &Expr, ops: &mut Vec<Op>) -> usize {
+            match e {
+                Expr::Num(v) => {
+                    ops.push(Op::Num(*v));
+                    1
+                }
+                Expr::Var(i) => {
+                    ops.push(Op::Var(*i));
+                    1
+                }
+                Expr::Neg(a) => {
+                    let d = go(a, ops);
+                    ops.push(Op::Neg);
+                    d
+                }
+                Expr::Call(f, a) => {
+                    let d = go(a, ops);
+                    ops.push(Op::Call(*f));
+                    d
+                }
+                Expr::Pow(a, c) if matches!(**c, Expr::Num(n) if n == n.trunc() && n.abs() <= 1024.0) => {
+                    let d = go(a, ops);
+                    if let Expr::Num(n) = **c {
+                        ops.push(Op::PowI(n as i32));
+                    }
+                    d
+                }
+                Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
+                    let da = go(a, ops);
+                    let dc = go(c, ops);
+                    ops.push(match e {
+                        Expr::Add(..) => Op::Add,
+                        Expr::Sub(..) => Op::Sub,
+                        Expr::Mul(..) => Op::Mul,
+                        Expr::Div(..) => Op::Div,
+                        _ => Op::Pow,
+                    });
+                    da.max(dc + 1)
+                }
+            }
+        }
+        let mut ops = Vec::new();
+        let depth = go(e, &mut ops);
+        Program { ops, depth }
+    }
+
+    #[inline]
+    fn eval(&self, x: &[f64]) -> f64 {
+        let mut st = [0.0f64; STACK];
+        let mut sp = 0usize;
+        for op in &self.ops {
+            match *op {
+                Op::Num(v) => {
+                    st[sp] = v;
+                    sp += 1;
+                }
+                Op::Var(i) => {
+                    st[sp] = x.get(i).copied().unwrap_or(0.0);
+                    sp += 1;
+                }
+                Op::Neg => st[sp - 1] = -st[sp - 1],
+                Op::Call(f) => st[sp - 1] = f.apply(st[sp - 1]),
+                Op::PowI(n) => st[sp - 1] = st[sp - 1].powi(n),
+                Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Pow => {
+                    sp -= 1;
+                    let (a, b) = (st[sp - 1], st[sp]);
+                    st[sp - 1] = match op {
+                        Op::Add => a + b,
+                        Op::Sub => a - b,
+                        Op::Mul => a * b,
+                        Op::Div => a / b,
+                        _ => pow(a, b),
+                    };
+                }
+            }
+        }
+        st[0]
+    }
 }
 
 impl Function {
@@ -207,13 +316,15 @@ impl Function {
     /// [`ExprError`] naming the position or the unknown name.
     pub fn parse(src: &str, vars: &[&str]) -> Result<Self, ExprError> {
         let expr = parse::parse(src, vars)?;
-        Ok(Function { expr, vars: vars.iter().map(|s| s.to_string()).collect(), source: src.to_string() })
+        let program = Program::compile(&expr);
+        Ok(Function { expr, vars: vars.iter().map(|s| s.to_string()).collect(), source: src.to_string(), program })
     }
 
     /// From a tree and variable names.
     pub fn from_expr(expr: Expr, vars: &[&str]) -> Self {
         let source = Printer { e: &expr, vars: &vars.iter().map(|s| s.to_string()).collect::<Vec<_>>() }.to_string();
-        Function { expr, vars: vars.iter().map(|s| s.to_string()).collect(), source }
+        let program = Program::compile(&expr);
+        Function { expr, vars: vars.iter().map(|s| s.to_string()).collect(), source, program }
     }
 
     /// The tree.
@@ -232,8 +343,13 @@ impl Function {
     }
 
     /// Evaluates at `x` (one value per variable; missing values count as 0).
+    #[inline]
     pub fn eval(&self, x: &[f64]) -> f64 {
-        self.expr.eval(x)
+        if self.program.depth <= STACK {
+            self.program.eval(x)
+        } else {
+            self.expr.eval(x)
+        }
     }
 
     /// The partial derivative with respect to variable `i`, simplified.
@@ -663,6 +779,26 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn compiled_programs_agree_with_the_tree() {
+        for src in [
+            "x1*x2^3 - x1/(1 + x2^2)",
+            "-x1^2 - 10*sin(x1)*x2",
+            "2^x1 + x2^-2",
+            "sat(x1) + sgn(x2) - abs(t)",
+            "((((x1+1)*2)-3)/4)^2",
+        ] {
+            let g = f(src);
+            for p in [[0.3, 0.7, 1.3], [-1.1, -0.4, 2.0]] {
+                let (a, b) = (g.eval(&p), g.expr().eval(&p));
+                assert!(a == b || (a.is_nan() && b.is_nan()), "{src}: {a} vs {b}");
+            }
+        }
+        // Deep nesting beyond the fast stack falls back to the tree.
+        let deep = format!("{}x1{}", "(1+".repeat(60), ")".repeat(60));
+        assert_eq!(f(&deep).eval(&[1.0]), 61.0);
     }
 
     #[test]

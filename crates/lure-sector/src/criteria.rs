@@ -155,6 +155,9 @@ fn sup_k2(k1: f64, test: &dyn Fn(f64) -> Result<bool, SectorError>) -> Result<f6
     }
     lo = lo.max(lo_k.atan());
     for _ in 0..80 {
+        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs()) {
+            break;
+        }
         let mid = 0.5 * (lo + hi);
         if test(mid.tan())? {
             lo = mid;
@@ -288,6 +291,9 @@ pub fn popov(g: &Tf, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
         let (mut a, mut b) = ((1.0 + lo).ln(), (1.0 + hi).ln());
         let r = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..100 {
+            if b - a <= 1e-13 * (1.0 + b.abs()) {
+                break;
+            }
             let c = b - r * (b - a);
             let d = a + r * (b - a);
             let (fc, fd) = (popov_inf(&pt, c.exp() - 1.0)?, popov_inf(&pt, d.exp() - 1.0)?);

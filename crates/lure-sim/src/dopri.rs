@@ -231,6 +231,9 @@ pub fn integrate(
     let mut err_prev: f64 = 1e-4;
     let mut reject = false;
     let mut x1 = vec![0.0; n];
+    let mut step = Step { t0, t1: t0, r: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]] };
+    let mut xs = vec![0.0; n];
+    let mut gs = vec![0.0; ng];
     loop {
         if steps >= opts.max_steps {
             return Err(SimError::TooManySteps { max_steps: opts.max_steps, time: t });
@@ -281,19 +284,20 @@ pub fn integrate(
             continue;
         }
         if err <= 1.0 {
-            // Accepted: dense output coefficients.
-            let mut r = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            // Accepted: dense output coefficients (in a buffer reused across steps).
+            step.t0 = t;
+            step.t1 = t_new;
             for i in 0..n {
                 let dy = x1[i] - x[i];
                 let bspl = hs * k[0][i] - dy;
-                r[0][i] = x[i];
-                r[1][i] = dy;
-                r[2][i] = bspl;
-                r[3][i] = dy - hs * k[6][i] - bspl;
-                r[4][i] =
+                step.r[0][i] = x[i];
+                step.r[1][i] = dy;
+                step.r[2][i] = bspl;
+                step.r[3][i] = dy - hs * k[6][i] - bspl;
+                step.r[4][i] =
                     hs * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]);
             }
-            let step = Step { t0: t, t1: t_new, r };
+
             steps += 1;
             // Events.
             if ng > 0 {
@@ -307,8 +311,6 @@ pub fn integrate(
                         Crossing::Both => (a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0),
                     };
                     if hit {
-                        let mut xs = vec![0.0; n];
-                        let mut gs = vec![0.0; ng];
                         let mut gfun = |tt: f64| {
                             step.eval(tt, &mut xs);
                             guards(tt, &xs, &mut gs);
