@@ -99,7 +99,7 @@ pub fn describing_function(e: &Element, a: f64, method: Method) -> Result<Comple
 /// # Errors
 /// As [`describing_function`], for the first failing amplitude.
 pub fn sweep(e: &Element, amplitudes: &[f64], method: Method) -> Result<Vec<Complex64>, DfError> {
-    amplitudes.par_iter().with_min_len(256).map(|&a| describing_function(e, a, method)).collect()
+    amplitudes.par_iter().with_min_len(4096).map(|&a| describing_function(e, a, method)).collect()
 }
 
 /// A point of the critical locus.

@@ -205,7 +205,17 @@ fn real_n(e: &Element, crossings: &[Crossing]) -> Result<(Cycles, Option<f64>), 
     if unbounded_n(e) {
         sup_pos = f64::INFINITY;
     }
-    if let Some(i) = nvals.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i) {
+    // Suprema known in closed form (a dead zone's N tends to K without reaching it).
+    let known = match e {
+        Element::Saturation { slope, .. } | Element::DeadZone { slope, .. } => Some(*slope),
+        Element::Relay { output, deadzone, hysteresis } if *hysteresis == 0.0 && *deadzone > 0.0 => {
+            Some(2.0 * output / (std::f64::consts::PI * deadzone))
+        }
+        _ => None,
+    };
+    if let Some(k) = known {
+        sup_pos = k;
+    } else if let Some(i) = nvals.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i) {
         if sup_pos.is_finite() && i > 0 && i + 1 < grid.len() {
             sup_pos = sup_pos.max(golden_max(|a| n_of(e, a).re, grid[i - 1], grid[i + 1]));
         }

@@ -149,3 +149,16 @@ fn improper_or_invalid_plants_fail_before_prediction() {
     );
     assert!(matches!(r, Err(DfError::Lti(_))));
 }
+
+#[test]
+fn dead_zone_loop_has_one_unstable_cycle_and_exact_critical_gain() {
+    // 10/(s(s+1)(s+2)) with a dead zone of 0.2: G(j sqrt 2) = -10/6, so N(A) = 0.6 once (N rises
+    // from 0 to K = 1): an unstable cycle; the critical gain is 1/(K |G|) = 0.6 exactly (the
+    // supremum of N is the limit K).
+    let g = plant(&[10.0], &[1.0, 3.0, 2.0, 0.0]);
+    let p = predict(&g, &Element::deadzone(1.0, 0.2).unwrap()).unwrap();
+    assert_eq!(p.limit_cycles.len(), 1);
+    assert!(!p.limit_cycles[0].stable);
+    assert!((p.limit_cycles[0].n.re - 0.6).abs() < 1e-12);
+    assert!((p.critical_gain.unwrap() - 0.6).abs() < 1e-12);
+}

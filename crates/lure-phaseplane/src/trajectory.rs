@@ -115,18 +115,36 @@ pub fn trajectory(
 ) -> Result<Trajectory, PhaseError> {
     let t_end = t0 + opts.duration;
     let sw0 = sys.switching(x0);
-    let mut mode = if sw0.is_empty() {
-        Mode::Signs(Vec::new())
-    } else {
-        Mode::Signs(sw0.iter().map(|v| if *v >= 0.0 { 1.0 } else { -1.0 }).collect())
+    let dir0 = if opts.duration >= 0.0 { 1.0 } else { -1.0 };
+    let mut signs0: Vec<f64> = sw0.iter().map(|v| if *v >= 0.0 { 1.0 } else { -1.0 }).collect();
+    let mut slide0 = None;
+    // A start exactly on a switching curve: take the side the motion enters (or slide).
+    for k in 0..signs0.len() {
+        if sw0[k] == 0.0 {
+            let (fp, fm) = one_sided(sys, &signs0, k, t0, x0);
+            let n = sys.switching_gradient(k, x0);
+            let (a, b) = (dir0 * dot(n, fp), dir0 * dot(n, fm));
+            if a > 0.0 {
+                signs0[k] = 1.0;
+            } else if b < 0.0 {
+                signs0[k] = -1.0;
+            } else if a < 0.0 && b > 0.0 {
+                slide0 = Some(k);
+            }
+        }
+    }
+    let mut mode = match slide0 {
+        Some(k) => Mode::Sliding { signs: signs0, k },
+        None => Mode::Signs(signs0),
     };
     let mut tr = Trajectory { t: vec![t0], x: vec![x0], end: End::Time, sliding: Vec::new() };
     let mut t = t0;
     let mut x = x0;
     let rest = 1e-7 * opts.field_scale.max(f64::MIN_POSITIVE);
     let mut switches = 0usize;
-    let mut slide_start = None;
+    let mut slide_start = slide0.map(|_| t0);
     let dirn = if opts.duration >= 0.0 { 1.0 } else { -1.0 };
+    let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
     loop {
         if switches > 100_000 {
             return Err(PhaseError::Sim(lure_sim::SimError::Zeno { time: t, count: switches, window: (t - t0).abs() }));
@@ -219,6 +237,19 @@ pub fn trajectory(
             }
             Stop::Event { index, .. } => {
                 switches += 1;
+                // Zeno: 200 switches within a vanishing time window.
+                recent.push_back(t);
+                if recent.len() > 200 {
+                    recent.pop_front();
+                    let span = (recent[recent.len() - 1] - recent[0]).abs();
+                    if span <= 1e-9 * (1.0 + t.abs()) {
+                        return Err(PhaseError::Sim(lure_sim::SimError::Zeno {
+                            time: t,
+                            count: recent.len(),
+                            window: span,
+                        }));
+                    }
+                }
                 mode = match mode {
                     Mode::Signs(mut signs) => {
                         let k = index - 5;

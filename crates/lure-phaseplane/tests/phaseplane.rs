@@ -154,3 +154,19 @@ fn nullclines_isoclines_and_the_vector_field() {
         assert_eq!(f, [p[1], -p[1] - 10.0 * p[0].sin()]);
     }
 }
+
+#[test]
+fn zeno_behaviour_is_reported_not_a_hang() {
+    // The twisting controller x'' = -2 sgn(x) - sgn(x'): finite-time convergence with
+    // infinitely many switches (they accumulate at the arrival time).
+    let sys = ExprSystem::parse("x2", "-2*sgn(x1) - sgn(x2)").unwrap();
+    let opts = TrajectoryOptions { duration: 20.0, ..Default::default() };
+    let t = std::time::Instant::now();
+    let r = trajectory(&sys, &w([-3.0, 3.0], [-3.0, 3.0]), 0.0, [1.0, 0.0], &opts);
+    assert!(t.elapsed() < std::time::Duration::from_secs(20));
+    match r {
+        Err(PhaseError::Sim(lure_sim::SimError::Zeno { time, .. })) => assert!(time < 20.0),
+        Err(PhaseError::Sim(lure_sim::SimError::StepSizeTooSmall { .. })) => {}
+        other => panic!("expected a Zeno report, got {:?}", other.map(|t| t.end)),
+    }
+}

@@ -16,6 +16,6 @@ pub mod relay;
 
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
-pub use lure_loop::{simulate, Oscillation, SimOptions, Trace};
+pub use lure_loop::{simulate, simulate_from_state, Oscillation, SimOptions, Trace};
 pub use orbit::{find_orbit, PeriodicOrbit};
 pub use relay::{relay_orbit, RelayOrbit};

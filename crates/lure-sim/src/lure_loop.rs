@@ -309,6 +309,36 @@ pub fn simulate(g: &Tf, e: &Element, opts: &SimOptions) -> Result<Trace, SimErro
     simulate_from(&lp, &mut x, opts, dt)
 }
 
+/// Simulates the loop from a given plant state `x0` (in the controllable canonical
+/// realisation of [`Tf::to_state_space`]) instead of from an initial output.
+///
+/// # Errors
+/// [`SimError::Dimension`] when `x0` does not have one entry per state, a non-finite entry,
+/// and everything [`simulate`] reports.
+pub fn simulate_from_state(g: &Tf, e: &Element, x0: &[f64], opts: &SimOptions) -> Result<Trace, SimError> {
+    let lp = Loop::new(g, e, opts.reference)?;
+    if x0.len() != lp.ss.order() {
+        return Err(SimError::Dimension { field: "x0", expected: lp.ss.order(), got: x0.len() });
+    }
+    if let Some(v) = x0.iter().find(|v| !v.is_finite()) {
+        return Err(SimError::InvalidOption { field: "x0", requirement: "finite", value: *v });
+    }
+    if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
+        return Err(SimError::InvalidOption { field: "t_end", requirement: "a finite number > 0", value: opts.t_end });
+    }
+    opts.ode.validate()?;
+    let dt = opts.dt.unwrap_or(opts.t_end / 2000.0);
+    if !(dt.is_finite() && dt > 0.0 && opts.t_end / dt <= 2e7) {
+        return Err(SimError::InvalidOption {
+            field: "dt",
+            requirement: "a finite number > 0, at least t_end / 2e7",
+            value: dt,
+        });
+    }
+    let mut x = x0.to_vec();
+    simulate_from(&lp, &mut x, opts, dt)
+}
+
 fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) -> Result<Trace, SimError> {
     let e0 = lp.err(x);
     let mut mode = if lp.e.has_memory() {

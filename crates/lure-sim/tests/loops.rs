@@ -88,6 +88,17 @@ fn bad_options_and_plants() {
     ));
     let biproper = Tf::new(&[1.0, 1.0], &[1.0, 2.0]).unwrap();
     assert!(matches!(simulate(&biproper, &e, &SimOptions::default()), Err(SimError::Plant(_))));
+    // A state of the wrong dimension.
+    let g3 = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+    let r = lure_sim::simulate_from_state(&g3, &e, &[0.1, 0.0], &SimOptions::default());
+    assert!(matches!(r, Err(SimError::Dimension { field: "x0", expected: 3, got: 2 })));
+    let r = lure_sim::simulate_from_state(&g3, &e, &[0.1, f64::NAN, 0.0], &SimOptions::default());
+    assert!(matches!(r, Err(SimError::InvalidOption { field: "x0", .. })));
+    assert!(lure_sim::simulate_from_state(&g3, &e, &[0.1, 0.0, 0.0], &SimOptions { t_end: 1.0, ..Default::default() })
+        .is_ok());
+    // Non-positive tolerances.
+    let bad = SimOptions { ode: lure_sim::Options { rtol: 0.0, ..Default::default() }, ..Default::default() };
+    assert!(matches!(simulate(&g3, &e, &bad), Err(SimError::InvalidOption { field: "rtol", .. })));
     // An unstable loop diverges and says so: 1/(s - 1) with unit saturation, x' = x - sat(x),
     // grows like e^t from x = 5.
     let unstable = Tf::new(&[1.0], &[1.0, -1.0]).unwrap();
