@@ -1,6 +1,7 @@
 //! `cargo xtask regen` regenerates the committed reference tables under `docs/reference/`;
 //! `cargo xtask regen --check` fails (exit 1) when any committed file differs from what the
-//! generators produce now.
+//! generators produce now. `regen` also rewrites the insta snapshots of the text reports and
+//! figure data (the snapshot tests themselves check them, with `INSTA_UPDATE=no` in CI).
 
 mod generate;
 mod timings;
@@ -43,6 +44,28 @@ fn main() -> Result<()> {
                     std::fs::write(&p, content).with_context(|| format!("writing {}", p.display()))?;
                     println!("wrote {path}");
                 }
+                // The insta snapshots of the text reports and of the figures' data.
+                let status = std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+                    .args([
+                        "test",
+                        "-q",
+                        "-p",
+                        "lure-cli",
+                        "--test",
+                        "reports",
+                        "-p",
+                        "lure-plot",
+                        "--test",
+                        "snapshots",
+                    ])
+                    .env("INSTA_UPDATE", "always")
+                    .current_dir(&root)
+                    .status()
+                    .context("running the snapshot tests")?;
+                if !status.success() {
+                    bail!("the snapshot tests failed while regenerating");
+                }
+                println!("regenerated the insta snapshots (crates/lure-cli/tests/snapshots, crates/lure-plot/tests/snapshots)");
             }
             Ok(())
         }
