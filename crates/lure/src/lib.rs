@@ -41,6 +41,42 @@
 //! # Ok::<(), lure::phaseplane::PhaseError>(())
 //! ```
 //!
+//! Absolute stability of $1/(s+1)^3$ for every nonlinearity in the sector $[0, 7]$: the circle
+//! criterion proves only $k_2 < 4$, Popov (with $q = 1$) reaches the Hurwitz sector $8$:
+//!
+//! ```
+//! use lure::prelude::*;
+//! use lure::sector::{circle, hurwitz_sector, popov};
+//! let g = Tf::new(&[1.0], &[1.0, 3.0, 3.0, 1.0])?;
+//! let s = SectorBounds::new(0.0, 7.0)?;
+//! assert!(!circle(&g, s)?.proved && popov(&g, s)?.proved);
+//! assert!((hurwitz_sector(&g)? - 8.0).abs() < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Event-exact simulation of the chapter's Example 4 settles on the exact orbit:
+//!
+//! ```
+//! use lure::prelude::*;
+//! use lure::sim::{simulate, SimOptions};
+//! let g = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0])?;
+//! let tr = simulate(&g, &Element::relay(1.0, 0.0, 0.2)?, &SimOptions { t_end: 100.0, ..Default::default() })?;
+//! let osc = tr.oscillation(0.25).unwrap();
+//! assert!((osc.amplitude - 1.6911).abs() < 1e-3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! A figure (SVG, no system libraries):
+//!
+//! ```
+//! use lure::prelude::*;
+//! let g = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0])?;
+//! let f = Element::saturation(1.0, 1.0)?;
+//! let svg = lure::plot::nyquist_with_locus(&g, &f, &predict(&g, &f)?).to_svg();
+//! assert!(svg.starts_with("<svg"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! A Lyapunov equation:
 //!
 //! ```
