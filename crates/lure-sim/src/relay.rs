@@ -21,6 +21,12 @@ use lure_nonlinearities::Element;
 use nalgebra::{DMatrix, DVector};
 
 /// A symmetric relay oscillation.
+///
+/// For a two-level relay the orbit's monodromy matrix is assembled explicitly from the flows'
+/// transition matrices and the saltation matrices of the two switches,
+/// $M = S_1\Phi(\tau)S_2\Phi(\tau)$ with $S = I + (f^+ - f^-)n^T/(n^Tf^-)$, $n = \nabla e = -C^T$
+/// (Aizerman & Gantmakher 1958; Leine & Nijmeijer 2004): its eigenvalues are the Floquet
+/// multipliers, one of them the trivial 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RelayOrbit {
     /// Period $T = 2(\tau_1 + \tau_2)$.
@@ -31,6 +37,9 @@ pub struct RelayOrbit {
     pub off_time: f64,
     /// The plant state at the switch to $+M$.
     pub state: Vec<f64>,
+    /// Floquet multipliers from the explicit monodromy (two-level relays; empty otherwise),
+    /// the trivial multiplier 1 removed.
+    pub floquet: Vec<num_complex::Complex64>,
 }
 
 struct Mats {
@@ -108,11 +117,13 @@ pub fn relay_orbit(g: &Tf, e: &Element, half_period: f64, on_fraction: f64) -> R
         }
         let Some(tau) = best else { return Ok(None) };
         let Some((_, x0)) = two_level(&m, output, hysteresis, tau) else { return Ok(None) };
+        let floquet = monodromy_multipliers(&m, output, tau, &x0)?;
         return Ok(Some(RelayOrbit {
             period: 2.0 * tau,
             on_time: tau,
             off_time: 0.0,
             state: x0.iter().copied().collect(),
+            floquet,
         }));
     }
     // Three-level: Newton in (t1, t2) with a finite-difference Jacobian, at most 50 steps.
@@ -125,6 +136,7 @@ pub fn relay_orbit(g: &Tf, e: &Element, half_period: f64, on_fraction: f64) -> R
                 on_time: t[0],
                 off_time: t[1],
                 state: x0.iter().copied().collect(),
+                floquet: Vec::new(),
             }));
         }
         let mut jac = [[0.0; 2]; 2];
@@ -145,4 +157,46 @@ pub fn relay_orbit(g: &Tf, e: &Element, half_period: f64, on_fraction: f64) -> R
         t = [(t[0] + d0).max(1e-9 * half_period), (t[1] + d1).max(0.0)];
     }
     Ok(None)
+}
+
+/// The saltation matrix of a switch from input `u_before` to `u_after` on the surface with
+/// normal $n = -C^T$ at state `x`.
+fn saltation(m: &Mats, x: &DVector<f64>, u_before: f64, u_after: f64) -> Option<DMatrix<f64>> {
+    let n = -&m.c;
+    let f_minus = &m.a * x + &m.b * u_before;
+    let f_plus = &m.a * x + &m.b * u_after;
+    let den = n.dot(&f_minus);
+    if den == 0.0 {
+        return None;
+    }
+    let k = x.len();
+    Some(DMatrix::identity(k, k) + (f_plus - f_minus) * n.transpose() / den)
+}
+
+/// Nontrivial eigenvalues of $S_1\Phi S_2\Phi$ for the two-level orbit through `x0`.
+fn monodromy_multipliers(
+    m: &Mats,
+    out: f64,
+    tau: f64,
+    x0: &DVector<f64>,
+) -> Result<Vec<num_complex::Complex64>, SimError> {
+    let (phi, _) = m.flow(tau);
+    let xm = -x0;
+    let (Some(s2), Some(s1)) = (saltation(m, &xm, out, -out), saltation(m, x0, -out, out)) else {
+        return Err(SimError::Orbit("the orbit grazes a switching surface (n'f = 0)".into()));
+    };
+    let mono = &s1 * &phi * &s2 * &phi;
+    let k = mono.nrows();
+    let mut ev: Vec<num_complex::Complex64> = mono
+        .try_schur(f64::EPSILON, 200 * k.max(1))
+        .ok_or_else(|| SimError::Orbit("eigenvalues of the monodromy did not converge".into()))?
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .collect();
+    // Remove the trivial multiplier (the one closest to 1).
+    if let Some((i, _)) = ev.iter().enumerate().min_by(|a, b| (a.1 - 1.0).norm().total_cmp(&(b.1 - 1.0).norm())) {
+        ev.remove(i);
+    }
+    Ok(ev)
 }

@@ -100,5 +100,17 @@ fn relay_conditions_agree_with_shooting() {
         let exact =
             lure_sim::relay_orbit(&g, &e, std::f64::consts::PI / lc.frequency, frac).unwrap().expect("relay orbit");
         assert!((exact.period - shot.period).abs() < 1e-9 * shot.period, "{e:?}: {} vs {}", exact.period, shot.period);
+        // Two ways to the Floquet multipliers: the explicit monodromy (flows and saltation
+        // matrices) and the finite-difference Jacobian of the shooting's Poincare map.
+        if d == 0.0 {
+            let mut a: Vec<f64> = exact.floquet.iter().map(|z| z.norm()).collect();
+            let mut b: Vec<f64> = shot.floquet.iter().map(|z| z.norm()).collect();
+            a.sort_by(f64::total_cmp);
+            b.sort_by(f64::total_cmp);
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() < 1e-5 * (1.0 + y), "{e:?}: multipliers {a:?} vs {b:?}");
+            }
+        }
     }
 }
