@@ -198,6 +198,17 @@ impl Interval {
     }
 }
 
+/// Bisects a box across its widest side (the step of every branch-and-bound search here).
+pub fn bisect(b: [Interval; 2]) -> [[Interval; 2]; 2] {
+    if b[0].width() >= b[1].width() {
+        let m = 0.5 * (b[0].lo + b[0].hi);
+        [[Interval::new(b[0].lo, m), b[1]], [Interval::new(m, b[0].hi), b[1]]]
+    } else {
+        let m = 0.5 * (b[1].lo + b[1].hi);
+        [[b[0], Interval::new(b[1].lo, m)], [b[0], Interval::new(m, b[1].hi)]]
+    }
+}
+
 impl Neg for Interval {
     type Output = Interval;
     fn neg(self) -> Interval {

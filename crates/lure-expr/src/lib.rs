@@ -27,7 +27,7 @@
 mod interval;
 mod parse;
 
-pub use interval::Interval;
+pub use interval::{bisect, Interval};
 
 use std::fmt;
 use thiserror::Error;

@@ -93,8 +93,19 @@ impl Tf {
     }
 
     fn level_crossings_rational(&self, c: f64, wmax: f64) -> Result<Crossings, LtiError> {
-        let (nr, ni) = self.num().split_imaginary_axis();
-        let (dr, di) = self.den().split_imaginary_axis();
+        // Scale numerator and denominator to unit largest coefficient (and the level with
+        // them), so that the products below cannot overflow for extreme coefficients.
+        let sn = self.num().coeffs().iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let sd = self.den().coeffs().iter().map(|v| v.abs()).fold(0.0, f64::max);
+        if sn == 0.0 {
+            return Ok(Crossings { crossings: Vec::new(), degenerate: c == 0.0 });
+        }
+        let c = c * sd / sn;
+        if !c.is_finite() {
+            return Err(LtiError::InvalidFrequency { field: "level", value: c });
+        }
+        let (nr, ni) = self.num().scale(1.0 / sn).split_imaginary_axis();
+        let (dr, di) = self.den().scale(1.0 / sd).split_imaginary_axis();
         let mag = dr.mul(&dr).add(&di.mul(&di));
         let p = ni.mul(&dr).sub(&nr.mul(&di)).sub(&mag.scale(c));
         // Scale of the terms that were combined: a result below rounding level is zero.
@@ -129,10 +140,13 @@ impl Tf {
             }
             let s = Complex64::new(0.0, w);
             let d = self.den().eval_complex(s);
-            if d.norm() <= 1e-9 * self.den().abs_scale(w) {
+            if d.norm() <= 1e-9 * self.den().abs_scale(w) || !d.norm().is_finite() {
                 continue; // a pole on the imaginary axis, not a crossing
             }
-            out.push(Crossing { frequency: w, g: self.freq(w) });
+            let g = self.freq(w);
+            if g.re.is_finite() && g.im.is_finite() {
+                out.push(Crossing { frequency: w, g });
+            }
         }
         Ok(Crossings { crossings: dedupe(out), degenerate: false })
     }

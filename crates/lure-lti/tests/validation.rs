@@ -49,6 +49,18 @@ fn zpk_validation() {
 }
 
 #[test]
+fn extreme_coefficients_give_finite_crossings() {
+    // Found by the property test: products of 1e214 and 1e131 overflowed when the crossing
+    // polynomial was formed from unscaled coefficients.
+    let g = Tf::new(&[-1.8491794626975894e214, 0.0], &[-522.6810240005366, 1.5601585957148665e131, -665.7865060279773])
+        .unwrap();
+    let c = g.real_axis_crossings(50.0).unwrap();
+    for x in c.crossings {
+        assert!(x.g.re.is_finite() && x.g.im.is_finite());
+    }
+}
+
+#[test]
 fn invalid_frequency_bounds() {
     let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap();
     for w in [0.0, -1.0, f64::NAN, f64::INFINITY] {

@@ -74,15 +74,7 @@ pub fn krasovskii(
             let c = [0.5 * (b[0].lo + b[0].hi), 0.5 * (b[1].lo + b[1].hi)];
             return Ok(KrasovskiiVerdict { certified: false, counterexample: Some(c), boxes });
         }
-        if w0 >= w1 {
-            let mid = 0.5 * (b[0].lo + b[0].hi);
-            stack.push([Interval::new(b[0].lo, mid), b[1]]);
-            stack.push([Interval::new(mid, b[0].hi), b[1]]);
-        } else {
-            let mid = 0.5 * (b[1].lo + b[1].hi);
-            stack.push([b[0], Interval::new(b[1].lo, mid)]);
-            stack.push([b[0], Interval::new(mid, b[1].hi)]);
-        }
+        stack.extend(lure_expr::bisect(b));
     }
     Ok(KrasovskiiVerdict { certified: true, counterexample: None, boxes })
 }

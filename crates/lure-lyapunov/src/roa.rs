@@ -268,15 +268,7 @@ fn prove(v: &Function, vd: &Function, hess: &[Function; 3], p: [[f64; 2]; 2], c:
         if w0.max(w1) < min_w {
             return (false, count);
         }
-        if w0 >= w1 {
-            let m = 0.5 * (bx[0].lo + bx[0].hi);
-            stack.push([Interval::new(bx[0].lo, m), bx[1]]);
-            stack.push([Interval::new(m, bx[0].hi), bx[1]]);
-        } else {
-            let m = 0.5 * (bx[1].lo + bx[1].hi);
-            stack.push([bx[0], Interval::new(bx[1].lo, m)]);
-            stack.push([bx[0], Interval::new(m, bx[1].hi)]);
-        }
+        stack.extend(lure_expr::bisect(bx));
     }
     (true, count)
 }

@@ -57,7 +57,7 @@ fn ret(
     // the section to rounding, is not reported as a return.
     let f0 = sys.f(0.0, x0);
     let t_skip = 1e-3 * sec.scale / f0[0].hypot(f0[1]).max(f64::MIN_POSITIVE);
-    let first = integrate(rhs, 0.0, &x0, dir * t_skip.min(0.01 * t_max), ode, &[], &mut |_, _, _| {}, &mut |s| {
+    let mut record = |s: &lure_sim::dopri::Step| {
         if want {
             let mut xs = [0.0; 2];
             for k in 1..=8 {
@@ -65,8 +65,9 @@ fn ret(
                 pts.push(xs);
             }
         }
-    })
-    .ok()?;
+    };
+    let first =
+        integrate(rhs, 0.0, &x0, dir * t_skip.min(0.01 * t_max), ode, &[], &mut |_, _, _| {}, &mut record).ok()?;
     let out = integrate(
         rhs,
         first.t,
@@ -75,15 +76,7 @@ fn ret(
         ode,
         &[Crossing::Rising],
         &mut |_, x, g| g[0] = dir * ((x[0] - sec.p[0]) * sec.n[0] + (x[1] - sec.p[1]) * sec.n[1]),
-        &mut |s| {
-            if want {
-                let mut xs = [0.0; 2];
-                for k in 1..=8 {
-                    s.eval(s.t0 + (s.t1 - s.t0) * k as f64 / 8.0, &mut xs);
-                    pts.push(xs);
-                }
-            }
-        },
+        &mut record,
     )
     .ok()?;
     if let Some(o) = orbit {
