@@ -473,8 +473,7 @@ pub(crate) fn maybe_slide(lp: &Loop<'_>, mode: Mode, x: &[f64]) -> Mode {
     }
     let below = lp.edot(x, lp.e.branch(lp.region_point(j), e));
     let above = lp.edot(x, lp.e.branch(lp.region_point(j + 1), e));
-    if below > 0.0 && above < 0.0 {
-        let _ = k;
+    if below > 0.0 && above < 0.0 && (k == j || k == j + 1) {
         Mode::Sliding(j)
     } else {
         mode

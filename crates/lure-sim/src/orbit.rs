@@ -56,8 +56,9 @@ impl Flow<'_> {
     fn section_mode(&self, x: &[f64]) -> Mode {
         let e = self.lp.err(x);
         if self.lp.e.has_memory() {
-            // Coming up from the negative half-wave.
-            Mode::Memory(self.lp.e.initial_state(-(e.abs() + 1.0) * 1e-12 - 1e-300).clone_from_below(self.lp.e))
+            // Coming up from the negative half-wave: the state just below the section (a
+            // two-level relay is still at -M there).
+            Mode::Memory(self.lp.e.initial_state(-(e.abs() + 1.0) * 1e-12 - 1e-300))
         } else {
             Mode::Region(self.lp.region_of(e, true))
         }
@@ -142,23 +143,6 @@ impl Flow<'_> {
                     switches += 1;
                 }
             }
-        }
-    }
-}
-
-/// Helper on element states used to pick the state of the negative half-wave.
-trait FromBelow {
-    fn clone_from_below(self, e: &Element) -> lure_nonlinearities::State;
-}
-
-impl FromBelow for lure_nonlinearities::State {
-    fn clone_from_below(self, e: &Element) -> lure_nonlinearities::State {
-        match (e, self) {
-            // A two-level relay rising through 0 is still at -M.
-            (Element::Relay { deadzone, .. }, lure_nonlinearities::State::Relay { .. }) if *deadzone == 0.0 => {
-                lure_nonlinearities::State::Relay { level: -1 }
-            }
-            (_, s) => s,
         }
     }
 }
