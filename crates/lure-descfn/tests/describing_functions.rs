@@ -45,19 +45,15 @@ fn sweep_for(e: &Element) -> Vec<f64> {
 
 #[test]
 fn closed_forms_agree_with_quadrature_everywhere() {
-    let mut worst = 0.0f64;
     for e in catalogue() {
         let s = e.scale();
         for a in sweep_for(&e) {
             let exact = describing_function(&e, a, Method::Analytic).unwrap();
             let num = describing_function(&e, a, Method::Numeric).unwrap();
             let err = (exact - num).norm() / exact.norm().max(s);
-            worst = worst.max(err);
             assert!(err <= 1e-12, "{e:?} at A = {a}: analytic {exact} numeric {num} (rel {err:e})");
         }
     }
-    // The engines agree far better than the bound in practice.
-    assert!(worst < 1e-12);
 }
 
 #[test]

@@ -145,9 +145,10 @@ fn backlash_loop() {
         assert!(y1 >= x1 - 0.2 - 1e-12 && y1 <= x1 + 0.2 + 1e-12);
     }
     assert!(rising_contact > 1000 && falling_contact > 1000);
-    // The held value at the top of the loop is 0.8 and the output stays there for 0.4 of travel.
+    // After the first rise (to x = 1, output 0.8) the input falls: at x = 0.7 the output still
+    // holds 0.8 (it holds for 0.4 of travel, down to x = 0.6).
     let top = tr.iter().skip(4000).find(|(x, _)| (*x - 0.7).abs() < 1e-9).unwrap();
-    assert!((top.1 - 0.8).abs() < 1e-12 || (top.1 - 0.5).abs() < 1e-12);
+    assert!((top.1 - 0.8).abs() < 1e-12, "{top:?}");
     assert!(b.sector().is_none());
 }
 

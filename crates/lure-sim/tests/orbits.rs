@@ -62,9 +62,8 @@ fn unstable_cycle_of_a_relay_with_dead_zone() {
     let orbit = find_orbit(&g, &e, large.amplitude, large.frequency, large.n).unwrap().expect("large orbit");
     assert!(orbit.stable, "{:?}", orbit.floquet);
     let small = &p.limit_cycles[0];
-    if let Some(o) = find_orbit(&g, &e, small.amplitude, small.frequency, small.n).unwrap() {
-        assert!(!o.stable, "{:?}", o.floquet);
-    }
+    let o = find_orbit(&g, &e, small.amplitude, small.frequency, small.n).unwrap().expect("small orbit");
+    assert!(!o.stable && o.floquet.iter().any(|m| m.norm() > 1.0), "{:?}", o.floquet);
 }
 
 #[test]
