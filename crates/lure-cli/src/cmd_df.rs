@@ -78,9 +78,6 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
             if g.relative_degree() == 0 {
                 return Err("not computed for a biproper plant (algebraic loop)".to_string());
             }
-            if matches!(e, Element::Backlash { .. }) {
-                return Err("not computed for backlash (its held output is part of the orbit's state)".to_string());
-            }
             find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).map_err(|err| err.to_string())
         })
         .collect();

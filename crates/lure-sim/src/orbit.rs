@@ -43,6 +43,9 @@ struct Flow<'a> {
     lp: Loop<'a>,
     ode: Options,
     level: f64,
+    /// For backlash $(K, c)$: the section is the input's reversal at its minimum (contact-down
+    /// to hold), where the held output $K(e + c)$ is a function of the plant state.
+    backlash: Option<(f64, f64)>,
 }
 
 /// One return: state, element mode and time at the next upward crossing of $e = \bar e$.
@@ -55,6 +58,9 @@ impl Flow<'_> {
     /// Section mode: the element state just below the section, approached from below.
     fn section_mode(&self, x: &[f64]) -> Mode {
         let e = self.lp.err(x);
+        if let Some((k, c)) = self.backlash {
+            return Mode::Memory(lure_nonlinearities::State::Backlash { y: k * (e + c), mode: 0 });
+        }
         if self.lp.e.has_memory() {
             // Coming up from the negative half-wave: the state just below the section (a
             // two-level relay is still at -M there).
@@ -82,7 +88,7 @@ impl Flow<'_> {
             if switches > 10_000 {
                 return Err(SimError::Zeno { time: t, count: switches, window: t });
             }
-            let (t_stop, with_section) = if armed { (t_max, true) } else { (t_min, false) };
+            let (t_stop, with_section) = if armed { (t_max, self.backlash.is_none()) } else { (t_min, false) };
             // The section guard comes first, so that it wins a tie with a switching guard on the
             // same surface (an ideal relay switches exactly on the section).
             let mut spec = Vec::new();
@@ -133,7 +139,11 @@ impl Flow<'_> {
                     armed = true;
                 }
                 Stop::Event { index, .. } => {
-                    if with_section && index == 0 {
+                    let backlash_return = armed
+                        && self.backlash.is_some()
+                        && spec[index].0 == GuardKind::Reversal
+                        && matches!(mode, Mode::Memory(lure_nonlinearities::State::Backlash { mode: -1, .. }));
+                    if (with_section && index == 0) || backlash_return {
                         if let Some(r) = rec.as_deref_mut() {
                             r.push((t, self.lp.err(&x)));
                         }
@@ -184,7 +194,11 @@ pub fn find_orbit(
         return Ok(None);
     }
     let ode = Options { rtol: 1e-12, atol: 1e-13, ..Default::default() };
-    let flow = Flow { lp, ode, level: 0.0 };
+    let backlash = match *e {
+        Element::Backlash { slope, gap } if gap > 0.0 => Some((slope, gap / 2.0)),
+        _ => None,
+    };
+    let flow = Flow { lp, ode, level: 0.0, backlash };
     let period0 = 2.0 * std::f64::consts::PI / frequency;
     // Quasi-linear starting state.
     let s = Complex64::new(0.0, frequency);
@@ -196,10 +210,22 @@ pub fn find_orbit(
     let b =
         DVector::<Complex64>::from_iterator(nx, flow.lp.ss.b.iter().map(|v| Complex64::new(*v, 0.0) * n * amplitude));
     let Some(xc) = m.lu().solve(&b) else { return Ok(None) };
-    let x0: Vec<f64> = xc.iter().map(|z| z.im).collect();
     let c: Vec<f64> = flow.lp.ss.c.iter().copied().collect();
-    // e = -C x = level  <=>  C x = -level.
-    let (xp, basis) = section_basis(&c, -flow.level);
+    let (x0, (xp, basis)): (Vec<f64>, _) = match backlash {
+        None => {
+            // e = A sin(wt) at wt = 0; e = -C x = level  <=>  C x = -level.
+            (xc.iter().map(|z| z.im).collect(), section_basis(&c, -flow.level))
+        }
+        Some((k, half)) => {
+            // e at its minimum (wt = -pi/2). With the contact-down output u = K(e + c),
+            // de/dt = -C(Ax + Bu) = 0 is the hyperplane (-CA + K CB C) x = K CB c.
+            let ss = &flow.lp.ss;
+            let cb: f64 = (0..nx).map(|i| ss.c[i] * ss.b[i]).sum();
+            let ca = &ss.c * &ss.a;
+            let normal: Vec<f64> = (0..nx).map(|j| -ca[j] + k * cb * ss.c[j]).collect();
+            (xc.iter().map(|z| -z.re).collect(), section_basis(&normal, k * cb * half))
+        }
+    };
     let to_x = |z: &DVector<f64>| -> Vec<f64> { (&xp + &basis * z).iter().copied().collect() };
     let dim = nx - 1;
     let mut z = basis.transpose() * (DVector::from_column_slice(&x0) - &xp);

@@ -113,3 +113,19 @@ fn relay_conditions_agree_with_shooting() {
         }
     }
 }
+
+#[test]
+fn backlash_servo_exact_orbit() {
+    // 4/(s(s+1)) through a gear with total backlash 0.5: the stable predicted cycle has an exact
+    // orbit (section at the input's reversal), which the event-exact simulation settles on.
+    let g = Tf::new(&[4.0], &[1.0, 1.0, 0.0]).unwrap();
+    let e = Element::backlash(1.0, 0.5).unwrap();
+    let p = predict(&g, &e).unwrap();
+    let lc = p.limit_cycles.iter().find(|l| l.stable).unwrap();
+    let o = find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().expect("backlash orbit");
+    let tr = simulate(&g, &e, &SimOptions { t_end: 400.0, dt: Some(0.002), y0: 0.5, ..Default::default() }).unwrap();
+    let osc = tr.oscillation(0.2).unwrap();
+    assert!((o.amplitude - osc.amplitude).abs() < 1e-3 * o.amplitude, "{} vs {}", o.amplitude, osc.amplitude);
+    assert!((o.frequency - osc.frequency).abs() < 1e-3 * o.frequency, "{} vs {}", o.frequency, osc.frequency);
+    assert!(o.stable);
+}

@@ -160,9 +160,7 @@ impl Loop {
     /// Failures of the underlying analyses (non-convergence of a bounded iteration, ...).
     pub fn report(&self) -> Result<LoopReport, LoopError> {
         let prediction = lure_descfn::predict(&self.plant, &self.element)?;
-        let exact_ok = self.plant.is_rational()
-            && self.plant.relative_degree() > 0
-            && !matches!(self.element, lure_nonlinearities::Element::Backlash { .. });
+        let exact_ok = self.plant.is_rational() && self.plant.relative_degree() > 0;
         let mut exact = Vec::new();
         for lc in &prediction.limit_cycles {
             exact.push(if exact_ok {
