@@ -10,10 +10,10 @@ pub fn contour(g: &dyn Fn([f64; 2]) -> f64, w: &Window, n: usize) -> Vec<[[f64; 
         [w.x1[0] + (w.x1[1] - w.x1[0]) * i as f64 / n as f64, w.x2[0] + (w.x2[1] - w.x2[0]) * j as f64 / n as f64]
     };
     let vals: Vec<Vec<f64>> = (0..=n).map(|i| (0..=n).map(|j| g(px(i, j))).collect()).collect();
-    let edge = |a: [f64; 2], fa: f64, b: [f64; 2], fb: f64| -> [f64; 2] {
-        // Bisection refinement of the crossing on the edge (30 halvings).
+    // Bisection refinement of the crossing on the edge (30 halvings); `None` when the sign change
+    // is a jump of a discontinuous function (sgn) rather than a zero.
+    let edge = |a: [f64; 2], fa: f64, b: [f64; 2], fb: f64| -> Option<[f64; 2]> {
         let (mut lo, mut hi, mut flo) = (a, b, fa);
-        let _ = fb;
         for _ in 0..30 {
             let m = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
             let fm = g(m);
@@ -24,7 +24,9 @@ pub fn contour(g: &dyn Fn([f64; 2]) -> f64, w: &Window, n: usize) -> Vec<[[f64; 
                 hi = m;
             }
         }
-        [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])]
+        let p = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+        let (gl, gh) = (g(lo), g(hi));
+        ((gl - gh).abs() <= 1e-3 * (fa.abs() + fb.abs())).then_some(p)
     };
     let mut segs = Vec::new();
     for i in 0..n {
@@ -38,7 +40,9 @@ pub fn contour(g: &dyn Fn([f64; 2]) -> f64, w: &Window, n: usize) -> Vec<[[f64; 
             for k in 0..4 {
                 let (a, b) = (k, (k + 1) % 4);
                 if (v[a] < 0.0) != (v[b] < 0.0) {
-                    cross.push(edge(c[a], v[a], c[b], v[b]));
+                    if let Some(p) = edge(c[a], v[a], c[b], v[b]) {
+                        cross.push(p);
+                    }
                 }
             }
             if cross.len() == 2 {

@@ -148,6 +148,11 @@ fn nullclines_isoclines_and_the_vector_field() {
     assert!(worst < 1e-7, "{worst} {bad:?}");
     let iso = isocline(&sys, &win, 2.0, 60);
     assert!(iso.iter().flatten().all(|p| (-p[1] - 10.0 * p[0].sin() - 2.0 * p[1]).abs() < 1e-7));
+    // A jump is not a zero: sgn(x1 + x2) changes sign on x1 + x2 = 0 but never vanishes there
+    // except at isolated grid coincidences.
+    let disc = ExprSystem::parse("x2", "-sgn(x1 + x2)").unwrap();
+    let [_, jumps] = nullclines(&disc, &w([-2.0, 2.0], [-2.0, 2.0]), 41);
+    assert!(jumps.is_empty(), "{} spurious segments", jumps.len());
     let vf = vector_field(&sys, &win, 5);
     assert_eq!(vf.len(), 25);
     for (p, f) in vf {
