@@ -129,6 +129,7 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
             .collect::<Outcome<Vec<_>>>()?;
         let v = obj(vec![
             ("sector", sector_json(&p)?),
+            ("sector_estimated", Value::Bool(!e.sector_is_exact())),
             ("limit_cycles", Value::Array(cycles)),
             (
                 "critical_gain",
@@ -145,9 +146,10 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     println!("Describing-function analysis: {} before G(s) of order {}", e.kind().name(), g.order());
     match p.sector {
         Some(s) => println!(
-            "  sector of the element: [{}, {}]",
+            "  sector of the element: [{}, {}]{}",
             s.k1,
-            if s.k2.is_infinite() { "inf".to_string() } else { s.k2.to_string() }
+            if s.k2.is_infinite() { "inf".to_string() } else { s.k2.to_string() },
+            if e.sector_is_exact() { "" } else { " (estimated by sampling f(x)/x on 1e-6 <= |x| <= 1e6)" }
         ),
         None => println!("  the element has memory: no sector, N(A) is complex"),
     }

@@ -348,7 +348,10 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
     };
     let mut tr = Trace::default();
     let mut t = 0.0;
-    let mut next_sample = 0.0;
+    // Sample k at t = k dt (not accumulated, so the last sample lands on t_end).
+    let n_samples = (opts.t_end / dt * (1.0 + 1e-12)).floor() as u64;
+    let sample_time = |k: u64| if k >= n_samples { opts.t_end } else { k as f64 * dt };
+    let mut next_k: u64 = 1;
     let sample = |tr: &mut Trace, lp: &Loop<'_>, mode: &Mode, t: f64, x: &[f64]| {
         let e = lp.err(x);
         tr.t.push(t);
@@ -358,7 +361,6 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
     };
     let mut recent: Vec<f64> = Vec::new();
     sample(&mut tr, lp, &mode, 0.0, x);
-    next_sample += dt;
     // A small initial-time check for sliding at the start.
     mode = maybe_slide(lp, mode, x);
     while t < opts.t_end {
@@ -379,11 +381,12 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
                 }
             },
             &mut |step| {
-                while next_sample <= step.t1 + 1e-12 * dt && next_sample <= opts.t_end + 1e-12 * dt {
+                while next_k <= n_samples.max(1) && sample_time(next_k) <= step.t1 + 1e-12 * dt {
+                    let ts = sample_time(next_k);
                     let mut xs = vec![0.0; step.r_len()];
-                    step.eval(next_sample.min(step.t1), &mut xs);
-                    samples.push((next_sample, xs));
-                    next_sample += dt;
+                    step.eval(ts.min(step.t1), &mut xs);
+                    samples.push((ts, xs));
+                    next_k += 1;
                 }
             },
         )?;
