@@ -84,6 +84,9 @@ impl Kind {
 pub struct Custom {
     f: Function,
     odd: bool,
+    /// The zeros of the arguments of its `sgn` calls on $|x| \le 10^3$ (its jumps).
+    jumps: Vec<f64>,
+    switching: Vec<Function>,
 }
 
 impl Custom {
@@ -106,7 +109,40 @@ impl Custom {
                 odd = false;
             }
         }
-        Ok(Custom { f, odd })
+        let switching = f.switching_functions();
+        let mut jumps = Vec::new();
+        for s in &switching {
+            // Sign changes on a fine grid, refined by bisection (60 halvings).
+            let n = 20_000;
+            let xs = |k: usize| -1e3 + 2e3 * k as f64 / n as f64;
+            let mut prev = s.eval(&[xs(0)]);
+            for k in 1..=n {
+                let v = s.eval(&[xs(k)]);
+                if v == 0.0 {
+                    jumps.push(xs(k));
+                } else if prev != 0.0 && (v < 0.0) != (prev < 0.0) {
+                    let (mut a, mut b) = (xs(k - 1), xs(k));
+                    for _ in 0..60 {
+                        let m = 0.5 * (a + b);
+                        if (s.eval(&[m]) < 0.0) == (prev < 0.0) {
+                            a = m;
+                        } else {
+                            b = m;
+                        }
+                    }
+                    jumps.push(0.5 * (a + b));
+                }
+                prev = v;
+            }
+        }
+        jumps.sort_by(f64::total_cmp);
+        jumps.dedup_by(|b, a| (*b - *a).abs() <= 1e-12 * (1.0 + a.abs()));
+        Ok(Custom { f, odd, jumps, switching })
+    }
+
+    /// The inputs in $|x| \le 10^3$ where the expression jumps (zeros of its `sgn` arguments).
+    pub fn jumps(&self) -> &[f64] {
+        &self.jumps
     }
 
     /// The expression.
@@ -432,6 +468,9 @@ impl Element {
     /// Inputs in $[-a, a]$ where the characteristic has a kink or a jump (for memory elements:
     /// the fixed switching levels), ascending.
     pub fn breakpoints(&self, a: f64) -> Vec<f64> {
+        if let Element::Custom(c) = self {
+            return c.jumps.iter().copied().filter(|x| x.abs() <= a).collect();
+        }
         let mut v: Vec<f64> = match self {
             Element::Saturation { breakpoint, .. } => vec![*breakpoint],
             Element::DeadZone { half_width, .. } => vec![*half_width],
@@ -512,6 +551,11 @@ impl Element {
             Element::Relay { .. } | Element::Quantizer { .. } => self.characteristic(at),
             Element::Coulomb { force, viscous } => force * sgn(at) + viscous * x,
             Element::SquareLaw { gain } => gain * sgn(at) * x * x,
+            Element::Custom(c) if !c.switching.is_empty() => {
+                // The expression with each sgn fixed to its sign at `at`.
+                let signs: Vec<f64> = c.switching.iter().map(|s| sgn(s.eval(&[at]))).collect();
+                c.f.eval_with_signs(&[x], &signs)
+            }
             _ => self.characteristic(x),
         }
     }

@@ -268,3 +268,15 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn custom_jumps_and_branches() {
+    // sgn(x - 0.5) jumps at 0.5; sgn(x) at 0: the breakpoints a simulator switches on.
+    let c = el("custom(expr=\"sgn(x - 0.5) + 0.1*x\")");
+    assert_eq!(c.breakpoints(10.0), vec![0.5]);
+    // The branch at a point above the jump, continued below it, keeps sgn = +1.
+    assert!((c.branch(1.0, 0.4) - (1.0 + 0.04)).abs() < 1e-15);
+    assert!((c.branch(0.0, 0.6) - (-1.0 + 0.06)).abs() < 1e-15);
+    let r = el("custom(expr=\"sgn(x)\")");
+    assert_eq!(r.breakpoints(1.0), vec![0.0]);
+}

@@ -105,3 +105,16 @@ fn bad_options_and_plants() {
     let r = simulate(&unstable, &e, &SimOptions { t_end: 100.0, y0: 5.0, ..Default::default() });
     assert!(matches!(r, Err(SimError::Diverged { .. })), "{:?}", r.as_ref().err());
 }
+
+#[test]
+fn custom_sgn_switches_at_events_like_the_relay() {
+    // A custom element sgn(x) is switched at located events, as the catalogue relay is: the two
+    // simulations of 6/(s(s+1)(s+2)) agree.
+    let g = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+    let opts = SimOptions { t_end: 60.0, dt: Some(0.01), ..Default::default() };
+    let a = simulate(&g, &Element::relay(1.0, 0.0, 0.0).unwrap(), &opts).unwrap();
+    let b = simulate(&g, &Element::custom("sgn(x)").unwrap(), &opts).unwrap();
+    assert_eq!(a.switches, b.switches);
+    let (oa, ob) = (a.oscillation(0.3).unwrap(), b.oscillation(0.3).unwrap());
+    assert!((oa.amplitude - ob.amplitude).abs() < 1e-9 && (oa.frequency - ob.frequency).abs() < 1e-9);
+}
