@@ -36,3 +36,11 @@ pub fn definiteness(p: &DMatrix<f64>) -> Result<Definiteness, LyapunovError> {
         max_eigenvalue,
     })
 }
+
+/// Whether every symmetric matrix $\begin{bmatrix}a & b\\ b & d\end{bmatrix}$ with entries in the
+/// given intervals is negative definite: $a^{hi} < 0$, $d^{hi} < 0$ and
+/// $a^{hi}d^{hi} > \max b^2$ (then $ad - b^2 > 0$ for every choice, since $|a| \ge |a^{hi}|$).
+pub fn interval_negative_definite(a: lure_expr::Interval, b: lure_expr::Interval, d: lure_expr::Interval) -> bool {
+    let b2 = b.lo.powi(2).max(b.hi.powi(2));
+    a.hi < 0.0 && d.hi < 0.0 && a.hi * d.hi > b2
+}

@@ -64,9 +64,7 @@ pub fn krasovskii(
                 m[i][k] = s;
             }
         }
-        let off = m[0][1].hull(m[1][0]);
-        let b2 = off.lo.powi(2).max(off.hi.powi(2));
-        if m[0][0].hi < 0.0 && m[1][1].hi < 0.0 && m[0][0].hi * m[1][1].hi > b2 {
+        if crate::definite::interval_negative_definite(m[0][0], m[0][1].hull(m[1][0]), m[1][1]) {
             continue;
         }
         let (w0, w1) = (b[0].width(), b[1].width());

@@ -259,8 +259,7 @@ fn prove(v: &Function, vd: &Function, hess: &[Function; 3], p: [[f64; 2]; 2], c:
             let h11 = hess[0].expr().eval_interval(&hull);
             let h12 = hess[1].expr().eval_interval(&hull);
             let h22 = hess[2].expr().eval_interval(&hull);
-            let b2max = h12.lo.powi(2).max(h12.hi.powi(2));
-            if h11.hi < 0.0 && h22.hi < 0.0 && h11.hi * h22.hi > b2max {
+            if crate::definite::interval_negative_definite(h11, h12, h22) {
                 continue;
             }
         }
