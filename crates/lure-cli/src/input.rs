@@ -18,7 +18,7 @@ pub fn read_toml(path: &Path) -> Outcome<Table> {
     })
 }
 
-fn number(v: &Value, field: &str) -> Outcome<f64> {
+pub fn number(v: &Value, field: &str) -> Outcome<f64> {
     match v {
         Value::Float(x) => Ok(*x),
         Value::Integer(i) => Ok(*i as f64),
@@ -26,7 +26,7 @@ fn number(v: &Value, field: &str) -> Outcome<f64> {
     }
 }
 
-fn numbers(v: &Value, field: &str) -> Outcome<Vec<f64>> {
+pub fn numbers(v: &Value, field: &str) -> Outcome<Vec<f64>> {
     let Value::Array(a) = v else {
         return Err(Failure::input(format!("{field} must be an array of numbers")));
     };
@@ -55,7 +55,7 @@ fn roots_list(v: &Value, field: &str) -> Outcome<Vec<Complex64>> {
     Ok(out)
 }
 
-fn check_keys(t: &Table, section: &str, allowed: &[&str]) -> Outcome<()> {
+pub fn check_keys(t: &Table, section: &str, allowed: &[&str]) -> Outcome<()> {
     for k in t.keys() {
         if !allowed.contains(&k.as_str()) {
             return Err(Failure::input(format!("{section}.{k}: unknown field (allowed: {})", allowed.join(", "))));
@@ -64,7 +64,7 @@ fn check_keys(t: &Table, section: &str, allowed: &[&str]) -> Outcome<()> {
     Ok(())
 }
 
-fn section<'a>(doc: &'a Table, name: &str) -> Outcome<Option<&'a Table>> {
+pub fn section<'a>(doc: &'a Table, name: &str) -> Outcome<Option<&'a Table>> {
     match doc.get(name) {
         None => Ok(None),
         Some(Value::Table(t)) => Ok(Some(t)),

@@ -1,5 +1,6 @@
 //! The `lure` command: analysis of nonlinear feedback loops (see CLI.md for the contract).
 
+mod cmd_design;
 mod cmd_df;
 mod cmd_lyap;
 mod cmd_lyapunov;
@@ -136,6 +137,12 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Nonlinear design: sliding mode, anti-windup, relay autotuning, describing-function
+    /// compensation.
+    Design {
+        #[command(subcommand)]
+        method: DesignMethod,
+    },
     /// Certified region-of-attraction estimate {V <= c} of the origin.
     Roa {
         /// System file (TOML), optionally with `[lyapunov] p = [[..],[..]]`.
@@ -143,6 +150,55 @@ enum Command {
         /// Print one JSON object instead of the text report.
         #[arg(long)]
         json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum DesignMethod {
+    /// Sliding-mode control u = -M sgn(s) (or sat(s/phi)) of a plant b0/P(s): reaching,
+    /// sliding, chattering.
+    Sliding {
+        /// Design file (TOML) with `[plant]` and `[sliding]`.
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write sliding-time.svg and sliding-phase.svg into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// PI(D) step response through a saturated actuator: none, clamping, back-calculation.
+    Antiwindup {
+        /// Design file (TOML) with `[plant]`, `[controller]`, `[actuator]`, optional `[antiwindup]`.
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write antiwindup.svg and antiwindup-u.svg into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Relay-feedback autotuning: Ku and Tu estimated and exact, PID settings.
+    Autotune {
+        /// Design file (TOML) with `[plant]` (delay allowed) and optional `[relay]`.
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write autotune.svg into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// The smallest gain, lag or lead change that stops a predicted limit cycle, verified.
+    Compensate {
+        /// Loop file (TOML) with `[plant]`, `[nonlinearity]`, optional `[compensate] margin`.
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write compensate.svg into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
 }
 
@@ -160,6 +216,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
         Command::Vdot { file, v, json } => cmd_lyapunov::run_vdot(&file, &v, json),
         Command::Roa { file, json } => cmd_lyapunov::run_roa(&file, json),
+        Command::Design { method } => match method {
+            DesignMethod::Sliding { file, json, plot } => cmd_design::sliding(&file, json, plot.as_deref()),
+            DesignMethod::Antiwindup { file, json, plot } => cmd_design::antiwindup(&file, json, plot.as_deref()),
+            DesignMethod::Autotune { file, json, plot } => cmd_design::autotune_cmd(&file, json, plot.as_deref()),
+            DesignMethod::Compensate { file, json, plot } => cmd_design::compensate_cmd(&file, json, plot.as_deref()),
+        },
         Command::Sector { file, sector, json, plot } => {
             cmd_sector::run(&file, sector.as_deref(), json, plot.as_deref())
         }

@@ -100,6 +100,12 @@ pub fn nyquist_with_locus(g: &Tf, e: &Element, p: &Prediction) -> Figure {
                 if n.norm() > 0.0 {
                     let z = -1.0 / n;
                     if z.re > x0 && z.re < x1 && z.im > y0 && z.im < y1 {
+                        // Amplitudes that map to (nearly) the same point (saturation below its
+                        // breakpoint): keep one label, the largest amplitude.
+                        let close = |w: &Complex64| (w - z).norm() < 0.02 * (x1 - x0).max(y1 - y0);
+                        if tick.last().is_some_and(|(_, w): &(f64, Complex64)| close(w)) {
+                            tick.pop();
+                        }
                         tick.push((a, z));
                     }
                 }
@@ -314,4 +320,67 @@ pub fn locus_points(e: &Element, amplitudes: &[f64]) -> Vec<Option<Complex64>> {
                 .and_then(|n| (n.norm() > 0.0).then(|| -1.0 / n))
         })
         .collect()
+}
+
+/// One curve of [`lines`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series<'a> {
+    /// Legend label.
+    pub label: String,
+    /// Abscissae.
+    pub x: &'a [f64],
+    /// Ordinates.
+    pub y: &'a [f64],
+    /// Dashed (for references and bounds).
+    pub dashed: bool,
+}
+
+const PALETTE: [&str; 6] = [BLUE, RED, GREEN, ORANGE, PURPLE, GREY];
+
+/// Curves on one set of axes, coloured in turn, the ranges fitted to the data.
+pub fn lines(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> Figure {
+    let fin = |v: &&f64| v.is_finite();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for s in series {
+        for v in s.x.iter().filter(fin) {
+            x0 = x0.min(*v);
+            x1 = x1.max(*v);
+        }
+        for v in s.y.iter().filter(fin) {
+            y0 = y0.min(*v);
+            y1 = y1.max(*v);
+        }
+    }
+    if !(x1 > x0) {
+        (x0, x1) = (x0.min(0.0) - 1.0, x0.max(0.0) + 1.0);
+    }
+    if !(y1 > y0) {
+        (y0, y1) = (y0.min(0.0) - 1.0, y0.max(0.0) + 1.0);
+    }
+    let pad = 0.06 * (y1 - y0);
+    let mut f = Figure::new(title, x_label, y_label, (x0, x1), (y0 - pad, y1 + pad));
+    for (k, s) in series.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        f.items.push(Item::Line {
+            points: s.x.iter().copied().zip(s.y.iter().copied()).collect(),
+            style: Style { colour, width: if s.dashed { 1.4 } else { 1.8 }, dash: s.dashed.then_some("6 4") },
+            label: Some(s.label.clone()),
+        });
+    }
+    f
+}
+
+/// [`nyquist_with_locus`] for $G$ with the compensated loops $C_iG$ added (labelled curves).
+pub fn nyquist_compensated(g: &Tf, e: &Element, p: &Prediction, compensated: &[(String, Tf)]) -> Figure {
+    let mut f = nyquist_with_locus(g, e, p);
+    f.title = "Describing-function compensation: C(jω)G(jω) against −1/N(A)".into();
+    for (k, (label, cg)) in compensated.iter().enumerate() {
+        let ny = NyquistOptions::for_plant(cg).ok().and_then(|o| cg.nyquist(&o).ok()).unwrap_or_default();
+        f.items.push(Item::Line {
+            points: ny.iter().map(|q| (q.g.re, q.g.im)).collect(),
+            style: style([GREEN, PURPLE, ORANGE][k % 3], 1.8),
+            label: Some(label.clone()),
+        });
+    }
+    f
 }

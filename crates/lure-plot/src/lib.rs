@@ -13,5 +13,8 @@
 pub mod figures;
 pub mod svg;
 
-pub use figures::{circle_plot, locus_points, nyquist_with_locus, phase_portrait, popov_plot, time_response};
+pub use figures::{
+    circle_plot, lines, locus_points, nyquist_compensated, nyquist_with_locus, phase_portrait, popov_plot,
+    time_response, Series,
+};
 pub use svg::{ticks, Figure, Item, Shape, Style};

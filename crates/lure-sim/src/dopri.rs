@@ -224,7 +224,11 @@ pub fn integrate(
             .sqrt()
             / h0;
         let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(0.2) };
-        (100.0 * h0).min(h1).min(opts.max_step).min((t_end - t0).abs())
+        // A state that is tiny but not zero with a large derivative (a restart just past an
+        // event) makes 0.01 d0/d1 tiny: keep the first trial step above the time resolution;
+        // the error control shrinks it if needed.
+        let floor = (1e-10 * (t_end - t0).abs()).max(1e3 * f64::EPSILON * t0.abs().max(1.0));
+        (100.0 * h0).min(h1).max(floor).min(opts.max_step).min((t_end - t0).abs())
     };
     let mut steps = 0usize;
     let mut y = vec![0.0; n];

@@ -13,6 +13,7 @@
 //! | [`phaseplane`] | equilibria, portraits, limit cycles |
 //! | [`lyapunov`] | $A^TP + PA = -Q$, $\dot V$, certified regions of attraction |
 //! | [`sector`] | circle and Popov criteria |
+//! | [`design`] | sliding mode, anti-windup, relay autotuning, describing-function compensation, bang-bang, feedback linearisation |
 //! | [`plot`] | SVG figures |
 //!
 //! ```
@@ -88,6 +89,7 @@
 //! ```
 
 pub use lure_descfn as descfn;
+pub use lure_design as design;
 pub use lure_expr as expr;
 pub use lure_lti as lti;
 pub use lure_lyapunov as lyapunov;

@@ -1,0 +1,427 @@
+//! PI(D) control of a plant through a saturating actuator, with and without anti-windup.
+//!
+//! The controller (Åström & Hägglund, *Advanced PID Control*, 2006, §3.5 and §6.3): with
+//! $e = r - y$,
+//! $$v = K_p e + I + D,\qquad \dot I = \frac{K_p}{T_i}e + \frac{u - v}{T_t}\ \text{(back-calculation)},
+//! \qquad D = -\frac{K_pT_ds}{1 + sT_d/N}\,y,\qquad u = \operatorname{sat}(v),$$
+//! (derivative on the measurement, filtered). Three integrator rules are compared:
+//!
+//! * [`AntiWindup::None`]: $\dot I = K_pe/T_i$ — the integral winds up while $u$ is saturated;
+//! * [`AntiWindup::Clamping`] (conditional integration): $\dot I = 0$ while the actuator is
+//!   saturated and $e$ would drive $v$ further into saturation;
+//! * [`AntiWindup::BackCalculation`]: the term $(u - v)/T_t$ bleeds the integral back towards
+//!   the actuator's limit with the tracking time constant $T_t$ (Åström & Hägglund recommend
+//!   $T_t = \sqrt{T_iT_d}$, and $T_t \approx T_i/2$ for PI).
+//!
+//! The saturation's kinks and the clamping switch are events of the integrator, so each
+//! branch is integrated smoothly. A sliding motion of the clamping rule on $v = u_{max}$
+//! (integration stops above, restarts below) is resolved by Filippov's convex combination.
+
+use crate::error::{non_negative, positive, DesignError};
+use lure_lti::Tf;
+use lure_sim::dopri::{integrate, Crossing, Options, Step, Stop};
+
+/// PI(D) parameters (parallel ideal form with a filtered derivative).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pid {
+    /// Proportional gain $K_p$.
+    pub kp: f64,
+    /// Integral time $T_i > 0$.
+    pub ti: f64,
+    /// Derivative time $T_d \ge 0$ (0: PI).
+    pub td: f64,
+    /// Derivative filter ratio $N$ (typically 5–20).
+    pub n: f64,
+}
+
+impl Pid {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// A non-finite or non-positive $K_p$, $T_i$ or $N$, a negative $T_d$.
+    pub fn validate(&self) -> Result<(), DesignError> {
+        positive("kp", self.kp)?;
+        positive("ti", self.ti)?;
+        non_negative("td", self.td)?;
+        positive("n", self.n)?;
+        Ok(())
+    }
+
+    /// The tracking time constant Åström & Hägglund recommend: $\sqrt{T_iT_d}$, or $T_i/2$ for PI.
+    pub fn default_tracking_time(&self) -> f64 {
+        if self.td > 0.0 {
+            (self.ti * self.td).sqrt()
+        } else {
+            0.5 * self.ti
+        }
+    }
+}
+
+/// The integrator rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AntiWindup {
+    /// No protection.
+    None,
+    /// Conditional integration.
+    Clamping,
+    /// Back-calculation with tracking time constant $T_t$.
+    BackCalculation {
+        /// $T_t > 0$.
+        tracking_time: f64,
+    },
+}
+
+impl AntiWindup {
+    /// A short name for reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            AntiWindup::None => "none",
+            AntiWindup::Clamping => "clamping",
+            AntiWindup::BackCalculation { .. } => "back-calculation",
+        }
+    }
+}
+
+/// Step-response figures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepMetrics {
+    /// Largest $y$ above the reference, percent of the step.
+    pub overshoot_percent: f64,
+    /// Time of the largest $y$.
+    pub peak_time: f64,
+    /// First time $y$ reaches 90 % of the step (`None` if never).
+    pub rise_time: Option<f64>,
+    /// Last time $|y - r| > 2\,\%$ of the step (`None` when it never settles in the run).
+    pub settling_time: Option<f64>,
+    /// $\int_0^T |e|\,dt$ (trapezoidal on the samples).
+    pub iae: f64,
+    /// Fraction of the run with the actuator saturated.
+    pub saturated_fraction: f64,
+    /// Largest $|I|$: how far the integral wound up.
+    pub max_integral: f64,
+}
+
+/// A simulated step response.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepResponse {
+    /// The rule used.
+    pub rule: AntiWindup,
+    /// Sample times.
+    pub t: Vec<f64>,
+    /// Plant output.
+    pub y: Vec<f64>,
+    /// Actuator output $u = \operatorname{sat}(v)$.
+    pub u: Vec<f64>,
+    /// Controller output $v$ before the actuator.
+    pub v: Vec<f64>,
+    /// Integral term $I$.
+    pub integral: Vec<f64>,
+    /// The figures.
+    pub metrics: StepMetrics,
+}
+
+/// A step experiment: plant, controller, actuator limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    plant: Tf,
+    /// Controller.
+    pub pid: Pid,
+    /// Actuator limits $(u_{min}, u_{max})$.
+    pub limits: (f64, f64),
+    /// Reference step $r$.
+    pub step: f64,
+    /// End time.
+    pub t_end: f64,
+}
+
+impl Experiment {
+    /// A step experiment.
+    ///
+    /// # Errors
+    /// A plant with dead time or direct feed-through; invalid controller parameters;
+    /// $u_{min} \ge u_{max}$ or non-finite limits; a zero or non-finite step; $T \le 0$.
+    pub fn new(plant: &Tf, pid: Pid, limits: (f64, f64), step: f64, t_end: f64) -> Result<Self, DesignError> {
+        if !plant.is_rational() {
+            return Err(DesignError::Plant("the anti-windup experiment needs a rational plant (no dead time)".into()));
+        }
+        if plant.relative_degree() == 0 {
+            return Err(DesignError::Plant("the plant must be strictly proper (y = Cx)".into()));
+        }
+        pid.validate()?;
+        if !(limits.0.is_finite() && limits.1.is_finite() && limits.0 < limits.1) {
+            return Err(DesignError::InvalidParameter {
+                field: "actuator.min",
+                requirement: "finite and below actuator.max",
+                value: limits.0,
+            });
+        }
+        if !(step.is_finite() && step != 0.0) {
+            return Err(DesignError::InvalidParameter {
+                field: "step",
+                requirement: "finite and non-zero",
+                value: step,
+            });
+        }
+        positive("t_end", t_end)?;
+        Ok(Experiment { plant: plant.clone(), pid, limits, step, t_end })
+    }
+
+    /// Simulates the step response under `rule`, sampled every $T/2000$.
+    ///
+    /// # Errors
+    /// $T_t \le 0$; the integrator's errors.
+    pub fn run(&self, rule: AntiWindup) -> Result<StepResponse, DesignError> {
+        if let AntiWindup::BackCalculation { tracking_time } = rule {
+            positive("tracking_time", tracking_time)?;
+        }
+        let ss = self.plant.to_state_space()?;
+        let n = ss.order();
+        let Pid { kp, ti, td, n: nf } = self.pid;
+        let (umin, umax) = self.limits;
+        let r = self.step;
+        let has_d = td > 0.0;
+        // State: plant x (n), integral I, derivative filter w (if td > 0).
+        let nz = n + 1 + usize::from(has_d);
+        let y_of = |z: &[f64]| (0..n).map(|i| ss.c[i] * z[i]).sum::<f64>();
+        let v_of = |z: &[f64]| {
+            let y = y_of(z);
+            let d = if has_d { -kp * nf * (y - z[n + 1]) } else { 0.0 };
+            kp * (r - y) + z[n] + d
+        };
+        // Mode: saturation region (-1, 0, 1) and, for clamping, whether integration is frozen.
+        let region_of = |v: f64| {
+            if v > umax {
+                1i8
+            } else if v < umin {
+                -1
+            } else {
+                0
+            }
+        };
+        let mut z = vec![0.0; nz];
+        if has_d {
+            z[n + 1] = y_of(&z);
+        }
+        let mut region = region_of(v_of(&z));
+        let mut sliding = false;
+        let dt = self.t_end / 2000.0;
+        let opts = Options { max_step: dt * 10.0, ..Options::default() };
+        let mut t = 0.0;
+        let mut out = StepResponse {
+            rule,
+            t: vec![],
+            y: vec![],
+            u: vec![],
+            v: vec![],
+            integral: vec![],
+            metrics: StepMetrics {
+                overshoot_percent: 0.0,
+                peak_time: 0.0,
+                rise_time: None,
+                settling_time: None,
+                iae: 0.0,
+                saturated_fraction: 0.0,
+                max_integral: 0.0,
+            },
+        };
+        let mut next_sample = 0usize;
+        let mut switches = 0usize;
+        loop {
+            let (reg, sl) = (region, sliding);
+            let sat = |v: f64| match reg {
+                1 => umax,
+                -1 => umin,
+                _ => v,
+            };
+            // The plant and filter rates and the integrator rate for a given integrator weight.
+            let rates = |z: &[f64], out: &mut [f64]| {
+                let v = v_of(z);
+                let u = sat(v);
+                let y = y_of(z);
+                for i in 0..n {
+                    let mut s = ss.b[i] * u;
+                    for j in 0..n {
+                        s += ss.a[(i, j)] * z[j];
+                    }
+                    out[i] = s;
+                }
+                let e = r - y;
+                out[n] = match rule {
+                    AntiWindup::None => kp / ti * e,
+                    AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
+                    AntiWindup::Clamping => {
+                        if sl {
+                            // Filippov: the integral moves so that v stays on the limit:
+                            // dv/dt = 0, clipped to the convex hull [0, kp e / ti].
+                            let dv_frozen = dv_without_integral(&ss, z, u, &self.pid, n);
+                            let need = -dv_frozen;
+                            let full = kp / ti * e;
+                            need.clamp(full.min(0.0), full.max(0.0))
+                        } else if reg != 0 && e * f64::from(reg) > 0.0 {
+                            0.0
+                        } else {
+                            kp / ti * e
+                        }
+                    }
+                };
+                if has_d {
+                    out[n + 1] = nf / td * (y - z[n + 1]);
+                }
+            };
+            let mut f = |_t: f64, z: &[f64], o: &mut [f64]| rates(z, o);
+            // Guards: the two limits, and for clamping the sign of e (freezing switches).
+            let dirs = [Crossing::Both, Crossing::Both, Crossing::Both];
+            let lim_u = if reg > 0 { umax } else { umin };
+            let mut guards = |_t: f64, z: &[f64], o: &mut [f64]| {
+                if sl {
+                    // Leaving the sliding motion: the Filippov weight reaches 0 or 1.
+                    let need = -dv_without_integral(&ss, z, lim_u, &self.pid, n);
+                    o[0] = need;
+                    o[1] = need - kp / ti * (r - y_of(z));
+                    o[2] = 1.0;
+                    return;
+                }
+                let v = v_of(z);
+                o[0] = v - umax;
+                o[1] = v - umin;
+                o[2] = if matches!(rule, AntiWindup::Clamping) && reg != 0 { r - y_of(z) } else { 1.0 };
+            };
+            let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
+            let mut on_step = |s: &Step| {
+                let mut buf = vec![0.0; nz];
+                while (next_sample as f64) * dt <= s.t1 + 1e-12 * dt && next_sample <= 2000 {
+                    let ts = ((next_sample as f64) * dt).min(s.t1);
+                    s.eval(ts, &mut buf);
+                    samples.push((ts, buf.clone()));
+                    next_sample += 1;
+                }
+            };
+            let o = integrate(&mut f, t, &z, self.t_end, &opts, &dirs, &mut guards, &mut on_step)?;
+            for (ts, zs) in samples {
+                let v = v_of(&zs);
+                out.t.push(ts);
+                out.y.push(y_of(&zs));
+                out.v.push(v);
+                out.u.push(sat(v).clamp(umin, umax));
+                out.integral.push(zs[n]);
+            }
+            t = o.t;
+            z = o.x;
+            match o.stop {
+                Stop::End => break,
+                Stop::Event { .. } => {
+                    switches += 1;
+                    if switches > 100_000 {
+                        return Err(DesignError::Unsupported(format!(
+                            "more than 100000 controller mode changes before t = {t}"
+                        )));
+                    }
+                    // Decide the new mode from the rates just after the event.
+                    let v = v_of(&z);
+                    let tol = 1e-12 * (umax - umin).abs().max(v.abs());
+                    let near_max = (v - umax).abs() <= tol;
+                    let near_min = (v - umin).abs() <= tol;
+                    sliding = false;
+                    if near_max || near_min {
+                        let lim = if near_max { 1i8 } else { -1 };
+                        // dv/dt in the saturated (with clamping frozen or not) and the
+                        // unsaturated branch.
+                        let e = r - y_of(&z);
+                        let u = if near_max { umax } else { umin };
+                        let dv0 = dv_without_integral(&ss, &z, u, &self.pid, n);
+                        let di_inside = match rule {
+                            AntiWindup::None => kp / ti * e,
+                            AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
+                            AntiWindup::Clamping => kp / ti * e,
+                        };
+                        let di_outside = match rule {
+                            AntiWindup::Clamping if e * f64::from(lim) > 0.0 => 0.0,
+                            _ => di_inside,
+                        };
+                        let out_rate = (dv0 + di_outside) * f64::from(lim);
+                        let in_rate = (dv0 + di_inside) * f64::from(lim);
+                        if out_rate > 0.0 {
+                            region = lim;
+                        } else if in_rate < 0.0 {
+                            region = 0;
+                        } else {
+                            // Attracted from both sides: slide on the limit (clamping only).
+                            region = lim;
+                            sliding = matches!(rule, AntiWindup::Clamping);
+                        }
+                    } else {
+                        region = region_of(v);
+                    }
+                }
+            }
+        }
+        out.metrics = metrics(&out, r, umin, umax);
+        Ok(out)
+    }
+
+    /// The three rules side by side (back-calculation with `tracking_time`, default
+    /// [`Pid::default_tracking_time`]).
+    ///
+    /// # Errors
+    /// As [`Experiment::run`].
+    pub fn compare(&self, tracking_time: Option<f64>) -> Result<Vec<StepResponse>, DesignError> {
+        let tt = tracking_time.unwrap_or_else(|| self.pid.default_tracking_time());
+        [AntiWindup::None, AntiWindup::Clamping, AntiWindup::BackCalculation { tracking_time: tt }]
+            .into_iter()
+            .map(|rule| self.run(rule))
+            .collect()
+    }
+}
+
+/// $dv/dt$ without the integral's contribution: $-K_p\dot y + \dot D$, with
+/// $D = -K_pN(y - w)$ and $\dot w = (N/T_d)(y - w)$.
+fn dv_without_integral(ss: &lure_lti::StateSpace, z: &[f64], u: f64, pid: &Pid, n: usize) -> f64 {
+    let mut ydot = 0.0;
+    for i in 0..n {
+        let mut s = ss.b[i] * u;
+        for j in 0..n {
+            s += ss.a[(i, j)] * z[j];
+        }
+        ydot += ss.c[i] * s;
+    }
+    let mut dv = -pid.kp * ydot;
+    if pid.td > 0.0 {
+        let y = (0..n).map(|i| ss.c[i] * z[i]).sum::<f64>();
+        let wdot = pid.n / pid.td * (y - z[n + 1]);
+        dv += -pid.kp * pid.n * (ydot - wdot);
+    }
+    dv
+}
+
+fn metrics(r: &StepResponse, step: f64, umin: f64, umax: f64) -> StepMetrics {
+    let rel: Vec<f64> = r.y.iter().map(|y| y / step).collect();
+    let (ipk, pk) = rel.iter().enumerate().fold((0, f64::NEG_INFINITY), |a, (i, v)| if *v > a.1 { (i, *v) } else { a });
+    let overshoot_percent = ((pk - 1.0) * 100.0).max(0.0);
+    let rise_time = rel.iter().position(|v| *v >= 0.9).map(|i| r.t[i]);
+    let last_out = rel.iter().rposition(|v| (v - 1.0).abs() > 0.02);
+    let settling_time = match last_out {
+        None => Some(0.0),
+        Some(i) if i + 1 < rel.len() => Some(r.t[i + 1]),
+        Some(_) => None,
+    };
+    let mut iae = 0.0;
+    let mut sat_time = 0.0;
+    for i in 1..r.t.len() {
+        let h = r.t[i] - r.t[i - 1];
+        iae += 0.5 * h * ((step - r.y[i]).abs() + (step - r.y[i - 1]).abs());
+        let s = |k: usize| r.v[k] > umax || r.v[k] < umin;
+        if s(i) && s(i - 1) {
+            sat_time += h;
+        }
+    }
+    let span = r.t.last().copied().unwrap_or(1.0) - r.t.first().copied().unwrap_or(0.0);
+    StepMetrics {
+        overshoot_percent,
+        peak_time: r.t[ipk],
+        rise_time,
+        settling_time,
+        iae,
+        saturated_fraction: if span > 0.0 { sat_time / span } else { 0.0 },
+        max_integral: r.integral.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+    }
+}

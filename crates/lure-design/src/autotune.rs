@@ -1,0 +1,232 @@
+//! Relay autotuning (Åström & Hägglund 1984, *Automatic tuning of simple regulators with
+//! specifications on phase and amplitude margins*, Automatica 20).
+//!
+//! The experiment closes the loop with a relay $u = h\operatorname{sgn}(e)$ (optionally with
+//! hysteresis $\varepsilon$), $e = -y$: most plants then oscillate near the frequency where
+//! the phase of $G$ is $-180°$. The describing function of the relay,
+//! $N(a) = 4h/(\pi a)$ (with hysteresis $\frac{4h}{\pi a^2}(\sqrt{a^2 - \varepsilon^2} - j\varepsilon)$),
+//! turns the measured amplitude $a$ of $y$ and period $T$ into estimates of the ultimate gain and
+//! period,
+//! $$\hat K_u = \frac{4h}{\pi\sqrt{a^2 - \varepsilon^2}},\qquad \hat T_u = T,$$
+//! which tuning rules map to PID settings. The estimate is only as good as the describing
+//! function: the relay's output is a square wave, and what the plant passes of its harmonics
+//! biases $a$. Here the experiment is simulated event-exactly (delay included, see
+//! [`crate::switched`]) and the estimate set beside the exact ultimate point of $G$ (its phase
+//! crossover, from `lure-lti`), so the error is seen, not assumed.
+
+use crate::error::{non_negative, positive, DesignError};
+use crate::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions, SwitchedTrace};
+use lure_lti::Tf;
+use lure_nonlinearities::Element;
+use nalgebra::DVector;
+
+/// An ultimate point: the gain at which the proportional loop reaches the stability limit and
+/// the period of the oscillation there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ultimate {
+    /// $K_u$.
+    pub gain: f64,
+    /// $\omega_u$, rad/s.
+    pub frequency: f64,
+    /// $T_u = 2\pi/\omega_u$, s.
+    pub period: f64,
+}
+
+/// PID settings from a tuning rule ($u = K_p(e + \frac{1}{T_i}\int e + T_d\dot e)$).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tuning {
+    /// The rule and controller, e.g. "Ziegler-Nichols PID".
+    pub rule: &'static str,
+    /// $K_p$.
+    pub kp: f64,
+    /// $T_i$ (`None` for P).
+    pub ti: Option<f64>,
+    /// $T_d$ (`None` for P and PI).
+    pub td: Option<f64>,
+}
+
+/// Ziegler–Nichols (1942) and Tyreus–Luyben (1992) settings from an ultimate point.
+pub fn tuning_rules(u: &Ultimate) -> Vec<Tuning> {
+    let (ku, tu) = (u.gain, u.period);
+    vec![
+        Tuning { rule: "Ziegler-Nichols P", kp: 0.5 * ku, ti: None, td: None },
+        Tuning { rule: "Ziegler-Nichols PI", kp: 0.45 * ku, ti: Some(tu / 1.2), td: None },
+        Tuning { rule: "Ziegler-Nichols PID", kp: 0.6 * ku, ti: Some(0.5 * tu), td: Some(0.125 * tu) },
+        Tuning { rule: "Tyreus-Luyben PI", kp: ku / 3.2, ti: Some(2.2 * tu), td: None },
+        Tuning { rule: "Tyreus-Luyben PID", kp: ku / 2.2, ti: Some(2.2 * tu), td: Some(tu / 6.3) },
+    ]
+}
+
+/// The exact ultimate point of $G$: its first phase crossover $G(j\omega_u) < 0$,
+/// $K_u = -1/G(j\omega_u)$. `None` when the Nyquist plot never crosses the negative real axis.
+///
+/// # Errors
+/// Failures of the crossing search.
+pub fn exact_ultimate(g: &Tf) -> Result<Option<Ultimate>, DesignError> {
+    let wmax = g.default_max_frequency()?;
+    let pc = g.real_axis_crossings(wmax)?.negative_real();
+    Ok(pc.first().map(|c| Ultimate {
+        gain: -1.0 / c.g.re,
+        frequency: c.frequency,
+        period: 2.0 * std::f64::consts::PI / c.frequency,
+    }))
+}
+
+/// The relay experiment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelayTest {
+    /// Relay output $h > 0$.
+    pub amplitude: f64,
+    /// Hysteresis half-width $\varepsilon \ge 0$ (noise immunity).
+    pub hysteresis: f64,
+    /// Length of the experiment (default: 40 periods of the exact ultimate frequency, or 200 s).
+    pub t_end: Option<f64>,
+}
+
+/// The outcome of [`autotune`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Autotune {
+    /// The simulated experiment.
+    pub trace: SwitchedTrace,
+    /// Measured amplitude $a$ of $y$ (half peak-to-peak, last quarter of the run).
+    pub amplitude: f64,
+    /// Measured period $T$ (from the located switching instants).
+    pub period: f64,
+    /// The estimate $(\hat K_u, \hat\omega_u, \hat T_u)$ from the describing function of the relay.
+    pub estimate: Ultimate,
+    /// The exact ultimate point of $G$ (`None` when it has no phase crossover).
+    pub exact: Option<Ultimate>,
+    /// The describing-function prediction of the relay oscillation $(a, \omega)$ itself.
+    pub predicted: Option<(f64, f64)>,
+    /// $\hat K_u/K_u - 1$.
+    pub gain_error: Option<f64>,
+    /// $\hat T_u/T_u - 1$.
+    pub period_error: Option<f64>,
+    /// Settings from the estimate.
+    pub tunings: Vec<Tuning>,
+    /// Settings from the exact ultimate point.
+    pub exact_tunings: Vec<Tuning>,
+}
+
+/// Runs the relay experiment on $G$ (delay allowed) and derives the settings.
+///
+/// # Errors
+/// Invalid relay parameters; a plant with direct feed-through; an experiment that does not
+/// settle into an oscillation (e.g. a first-order plant without delay, where the relay chatters
+/// without limit — reported, not hidden); the simulator's errors.
+pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
+    let h = positive("relay.amplitude", test.amplitude)?;
+    let eps = non_negative("relay.hysteresis", test.hysteresis)?;
+    let rational = Tf::from_polys(g.num().clone(), g.den().clone())?;
+    if rational.relative_degree() == 0 {
+        return Err(DesignError::Plant("the relay experiment needs a strictly proper plant".into()));
+    }
+    if rational.relative_degree() == 1 && g.delay() == 0.0 && eps == 0.0 {
+        return Err(DesignError::NoOscillation(
+            "a relay without hysteresis around a plant of relative degree 1 without delay chatters at an infinite frequency (sliding): give the relay hysteresis".into(),
+        ));
+    }
+    let exact = exact_ultimate(g)?;
+    let t_end = match test.t_end {
+        Some(t) => positive("relay.t_end", t)?,
+        None => exact.map_or(200.0, |u| 40.0 * u.period),
+    };
+    let ss = rational.to_state_space()?;
+    let lp = SwitchedLoop {
+        a: ss.a.clone(),
+        b: ss.b.clone(),
+        k: DVector::from_iterator(ss.order(), ss.c.iter().copied()),
+        offset: 0.0,
+        law: Law::Relay { amplitude: h, hysteresis: eps },
+        actuator: Actuator { delay: g.delay(), ..Actuator::default() },
+        disturbance: None,
+    };
+    let mut opts = SwitchedOptions::new(t_end);
+    opts.dt = t_end / 200_000.0;
+    let trace = lp.simulate(&vec![0.0; ss.order()], &opts)?;
+    let (amplitude, period) = measure(&trace, t_end)?;
+    let kin = if amplitude > eps {
+        (amplitude * amplitude - eps * eps).sqrt()
+    } else {
+        return Err(DesignError::NoOscillation(format!(
+            "the oscillation amplitude {amplitude} does not exceed the hysteresis {eps}"
+        )));
+    };
+    let gain = 4.0 * h / (std::f64::consts::PI * kin);
+    let estimate = Ultimate { gain, frequency: 2.0 * std::f64::consts::PI / period, period };
+    let relay = Element::relay(h, 0.0, eps).map_err(|e| DesignError::Unsupported(e.to_string()))?;
+    let predicted = lure_descfn::predict(g, &relay)?
+        .limit_cycles
+        .iter()
+        .filter(|c| c.stable)
+        .min_by(|a, b| a.frequency.total_cmp(&b.frequency))
+        .map(|c| (c.amplitude, c.frequency));
+    Ok(Autotune {
+        amplitude,
+        period,
+        estimate,
+        exact,
+        predicted,
+        gain_error: exact.map(|u| estimate.gain / u.gain - 1.0),
+        period_error: exact.map(|u| estimate.period / u.period - 1.0),
+        tunings: tuning_rules(&estimate),
+        exact_tunings: exact.map(|u| tuning_rules(&u)).unwrap_or_default(),
+        trace,
+    })
+}
+
+/// Amplitude (half peak-to-peak of $y$, extrema refined) and period (switching instants) over
+/// the last quarter of the run.
+fn measure(tr: &SwitchedTrace, t_end: f64) -> Result<(f64, f64), DesignError> {
+    let t0 = 0.75 * t_end;
+    let sw: Vec<f64> = tr.switch_times.iter().copied().filter(|t| *t >= t0).collect();
+    if sw.len() < 5 {
+        return Err(DesignError::NoOscillation(format!(
+            "the relay switched only {} times in the last quarter of the {t_end} s experiment: no steady oscillation",
+            sw.len()
+        )));
+    }
+    // Full periods: every second switch.
+    let k = (sw.len() - 1) / 2;
+    let period = (sw[2 * k] - sw[0]) / k as f64;
+    let i0 = tr.t.iter().position(|t| *t >= t0).unwrap_or(0);
+    // y = sigma (offset 0). Extrema: a sample not below (above) its neighbours; refined by the
+    // parabola through the three samples unless the input jumps there (a kink, sampled exactly).
+    let y = &tr.sigma;
+    let is_kink = |t: f64| tr.input_jumps.binary_search_by(|p| p.total_cmp(&t)).is_ok();
+    let mut hi = f64::NEG_INFINITY;
+    let mut lo = f64::INFINITY;
+    for i in i0.max(1)..y.len() - 1 {
+        let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
+        let ext = (b >= a && b >= c) || (b <= a && b <= c);
+        if !ext {
+            continue;
+        }
+        let v = if is_kink(tr.t[i]) {
+            b
+        } else {
+            let (ha, hc) = (tr.t[i] - tr.t[i - 1], tr.t[i + 1] - tr.t[i]);
+            // Parabola through (-ha, a), (0, b), (hc, c).
+            let d1 = (b - a) / ha;
+            let d2 = (c - b) / hc;
+            let curv = (d2 - d1) / (0.5 * (ha + hc));
+            let slope = d1 + 0.5 * curv * ha;
+            if curv != 0.0 {
+                let s = -slope / curv;
+                if s.abs() <= ha.max(hc) {
+                    b + slope * s + 0.5 * curv * s * s
+                } else {
+                    b
+                }
+            } else {
+                b
+            }
+        };
+        hi = hi.max(v);
+        lo = lo.min(v);
+    }
+    if !(hi > lo) {
+        return Err(DesignError::NoOscillation("y does not oscillate in the last quarter of the experiment".into()));
+    }
+    Ok((0.5 * (hi - lo), period))
+}

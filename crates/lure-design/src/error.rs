@@ -1,0 +1,81 @@
+//! Errors of the `lure-design` crate.
+
+use thiserror::Error;
+
+/// What can go wrong in a design computation.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DesignError {
+    /// A parameter out of range (names the parameter).
+    #[error("{field} must be {requirement} (got {value})")]
+    InvalidParameter {
+        /// The parameter.
+        field: &'static str,
+        /// What it must be.
+        requirement: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A vector of the wrong length.
+    #[error("{field} has {got} entries but {expected} are needed")]
+    Dimension {
+        /// The argument.
+        field: &'static str,
+        /// Required length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// The plant does not have the structure the method needs (says which and why).
+    #[error("plant: {0}")]
+    Plant(String),
+    /// A combination of options the method does not support (says which).
+    #[error("{0}")]
+    Unsupported(String),
+    /// An expression (e.g. a disturbance) did not parse.
+    #[error("{field}: {message}")]
+    Expression {
+        /// The field holding the expression.
+        field: &'static str,
+        /// The parser's message.
+        message: String,
+    },
+    /// The experiment or simulation did not reach a steady oscillation (says what happened).
+    #[error("{0}")]
+    NoOscillation(String),
+    /// The simulation failed.
+    #[error("simulation: {0}")]
+    Sim(#[from] lure_sim::SimError),
+    /// The linear-systems layer failed.
+    #[error("plant: {0}")]
+    Lti(#[from] lure_lti::LtiError),
+    /// The describing-function layer failed.
+    #[error("describing function: {0}")]
+    Df(#[from] lure_descfn::DfError),
+}
+
+/// Checks that `v` is finite and positive.
+pub(crate) fn positive(field: &'static str, v: f64) -> Result<f64, DesignError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(DesignError::InvalidParameter { field, requirement: "a finite number > 0", value: v })
+    }
+}
+
+/// Checks that `v` is finite and non-negative.
+pub(crate) fn non_negative(field: &'static str, v: f64) -> Result<f64, DesignError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(DesignError::InvalidParameter { field, requirement: "a finite number >= 0", value: v })
+    }
+}
+
+/// Checks that `v` is finite.
+pub(crate) fn finite(field: &'static str, v: f64) -> Result<f64, DesignError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(DesignError::InvalidParameter { field, requirement: "finite", value: v })
+    }
+}
