@@ -22,6 +22,7 @@ fn design_failure(context: &str, e: DesignError) -> Failure {
         | DesignError::Plant(_)
         | DesignError::Unsupported(_)
         | DesignError::Expression { .. }
+        | DesignError::NoOscillation(_)
         | DesignError::Lti(_) => Failure::input(format!("{context}: {e}")),
         other => Failure::internal(format!("{context}: {other}")),
     }
@@ -83,9 +84,11 @@ pub fn sliding(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
             match form.as_str() {
                 "rate" => Surface::rate(n, l).map_err(fail)?,
                 "position" => Surface::position(n, l).map_err(fail)?,
-                other => return Err(Failure::input(format!(
+                other => {
+                    return Err(Failure::input(format!(
                     "sliding.form: `{other}` is not \"rate\" (s = x' + lambda x) or \"position\" (s = x + lambda x')"
-                ))),
+                )))
+                }
             }
         }
         (Some(_), Some(_)) => return Err(Failure::input("sliding: give lambda or coefficients, not both")),
@@ -122,7 +125,20 @@ pub fn sliding(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     };
     let dfun = dist.as_ref().map(|f| move |tt: f64| f.eval(&[tt]));
     let dref: Option<&dyn Fn(f64) -> f64> = dfun.as_ref().map(|f| f as &dyn Fn(f64) -> f64);
-    let r = sm.simulate(&SlidingOptions { x0: x0.clone(), t_end, dt: None, disturbance: dref }).map_err(fail)?;
+    let r = match sm.simulate(&SlidingOptions { x0: x0.clone(), t_end, dt: None, disturbance: dref }) {
+        Ok(r) => r,
+        Err(DesignError::Sim(lure_sim::SimError::Zeno { time, .. })) => {
+            let note = "the switches accumulate (Zeno behaviour): with this actuator the loop from u to s has relative degree two, so the relay's switching frequency grows without bound instead of settling into chattering; add a boundary layer or model the actuator more completely";
+            if as_json {
+                print(&obj(vec![("zeno", obj(vec![("time", num(time, "Zeno time")?)])), ("note", Value::from(note))]));
+            } else {
+                println!("Sliding-mode control of {} ({})", plant_text(&g), sm.surface.description);
+                println!("  switches accumulate near t = {time:.9}: {note}");
+            }
+            return Ok(());
+        }
+        Err(e) => return Err(fail(e)),
+    };
     if let Some(dir) = plot {
         crate::plot::dir(dir)?;
         let y: Vec<f64> = r.trace.x.iter().map(|x| x[0]).collect();

@@ -295,3 +295,77 @@ fn sector_and_simulate() {
         assert_eq!(code, 2, "{args:?}");
     }
 }
+
+const SLIDING: &str =
+    "[plant]\nnum=[1.0]\nden=[1.0,0.0,0.0]\n[sliding]\nlambda=1.0\namplitude=1.0\nx0=[1.0,0.0]\nt_end=10.0\n";
+
+#[test]
+fn design_sliding_json_fields() {
+    let f = file(SLIDING);
+    let (code, out, _) = lure(&["design", "sliding", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    let tr = v["reaching_time"].as_f64().unwrap();
+    assert!((tr - (3f64.sqrt() - 1.0)).abs() < 1e-9);
+    assert_eq!(v["sliding_start"].as_f64(), Some(tr));
+    assert!((v["time_constants"][0].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert!(v["chattering"].is_null());
+    assert!(v["sliding_deviation"].as_f64().unwrap() < 1e-8);
+}
+
+#[test]
+fn design_autotune_and_antiwindup_json_fields() {
+    let f = file("[plant]\nnum=[1.0]\nden=[1.0,1.0]\ndelay=1.0\n[relay]\namplitude=1.0\n");
+    let (code, out, _) = lure(&["design", "autotune", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert!((v["amplitude"].as_f64().unwrap() - (1.0 - (-1.0f64).exp())).abs() < 1e-9);
+    assert!((v["exact"]["gain"].as_f64().unwrap() - 2.261826).abs() < 1e-6);
+    assert!(v["tunings"].as_array().unwrap().iter().any(|t| t["rule"] == "Ziegler-Nichols PID"));
+    let f = file("[plant]\nnum=[1.0]\nden=[1.0,0.0]\n[controller]\nkp=2.0\nti=2.0\n[actuator]\nmin=-0.3\nmax=0.3\n[antiwindup]\nt_end=40.0\n");
+    let (code, out, _) = lure(&["design", "antiwindup", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    let rows = v["responses"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    let os: Vec<f64> = rows.iter().map(|r| r["overshoot_percent"].as_f64().unwrap()).collect();
+    assert!(os[0] > 50.0 && os[1] < 2.5 && os[2] < 2.5, "{os:?}");
+}
+
+#[test]
+fn design_compensate_json_fields() {
+    let f = file(EX3);
+    let (code, out, _) = lure(&["design", "compensate", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert!((v["gain"]["parameters"]["k"].as_f64().unwrap() - 0.25).abs() < 1e-12);
+    assert_eq!(v["gain"]["verification"]["hunting_stops"], true);
+    assert_eq!(v["lag"]["kind"], "lag");
+    assert_eq!(v["before_verification"]["hunting_stops"], false);
+}
+
+#[test]
+fn design_bad_input_exits_2_naming_the_field() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("sliding", "[plant]\nnum=[1.0]\nden=[1.0,0.0,0.0]\n[sliding]\nlambda=-1.0\namplitude=1.0\n", "lambda"),
+        ("sliding", "[plant]\nnum=[1.0]\nden=[1.0,0.0,0.0]\n[sliding]\nlambda=1.0\n", "sliding.amplitude"),
+        ("sliding", "[plant]\nnum=[1.0]\nden=[1.0,0.0,0.0]\n[sliding]\nlambda=1.0\namplitude=1.0\nform=\"speed\"\n", "sliding.form"),
+        ("sliding", "[plant]\nnum=[1.0]\nden=[1.0,0.0,0.0]\n[sliding]\nlambda=1.0\namplitude=1.0\nx0=[1.0]\n", "x0"),
+        ("sliding", "[plant]\nnum=[1.0]\nden=[1.0,0.0,0.0]\n[sliding]\nlambda=1.0\namplitude=1.0\ndisturbance=\"sin(\"\n", "sliding.disturbance"),
+        ("sliding", "[plant]\nnum=[1.0]\nden=[1.0,0.0,0.0]\n[sliding]\nlambda=1.0\namplitude=1.0\nbogus=1\n", "sliding.bogus"),
+        ("antiwindup", "[plant]\nnum=[1.0]\nden=[1.0,0.0]\n[controller]\nkp=1.0\nti=0.0\n[actuator]\nmin=-1.0\nmax=1.0\n", "ti"),
+        ("antiwindup", "[plant]\nnum=[1.0]\nden=[1.0,0.0]\n[controller]\nkp=1.0\nti=1.0\n[actuator]\nmin=1.0\nmax=-1.0\n", "actuator.min"),
+        ("antiwindup", "[plant]\nnum=[1.0]\nden=[1.0,0.0]\n[controller]\nkp=1.0\nti=1.0\n", "[actuator]"),
+        ("autotune", "[plant]\nnum=[1.0]\nden=[1.0,1.0]\ndelay=1.0\n[relay]\namplitude=0.0\n", "relay.amplitude"),
+        ("autotune", "[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[relay]\namplitude=1.0\n", "hysteresis"),
+        ("compensate", "[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"saturation\"\nslope=1.0\nbreakpoint=1.0\n[compensate]\nmargin=0.5\n", "margin"),
+        ("compensate", "[plant]\nnum=[0.1]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"saturation\"\nslope=1.0\nbreakpoint=1.0\n", "no stable limit cycle"),
+    ];
+    for (method, text, field) in cases {
+        let f = file(text);
+        let (code, _, err) = lure(&["design", method, f.s()]);
+        assert_eq!(code, 2, "{method}: {text}\n{err}");
+        assert!(err.contains(field), "{method}: `{err}` does not name {field}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+}

@@ -89,3 +89,11 @@ snap!(vdot_example5, "vdot", "examples/example5-cubic-damping.toml", "--v", "x1^
 snap!(roa_vdp, "roa", "examples/vdp-reversed.toml");
 snap!(sector_example3, "sector", "examples/example3-saturation.toml", "--sector", "0,0.4");
 snap!(simulate_example4, "simulate", "examples/example4-relay-hysteresis.toml", "--t-end", "100");
+snap!(design_sliding, "design", "sliding", "examples/design-sliding.toml");
+snap!(design_sliding_layer, "design", "sliding", "examples/design-sliding-boundary-layer.toml");
+snap!(design_sliding_chattering, "design", "sliding", "examples/design-sliding-chattering.toml");
+snap!(design_antiwindup, "design", "antiwindup", "examples/design-antiwindup.toml");
+snap!(design_autotune, "design", "autotune", "examples/design-autotune.toml");
+snap!(design_compensate, "design", "compensate", "examples/design-compensate.toml");
+snap!(portrait_bang_bang, "portrait", "examples/bang-bang-double-integrator.toml", "--trajectories", "4");
+snap!(portrait_pendulum_linearised, "portrait", "examples/pendulum-feedback-linearised.toml", "--trajectories", "4");

@@ -22,6 +22,9 @@ pub enum End {
     Equilibrium,
     /// The time limit.
     Time,
+    /// Switches accumulated (Zeno behaviour): the trajectory ends at the accumulation time
+    /// (the last point), where a Filippov solution arrives in finite time.
+    Zeno,
 }
 
 /// A computed trajectory.
@@ -93,6 +96,11 @@ fn field(sys: &dyn Field, mode: &Mode, t: f64, x: [f64; 2]) -> [f64; 2] {
     }
 }
 
+/// What counts as zero in $\nabla s\cdot f^\pm$: rounding of the products.
+fn tangency(n: [f64; 2], fp: [f64; 2], fm: [f64; 2]) -> f64 {
+    1e-10 * n[0].hypot(n[1]) * fp[0].hypot(fp[1]).max(fm[0].hypot(fm[1]))
+}
+
 fn one_sided(sys: &dyn Field, signs: &[f64], k: usize, t: f64, x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
     let mut sp = signs.to_vec();
     sp[k] = 1.0;
@@ -147,7 +155,8 @@ pub fn trajectory(
     let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
     loop {
         if switches > 100_000 {
-            return Err(PhaseError::Sim(lure_sim::SimError::Zeno { time: t, count: switches, window: (t - t0).abs() }));
+            tr.end = End::Zeno;
+            break;
         }
         let nsw = sys.switching(x).len();
         // Guards: 4 window edges, rest, switching curves (or sliding exits).
@@ -155,9 +164,11 @@ pub fn trajectory(
             vec![Crossing::Falling, Crossing::Rising, Crossing::Falling, Crossing::Rising, Crossing::Falling];
         match &mode {
             Mode::Signs(_) => dirs.extend(std::iter::repeat_n(Crossing::Both, nsw)),
-            Mode::Sliding { .. } => dirs.extend([Crossing::Rising, Crossing::Falling]),
+            // Sliding exits, and a reversal of the sliding direction (guard 7).
+            Mode::Sliding { .. } => dirs.extend([Crossing::Rising, Crossing::Falling, Crossing::Falling]),
         }
         let m = mode.clone();
+        let v0 = field(sys, &m, t, x);
         let mut pts: Vec<(f64, [f64; 2])> = Vec::new();
         let nsamp = opts.samples_per_step.max(1);
         let out = integrate(
@@ -190,8 +201,10 @@ pub fn trajectory(
                     Mode::Sliding { signs, k } => {
                         let (fp, fm) = one_sided(sys, signs, *k, tt, p);
                         let n = sys.switching_gradient(*k, p);
-                        g[5] = dirn * dot(n, fp);
-                        g[6] = dirn * dot(n, fm);
+                        let tol = tangency(n, fp, fm);
+                        g[5] = dirn * dot(n, fp) - tol;
+                        g[6] = dirn * dot(n, fm) + tol;
+                        g[7] = dot(f, v0);
                     }
                 }
             },
@@ -235,6 +248,18 @@ pub fn trajectory(
                 tr.end = End::Equilibrium;
                 break;
             }
+            Stop::Event { index: 7, .. } if matches!(mode, Mode::Sliding { .. }) => {
+                // The sliding velocity turned against its direction at the segment's start.
+                // Abruptly (it jumps: the fields on the curve change branch, as at the origin
+                // of time-optimal control) the point is a Filippov (pseudo-)equilibrium where
+                // the motion ends; smoothly (sliding around a bend) it goes on.
+                let fe = field(sys, &mode, t, x);
+                let (nf, nv) = (fe[0].hypot(fe[1]), v0[0].hypot(v0[1]));
+                if dot(fe, v0).abs() > 0.5 * nf * nv {
+                    tr.end = End::Equilibrium;
+                    break;
+                }
+            }
             Stop::Event { index, .. } => {
                 switches += 1;
                 // Zeno: 200 switches within a vanishing time window.
@@ -243,11 +268,8 @@ pub fn trajectory(
                     recent.pop_front();
                     let span = (recent[recent.len() - 1] - recent[0]).abs();
                     if span <= 1e-9 * (1.0 + t.abs()) {
-                        return Err(PhaseError::Sim(lure_sim::SimError::Zeno {
-                            time: t,
-                            count: recent.len(),
-                            window: span,
-                        }));
+                        tr.end = End::Zeno;
+                        break;
                     }
                 }
                 mode = match mode {
@@ -256,7 +278,11 @@ pub fn trajectory(
                         let (fp, fm) = one_sided(sys, &signs, k, t, x);
                         let n = sys.switching_gradient(k, x);
                         let (a, b) = (dirn * dot(n, fp), dirn * dot(n, fm));
-                        if a < 0.0 && b > 0.0 {
+                        // Attracting from both sides, or from one side with the other field
+                        // tangent to the curve (to rounding): the motion follows the curve
+                        // (the switching curve of time-optimal control is such a curve).
+                        let tol = tangency(n, fp, fm);
+                        if (a < 0.0 && b > 0.0) || (a < -tol && b.abs() <= tol) || (b > tol && a.abs() <= tol) {
                             slide_start = Some(t);
                             Mode::Sliding { signs, k }
                         } else {

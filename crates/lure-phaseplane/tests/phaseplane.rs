@@ -170,8 +170,14 @@ fn zeno_behaviour_is_reported_not_a_hang() {
     let r = trajectory(&sys, &w([-3.0, 3.0], [-3.0, 3.0]), 0.0, [1.0, 0.0], &opts);
     assert!(t.elapsed() < std::time::Duration::from_secs(20));
     match r {
-        Err(PhaseError::Sim(lure_sim::SimError::Zeno { time, .. })) => assert!(time < 20.0),
+        Ok(tr) => {
+            assert_eq!(tr.end, End::Zeno);
+            let (tz, xz) = (*tr.t.last().unwrap(), *tr.x.last().unwrap());
+            assert!(tz < 20.0);
+            // The accumulation point is the origin, reached in finite time.
+            assert!(xz[0].hypot(xz[1]) < 1e-6, "{xz:?}");
+        }
         Err(PhaseError::Sim(lure_sim::SimError::StepSizeTooSmall { .. })) => {}
-        other => panic!("expected a Zeno report, got {:?}", other.map(|t| t.end)),
+        other => panic!("expected a Zeno end, got {:?}", other.map(|t| t.end)),
     }
 }
