@@ -3,7 +3,7 @@
 //!
 //! The margin is a gain factor $m \ge 1$: the compensated loop $CG$ must not meet the locus
 //! even when multiplied by $m$, i.e. its critical gain $\kappa(CG)$ (from
-//! [`lure_descfn::predict`]) is at least $m$ (a margin of 2 is 6 dB). Three families are
+//! [`lure_descfn::predict()`]) is at least $m$ (a margin of 2 is 6 dB). Three families are
 //! searched, each from the prediction's hunting frequency $\omega_h$:
 //!
 //! * a gain $k = \kappa(G)/m$ (the smallest reduction that works);
