@@ -86,13 +86,114 @@ impl Tf {
             return Err(LtiError::InvalidFrequency { field: "level", value: c });
         }
         if self.is_rational() {
-            self.level_crossings_rational(c, max_frequency)
+            let mut r = self.level_crossings_rational(c, max_frequency)?;
+            if !r.degenerate && self.order() > 6 {
+                // High order: the crossing polynomial (degree about 2n) can lose roots whose
+                // conditioning is poor — seen for 30 poles spread over eight decades, where
+                // the lowest crossings were missed. Every polynomial root has been polished on
+                // G itself; a scan of the directly evaluated Im G(jw) on a fine logarithmic
+                // grid from well below the slowest pole adds what the polynomial lost.
+                let mut all = r.crossings;
+                all.extend(self.level_crossings_log_scan(c, max_frequency)?);
+                r.crossings = dedupe(all);
+            }
+            Ok(r)
         } else {
             self.level_crossings_scan(c, max_frequency)
         }
     }
 
-    fn level_crossings_rational(&self, c: f64, wmax: f64) -> Result<Crossings, LtiError> {
+    /// $h(\omega) = (\operatorname{Im}G(j\omega) - c)/\max(|G(j\omega)|, |c|)$, the crossing
+    /// condition scaled to the size of its terms.
+    /// NaN where $G(j\omega)$ has underflowed (its sign then means nothing).
+    fn crossing_residual(&self, c: f64, w: f64) -> f64 {
+        let g = self.freq(w);
+        let scale = g.norm().max(c.abs());
+        if !(scale > 1e-250) {
+            return f64::NAN;
+        }
+        (g.im - c) / scale
+    }
+
+    /// Secant polish of a crossing on the directly evaluated $h$; `None` when it does not
+    /// converge to a true zero (a lost or spurious polynomial root).
+    fn polish_crossing(&self, c: f64, w0: f64) -> Option<f64> {
+        let h = |w: f64| self.crossing_residual(c, w);
+        let (mut a, mut b) = (w0 * (1.0 - 1e-7), w0);
+        let (mut ha, mut hb) = (h(a), h(b));
+        for _ in 0..30 {
+            if hb == 0.0 || (b - a).abs() <= 4.0 * f64::EPSILON * b.abs() {
+                break;
+            }
+            if hb == ha {
+                break;
+            }
+            let next = b - hb * (b - a) / (hb - ha);
+            if !(next.is_finite() && next > 0.0) || (next - w0).abs() > 0.01 * w0 {
+                return None;
+            }
+            (a, ha) = (b, hb);
+            b = next;
+            hb = h(b);
+        }
+        (hb.abs() <= 1e-9).then_some(b)
+    }
+
+    /// Sign changes of $h$ on a logarithmic grid (200 points per decade from $10^{-3}$ of the
+    /// smallest non-zero pole or zero magnitude), each located by bisection to the last bits.
+    fn level_crossings_log_scan(&self, c: f64, wmax: f64) -> Result<Vec<Crossing>, LtiError> {
+        let mut small = f64::INFINITY;
+        for p in self.poles()?.iter().chain(self.zeros()?.iter()) {
+            if p.norm() > 0.0 {
+                small = small.min(p.norm());
+            }
+        }
+        let lo = (1e-3 * small).min(1e-7 * wmax);
+        if !(lo > 0.0 && lo < wmax) {
+            return Ok(Vec::new());
+        }
+        let decades = (wmax / lo).log10();
+        let n = ((200.0 * decades).ceil() as usize).clamp(200, 20_000);
+        let h = |w: f64| self.crossing_residual(c, w);
+        let mut out = Vec::new();
+        let mut prev = (lo, h(lo));
+        for k in 1..=n {
+            let w = lo * (wmax / lo).powf(k as f64 / n as f64);
+            let hw = h(w);
+            if prev.1.is_finite() && hw.is_finite() && prev.1 != 0.0 && hw != 0.0 && prev.1.signum() != hw.signum() {
+                let (mut a, mut b, mut fa) = (prev.0, w, prev.1);
+                for _ in 0..200 {
+                    let m = 0.5 * (a + b);
+                    if m <= a || m >= b {
+                        break;
+                    }
+                    let fm = h(m);
+                    if fm == 0.0 {
+                        (a, b) = (m, m);
+                        break;
+                    }
+                    if fm.signum() == fa.signum() {
+                        (a, fa) = (m, fm);
+                    } else {
+                        b = m;
+                    }
+                }
+                let r = 0.5 * (a + b);
+                let d = self.den().eval_complex(Complex64::new(0.0, r));
+                // A sign change through a pole on the axis (h jumps) is not a crossing.
+                if h(r).abs() <= 1e-6 && d.norm() > 1e-9 * self.den().abs_scale(r) {
+                    out.push(Crossing { frequency: r, g: self.freq(r) });
+                }
+            } else if hw == 0.0 && self.freq(w).norm() > 0.0 {
+                out.push(Crossing { frequency: w, g: self.freq(w) });
+            }
+            prev = (w, hw);
+        }
+        Ok(out)
+    }
+
+    fn level_crossings_rational(&self, level: f64, wmax: f64) -> Result<Crossings, LtiError> {
+        let c = level;
         // Scale numerator and denominator to unit largest coefficient (and the level with
         // them), so that the products below cannot overflow for extreme coefficients.
         let sn = self.num().coeffs().iter().map(|v| v.abs()).fold(0.0, f64::max);
@@ -143,6 +244,9 @@ impl Tf {
             if d.norm() <= 1e-9 * self.den().abs_scale(w) || !d.norm().is_finite() {
                 continue; // a pole on the imaginary axis, not a crossing
             }
+            // Polish on G itself; a root that does not converge to a true crossing is dropped
+            // (for high orders the scan in `level_crossings` stands behind this).
+            let Some(w) = self.polish_crossing(level, w) else { continue };
             let g = self.freq(w);
             if g.re.is_finite() && g.im.is_finite() {
                 out.push(Crossing { frequency: w, g });
@@ -171,9 +275,28 @@ impl Tf {
             if fw == 0.0 {
                 out.push(w);
             } else if prev.1.is_finite() && fw.is_finite() && prev.1 != 0.0 && prev.1.signum() != fw.signum() {
-                let mut conv = roots::SimpleConvergency { eps: 1e-15, max_iter: 200 };
-                if let Ok(r) = roots::find_root_brent(prev.0, w, f, &mut conv) {
-                    out.push(r);
+                // Tolerance relative to w (an absolute 1e-15 is below the spacing of doubles
+                // above w = 8 and made Brent report failure, silently losing the crossing);
+                // bisection if Brent still fails.
+                let mut conv = roots::SimpleConvergency { eps: 4.0 * f64::EPSILON * w.max(1e-300), max_iter: 200 };
+                match roots::find_root_brent(prev.0, w, f, &mut conv) {
+                    Ok(r) => out.push(r),
+                    Err(_) => {
+                        let (mut a, mut b, mut fa) = (prev.0, w, prev.1);
+                        for _ in 0..200 {
+                            let m = 0.5 * (a + b);
+                            if m <= a || m >= b {
+                                break;
+                            }
+                            let fm = f(m);
+                            if fm.signum() == fa.signum() {
+                                (a, fa) = (m, fm);
+                            } else {
+                                b = m;
+                            }
+                        }
+                        out.push(0.5 * (a + b));
+                    }
                 }
             }
             prev = (w, fw);

@@ -153,6 +153,23 @@ fn newton_step(j: [[f64; 2]; 2], f: [f64; 2]) -> [f64; 2] {
     }
 }
 
+/// A few more full Newton steps while the residual keeps falling: the acceptance tolerance is
+/// relative to the field's scale over the whole window, which on a large window is far above
+/// what a converged Newton iterate reaches.
+fn polish(sys: &dyn Field, mut x: [f64; 2], mut fx: [f64; 2]) -> [f64; 2] {
+    for _ in 0..6 {
+        let d = newton_step(sys.jacobian(0.0, x), fx);
+        let xn = [x[0] + d[0], x[1] + d[1]];
+        let fn_ = sys.f(0.0, xn);
+        if !(norm(fn_) < norm(fx)) {
+            break;
+        }
+        x = xn;
+        fx = fn_;
+    }
+    x
+}
+
 fn newton(sys: &dyn Field, mut x: [f64; 2], tol: f64) -> Option<[f64; 2]> {
     let mut fx = sys.f(0.0, x);
     for _ in 0..60 {
@@ -161,7 +178,7 @@ fn newton(sys: &dyn Field, mut x: [f64; 2], tol: f64) -> Option<[f64; 2]> {
             return None;
         }
         if r <= tol {
-            return Some(x);
+            return Some(polish(sys, x, fx));
         }
         let d = newton_step(sys.jacobian(0.0, x), fx);
         let mut lam = 1.0;
