@@ -70,7 +70,22 @@ fn main() -> Result<()> {
             Ok(())
         }
         Some("timings") => timings::run(),
-        _ => bail!("usage: cargo xtask regen [--check] | cargo run --release -p xtask -- timings"),
+        Some("bench") => {
+            // Every criterion bench of the workspace (extra arguments go to criterion, e.g. a
+            // filter: `cargo xtask bench -- lyapunov`).
+            let extra: Vec<&str> = args.iter().skip(1).skip_while(|a| *a != "--").skip(1).map(String::as_str).collect();
+            let mut cmd = std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+            cmd.args(["bench", "--workspace"]).current_dir(root());
+            if !extra.is_empty() {
+                cmd.arg("--").args(extra);
+            }
+            let status = cmd.status().context("running cargo bench")?;
+            if !status.success() {
+                bail!("cargo bench failed");
+            }
+            Ok(())
+        }
+        _ => bail!("usage: cargo xtask regen [--check] | cargo xtask bench [-- FILTER] | cargo run --release -p xtask -- timings"),
     }
 }
 

@@ -78,6 +78,7 @@ pub fn run() -> Result<()> {
         samples_per_step: 1,
         ode: lure_sim::Options { rtol: 1e-8, atol: 1e-8, ..Default::default() },
         field_scale: 1.0,
+        max_switches: 100_000,
     };
     use rayon::prelude::*;
     let t_portrait = median(5, || {
@@ -86,16 +87,69 @@ pub fn run() -> Result<()> {
             .map(|&x0| lure_phaseplane::trajectory(&sys, &w, 0.0, x0, &topts))
             .collect::<Result<Vec<_>, _>>()
     });
+    // Answers to compare with the peers: final states of five trajectories, the Example 3
+    // cycle, and for each Lyapunov size the normalised residual, trace(P) and ||P||_F.
+    let finals: Vec<String> = [0usize, 137, 500, 801, 999]
+        .iter()
+        .map(|&k| {
+            let tr = lure_phaseplane::trajectory(&sys, &w, 0.0, starts[k], &topts)?;
+            let x = tr.x.last().copied().unwrap_or([f64::NAN; 2]);
+            Ok(format!("[{k}, {}, {}]", x[0], x[1]))
+        })
+        .collect::<Result<_>>()?;
+    let lc3 = predict(&g3, &sat)?.limit_cycles.remove(0);
+    // Growth: the portrait on 1 and 2 threads, and 250 ... 2000 trajectories.
+    let pool = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build();
+    let (sys_r, w_r, topts_r, starts_r) = (&sys, &w, &topts, &starts);
+    let portrait_of = move |m: usize| {
+        let st: Vec<[f64; 2]> = (0..m).map(|k| starts_r[k % 1000]).collect();
+        move || {
+            st.par_iter()
+                .map(|&x0| lure_phaseplane::trajectory(sys_r, w_r, 0.0, x0, topts_r))
+                .collect::<Result<Vec<_>, _>>()
+        }
+    };
+    let t_portrait_1t = pool(1)?.install(|| median(3, portrait_of(1000)));
+    let t_portrait_2t = pool(2)?.install(|| median(3, portrait_of(1000)));
+    let growth_portrait: Vec<String> =
+        [250usize, 500, 1000, 2000].iter().map(|&m| format!("\"{m}\": {}", median(3, portrait_of(m)))).collect();
     let mut lyap = Vec::new();
+    let mut lyap_answers = Vec::new();
     for n in [10usize, 50, 200, 500] {
         let a = stable(n);
         let q = nalgebra::DMatrix::identity(n, n);
         let reps = if n >= 200 { 3 } else { 21 };
         lyap.push(format!("\"{n}\": {}", median(reps, || lure_lyapunov::solve_continuous(&a, &q))));
+        let s = lure_lyapunov::solve_continuous(&a, &q)?;
+        lyap_answers.push(format!(
+            "\"{n}\": {{\"residual\": {}, \"trace\": {}, \"norm\": {}}}",
+            s.residual,
+            s.p.trace(),
+            s.p.norm()
+        ));
     }
+    let growth_lyap: Vec<String> = [25usize, 50, 100, 200, 400]
+        .iter()
+        .map(|&n| {
+            let (a, q) = (stable(n), nalgebra::DMatrix::identity(n, n));
+            format!("\"{n}\": {}", median(if n >= 200 { 3 } else { 9 }, || lure_lyapunov::solve_continuous(&a, &q)))
+        })
+        .collect();
+    let fopdt = Tf::new(&[1.0], &[1.0, 1.0])?.with_delay(1.0)?;
+    let relay_test = lure_design::autotune::RelayTest { amplitude: 1.0, hysteresis: 0.0, t_end: None };
+    let t_autotune = median(5, || lure_design::autotune::autotune(&fopdt, &relay_test));
+    let tuned = lure_design::autotune::autotune(&fopdt, &relay_test)?;
     println!(
-        "{{\"df_numeric_10k\": {t_num}, \"df_numeric_10k_serial\": {t_num_serial}, \"df_numeric_max_error\": {max_err}, \"df_analytic_10k\": {t_ana}, \"predict_example3\": {t_pred}, \"example4_sim_and_orbit\": {t_ex4}, \"example4_sim_amplitude\": {osc}, \"example4_sim\": {t_ex4_sim}, \"example4_shooting\": {t_ex4_shooting}, \"sector_full\": {t_sector}, \"portrait_1000\": {t_portrait}, \"lyap\": {{{}}}, \"threads\": {}}}",
+        "{{\"df_numeric_10k\": {t_num}, \"df_numeric_10k_serial\": {t_num_serial}, \"df_numeric_max_error\": {max_err}, \"df_analytic_10k\": {t_ana}, \"predict_example3\": {t_pred}, \"example3_amplitude\": {}, \"example3_frequency\": {}, \"example4_sim_and_orbit\": {t_ex4}, \"example4_sim_amplitude\": {osc}, \"example4_sim\": {t_ex4_sim}, \"example4_shooting\": {t_ex4_shooting}, \"sector_full\": {t_sector}, \"portrait_1000\": {t_portrait}, \"portrait_1000_1thread\": {t_portrait_1t}, \"portrait_1000_2threads\": {t_portrait_2t}, \"portrait_growth\": {{{}}}, \"portrait_finals\": [{}], \"lyap\": {{{}}}, \"lyap_answers\": {{{}}}, \"lyap_growth\": {{{}}}, \"autotune_fopdt\": {t_autotune}, \"autotune_fopdt_amplitude\": {}, \"autotune_fopdt_period\": {}, \"threads\": {}}}",
+        lc3.amplitude,
+        lc3.frequency,
+        growth_portrait.join(", "),
+        finals.join(", "),
         lyap.join(", "),
+        lyap_answers.join(", "),
+        growth_lyap.join(", "),
+        tuned.amplitude,
+        tuned.period,
         rayon::current_num_threads()
     );
     Ok(())

@@ -6,7 +6,7 @@ use crate::input;
 use crate::json::{complex, num, num_or_unbounded, obj, print};
 use lure_descfn::{default_method, describing_function, predict, Method, Prediction};
 use lure_nonlinearities::Element;
-use lure_sim::{find_orbit, PeriodicOrbit};
+use lure_sim::PeriodicOrbit;
 use serde_json::Value;
 use std::path::Path;
 
@@ -31,6 +31,7 @@ pub fn df(element: &str, amplitudes: &str, method: Option<&str>, as_json: bool) 
             lure_descfn::DfError::NoClosedForm(_) | lure_descfn::DfError::InvalidAmplitude(_) => {
                 Failure::input(format!("--method: {err}"))
             }
+            lure_descfn::DfError::NotConverged { .. } => Failure::input(format!("ELEMENT: {err}")),
             other => Failure::internal(other.to_string()),
         })?;
         points.push((a, n));
@@ -62,6 +63,9 @@ fn sector_json(p: &Prediction) -> Outcome<Value> {
     })
 }
 
+/// How an orbit with dead time was found, and what it lacks.
+const DELAY_NOTE: &str = "event-exact simulation with the dead time, converged from rest; a delay loop's Floquet multipliers are not computed";
+
 /// Runs `lure analyze`.
 pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let (g, e) = input::read_loop(file)?;
@@ -72,13 +76,7 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
         .limit_cycles
         .iter()
         .map(|lc| {
-            if !g.is_rational() {
-                return Err("not computed for a plant with dead time".to_string());
-            }
-            if g.relative_degree() == 0 {
-                return Err("not computed for a biproper plant (algebraic loop)".to_string());
-            }
-            find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).map_err(|err| err.to_string())
+            lure_sim::exact_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n, lc.stable).map_err(|err| err.to_string())
         })
         .collect();
     if let Some(dir) = plot {
@@ -109,7 +107,7 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
                                 ),
                             ),
                         ]),
-                        Value::Null,
+                        if g.is_rational() { Value::Null } else { Value::from(DELAY_NOTE) },
                     ),
                     Ok(None) => (Value::Null, Value::from("no periodic orbit found near the prediction")),
                     Err(why) => (Value::Null, Value::from(why.as_str())),
@@ -173,14 +171,21 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
         );
         match ex {
             Ok(Some(o)) => {
-                println!(
-                    "    exact periodic orbit: A = {:.9} (fundamental {:.9}), w = {:.9} rad/s, {} (Floquet multipliers {})",
-                    o.amplitude,
-                    o.fundamental_amplitude,
-                    o.frequency,
-                    if o.stable { "stable" } else { "unstable" },
-                    o.floquet.iter().map(|m| fmt_complex(*m)).collect::<Vec<_>>().join(", ")
-                );
+                if g.is_rational() {
+                    println!(
+                        "    exact periodic orbit: A = {:.9} (fundamental {:.9}), w = {:.9} rad/s, {} (Floquet multipliers {})",
+                        o.amplitude,
+                        o.fundamental_amplitude,
+                        o.frequency,
+                        if o.stable { "stable" } else { "unstable" },
+                        o.floquet.iter().map(|m| fmt_complex(*m)).collect::<Vec<_>>().join(", ")
+                    );
+                } else {
+                    println!(
+                        "    exact periodic orbit: A = {:.9} (fundamental {:.9}), w = {:.9} rad/s, stable ({DELAY_NOTE})",
+                        o.amplitude, o.fundamental_amplitude, o.frequency
+                    );
+                }
                 println!(
                     "    describing function vs exact: amplitude {:+.3} %, frequency {:+.3} %",
                     100.0 * (lc.amplitude - o.amplitude) / o.amplitude,

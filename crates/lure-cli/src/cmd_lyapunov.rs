@@ -1,7 +1,7 @@
 //! `lure vdot` and `lure roa`.
 
-use crate::cmd_portrait::read_system;
 use crate::fail::{Failure, Outcome};
+use crate::input::read_system;
 use crate::json::{num, obj, print};
 use lure_expr::Function;
 use lure_lyapunov::{check_negative, roa, vdot, LyapunovError};
@@ -49,7 +49,7 @@ pub fn run_vdot(file: &Path, v: &str, as_json: bool) -> Outcome<()> {
     Ok(())
 }
 
-fn read_p(sf: &crate::cmd_portrait::SystemFile) -> Outcome<Option<[[f64; 2]; 2]>> {
+fn read_p(sf: &crate::input::SystemFile) -> Outcome<Option<[[f64; 2]; 2]>> {
     let Some(l) = sf.doc.get("lyapunov") else { return Ok(None) };
     let Some(p) = l.get("p") else { return Ok(None) };
     let bad = || Failure::input("lyapunov.p must be [[p11, p12], [p21, p22]] (numbers)");

@@ -1,87 +1,11 @@
 //! `lure portrait`, and reading planar-system files.
 
 use crate::fail::{Failure, Outcome};
-use crate::input::read_toml;
+use crate::input::read_system;
 use crate::json::{complex, num, obj, print};
-use lure_phaseplane::{portrait, ExprSystem, PortraitOptions, Window};
+use lure_phaseplane::{portrait, PortraitOptions};
 use serde_json::Value;
 use std::path::Path;
-use toml::Table;
-
-/// A planar system file: the expressions, the window, and the raw document.
-pub struct SystemFile {
-    /// $\dot x_1$ source.
-    pub x1: String,
-    /// $\dot x_2$ source.
-    pub x2: String,
-    /// The parsed system.
-    pub system: ExprSystem,
-    /// The window (default $[-5, 5]^2$).
-    pub window: Window,
-    /// The document (for optional tables such as `[lyapunov]`).
-    pub doc: Table,
-}
-
-fn range(t: &Table, key: &str) -> Outcome<Option<[f64; 2]>> {
-    let field = format!("window.{key}");
-    match t.get(key) {
-        None => Ok(None),
-        Some(toml::Value::Array(a)) if a.len() == 2 => {
-            let mut r = [0.0; 2];
-            for (i, v) in a.iter().enumerate() {
-                r[i] = match v {
-                    toml::Value::Float(x) => *x,
-                    toml::Value::Integer(x) => *x as f64,
-                    _ => return Err(Failure::input(format!("{field}[{i}] must be a number"))),
-                };
-            }
-            Ok(Some(r))
-        }
-        Some(_) => Err(Failure::input(format!("{field} must be [min, max]"))),
-    }
-}
-
-/// Reads a `[system]` file.
-pub fn read_system(path: &Path) -> Outcome<SystemFile> {
-    let doc = read_toml(path)?;
-    for k in doc.keys() {
-        if !["system", "window", "lyapunov"].contains(&k.as_str()) {
-            return Err(Failure::input(format!("{k}: unknown table (allowed: system, window, lyapunov)")));
-        }
-    }
-    let Some(toml::Value::Table(sys)) = doc.get("system") else {
-        return Err(Failure::input("missing [system] table with x1 = \"...\" and x2 = \"...\""));
-    };
-    for k in sys.keys() {
-        if k != "x1" && k != "x2" {
-            return Err(Failure::input(format!("system.{k}: unknown field (allowed: x1, x2)")));
-        }
-    }
-    let get = |k: &str| -> Outcome<String> {
-        match sys.get(k) {
-            Some(toml::Value::String(s)) => Ok(s.clone()),
-            Some(_) => Err(Failure::input(format!("system.{k} must be a string expression"))),
-            None => Err(Failure::input(format!("system.{k}: missing"))),
-        }
-    };
-    let (x1, x2) = (get("x1")?, get("x2")?);
-    let system = ExprSystem::parse(&x1, &x2).map_err(|e| Failure::input(e.to_string()))?;
-    let (r1, r2) = match doc.get("window") {
-        None => (None, None),
-        Some(toml::Value::Table(w)) => {
-            for k in w.keys() {
-                if k != "x1" && k != "x2" {
-                    return Err(Failure::input(format!("window.{k}: unknown field (allowed: x1, x2)")));
-                }
-            }
-            (range(w, "x1")?, range(w, "x2")?)
-        }
-        Some(_) => return Err(Failure::input("[window] must be a table")),
-    };
-    let window =
-        Window::new(r1.unwrap_or([-5.0, 5.0]), r2.unwrap_or([-5.0, 5.0])).map_err(|e| Failure::input(e.to_string()))?;
-    Ok(SystemFile { x1, x2, system, window, doc })
-}
 
 /// Runs `lure portrait`.
 pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize) -> Outcome<()> {

@@ -3,6 +3,7 @@
 use crate::fail::{Failure, Outcome};
 use lure_lti::{Complex64, Tf};
 use lure_nonlinearities::{Element, ParamValue};
+use lure_phaseplane::{ExprSystem, Window};
 use std::path::Path;
 use toml::{Table, Value};
 
@@ -10,11 +11,16 @@ use toml::{Table, Value};
 pub fn read_toml(path: &Path) -> Outcome<Table> {
     let text =
         std::fs::read_to_string(path).map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
+    parse_toml(&text, &path.display().to_string())
+}
+
+/// Parses TOML text (`name` for the message).
+pub fn parse_toml(text: &str, name: &str) -> Outcome<Table> {
     text.parse::<Table>().map_err(|e| {
         let msg = e.to_string();
         let first = msg.lines().next().unwrap_or("invalid TOML").to_string();
         let detail = msg.lines().rfind(|l| !l.trim().is_empty()).unwrap_or("").to_string();
-        Failure::input(format!("{} is not valid TOML: {first} {detail}", path.display()))
+        Failure::input(format!("{name} is not valid TOML: {first} {detail}"))
     })
 }
 
@@ -129,10 +135,14 @@ pub fn element(doc: &Table) -> Outcome<Option<Element>> {
 
 /// A loop file: plant and (optional) element.
 pub fn read_loop(path: &Path) -> Outcome<(Tf, Option<Element>)> {
-    let doc = read_toml(path)?;
-    check_keys(&doc, "file", &["plant", "nonlinearity", "simulation"])
+    loop_doc(&read_toml(path)?)
+}
+
+/// A loop from a parsed document.
+pub fn loop_doc(doc: &Table) -> Outcome<(Tf, Option<Element>)> {
+    check_keys(doc, "file", &["plant", "nonlinearity", "simulation"])
         .map_err(|f| Failure::input(f.message.replace("file.", "")))?;
-    Ok((plant(&doc)?, element(&doc)?))
+    Ok((plant(doc)?, element(doc)?))
 }
 
 /// An element from its inline form.
@@ -148,4 +158,83 @@ pub fn number_list(text: &str, name: &str) -> Outcome<Vec<f64>> {
             s.parse::<f64>().map_err(|_| Failure::input(format!("{name}: `{s}` is not a number")))
         })
         .collect()
+}
+
+/// A planar system file: the expressions, the window, and the raw document.
+pub struct SystemFile {
+    /// $\dot x_1$ source.
+    pub x1: String,
+    /// $\dot x_2$ source.
+    pub x2: String,
+    /// The parsed system.
+    pub system: ExprSystem,
+    /// The window (default $[-5, 5]^2$).
+    pub window: Window,
+    /// The document (for optional tables such as `[lyapunov]`).
+    pub doc: Table,
+}
+
+fn range(t: &Table, key: &str) -> Outcome<Option<[f64; 2]>> {
+    let field = format!("window.{key}");
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Array(a)) if a.len() == 2 => {
+            let mut r = [0.0; 2];
+            for (i, v) in a.iter().enumerate() {
+                r[i] = match v {
+                    toml::Value::Float(x) => *x,
+                    toml::Value::Integer(x) => *x as f64,
+                    _ => return Err(Failure::input(format!("{field}[{i}] must be a number"))),
+                };
+            }
+            Ok(Some(r))
+        }
+        Some(_) => Err(Failure::input(format!("{field} must be [min, max]"))),
+    }
+}
+
+/// Reads a `[system]` file.
+pub fn read_system(path: &Path) -> Outcome<SystemFile> {
+    system(read_toml(path)?)
+}
+
+/// A planar system from a parsed document.
+pub fn system(doc: Table) -> Outcome<SystemFile> {
+    for k in doc.keys() {
+        if !["system", "window", "lyapunov"].contains(&k.as_str()) {
+            return Err(Failure::input(format!("{k}: unknown table (allowed: system, window, lyapunov)")));
+        }
+    }
+    let Some(toml::Value::Table(sys)) = doc.get("system") else {
+        return Err(Failure::input("missing [system] table with x1 = \"...\" and x2 = \"...\""));
+    };
+    for k in sys.keys() {
+        if k != "x1" && k != "x2" {
+            return Err(Failure::input(format!("system.{k}: unknown field (allowed: x1, x2)")));
+        }
+    }
+    let get = |k: &str| -> Outcome<String> {
+        match sys.get(k) {
+            Some(toml::Value::String(s)) => Ok(s.clone()),
+            Some(_) => Err(Failure::input(format!("system.{k} must be a string expression"))),
+            None => Err(Failure::input(format!("system.{k}: missing"))),
+        }
+    };
+    let (x1, x2) = (get("x1")?, get("x2")?);
+    let system = ExprSystem::parse(&x1, &x2).map_err(|e| Failure::input(e.to_string()))?;
+    let (r1, r2) = match doc.get("window") {
+        None => (None, None),
+        Some(toml::Value::Table(w)) => {
+            for k in w.keys() {
+                if k != "x1" && k != "x2" {
+                    return Err(Failure::input(format!("window.{k}: unknown field (allowed: x1, x2)")));
+                }
+            }
+            (range(w, "x1")?, range(w, "x2")?)
+        }
+        Some(_) => return Err(Failure::input("[window] must be a table")),
+    };
+    let window =
+        Window::new(r1.unwrap_or([-5.0, 5.0]), r2.unwrap_or([-5.0, 5.0])).map_err(|e| Failure::input(e.to_string()))?;
+    Ok(SystemFile { x1, x2, system, window, doc })
 }

@@ -78,6 +78,7 @@ snap!(analyze_delay, "analyze", "examples/delay-saturation.toml");
 snap!(analyze_servo_backlash, "analyze", "examples/servo-backlash.toml");
 snap!(analyze_thermostat, "analyze", "examples/thermostat-relay.toml");
 snap!(analyze_valve, "analyze", "examples/valve-deadzone.toml");
+snap!(analyze_relay_dead_time, "analyze", "examples/relay-dead-time.toml");
 snap!(plant_example3, "plant", "examples/example3-saturation.toml");
 snap!(plant_delay, "plant", "examples/delay-saturation.toml");
 snap!(df_relay_hysteresis, "df", "relay(output=1, hysteresis=0.2)", "--amplitudes", "0.2,0.5,1,2,5");

@@ -66,10 +66,11 @@ pub fn default_method(e: &Element) -> Method {
     }
 }
 
-/// $N(A)$ by the default method, without validating `a` (internal fast path).
+/// $N(A)$ by the default method, without validating `a` (internal fast path); NaN when the
+/// numeric quadrature does not converge (the callers treat non-finite values as no solution).
 #[inline]
 pub(crate) fn n_of(e: &Element, a: f64) -> Complex64 {
-    analytic::eval(e, a).unwrap_or_else(|| numeric::eval(e, a))
+    analytic::eval(e, a).unwrap_or_else(|| numeric::eval(e, a).unwrap_or_else(|_| Complex64::new(f64::NAN, f64::NAN)))
 }
 
 /// The describing function of `e` at amplitude `a` by `method`.
@@ -86,7 +87,7 @@ pub fn describing_function(e: &Element, a: f64, method: Method) -> Result<Comple
     }
     let n = match method {
         Method::Analytic => analytic::eval(e, a).ok_or(DfError::NoClosedForm(e.kind().name()))?,
-        Method::Numeric => numeric::eval(e, a),
+        Method::Numeric => numeric::eval(e, a)?,
     };
     if !(n.re.is_finite() && n.im.is_finite()) {
         return Err(DfError::NonFinite("the describing function"));

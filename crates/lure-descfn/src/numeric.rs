@@ -14,23 +14,28 @@
 //!   on the rising leg, $\pi - \sin^{-1}(L/A)$ on the falling leg) and the output, smooth between
 //!   switches, is integrated piecewise.
 
+use crate::error::DfError;
 use crate::quadrature::{adaptive, gl12};
 use lure_nonlinearities::{Direction, Element};
 use num_complex::Complex64;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// $N(A)$ by quadrature. `a` must be finite and positive (checked by the caller).
-pub fn eval(e: &Element, a: f64) -> Complex64 {
+///
+/// # Errors
+/// [`DfError::NotConverged`] when the adaptive quadrature of a custom element exhausts its
+/// budget (an unbounded characteristic, such as `x^sgn(x)` near 0).
+pub fn eval(e: &Element, a: f64) -> Result<Complex64, DfError> {
     if a < e.threshold() {
-        return Complex64::new(0.0, 0.0);
+        return Ok(Complex64::new(0.0, 0.0));
     }
     if e.has_memory() {
-        memory(e, a)
+        Ok(memory(e, a))
     } else if let Element::Custom(c) = e {
         let f = |x: f64| c.function().eval(&[x]);
         custom(&f, e.is_odd(), a)
     } else {
-        static_odd(e, a)
+        Ok(static_odd(e, a))
     }
 }
 
@@ -58,21 +63,30 @@ fn static_odd(e: &Element, a: f64) -> Complex64 {
     Complex64::new(4.0 / PI * b1 / a, 0.0)
 }
 
-fn custom(f: &dyn Fn(f64) -> f64, odd: bool, a: f64) -> Complex64 {
+/// Pieces the adaptive quadrature of a custom element may use per amplitude (a smooth or
+/// piecewise-smooth characteristic needs a few hundred).
+const CUSTOM_BUDGET: usize = 20_000;
+
+fn custom(f: &dyn Fn(f64) -> f64, odd: bool, a: f64) -> Result<Complex64, DfError> {
     let scale = (0..=16).map(|k| f(a * (k as f64 / 16.0)).abs()).fold(0.0, f64::max).max(1e-300);
     let tol = 1e-15 * scale;
+    let mut budget = CUSTOM_BUDGET;
+    let fail = DfError::NotConverged {
+        what: "the adaptive quadrature of the describing function (is the characteristic unbounded?)",
+        iterations: CUSTOM_BUDGET,
+    };
     if odd {
-        let b1 = adaptive(0.0, FRAC_PI_2, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30);
-        Complex64::new(4.0 / PI * b1 / a, 0.0)
+        let b1 = adaptive(0.0, FRAC_PI_2, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30, &mut budget).ok_or(fail)?;
+        Ok(Complex64::new(4.0 / PI * b1 / a, 0.0))
     } else {
         let mut b1 = 0.0;
         let mut a1 = 0.0;
         for q in 0..4 {
             let (lo, hi) = (q as f64 * FRAC_PI_2, (q + 1) as f64 * FRAC_PI_2);
-            b1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30);
-            a1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.cos(), tol, 30);
+            b1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30, &mut budget).ok_or(fail.clone())?;
+            a1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.cos(), tol, 30, &mut budget).ok_or(fail.clone())?;
         }
-        Complex64::new(b1 / (PI * a), a1 / (PI * a))
+        Ok(Complex64::new(b1 / (PI * a), a1 / (PI * a)))
     }
 }
 

@@ -73,15 +73,29 @@ pub fn gl24() -> &'static GaussLegendre {
 }
 
 /// Adaptive integration: bisects $[a, b]$ until the 12- and 24-point rules agree to `tol`
-/// (absolute) on every piece, to at most `max_depth` levels; returns the 24-point sum.
-pub fn adaptive(a: f64, b: f64, f: &mut dyn FnMut(f64) -> f64, tol: f64, max_depth: usize) -> f64 {
+/// (absolute) on every piece, to at most `max_depth` levels and at most `*budget` pieces in all
+/// (decremented); returns the 24-point sum, or `None` when the budget ran out (an integrand
+/// that will not settle, such as an unbounded one: without the budget the depth bound alone
+/// allows 2^depth pieces).
+pub fn adaptive(
+    a: f64,
+    b: f64,
+    f: &mut dyn FnMut(f64) -> f64,
+    tol: f64,
+    max_depth: usize,
+    budget: &mut usize,
+) -> Option<f64> {
+    if *budget == 0 {
+        return None;
+    }
+    *budget -= 1;
     let coarse = gl12().integrate(a, b, &mut *f);
     let fine = gl24().integrate(a, b, &mut *f);
     if max_depth == 0 || (fine - coarse).abs() <= tol {
-        return fine;
+        return Some(fine);
     }
     let m = 0.5 * (a + b);
-    adaptive(a, m, f, tol / 2.0, max_depth - 1) + adaptive(m, b, f, tol / 2.0, max_depth - 1)
+    Some(adaptive(a, m, f, tol / 2.0, max_depth - 1, budget)? + adaptive(m, b, f, tol / 2.0, max_depth - 1, budget)?)
 }
 
 #[cfg(test)]
@@ -105,7 +119,7 @@ mod tests {
 
     #[test]
     fn adaptive_handles_a_kink() {
-        let got = adaptive(-1.0, 2.0, &mut |x: f64| x.abs(), 1e-14, 40);
+        let got = adaptive(-1.0, 2.0, &mut |x: f64| x.abs(), 1e-14, 40, &mut 100_000).unwrap();
         assert!((got - 2.5).abs() < 1e-13);
     }
 }

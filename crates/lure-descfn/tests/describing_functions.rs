@@ -80,7 +80,7 @@ fn deadzone_just_above_threshold_keeps_its_digits() {
     let series = 2.0 / PI * 2.0 * (r2 * r / 3.0 + r2 * r2 * r / 10.0 + 3.0 * r2 * r2 * r2 * r / 56.0);
     let got = describing_function(&e, a, Method::Analytic).unwrap().re;
     assert!((got - series).abs() <= 1e-13 * series, "{got} vs {series}");
-    let num = numeric::eval(&e, a).re;
+    let num = numeric::eval(&e, a).unwrap().re;
     assert!((got - num).abs() <= 1e-12 * got);
 }
 

@@ -6,9 +6,9 @@ use lure_design::antiwindup::{Experiment, Pid};
 use lure_design::autotune::{autotune, RelayTest};
 use lure_design::compensate::compensate;
 use lure_design::sliding::{SlidingMode, SlidingOptions, Surface};
-use lure_design::switched::Actuator;
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
+use lure_sim::switched::Actuator;
 
 fn benches(c: &mut Criterion) {
     let g2 = Tf::new(&[1.0], &[1.0, 0.0, 0.0]).unwrap();

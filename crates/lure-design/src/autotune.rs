@@ -11,13 +11,13 @@
 //! which tuning rules map to PID settings. The estimate is only as good as the describing
 //! function: the relay's output is a square wave, and what the plant passes of its harmonics
 //! biases $a$. Here the experiment is simulated event-exactly (delay included, see
-//! [`crate::switched`]) and the estimate set beside the exact ultimate point of $G$ (its phase
+//! [`lure_sim::switched`]) and the estimate set beside the exact ultimate point of $G$ (its phase
 //! crossover, from `lure-lti`), so the error is seen, not assumed.
 
 use crate::error::{non_negative, positive, DesignError};
-use crate::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
+use lure_sim::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use nalgebra::DVector;
 
 /// An ultimate point: the gain at which the proportional loop reaches the stability limit and
@@ -144,7 +144,11 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
     let mut opts = SwitchedOptions::new(t_end);
     opts.dt = t_end / 200_000.0;
     let trace = lp.simulate(&vec![0.0; ss.order()], &opts)?;
-    let (amplitude, period) = measure(&trace, t_end)?;
+    let (amplitude, period) = trace.steady_oscillation(0.75 * t_end).ok_or_else(|| {
+        DesignError::NoOscillation(format!(
+            "the relay did not settle into an oscillation in the last quarter of the {t_end} s experiment"
+        ))
+    })?;
     let kin = if amplitude > eps {
         (amplitude * amplitude - eps * eps).sqrt()
     } else {
@@ -173,60 +177,4 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
         exact_tunings: exact.map(|u| tuning_rules(&u)).unwrap_or_default(),
         trace,
     })
-}
-
-/// Amplitude (half peak-to-peak of $y$, extrema refined) and period (switching instants) over
-/// the last quarter of the run.
-fn measure(tr: &SwitchedTrace, t_end: f64) -> Result<(f64, f64), DesignError> {
-    let t0 = 0.75 * t_end;
-    let sw: Vec<f64> = tr.switch_times.iter().copied().filter(|t| *t >= t0).collect();
-    if sw.len() < 5 {
-        return Err(DesignError::NoOscillation(format!(
-            "the relay switched only {} times in the last quarter of the {t_end} s experiment: no steady oscillation",
-            sw.len()
-        )));
-    }
-    // Full periods: every second switch.
-    let k = (sw.len() - 1) / 2;
-    let period = (sw[2 * k] - sw[0]) / k as f64;
-    let i0 = tr.t.iter().position(|t| *t >= t0).unwrap_or(0);
-    // y = sigma (offset 0). Extrema: a sample not below (above) its neighbours; refined by the
-    // parabola through the three samples unless the input jumps there (a kink, sampled exactly).
-    let y = &tr.sigma;
-    let is_kink = |t: f64| tr.input_jumps.binary_search_by(|p| p.total_cmp(&t)).is_ok();
-    let mut hi = f64::NEG_INFINITY;
-    let mut lo = f64::INFINITY;
-    for i in i0.max(1)..y.len() - 1 {
-        let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
-        let ext = (b >= a && b >= c) || (b <= a && b <= c);
-        if !ext {
-            continue;
-        }
-        let v = if is_kink(tr.t[i]) {
-            b
-        } else {
-            let (ha, hc) = (tr.t[i] - tr.t[i - 1], tr.t[i + 1] - tr.t[i]);
-            // Parabola through (-ha, a), (0, b), (hc, c).
-            let d1 = (b - a) / ha;
-            let d2 = (c - b) / hc;
-            let curv = (d2 - d1) / (0.5 * (ha + hc));
-            let slope = d1 + 0.5 * curv * ha;
-            if curv != 0.0 {
-                let s = -slope / curv;
-                if s.abs() <= ha.max(hc) {
-                    b + slope * s + 0.5 * curv * s * s
-                } else {
-                    b
-                }
-            } else {
-                b
-            }
-        };
-        hi = hi.max(v);
-        lo = lo.min(v);
-    }
-    if !(hi > lo) {
-        return Err(DesignError::NoOscillation("y does not oscillate in the last quarter of the experiment".into()));
-    }
-    Ok((0.5 * (hi - lo), period))
 }

@@ -8,7 +8,6 @@
 //! | [`compensate`] | the smallest gain change or lag/lead compensator that stops a predicted limit cycle |
 //! | [`optimal`] | time-optimal (bang-bang) control of the double integrator |
 //! | [`linearise`] | feedback linearisation of the pendulum |
-//! | [`switched`] | the event-exact relay / boundary-layer simulator they share (with actuator delay) |
 
 pub mod antiwindup;
 pub mod autotune;
@@ -17,6 +16,5 @@ pub mod error;
 pub mod linearise;
 pub mod optimal;
 pub mod sliding;
-pub mod switched;
 
 pub use error::DesignError;

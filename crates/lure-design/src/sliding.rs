@@ -24,9 +24,9 @@
 //! function predicts and the simulation measures.
 
 use crate::error::{non_negative, positive, DesignError};
-use crate::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use lure_lti::{Poly, Tf};
 use lure_nonlinearities::Element;
+use lure_sim::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use nalgebra::{DMatrix, DVector};
 
 /// A sliding surface $s = \sum_i c_i y^{(i)}$.

@@ -7,10 +7,10 @@ use lure_design::compensate::{compensate, Compensator};
 use lure_design::linearise::{FeedbackLinearisation, Pendulum};
 use lure_design::optimal::{simulate_time_optimal, switching_function, time_optimal};
 use lure_design::sliding::{SlidingMode, SlidingOptions, Surface};
-use lure_design::switched::Actuator;
 use lure_design::DesignError;
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
+use lure_sim::switched::Actuator;
 
 fn double_integrator() -> Tf {
     Tf::new(&[1.0], &[1.0, 0.0, 0.0]).unwrap()

@@ -659,7 +659,13 @@ impl fmt::Display for Printer<'_> {
             Expr::Var(i) => write!(f, "{}", self.vars.get(*i).map(|s| s.as_str()).unwrap_or("?")),
             Expr::Neg(a) => {
                 write!(f, "-")?;
-                self.sub(a, 4, f)
+                // A chain of negations prints as `--x`, not `-(-(x))`: the parentheses would
+                // nest deeper than the parser allows for a long chain it accepted.
+                if matches!(**a, Expr::Neg(_)) {
+                    write!(f, "{}", Printer { e: a, vars: self.vars })
+                } else {
+                    self.sub(a, 4, f)
+                }
             }
             Expr::Add(a, c) => {
                 self.sub(a, 1, f)?;

@@ -15,6 +15,7 @@ fn bench(c: &mut Criterion) {
         samples_per_step: 1,
         ode: lure_sim::Options { rtol: 1e-8, atol: 1e-8, ..Default::default() },
         field_scale: 1.0,
+        max_switches: 100_000,
     };
     let mut g = c.benchmark_group("portrait");
     g.sample_size(10);

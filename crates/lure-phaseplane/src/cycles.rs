@@ -118,6 +118,9 @@ pub fn limit_cycles(
                     field_scale,
                     samples_per_step: 1,
                     stop_at_window: true,
+                    // A search transient: a field whose switching frequency grows without
+                    // bound (a relay with light damping) is not worth 400 s of it.
+                    max_switches: 10_000,
                 };
                 match trajectory(sys, w, 0.0, x0, &opts) {
                     Ok(tr) if tr.end == End::Time => tr.x.last().copied(),
@@ -189,6 +192,14 @@ pub fn limit_cycles(
                 lo[i] = lo[i].min(q[i]);
                 hi[i] = hi[i].max(q[i]);
             }
+        }
+        // The return map of a planar flow preserves orientation, so a true cycle's multiplier
+        // is positive; a non-positive one, or an "orbit" collapsed to a point, is the secant
+        // converging on a spiral that winds ever faster into a (pseudo-)equilibrium (seen for
+        // x'' = -x' - 10 sgn(x), whose switching frequency grows without bound).
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        if !(multiplier > 0.0) || !(extent > 1e-6 * w.size()) {
+            continue;
         }
         cycles.push(LimitCycle {
             period,

@@ -53,6 +53,8 @@ pub struct TrajectoryOptions {
     pub samples_per_step: usize,
     /// Stop when the state leaves the window.
     pub stop_at_window: bool,
+    /// Switching budget: more switches end the trajectory as [`End::Zeno`] (default 100 000).
+    pub max_switches: usize,
 }
 
 impl Default for TrajectoryOptions {
@@ -63,6 +65,7 @@ impl Default for TrajectoryOptions {
             field_scale: 1.0,
             samples_per_step: 4,
             stop_at_window: true,
+            max_switches: 100_000,
         }
     }
 }
@@ -154,7 +157,7 @@ pub fn trajectory(
     let dirn = if opts.duration >= 0.0 { 1.0 } else { -1.0 };
     let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
     loop {
-        if switches > 100_000 {
+        if switches > opts.max_switches {
             tr.end = End::Zeno;
             break;
         }

@@ -181,3 +181,16 @@ fn zeno_behaviour_is_reported_not_a_hang() {
         other => panic!("expected a Zeno end, got {:?}", other.map(|t| t.end)),
     }
 }
+
+#[test]
+fn no_limit_cycle_on_a_spiral_with_unbounded_switching_frequency() {
+    // x'' = -x' - 10 sgn(x): the switching frequency grows without bound while the amplitude
+    // decays like 1/t; there is no limit cycle. (Found by fuzzing: the secant once converged on
+    // a 7e-9-wide "cycle" with multiplier -0.001, impossible for a planar return map.)
+    let sys = ExprSystem::parse("x2", "-x2 - 10*sgn(x1)").unwrap();
+    let win = w([-7.0, 7.0], [-6.0, 6.0]);
+    for scale in [10.0, 60.0] {
+        let lc = limit_cycles(&sys, &win, scale, &[]).unwrap();
+        assert!(lc.is_empty(), "{:?}", lc.iter().map(|c| (c.period, c.multiplier)).collect::<Vec<_>>());
+    }
+}

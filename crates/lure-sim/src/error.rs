@@ -57,6 +57,14 @@ pub enum SimError {
         /// In how long a window.
         window: f64,
     },
+    /// The switch budget was exhausted.
+    #[error("more than {max_switches} switches before t = {time}")]
+    TooManySwitches {
+        /// The budget.
+        max_switches: usize,
+        /// Where it ran out.
+        time: f64,
+    },
     /// The plant cannot be simulated in this loop.
     #[error("{0}")]
     Plant(String),

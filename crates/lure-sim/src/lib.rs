@@ -8,12 +8,15 @@
 //! | [`relay_orbit`] | exact symmetric relay oscillations from matrix exponentials (two- and three-level, with hysteresis) |
 //! | [`Trace::oscillation`] | the steady oscillation's amplitude (half peak-to-peak of $e$) and frequency |
 
+pub mod delay;
 pub mod dopri;
 pub mod error;
 pub mod lure_loop;
 pub mod orbit;
 pub mod relay;
+pub mod switched;
 
+pub use delay::{delayed_relay_orbit, exact_orbit};
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
 pub use lure_loop::{simulate, simulate_from_state, Oscillation, SimOptions, Trace};

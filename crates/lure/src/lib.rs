@@ -162,14 +162,16 @@ impl Loop {
     /// Failures of the underlying analyses (non-convergence of a bounded iteration, ...).
     pub fn report(&self) -> Result<LoopReport, LoopError> {
         let prediction = lure_descfn::predict(&self.plant, &self.element)?;
-        let exact_ok = self.plant.is_rational() && self.plant.relative_degree() > 0;
         let mut exact = Vec::new();
         for lc in &prediction.limit_cycles {
-            exact.push(if exact_ok {
-                lure_sim::find_orbit(&self.plant, &self.element, lc.amplitude, lc.frequency, lc.n)?
-            } else {
-                None
-            });
+            exact.push(
+                match lure_sim::exact_orbit(&self.plant, &self.element, lc.amplitude, lc.frequency, lc.n, lc.stable) {
+                    Ok(o) => o,
+                    // Not computable for this loop (the reason is in the error): no orbit.
+                    Err(lure_sim::SimError::Plant(_)) => None,
+                    Err(e) => return Err(e.into()),
+                },
+            );
         }
         let (circle, popov) = match self.element.sector() {
             Some(s) => {

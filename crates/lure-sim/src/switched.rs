@@ -1,5 +1,6 @@
-//! Event-exact simulation of a linear plant under a switching law on $\sigma = k^Tx - \sigma_0$:
-//! the engine of sliding-mode control and of the relay-feedback experiment.
+//! Event-exact simulation of a linear plant under a switching law on $\sigma = k^Tx - \sigma_0$,
+//! with a matched disturbance and actuator dead time: the engine of `lure-design`'s sliding-mode
+//! control and relay-feedback experiment, and of the exact relay orbits of plants with dead time.
 //!
 //! $$\dot x = Ax + b\,\big(u_a(t) + d(t)\big),\qquad \sigma = k^Tx - \sigma_0,$$
 //! with the commanded input $u = -M\operatorname{sgn}\sigma$ (a relay, optionally with
@@ -8,15 +9,15 @@
 //! actuator between $u$ and $u_a$: a transport delay $\tau$ (for the relay) and/or a chain of
 //! $q$ first-order lags $1/(T_as + 1)^q$ (fast unmodelled poles).
 //!
-//! Switches happen only at located events (the guards of [`lure_sim::integrate`]); a delayed
+//! Switches happen only at located events (the guards of [`crate::integrate`]); a delayed
 //! relay switch is scheduled $\tau$ after the crossing and the integration stops exactly there,
 //! so the delayed loop is simulated exactly, not with a history buffer. When the surface
 //! $\sigma = 0$ attracts from both sides ($\dot\sigma > 0$ under $+M$ and $\dot\sigma < 0$ under
 //! $-M$) the state slides on it with Filippov's equivalent control
 //! $u_{eq} = -k^TAx/(k^Tb) - d(t)$ (Filippov 1960; Utkin 1977) until $|u_{eq}|$ reaches $M$.
 
-use crate::error::{non_negative, positive, DesignError};
-use lure_sim::dopri::{integrate, Crossing, Options, Step, Stop};
+use crate::dopri::{integrate, Crossing, Options, Outcome, Step, Stop};
+use crate::error::SimError;
 use nalgebra::{DMatrix, DVector};
 
 /// The switching law.
@@ -128,6 +129,49 @@ pub struct SwitchedTrace {
     pub input_jumps: Vec<f64>,
 }
 
+impl SwitchedTrace {
+    /// The steady oscillation of $\sigma$ after time `from`: (half its peak-to-peak, the period).
+    /// The period comes from the located switching instants (every second one); the extrema
+    /// are the samples refined by the parabola through their neighbours, except where the
+    /// applied input jumps (a kink, itself a sample). `None` with fewer than five switches or
+    /// no variation.
+    pub fn steady_oscillation(&self, from: f64) -> Option<(f64, f64)> {
+        let sw: Vec<f64> = self.switch_times.iter().copied().filter(|t| *t >= from).collect();
+        if sw.len() < 5 {
+            return None;
+        }
+        let k = (sw.len() - 1) / 2;
+        let period = (sw[2 * k] - sw[0]) / k as f64;
+        let i0 = self.t.iter().position(|t| *t >= from)?;
+        let y = &self.sigma;
+        let is_kink = |t: f64| self.input_jumps.binary_search_by(|p| p.total_cmp(&t)).is_ok();
+        let (mut hi, mut lo) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in i0.max(1)..y.len().saturating_sub(1) {
+            let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
+            if !((b >= a && b >= c) || (b <= a && b <= c)) {
+                continue;
+            }
+            let v = if is_kink(self.t[i]) {
+                b
+            } else {
+                let (ha, hc) = (self.t[i] - self.t[i - 1], self.t[i + 1] - self.t[i]);
+                let (d1, d2) = ((b - a) / ha, (c - b) / hc);
+                let curv = (d2 - d1) / (0.5 * (ha + hc));
+                let slope = d1 + 0.5 * curv * ha;
+                let s = if curv != 0.0 { -slope / curv } else { 0.0 };
+                if curv != 0.0 && s.abs() <= ha.max(hc) {
+                    b + slope * s + 0.5 * curv * s * s
+                } else {
+                    b
+                }
+            };
+            hi = hi.max(v);
+            lo = lo.min(v);
+        }
+        (hi > lo).then_some((0.5 * (hi - lo), period))
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {
     /// Relay output $\pm M$ (the sign).
@@ -143,16 +187,16 @@ impl SwitchedLoop<'_> {
         self.a.nrows()
     }
 
-    fn check(&self) -> Result<(), DesignError> {
+    fn check(&self) -> Result<(), SimError> {
         let n = self.n();
         if self.a.ncols() != n || n == 0 {
-            return Err(DesignError::Dimension { field: "A", expected: n.max(1), got: self.a.ncols() });
+            return Err(SimError::Dimension { field: "A", expected: n.max(1), got: self.a.ncols() });
         }
         if self.b.len() != n {
-            return Err(DesignError::Dimension { field: "b", expected: n, got: self.b.len() });
+            return Err(SimError::Dimension { field: "b", expected: n, got: self.b.len() });
         }
         if self.k.len() != n {
-            return Err(DesignError::Dimension { field: "k", expected: n, got: self.k.len() });
+            return Err(SimError::Dimension { field: "k", expected: n, got: self.k.len() });
         }
         match self.law {
             Law::Relay { amplitude, hysteresis } => {
@@ -163,7 +207,7 @@ impl SwitchedLoop<'_> {
                 positive("amplitude", amplitude)?;
                 positive("boundary_layer", width)?;
                 if self.actuator.delay > 0.0 {
-                    return Err(DesignError::Unsupported(
+                    return Err(SimError::Plant(
                         "an actuator delay is simulated exactly for relay laws only; model the boundary-layer actuator by its lag".into(),
                     ));
                 }
@@ -234,25 +278,21 @@ impl SwitchedLoop<'_> {
     ///
     /// # Errors
     /// Invalid parameters or dimensions; the integrator's errors (divergence, step budget);
-    /// [`lure_sim::SimError::Zeno`] when switches accumulate; more than
+    /// [`SimError::Zeno`] when switches accumulate; more than
     /// [`SwitchedOptions::max_switches`] switches.
-    pub fn simulate(&self, x0: &[f64], opts: &SwitchedOptions) -> Result<SwitchedTrace, DesignError> {
+    pub fn simulate(&self, x0: &[f64], opts: &SwitchedOptions) -> Result<SwitchedTrace, SimError> {
         self.check()?;
         let n = self.n();
         if x0.len() != n {
-            return Err(DesignError::Dimension { field: "x0", expected: n, got: x0.len() });
+            return Err(SimError::Dimension { field: "x0", expected: n, got: x0.len() });
         }
         if let Some(v) = x0.iter().find(|v| !v.is_finite()) {
-            return Err(DesignError::InvalidParameter { field: "x0", requirement: "finite", value: *v });
+            return Err(SimError::InvalidOption { field: "x0", requirement: "finite", value: *v });
         }
         positive("t_end", opts.t_end)?;
         positive("dt", opts.dt)?;
         if opts.t_end / opts.dt > 2e7 {
-            return Err(DesignError::InvalidParameter {
-                field: "dt",
-                requirement: "at least t_end / 2e7",
-                value: opts.dt,
-            });
+            return Err(SimError::InvalidOption { field: "dt", requirement: "at least t_end / 2e7", value: opts.dt });
         }
         opts.ode.validate()?;
         let m = self.law.amplitude();
@@ -382,7 +422,7 @@ impl SwitchedLoop<'_> {
             let out = if seg_end > t {
                 integrate(&mut f, t, &z, seg_end, &opts.ode, &dirs, &mut guards, &mut on_step)?
             } else {
-                lure_sim::dopri::Outcome { t, x: z.clone(), stop: Stop::End, steps: 0, evaluations: 0 }
+                Outcome { t, x: z.clone(), stop: Stop::End, steps: 0, evaluations: 0 }
             };
             for (ts, zs) in &samples {
                 if *ts > t && *ts < out.t {
@@ -450,10 +490,7 @@ impl SwitchedLoop<'_> {
                 if matches!(self.law, Law::Relay { .. }) {
                     tr.switch_times.push(t);
                     if tr.switch_times.len() > opts.max_switches {
-                        return Err(DesignError::NoOscillation(format!(
-                            "more than {} switches before t = {t}",
-                            opts.max_switches
-                        )));
+                        return Err(SimError::TooManySwitches { max_switches: opts.max_switches, time: t });
                     }
                 }
                 recent.push_back(t);
@@ -470,7 +507,7 @@ impl SwitchedLoop<'_> {
                     let shrinking = periods.windows(2).all(|p| p[1] <= p[0] * (1.0 + 1e-9))
                         && periods[periods.len() - 1] < 1e-6 * opts.t_end;
                     if window <= 1e-9 * (1.0 + t.abs()) || shrinking {
-                        return Err(lure_sim::SimError::Zeno { time: t, count: 200, window }.into());
+                        return Err(SimError::Zeno { time: t, count: 200, window });
                     }
                 }
                 let u = if q > 0 { z[n + q - 1] } else { self.command(mode, applied_level, t, &z) };
@@ -487,6 +524,22 @@ impl SwitchedLoop<'_> {
                 return Ok(tr);
             }
         }
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<f64, SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v })
+    }
+}
+
+fn non_negative(field: &'static str, v: f64) -> Result<f64, SimError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(SimError::InvalidOption { field, requirement: "a finite number >= 0", value: v })
     }
 }
 

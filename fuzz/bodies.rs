@@ -1,0 +1,86 @@
+//! The bodies of the fuzz targets, shared with the regression test that replays every saved
+//! finding (`tests/tests/fuzz_regressions.rs`). Each panics only on a broken invariant.
+//!
+//! The including crate provides `crate::input` (the CLI's readers).
+
+use crate::input;
+
+/// A loop file through the CLI's reader and then the whole `analyze` pipeline (prediction,
+/// exact orbits, circle and Popov criteria, Hurwitz sector) and a short simulation.
+pub fn loop_file(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(doc) = input::parse_toml(text, "fuzz") else { return };
+    let Ok((g, e)) = input::loop_doc(&doc) else { return };
+    let _ = lure_sector::hurwitz_sector(&g);
+    let Some(e) = e else { return };
+    let lp = lure::Loop::new(g.clone(), e.clone());
+    if let Ok(r) = lp.report() {
+        for lc in &r.prediction.limit_cycles {
+            assert!(lc.amplitude.is_finite() && lc.frequency.is_finite());
+        }
+    }
+    let opts = lure::sim::SimOptions { t_end: 5.0, ..Default::default() };
+    let _ = lure::sim::simulate(&g, &e, &opts);
+}
+
+/// A planar-system file through the CLI's reader, then equilibria and a small portrait.
+pub fn system_file(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(doc) = input::parse_toml(text, "fuzz") else { return };
+    let Ok(sf) = input::system(doc) else { return };
+    if let Ok(eq) = lure_phaseplane::equilibria(&sf.system, &sf.window) {
+        for p in &eq.points {
+            assert!(p.x[0].is_finite() && p.x[1].is_finite());
+        }
+    }
+    let opts = lure_phaseplane::PortraitOptions { trajectories: 6, ..Default::default() };
+    if let Ok(p) = lure_phaseplane::portrait(&sf.system, &sf.window, &opts) {
+        for c in &p.limit_cycles {
+            assert!(c.period > 0.0 && c.multiplier > 0.0, "{c:?}");
+        }
+    }
+}
+
+/// The inline element parser, then the element's describing function and characteristic.
+pub fn element_inline(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(e) = lure_nonlinearities::Element::from_inline(text) else { return };
+    let _ = e.sector();
+    for x in [-3.0, -0.5, 0.0, 1e-9, 0.7, 2.0, 1e6] {
+        let _ = e.characteristic(x);
+    }
+    let amps = [1e-6, 0.1, 0.5, 1.0, 2.5, 10.0, 1e4];
+    for m in [lure_descfn::Method::Numeric, lure_descfn::default_method(&e)] {
+        if let Ok(v) = lure_descfn::sweep(&e, &amps, m) {
+            for n in v {
+                assert!(n.re.is_finite() && n.im.is_finite(), "{text}: N = {n}");
+            }
+        }
+    }
+}
+
+/// Expression parsing, evaluation (plain and interval), symbolic derivatives and the printed
+/// form, which must parse back to the same values.
+pub fn expression(data: &[u8]) {
+    use lure_expr::{Function, Interval};
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(f) = Function::parse(text, &["x1", "x2", "t"]) else { return };
+    let back = Function::parse(&f.to_string(), &["x1", "x2", "t"])
+        .unwrap_or_else(|e| panic!("{text:?} printed as {f} does not parse: {e}"));
+    for p in &[[0.3, -1.2, 0.0], [0.0, 0.0, 0.0], [1e3, -1e-3, 2.0]] {
+        let (v, w) = (f.eval(p), back.eval(p));
+        assert!(
+            v.to_bits() == w.to_bits() || (v - w).abs() <= 1e-9 * v.abs().max(1.0) || (v.is_nan() && w.is_nan()),
+            "{text:?} printed as {f}: {v} vs {w}"
+        );
+        for i in 0..3 {
+            let _ = f.derivative(i).eval(p);
+        }
+        let iv =
+            [Interval::new(p[0] - 0.1, p[0] + 0.1), Interval::new(p[1] - 0.1, p[1] + 0.1), Interval::new(p[2], p[2])];
+        let r = f.expr().eval_interval(&iv);
+        if v.is_finite() && r.lo.is_finite() && r.hi.is_finite() {
+            assert!(r.lo <= v && v <= r.hi, "{text:?}: {v} outside [{}, {}]", r.lo, r.hi);
+        }
+    }
+}
