@@ -64,7 +64,7 @@ fn sector_json(p: &Prediction) -> Outcome<Value> {
 }
 
 /// How an orbit with dead time was found, and what it lacks.
-const DELAY_NOTE: &str = "event-exact simulation with the dead time, converged from rest; a delay loop's Floquet multipliers are not computed";
+const DELAY_NOTE: &str = "event-exact simulation with the dead time, converged to a periodic orbit; a delay loop's Floquet multipliers are not computed";
 
 /// Runs `lure analyze`.
 pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {

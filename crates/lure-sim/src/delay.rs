@@ -13,6 +13,7 @@
 //! matrix; the orbit is reported as stable because the simulation converges to it (it
 //! attracts from rest), and an unstable cycle, which no simulation converges to, is not found.
 
+use crate::dopri::Crossing;
 use crate::error::SimError;
 use crate::orbit::PeriodicOrbit;
 use crate::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions};
@@ -173,6 +174,327 @@ pub fn exact_orbit(
                 ))
             }
         }
-        _ => Err(SimError::Plant("not computed for a plant with dead time (only for two-level relays)".into())),
+        _ if !e.has_memory() => {
+            if predicted_stable {
+                delayed_orbit(g, e, amplitude, frequency, 300.0)
+            } else {
+                Err(SimError::Plant(
+                    "an unstable cycle of a loop with dead time is not reached by simulation: not computed".into(),
+                ))
+            }
+        }
+        _ => Err(SimError::Plant(
+            "not computed for a plant with dead time and an element with memory other than a two-level relay".into(),
+        )),
     }
+}
+
+/// A simulation of a loop with dead time by the method of steps, with the instants where $e$
+/// crosses zero (located events).
+struct DelayedRun {
+    trace: crate::Trace,
+    /// Plant states at the samples.
+    states: Vec<Vec<f64>>,
+    /// Located zero crossings of $e$, both directions, ascending.
+    zero_crossings: Vec<f64>,
+    /// Times where the applied input jumps (a discontinuous element's breakpoint crossing, $T$
+    /// later).
+    input_jumps: Vec<f64>,
+}
+
+/// The delayed error $e(t - T)$ from the stored dense output (the constant $e_0$ before 0).
+fn delayed_error(history: &[crate::dopri::Step], c: &[f64], e0: f64, s: f64, buf: &mut [f64]) -> f64 {
+    if s <= 0.0 || history.is_empty() {
+        return e0;
+    }
+    let k = history.partition_point(|st| st.t1 < s).min(history.len() - 1);
+    history[k].eval(s.clamp(history[k].t0, history[k].t1), buf);
+    -c.iter().zip(buf.iter()).map(|(ci, xi)| ci * xi).sum::<f64>()
+}
+
+/// The method of steps for $\dot x = Ax + Bf(e(t - T))$, $e = -Cx$: segments at most $T$ long,
+/// so that the delayed argument always lies in the stored past; each crossing of a breakpoint
+/// of $f$ by $e$ is located and the segment that begins $T$ later starts exactly there (the
+/// applied input has a kink or a jump at that instant), and within a segment the element is
+/// evaluated on the smooth piece of its region ([`Element::branch`]).
+fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<DelayedRun, SimError> {
+    let tau = g.delay();
+    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
+    if rational.relative_degree() == 0 {
+        return Err(SimError::Plant("the plant must be strictly proper".into()));
+    }
+    if t_end / tau > 1e6 {
+        return Err(SimError::InvalidOption {
+            field: "t_end",
+            requirement: "at most 1e6 times the dead time (the method of steps takes one segment per delay)",
+            value: t_end,
+        });
+    }
+    let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+    let n = ss.order();
+    let c: Vec<f64> = ss.c.iter().copied().collect();
+    let mut x = crate::lure_loop::initial_state(&ss, y0)?;
+    let e0 = -y0;
+    let reach = 100.0 * (1.0 + y0.abs() + e.threshold().abs());
+    let mut bps = e.breakpoints(reach);
+    bps.truncate(10_000);
+    let discontinuous = e.is_discontinuous();
+    let ode = crate::Options { max_step: tau, ..crate::Options::default() };
+    let mut history: Vec<crate::dopri::Step> = Vec::new();
+    let mut kinks: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+    let mut run = DelayedRun {
+        trace: crate::Trace::default(),
+        states: Vec::new(),
+        zero_crossings: Vec::new(),
+        input_jumps: Vec::new(),
+    };
+    let err_of = |x: &[f64]| -c.iter().zip(x).map(|(ci, xi)| ci * xi).sum::<f64>();
+    let mut buf = vec![0.0; n];
+    let mut t = 0.0;
+    let mut next_k = 0u64;
+    let n_samples = (t_end / dt).floor() as u64;
+    let mut segments = 0usize;
+    while t < t_end {
+        segments += 1;
+        if segments > 20_000_000 {
+            return Err(SimError::TooManySwitches { max_switches: 20_000_000, time: t });
+        }
+        while kinks.front().is_some_and(|&k| k <= t) {
+            kinks.pop_front();
+        }
+        let seg_end = (t + tau).min(kinks.front().copied().unwrap_or(f64::INFINITY)).min(t_end);
+        // The element's region for this segment, from the delayed input at its midpoint.
+        let at = delayed_error(&history, &c, e0, 0.5 * (t + seg_end) - tau, &mut buf);
+        let hist = &history;
+        let mut hbuf = vec![0.0; n];
+        let mut f = |tt: f64, xx: &[f64], dx: &mut [f64]| {
+            let ed = delayed_error(hist, &c, e0, tt - tau, &mut hbuf);
+            let u = e.branch(at, ed);
+            for i in 0..n {
+                let mut v = ss.b[i] * u;
+                for j in 0..n {
+                    v += ss.a[(i, j)] * xx[j];
+                }
+                dx[i] = v;
+            }
+        };
+        let mut dirs = vec![Crossing::Both];
+        dirs.extend(std::iter::repeat_n(Crossing::Both, bps.len()));
+        let mut guards = |_tt: f64, xx: &[f64], out: &mut [f64]| {
+            let ev = err_of(xx);
+            out[0] = ev;
+            for (k, b) in bps.iter().enumerate() {
+                out[k + 1] = ev - b;
+            }
+        };
+        let mut new_steps: Vec<crate::dopri::Step> = Vec::new();
+        let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
+        let mut on_step = |s: &crate::dopri::Step| {
+            new_steps.push(s.clone());
+            let mut b = vec![0.0; n];
+            while next_k <= n_samples && (next_k as f64) * dt <= s.t1 {
+                let ts = (next_k as f64) * dt;
+                s.eval(ts.max(s.t0), &mut b);
+                samples.push((ts, b.clone()));
+                next_k += 1;
+            }
+        };
+        let out = crate::integrate(&mut f, t, &x, seg_end, &ode, &dirs, &mut guards, &mut on_step)?;
+        history.append(&mut new_steps);
+        for (ts, xs) in samples {
+            let ev = err_of(&xs);
+            let ed = delayed_error(&history, &c, e0, ts - tau, &mut buf);
+            run.trace.t.push(ts);
+            run.trace.e.push(ev);
+            run.trace.u.push(e.branch(at, ed));
+            run.trace.y.push(-ev);
+            run.states.push(xs);
+        }
+        t = out.t;
+        x = out.x;
+        if let crate::Stop::Event { index, .. } = out.stop {
+            if index == 0 {
+                run.zero_crossings.push(t);
+            }
+            // Zero may also be a breakpoint (a relay's): then it is both.
+            let ev = err_of(&x);
+            if index > 0 || bps.iter().any(|b| *b == 0.0 && ev.abs() <= 1e-12 * (1.0 + ev.abs())) {
+                let kt = t + tau;
+                let pos = kinks.partition_point(|k| *k < kt);
+                kinks.insert(pos, kt);
+                run.trace.switches += 1;
+                if discontinuous {
+                    run.input_jumps.push(kt);
+                }
+            }
+            // Sample the event itself.
+            run.trace.t.push(t);
+            run.trace.e.push(ev);
+            run.trace.u.push(e.branch(at, delayed_error(&history, &c, e0, t - tau, &mut buf)));
+            run.trace.y.push(-ev);
+            run.states.push(x.clone());
+        }
+        // Keep the history to the last delay (plus a margin of steps).
+        let keep_from = t - 2.0 * tau;
+        let drop = history.partition_point(|st| st.t1 < keep_from);
+        if drop > 4096 {
+            history.drain(..drop);
+        }
+    }
+    run.trace.final_state = x;
+    run.input_jumps.sort_by(f64::total_cmp);
+    Ok(run)
+}
+
+/// Simulates a loop whose plant has dead time ([`crate::simulate`] dispatches here): a
+/// memoryless element by the method of steps, a two-level relay with hysteresis by scheduled
+/// switches. Before $t = 0$ the loop is taken to rest at $y = y_0$.
+///
+/// # Errors
+/// Invalid options; an element with memory (the two-level relay with hysteresis is handled by
+/// [`delayed_relay_orbit`]); a biproper plant; divergence; the integrator's errors.
+pub fn simulate_delayed(g: &Tf, e: &Element, opts: &crate::SimOptions) -> Result<crate::Trace, SimError> {
+    if let Element::Relay { output, deadzone, hysteresis } = *e {
+        if deadzone == 0.0 && hysteresis > 0.0 {
+            return simulate_delayed_relay(g, output, hysteresis, opts);
+        }
+    }
+    if e.has_memory() {
+        return Err(SimError::Plant(
+            "simulation with dead time is available for memoryless elements (and two-level relays through delayed_relay_orbit)".into(),
+        ));
+    }
+    if opts.reference != 0.0 {
+        return Err(SimError::InvalidOption {
+            field: "reference",
+            requirement: "0 with dead time",
+            value: opts.reference,
+        });
+    }
+    let dt = opts.dt.unwrap_or(opts.t_end / 2000.0);
+    Ok(run_delayed(g, e, opts.y0, opts.t_end, dt)?.trace)
+}
+
+/// A two-level relay with hysteresis and dead time: scheduled switches ([`crate::switched`]).
+fn simulate_delayed_relay(
+    g: &Tf,
+    output: f64,
+    hysteresis: f64,
+    opts: &crate::SimOptions,
+) -> Result<crate::Trace, SimError> {
+    if opts.reference != 0.0 {
+        return Err(SimError::InvalidOption {
+            field: "reference",
+            requirement: "0 with dead time",
+            value: opts.reference,
+        });
+    }
+    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
+    if rational.relative_degree() == 0 {
+        return Err(SimError::Plant("the plant must be strictly proper".into()));
+    }
+    let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+    let n = ss.order();
+    let lp = SwitchedLoop {
+        a: ss.a.clone(),
+        b: ss.b.clone(),
+        k: DVector::from_iterator(n, ss.c.iter().copied()),
+        offset: 0.0,
+        law: Law::Relay { amplitude: output, hysteresis },
+        actuator: Actuator { delay: g.delay(), ..Actuator::default() },
+        disturbance: None,
+    };
+    let mut so = SwitchedOptions::new(opts.t_end);
+    so.dt = opts.dt.unwrap_or(opts.t_end / 2000.0);
+    so.ode = opts.ode;
+    so.max_switches = opts.max_switches;
+    let x0 = crate::lure_loop::initial_state(&ss, opts.y0)?;
+    let st = lp.simulate(&x0, &so)?;
+    Ok(crate::Trace {
+        e: st.sigma.iter().map(|s| -s).collect(),
+        y: st.sigma.clone(),
+        u: st.u.clone(),
+        switches: st.switch_times.len(),
+        sliding_starts: Vec::new(),
+        final_state: st.x.last().cloned().unwrap_or_default(),
+        t: st.t,
+    })
+}
+
+/// The attracting oscillation of a loop with dead time and a memoryless element (saturation,
+/// dead zone, a relay with dead zone, ...), simulated by the method of steps from
+/// $y = A$ (the predicted amplitude) over `max_periods` periods of the predicted frequency, and
+/// measured as in [`delayed_relay_orbit`]. `Ok(None)` when it does not settle into a periodic
+/// oscillation within 50 % of the predicted frequency.
+///
+/// # Errors
+/// An element with memory; non-positive guesses; the simulator's errors other than divergence.
+pub fn delayed_orbit(
+    g: &Tf,
+    e: &Element,
+    amplitude_guess: f64,
+    frequency_guess: f64,
+    max_periods: f64,
+) -> Result<Option<PeriodicOrbit>, SimError> {
+    if e.has_memory() {
+        return Err(SimError::Plant("delayed_orbit needs a memoryless element".into()));
+    }
+    for (field, v) in [("amplitude_guess", amplitude_guess), ("frequency_guess", frequency_guess)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
+        }
+    }
+    let period_guess = 2.0 * std::f64::consts::PI / frequency_guess;
+    let run = match run_delayed(g, e, amplitude_guess, max_periods * period_guess, period_guess / 1000.0) {
+        Ok(r) => r,
+        Err(SimError::Diverged { .. }) => return Ok(None),
+        Err(err) => return Err(err),
+    };
+    let zc = &run.zero_crossings;
+    if zc.len() < 24 {
+        return Ok(None);
+    }
+    let m = zc.len();
+    let periods: Vec<f64> = (m - 10..m).map(|i| zc[i] - zc[i - 2]).collect();
+    let p_mean = periods.iter().sum::<f64>() / periods.len() as f64;
+    if periods.iter().any(|p| (p - p_mean).abs() > 1e-8 * p_mean) {
+        return Ok(None);
+    }
+    let st = crate::switched::SwitchedTrace {
+        t: run.trace.t.clone(),
+        x: run.states.clone(),
+        sigma: run.trace.y.clone(),
+        u: run.trace.u.clone(),
+        switch_times: zc.clone(),
+        sliding: Vec::new(),
+        input_jumps: run.input_jumps.clone(),
+    };
+    let Some((amplitude, period)) = st.steady_oscillation(zc[m - 7]) else { return Ok(None) };
+    if (period * frequency_guess / (2.0 * std::f64::consts::PI) - 1.0).abs() > 0.5 {
+        return Ok(None);
+    }
+    let (ta, tb) = (zc[m - 3], zc[m - 1]);
+    let w = 2.0 * std::f64::consts::PI / (tb - ta);
+    let pts: Vec<(f64, f64)> =
+        run.trace.t.iter().zip(&run.trace.e).filter(|(t, _)| **t >= ta && **t <= tb).map(|(t, v)| (*t, *v)).collect();
+    let (mut a1, mut b1) = (0.0, 0.0);
+    for k in 1..pts.len() {
+        let ((t0, e0), (t1, e1)) = (pts[k - 1], pts[k]);
+        let h = t1 - t0;
+        a1 += 0.5 * h * (e0 * (w * t0).cos() + e1 * (w * t1).cos());
+        b1 += 0.5 * h * (e0 * (w * t0).sin() + e1 * (w * t1).sin());
+    }
+    let state_at = |t: f64| run.trace.t.iter().position(|s| *s >= t).map(|i| run.states[i].clone());
+    let (Some(x1), Some(x0)) = (state_at(zc[m - 1]), state_at(zc[m - 3])) else { return Ok(None) };
+    let residual = x1.iter().zip(&x0).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+    Ok(Some(PeriodicOrbit {
+        period,
+        frequency: 2.0 * std::f64::consts::PI / period,
+        amplitude,
+        fundamental_amplitude: 2.0 / (tb - ta) * a1.hypot(b1),
+        floquet: Vec::new(),
+        stable: true,
+        state: x1,
+        residual,
+    }))
 }

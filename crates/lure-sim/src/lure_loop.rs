@@ -264,7 +264,7 @@ pub(crate) enum GuardKind {
 
 /// The plant state with $y = y_0$ and $y^{(k)} = 0$ for $k \ge 1$ (unforced): solves
 /// $\mathcal{O}x = (y_0, 0, \dots, 0)$ with the observability matrix $\mathcal{O}$.
-fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimError> {
+pub(crate) fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimError> {
     let n = ss.order();
     if n == 0 {
         return Ok(Vec::new());
@@ -284,9 +284,12 @@ fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimError> {
 
 /// Simulates the loop with the given options.
 ///
+/// A plant with dead time is simulated by [`crate::simulate_delayed`] (memoryless elements,
+/// and two-level relays with hysteresis).
+///
 /// # Errors
-/// Invalid options; a plant with dead time or a direct feed-through (an algebraic loop);
-/// divergence; Zeno behaviour; the integrator's errors.
+/// Invalid options; a direct feed-through (an algebraic loop); dead time with an element with
+/// memory other than a two-level relay; divergence; Zeno behaviour; the integrator's errors.
 pub fn simulate(g: &Tf, e: &Element, opts: &SimOptions) -> Result<Trace, SimError> {
     if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
         return Err(SimError::InvalidOption { field: "t_end", requirement: "a finite number > 0", value: opts.t_end });
@@ -304,6 +307,9 @@ pub fn simulate(g: &Tf, e: &Element, opts: &SimOptions) -> Result<Trace, SimErro
         }
     }
     opts.ode.validate()?;
+    if !g.is_rational() {
+        return crate::delay::simulate_delayed(g, e, opts);
+    }
     let lp = Loop::new(g, e, opts.reference)?;
     let mut x = initial_state(&lp.ss, opts.y0)?;
     simulate_from(&lp, &mut x, opts, dt)

@@ -62,11 +62,108 @@ fn exact_orbit_dispatch_and_refusals() {
     assert!(exact_orbit(&g, &relay, highest.amplitude, highest.frequency, highest.n, true).unwrap().is_none());
     // Refusals with a reason.
     let sat = Element::saturation(1.0, 1.0).unwrap();
-    assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, true), Err(SimError::Plant(_))));
+    let backlash = Element::backlash(1.0, 0.2).unwrap();
+    assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, true), Err(SimError::Plant(_))));
     assert!(matches!(exact_orbit(&g, &relay, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
     assert!(matches!(delayed_relay_orbit(&g, &sat, 2.0, 300.0), Err(SimError::Plant(_))));
     assert!(matches!(
         delayed_relay_orbit(&g, &relay, -1.0, 300.0),
         Err(SimError::InvalidOption { field: "frequency_guess", .. })
     ));
+}
+
+/// An independent integrator for y' = -y + K f(-y(t - L)): classical RK4 with a fixed step h
+/// that divides L, the delayed value interpolated linearly in the stored samples. Returns the
+/// samples of y.
+fn rk4_delay(k: f64, l: f64, f: &dyn Fn(f64) -> f64, y0: f64, t_end: f64, h: f64) -> Vec<f64> {
+    let lag = (l / h).round() as usize;
+    let n = (t_end / h).round() as usize;
+    let mut y = vec![y0; n + 1];
+    let past = |y: &[f64], i: f64| -> f64 {
+        // y at step index i - lag (fractional), y0 before 0.
+        let j = i - lag as f64;
+        if j <= 0.0 {
+            return y0;
+        }
+        let (a, frac) = (j.floor() as usize, j - j.floor());
+        y[a] + frac * (y[(a + 1).min(y.len() - 1)] - y[a])
+    };
+    for i in 0..n {
+        let fi = i as f64;
+        let rhs = |yy: f64, ii: f64, ys: &[f64]| -yy + k * f(-past(ys, ii));
+        let k1 = rhs(y[i], fi, &y);
+        let k2 = rhs(y[i] + 0.5 * h * k1, fi + 0.5, &y);
+        let k3 = rhs(y[i] + 0.5 * h * k2, fi + 0.5, &y);
+        let k4 = rhs(y[i] + h * k3, fi + 1.0, &y);
+        y[i + 1] = y[i] + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    y
+}
+
+/// examples/delay-saturation.toml, 4 e^{-s}/(s+1) with unit saturation: the method-of-steps
+/// orbit against the independent fixed-step integrator (amplitude from the largest |y| over the
+/// last period, period from the spacing of the upward zero crossings): agreement to 1e-5.
+/// The describing function (A = 2.1692, w = 2.0288) is 3.3 % and 2.1 % off the orbit.
+#[test]
+fn saturation_with_dead_time_orbit_against_an_independent_integrator() {
+    let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let e = Element::saturation(1.0, 1.0).unwrap();
+    let o = lure_sim::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
+    let h = 2e-4;
+    let y = rk4_delay(4.0, 1.0, &|x: f64| x.clamp(-1.0, 1.0), 2.169187, 400.0, h);
+    let ups: Vec<f64> = (1..y.len())
+        .filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0)
+        .map(|i| ((i - 1) as f64 + y[i - 1] / (y[i - 1] - y[i])) * h)
+        .collect();
+    let m = ups.len();
+    let period = (ups[m - 1] - ups[m - 11]) / 10.0;
+    let i0 = (ups[m - 2] / h) as usize;
+    let amp = y[i0..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!((o.period / period - 1.0).abs() < 1e-5, "{} vs {period}", o.period);
+    assert!((o.amplitude / amp - 1.0).abs() < 1e-5, "{} vs {amp}", o.amplitude);
+    assert!((o.amplitude - 2.242653).abs() < 1e-5 && (o.frequency - 2.072201).abs() < 1e-5);
+    // The simulation through lure_sim::simulate (which dispatches to the method of steps)
+    // follows the same trajectory from y(0) = 1.
+    let tr =
+        lure_sim::simulate(&g, &e, &lure_sim::SimOptions { t_end: 20.0, y0: 1.0, dt: Some(0.5), ..Default::default() })
+            .unwrap();
+    let yr = rk4_delay(4.0, 1.0, &|x: f64| x.clamp(-1.0, 1.0), 1.0, 20.0, h);
+    // The regular samples (located events are sampled too, between the fixed steps).
+    for (t, yv) in tr.t.iter().zip(&tr.y).filter(|(t, _)| ((*t / 0.5) - (*t / 0.5).round()).abs() < 1e-9) {
+        let i = (t / h).round() as usize;
+        assert!((yv - yr[i]).abs() < 1e-5, "t = {t}: {yv} vs {}", yr[i]);
+    }
+}
+
+/// A relay with dead zone (memoryless, discontinuous) before 2 e^{-0.5s}/(s+1): the method of
+/// steps schedules the jumps of the applied input exactly; the independent integrator agrees.
+#[test]
+fn relay_with_dead_zone_and_dead_time_against_an_independent_integrator() {
+    let g = Tf::new(&[2.0], &[1.0, 1.0]).unwrap().with_delay(0.5).unwrap();
+    let e = Element::relay(1.0, 0.3, 0.0).unwrap();
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    let lc = p.limit_cycles.iter().filter(|c| c.stable).max_by(|a, b| a.amplitude.total_cmp(&b.amplitude)).unwrap();
+    let o = lure_sim::delayed_orbit(&g, &e, lc.amplitude, lc.frequency, 300.0).unwrap().expect("an orbit");
+    let h = 1e-4;
+    let f = |x: f64| {
+        if x > 0.3 {
+            1.0
+        } else if x < -0.3 {
+            -1.0
+        } else {
+            0.0
+        }
+    };
+    let y = rk4_delay(2.0, 0.5, &f, lc.amplitude, 150.0, h);
+    let ups: Vec<f64> = (1..y.len())
+        .filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0)
+        .map(|i| ((i - 1) as f64 + y[i - 1] / (y[i - 1] - y[i])) * h)
+        .collect();
+    let m = ups.len();
+    let period = (ups[m - 1] - ups[m - 11]) / 10.0;
+    let i0 = (ups[m - 2] / h) as usize;
+    let amp = y[i0..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    // A jump at a sample of the fixed-step integrator costs it first order: 1e-4.
+    assert!((o.period / period - 1.0).abs() < 2e-4, "{} vs {period}", o.period);
+    assert!((o.amplitude / amp - 1.0).abs() < 2e-4, "{} vs {amp}", o.amplitude);
 }
