@@ -17,8 +17,7 @@
 use crate::error::{non_negative, positive, DesignError};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
-use lure_sim::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions, SwitchedTrace};
-use nalgebra::DVector;
+use lure_sim::switched::{SwitchedLoop, SwitchedOptions, SwitchedTrace};
 
 /// An ultimate point: the gain at which the proportional loop reaches the stability limit and
 /// the period of the oscillation there.
@@ -131,19 +130,10 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
         Some(t) => positive("relay.t_end", t)?,
         None => exact.map_or(200.0, |u| 40.0 * u.period),
     };
-    let ss = rational.to_state_space()?;
-    let lp = SwitchedLoop {
-        a: ss.a.clone(),
-        b: ss.b.clone(),
-        k: DVector::from_iterator(ss.order(), ss.c.iter().copied()),
-        offset: 0.0,
-        law: Law::Relay { amplitude: h, hysteresis: eps },
-        actuator: Actuator { delay: g.delay(), ..Actuator::default() },
-        disturbance: None,
-    };
+    let (lp, n) = SwitchedLoop::relay_feedback(g, h, eps)?;
     let mut opts = SwitchedOptions::new(t_end);
     opts.dt = t_end / 200_000.0;
-    let trace = lp.simulate(&vec![0.0; ss.order()], &opts)?;
+    let trace = lp.simulate(&vec![0.0; n], &opts)?;
     let (amplitude, period) = trace.steady_oscillation(0.75 * t_end).ok_or_else(|| {
         DesignError::NoOscillation(format!(
             "the relay did not settle into an oscillation in the last quarter of the {t_end} s experiment"

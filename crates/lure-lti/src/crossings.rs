@@ -161,24 +161,7 @@ impl Tf {
             let w = lo * (wmax / lo).powf(k as f64 / n as f64);
             let hw = h(w);
             if prev.1.is_finite() && hw.is_finite() && prev.1 != 0.0 && hw != 0.0 && prev.1.signum() != hw.signum() {
-                let (mut a, mut b, mut fa) = (prev.0, w, prev.1);
-                for _ in 0..200 {
-                    let m = 0.5 * (a + b);
-                    if m <= a || m >= b {
-                        break;
-                    }
-                    let fm = h(m);
-                    if fm == 0.0 {
-                        (a, b) = (m, m);
-                        break;
-                    }
-                    if fm.signum() == fa.signum() {
-                        (a, fa) = (m, fm);
-                    } else {
-                        b = m;
-                    }
-                }
-                let r = 0.5 * (a + b);
+                let r = bisect_root(&h, prev.0, w, prev.1);
                 let d = self.den().eval_complex(Complex64::new(0.0, r));
                 // A sign change through a pole on the axis (h jumps) is not a crossing.
                 if h(r).abs() <= 1e-6 && d.norm() > 1e-9 * self.den().abs_scale(r) {
@@ -281,22 +264,7 @@ impl Tf {
                 let mut conv = roots::SimpleConvergency { eps: 4.0 * f64::EPSILON * w.max(1e-300), max_iter: 200 };
                 match roots::find_root_brent(prev.0, w, f, &mut conv) {
                     Ok(r) => out.push(r),
-                    Err(_) => {
-                        let (mut a, mut b, mut fa) = (prev.0, w, prev.1);
-                        for _ in 0..200 {
-                            let m = 0.5 * (a + b);
-                            if m <= a || m >= b {
-                                break;
-                            }
-                            let fm = f(m);
-                            if fm.signum() == fa.signum() {
-                                (a, fa) = (m, fm);
-                            } else {
-                                b = m;
-                            }
-                        }
-                        out.push(0.5 * (a + b));
-                    }
+                    Err(_) => out.push(bisect_root(&f, prev.0, w, prev.1)),
                 }
             }
             prev = (w, fw);
@@ -311,6 +279,28 @@ impl Tf {
             .collect();
         Ok(Crossings { crossings: dedupe(crossings), degenerate: false })
     }
+}
+
+/// Bisection of a sign change of `f` on $[a, b]$ ($f(a) = f_a$) to the last bits (at most 200
+/// halvings); an exact zero met on the way is returned.
+fn bisect_root(f: &dyn Fn(f64) -> f64, a: f64, b: f64, fa: f64) -> f64 {
+    let (mut a, mut b, mut fa) = (a, b, fa);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        let fm = f(m);
+        if fm == 0.0 {
+            return m;
+        }
+        if fm.signum() == fa.signum() {
+            (a, fa) = (m, fm);
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
 }
 
 /// Positive real roots of a real polynomial, polished by real Newton steps, ascending.

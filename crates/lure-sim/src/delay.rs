@@ -16,10 +16,9 @@
 use crate::dopri::Crossing;
 use crate::error::SimError;
 use crate::orbit::PeriodicOrbit;
-use crate::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions};
+use crate::switched::{SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
-use nalgebra::DVector;
 
 /// The attracting oscillation of the relay loop $G$ with dead time, simulated from rest over
 /// `max_periods` periods of `frequency_guess` (the describing-function prediction).
@@ -57,22 +56,7 @@ pub fn delayed_relay_orbit(
             value: max_periods,
         });
     }
-    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|e| SimError::Plant(e.to_string()))?;
-    if rational.relative_degree() == 0 {
-        return Err(SimError::Plant("the plant must be strictly proper".into()));
-    }
-    let ss = rational.to_state_space().map_err(|e| SimError::Plant(e.to_string()))?;
-    let n = ss.order();
-    // sigma = y, u = -M sgn(y) = M sgn(e) with e = -y.
-    let lp = SwitchedLoop {
-        a: ss.a.clone(),
-        b: ss.b.clone(),
-        k: DVector::from_iterator(n, ss.c.iter().copied()),
-        offset: 0.0,
-        law: Law::Relay { amplitude: output, hysteresis },
-        actuator: Actuator { delay: g.delay(), ..Actuator::default() },
-        disturbance: None,
-    };
+    let (lp, n) = SwitchedLoop::relay_feedback(g, output, hysteresis)?;
     let period_guess = 2.0 * std::f64::consts::PI / frequency_guess;
     let t_end = max_periods * period_guess;
     let mut opts = SwitchedOptions::new(t_end);
@@ -82,19 +66,26 @@ pub fn delayed_relay_orbit(
         Err(SimError::Diverged { .. }) => return Ok(None),
         Err(e) => return Err(e),
     };
-    // Convergence: the last switches (every second one is a full period) repeat.
+    Ok(measure_orbit(&tr, frequency_guess, 1e-9))
+}
+
+/// The periodic orbit a simulation of a delay loop has settled into, measured on its trace
+/// (`switch_times`: a relay's switches, or the zero crossings of $e$, so that every second one
+/// closes a period). `None` unless the last ten periods agree to `period_tol` and the plant
+/// state one period apart to 1e-7 of its size, and the period is within 50 % of the guess.
+fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> Option<PeriodicOrbit> {
     let sw = &tr.switch_times;
     if sw.len() < 12 {
-        return Ok(None);
+        return None;
     }
     let m = sw.len();
     let periods: Vec<f64> = (m - 10..m).map(|i| sw[i] - sw[i - 2]).collect();
     let p_mean = periods.iter().sum::<f64>() / periods.len() as f64;
-    if periods.iter().any(|p| (p - p_mean).abs() > 1e-9 * p_mean) {
-        return Ok(None);
+    if periods.iter().any(|p| (p - p_mean).abs() > period_tol * p_mean) {
+        return None;
     }
     let state_at = |t: f64| tr.t.iter().position(|s| *s >= t).map(|i| &tr.x[i]);
-    let (Some(x1), Some(x0)) = (state_at(sw[m - 1]), state_at(sw[m - 3])) else { return Ok(None) };
+    let (x1, x0) = (state_at(sw[m - 1])?, state_at(sw[m - 3])?);
     // Scale: the state's size over the last period (at a switch the output may be near 0).
     let scale =
         tr.t.iter()
@@ -105,14 +96,13 @@ pub fn delayed_relay_orbit(
             .max(f64::MIN_POSITIVE);
     let residual = x1.iter().zip(x0).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
     if residual > 1e-7 * scale {
-        return Ok(None);
+        return None;
     }
-    let from = sw[m - 7];
-    let Some((amplitude, period)) = tr.steady_oscillation(from) else { return Ok(None) };
+    let (amplitude, period) = tr.steady_oscillation(sw[m - 7])?;
     // The oscillation the loop settles into must be the one asked about (a delay plant has
     // many describing-function solutions, most of them spurious).
     if (period * frequency_guess / (2.0 * std::f64::consts::PI) - 1.0).abs() > 0.5 {
-        return Ok(None);
+        return None;
     }
     // First harmonic of e = -sigma over the last full period (trapezoidal: spectrally accurate
     // for the smooth pieces, second order at the kinks).
@@ -122,23 +112,21 @@ pub fn delayed_relay_orbit(
     let pts: Vec<(f64, f64)> =
         tr.t.iter().zip(&tr.sigma).filter(|(t, _)| **t >= ta && **t <= tb).map(|(t, s)| (*t, -*s)).collect();
     for k in 1..pts.len() {
-        let (t0, e0) = pts[k - 1];
-        let (t1, e1) = pts[k];
+        let ((t0, e0), (t1, e1)) = (pts[k - 1], pts[k]);
         let h = t1 - t0;
         a1 += 0.5 * h * (e0 * (w * t0).cos() + e1 * (w * t1).cos());
         b1 += 0.5 * h * (e0 * (w * t0).sin() + e1 * (w * t1).sin());
     }
-    let scale = 2.0 / (tb - ta);
-    Ok(Some(PeriodicOrbit {
+    Some(PeriodicOrbit {
         period,
         frequency: 2.0 * std::f64::consts::PI / period,
         amplitude,
-        fundamental_amplitude: scale * a1.hypot(b1),
+        fundamental_amplitude: 2.0 / (tb - ta) * a1.hypot(b1),
         floquet: Vec::new(),
         stable: true,
         state: x1.clone(),
         residual,
-    }))
+    })
 }
 
 /// The true orbit near a describing-function prediction $(A, \omega, N)$, by whichever method
@@ -389,21 +377,8 @@ fn simulate_delayed_relay(
             value: opts.reference,
         });
     }
-    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
-    if rational.relative_degree() == 0 {
-        return Err(SimError::Plant("the plant must be strictly proper".into()));
-    }
-    let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
-    let n = ss.order();
-    let lp = SwitchedLoop {
-        a: ss.a.clone(),
-        b: ss.b.clone(),
-        k: DVector::from_iterator(n, ss.c.iter().copied()),
-        offset: 0.0,
-        law: Law::Relay { amplitude: output, hysteresis },
-        actuator: Actuator { delay: g.delay(), ..Actuator::default() },
-        disturbance: None,
-    };
+    let (lp, _) = SwitchedLoop::relay_feedback(g, output, hysteresis)?;
+    let ss = lure_lti::StateSpace { a: lp.a.clone(), b: lp.b.clone(), c: lp.k.transpose(), d: 0.0 };
     let mut so = SwitchedOptions::new(opts.t_end);
     so.dt = opts.dt.unwrap_or(opts.t_end / 2000.0);
     so.ode = opts.ode;
@@ -450,51 +425,17 @@ pub fn delayed_orbit(
         Err(SimError::Diverged { .. }) => return Ok(None),
         Err(err) => return Err(err),
     };
-    let zc = &run.zero_crossings;
-    if zc.len() < 24 {
+    if run.zero_crossings.len() < 24 {
         return Ok(None);
     }
-    let m = zc.len();
-    let periods: Vec<f64> = (m - 10..m).map(|i| zc[i] - zc[i - 2]).collect();
-    let p_mean = periods.iter().sum::<f64>() / periods.len() as f64;
-    if periods.iter().any(|p| (p - p_mean).abs() > 1e-8 * p_mean) {
-        return Ok(None);
-    }
-    let st = crate::switched::SwitchedTrace {
-        t: run.trace.t.clone(),
-        x: run.states.clone(),
-        sigma: run.trace.y.clone(),
-        u: run.trace.u.clone(),
-        switch_times: zc.clone(),
+    let st = SwitchedTrace {
+        t: run.trace.t,
+        x: run.states,
+        sigma: run.trace.y,
+        u: run.trace.u,
+        switch_times: run.zero_crossings,
         sliding: Vec::new(),
-        input_jumps: run.input_jumps.clone(),
+        input_jumps: run.input_jumps,
     };
-    let Some((amplitude, period)) = st.steady_oscillation(zc[m - 7]) else { return Ok(None) };
-    if (period * frequency_guess / (2.0 * std::f64::consts::PI) - 1.0).abs() > 0.5 {
-        return Ok(None);
-    }
-    let (ta, tb) = (zc[m - 3], zc[m - 1]);
-    let w = 2.0 * std::f64::consts::PI / (tb - ta);
-    let pts: Vec<(f64, f64)> =
-        run.trace.t.iter().zip(&run.trace.e).filter(|(t, _)| **t >= ta && **t <= tb).map(|(t, v)| (*t, *v)).collect();
-    let (mut a1, mut b1) = (0.0, 0.0);
-    for k in 1..pts.len() {
-        let ((t0, e0), (t1, e1)) = (pts[k - 1], pts[k]);
-        let h = t1 - t0;
-        a1 += 0.5 * h * (e0 * (w * t0).cos() + e1 * (w * t1).cos());
-        b1 += 0.5 * h * (e0 * (w * t0).sin() + e1 * (w * t1).sin());
-    }
-    let state_at = |t: f64| run.trace.t.iter().position(|s| *s >= t).map(|i| run.states[i].clone());
-    let (Some(x1), Some(x0)) = (state_at(zc[m - 1]), state_at(zc[m - 3])) else { return Ok(None) };
-    let residual = x1.iter().zip(&x0).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
-    Ok(Some(PeriodicOrbit {
-        period,
-        frequency: 2.0 * std::f64::consts::PI / period,
-        amplitude,
-        fundamental_amplitude: 2.0 / (tb - ta) * a1.hypot(b1),
-        floquet: Vec::new(),
-        stable: true,
-        state: x1,
-        residual,
-    }))
+    Ok(measure_orbit(&st, frequency_guess, 1e-8))
 }

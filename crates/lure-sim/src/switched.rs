@@ -18,6 +18,7 @@
 
 use crate::dopri::{integrate, Crossing, Options, Outcome, Step, Stop};
 use crate::error::SimError;
+use lure_lti::Tf;
 use nalgebra::{DMatrix, DVector};
 
 /// The switching law.
@@ -180,6 +181,33 @@ enum Mode {
     Sliding,
     /// Boundary-layer region: $+1$ above, $0$ inside, $-1$ below.
     Region(i8),
+}
+
+impl SwitchedLoop<'static> {
+    /// Relay feedback around $G$ (unity negative feedback, $r = 0$): $\sigma = y$, so
+    /// $u = -M\operatorname{sgn}(y) = M\operatorname{sgn}(e)$, with $G$'s dead time as the actuator
+    /// delay. Returns the loop and the plant order.
+    ///
+    /// # Errors
+    /// A plant that is not strictly proper; invalid coefficients.
+    pub fn relay_feedback(g: &Tf, output: f64, hysteresis: f64) -> Result<(Self, usize), SimError> {
+        let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|e| SimError::Plant(e.to_string()))?;
+        if rational.relative_degree() == 0 {
+            return Err(SimError::Plant("the plant must be strictly proper".into()));
+        }
+        let ss = rational.to_state_space().map_err(|e| SimError::Plant(e.to_string()))?;
+        let n = ss.order();
+        let lp = SwitchedLoop {
+            a: ss.a,
+            b: ss.b,
+            k: DVector::from_iterator(n, ss.c.iter().copied()),
+            offset: 0.0,
+            law: Law::Relay { amplitude: output, hysteresis },
+            actuator: Actuator { delay: g.delay(), ..Actuator::default() },
+            disturbance: None,
+        };
+        Ok((lp, n))
+    }
 }
 
 impl SwitchedLoop<'_> {

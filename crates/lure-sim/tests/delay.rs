@@ -100,6 +100,18 @@ fn rk4_delay(k: f64, l: f64, f: &dyn Fn(f64) -> f64, y0: f64, t_end: f64, h: f64
     y
 }
 
+/// Period (spacing of the last ten upward zero crossings, linearly interpolated) and amplitude
+/// (largest |y| since the second-to-last crossing) of fixed-step samples.
+fn steady(y: &[f64], h: f64) -> (f64, f64) {
+    let ups: Vec<f64> = (1..y.len())
+        .filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0)
+        .map(|i| ((i - 1) as f64 + y[i - 1] / (y[i - 1] - y[i])) * h)
+        .collect();
+    let m = ups.len();
+    let i0 = (ups[m - 2] / h) as usize;
+    ((ups[m - 1] - ups[m - 11]) / 10.0, y[i0..].iter().fold(0.0f64, |a, v| a.max(v.abs())))
+}
+
 /// examples/delay-saturation.toml, 4 e^{-s}/(s+1) with unit saturation: the method-of-steps
 /// orbit against the independent fixed-step integrator (amplitude from the largest |y| over the
 /// last period, period from the spacing of the upward zero crossings): agreement to 1e-5.
@@ -111,14 +123,7 @@ fn saturation_with_dead_time_orbit_against_an_independent_integrator() {
     let o = lure_sim::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
     let h = 2e-4;
     let y = rk4_delay(4.0, 1.0, &|x: f64| x.clamp(-1.0, 1.0), 2.169187, 400.0, h);
-    let ups: Vec<f64> = (1..y.len())
-        .filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0)
-        .map(|i| ((i - 1) as f64 + y[i - 1] / (y[i - 1] - y[i])) * h)
-        .collect();
-    let m = ups.len();
-    let period = (ups[m - 1] - ups[m - 11]) / 10.0;
-    let i0 = (ups[m - 2] / h) as usize;
-    let amp = y[i0..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let (period, amp) = steady(&y, h);
     assert!((o.period / period - 1.0).abs() < 1e-5, "{} vs {period}", o.period);
     assert!((o.amplitude / amp - 1.0).abs() < 1e-5, "{} vs {amp}", o.amplitude);
     assert!((o.amplitude - 2.242653).abs() < 1e-5 && (o.frequency - 2.072201).abs() < 1e-5);
@@ -155,14 +160,7 @@ fn relay_with_dead_zone_and_dead_time_against_an_independent_integrator() {
         }
     };
     let y = rk4_delay(2.0, 0.5, &f, lc.amplitude, 150.0, h);
-    let ups: Vec<f64> = (1..y.len())
-        .filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0)
-        .map(|i| ((i - 1) as f64 + y[i - 1] / (y[i - 1] - y[i])) * h)
-        .collect();
-    let m = ups.len();
-    let period = (ups[m - 1] - ups[m - 11]) / 10.0;
-    let i0 = (ups[m - 2] / h) as usize;
-    let amp = y[i0..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let (period, amp) = steady(&y, h);
     // A jump at a sample of the fixed-step integrator costs it first order: 1e-4.
     assert!((o.period / period - 1.0).abs() < 2e-4, "{} vs {period}", o.period);
     assert!((o.amplitude / amp - 1.0).abs() < 2e-4, "{} vs {amp}", o.amplitude);
