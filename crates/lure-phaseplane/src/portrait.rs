@@ -55,7 +55,15 @@ pub fn portrait(sys: &dyn Field, w: &Window, opts: &PortraitOptions) -> Result<P
     }
     let eq = equilibria(sys, w)?;
     let scale = eq.field_scale;
-    let topts = TrajectoryOptions { duration: opts.duration, field_scale: scale, ..Default::default() };
+    // A step bound so that drawn trajectories stay smooth where the field is simple (a
+    // constant field takes huge steps otherwise, and the polyline shows them).
+    let d = TrajectoryOptions::default();
+    let topts = TrajectoryOptions {
+        duration: opts.duration,
+        field_scale: scale,
+        ode: lure_sim::Options { max_step: opts.duration / 400.0, ..d.ode },
+        ..d
+    };
     let mut seps = Vec::new();
     for e in eq.points.iter().filter(|e| e.kind == Kind::Saddle) {
         let eps = 1e-6 * w.size();
