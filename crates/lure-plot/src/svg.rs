@@ -337,10 +337,14 @@ impl Figure {
                 if let Some(l) = label {
                     // Cycle markers (discs and circles) are labelled below, ticks above.
                     let dy = if matches!(shape, Shape::Disc | Shape::Circle) { 20.0 } else { -8.0 };
+                    // A label that would run past the right edge (about 6.5 px a character at
+                    // this size) is set to the left of its marker instead.
+                    let fits = px + 8.0 + 6.5 * l.chars().count() as f64 <= ml + pw;
+                    let (tx, anchor) = if fits { (px + 8.0, "start") } else { (px - 8.0, "end") };
                     let _ = writeln!(
                         s,
-                        r##"<text x="{:.2}" y="{:.2}" font-size="12" fill="#111">{}</text>"##,
-                        px + 8.0,
+                        r##"<text x="{:.2}" y="{:.2}" font-size="12" fill="#111" text-anchor="{anchor}">{}</text>"##,
+                        tx,
                         py + dy,
                         esc(l)
                     );
