@@ -64,7 +64,7 @@ fn sector_json(p: &Prediction) -> Outcome<Value> {
 }
 
 /// How an orbit with dead time was found, and what it lacks.
-const DELAY_NOTE: &str = "event-exact simulation with the dead time, converged to a periodic orbit; a delay loop's Floquet multipliers are not computed";
+const DELAY_NOTE: &str = "with the dead time: exact switching conditions (two-level relays) or event-exact simulation (other elements), stability from a simulated perturbation; a delay loop's Floquet multipliers are not computed";
 
 /// Runs `lure analyze`.
 pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
@@ -182,8 +182,11 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
                     );
                 } else {
                     println!(
-                        "    exact periodic orbit: A = {:.9} (fundamental {:.9}), w = {:.9} rad/s, stable ({DELAY_NOTE})",
-                        o.amplitude, o.fundamental_amplitude, o.frequency
+                        "    exact periodic orbit: A = {:.9} (fundamental {:.9}), w = {:.9} rad/s, {} ({DELAY_NOTE})",
+                        o.amplitude,
+                        o.fundamental_amplitude,
+                        o.frequency,
+                        if o.stable { "stable" } else { "unstable" }
                     );
                 }
                 println!(

@@ -16,9 +16,10 @@
 use crate::dopri::Crossing;
 use crate::error::SimError;
 use crate::orbit::PeriodicOrbit;
-use crate::switched::{SwitchedLoop, SwitchedOptions, SwitchedTrace};
+use crate::switched::{RelayHistory, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
+use nalgebra::DVector;
 
 /// The attracting oscillation of the relay loop $G$ with dead time, simulated from rest over
 /// `max_periods` periods of `frequency_guess` (the describing-function prediction).
@@ -131,9 +132,11 @@ fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> O
 
 /// The true orbit near a describing-function prediction $(A, \omega, N)$, by whichever method
 /// applies: shooting with Floquet multipliers ([`crate::find_orbit`]) for a rational strictly
-/// proper plant; for a plant with dead time and a two-level relay, the simulation of
-/// [`delayed_relay_orbit`] (for a predicted-stable cycle only: an unstable one is not reached
-/// by simulation). `Ok(None)`: no orbit near the prediction.
+/// proper plant; for a plant with dead time and a two-level relay, the exact switching
+/// conditions of [`delayed_relay_conditions`] (stable or unstable orbits; the simulation of
+/// [`delayed_relay_orbit`] as the fallback); for other memoryless elements with dead time the
+/// method of steps of [`delayed_orbit`] (predicted-stable cycles only: an unstable one is not
+/// reached by simulation). `Ok(None)`: no orbit near the prediction.
 ///
 /// # Errors
 /// [`SimError::Plant`] naming why the orbit is not computed (dead time with another element,
@@ -153,15 +156,11 @@ pub fn exact_orbit(
         return crate::find_orbit(g, e, amplitude, frequency, n);
     }
     match e {
-        Element::Relay { deadzone, .. } if *deadzone == 0.0 => {
-            if predicted_stable {
-                delayed_relay_orbit(g, e, frequency, 300.0)
-            } else {
-                Err(SimError::Plant(
-                    "an unstable cycle of a loop with dead time is not reached by simulation: not computed".into(),
-                ))
-            }
-        }
+        Element::Relay { deadzone, .. } if *deadzone == 0.0 => match delayed_relay_conditions(g, e, frequency)? {
+            Some(o) => Ok(Some(o)),
+            None if predicted_stable => delayed_relay_orbit(g, e, frequency, 300.0),
+            None => Ok(None),
+        },
         _ if !e.has_memory() => {
             if predicted_stable {
                 delayed_orbit(g, e, amplitude, frequency, 300.0)
@@ -438,4 +437,211 @@ pub fn delayed_orbit(
         input_jumps: run.input_jumps,
     };
     Ok(measure_orbit(&st, frequency_guess, 1e-8))
+}
+
+/// On the symmetric orbit of half-period $\tau$ whose plant input switches to $+M$ at $t = 0$
+/// with state $x_s$: $x(t) = (-1)^j\,(\Phi(u)x_s + \Gamma(u)M)$, $j = \lfloor t/\tau\rfloor$,
+/// $u = t - j\tau$ (the half-period symmetry $x(t + \tau) = -x(t)$).
+fn orbit_state(m: &crate::relay::Mats, xs: &DVector<f64>, out: f64, tau: f64, t: f64) -> DVector<f64> {
+    let j = (t / tau).floor();
+    let u = t - j * tau;
+    let (phi, gam) = m.flow(u);
+    let x = &phi * xs + gam * out;
+    if (j as i64).rem_euclid(2) == 0 {
+        x
+    } else {
+        -x
+    }
+}
+
+/// The symmetric oscillation of a two-level relay loop with dead time $L$ from the exact
+/// switching conditions, stable or not (the time-domain conditions of [`crate::relay_orbit`]
+/// with the delay): the plant's input switches to $+M$ at $t = 0$ in the state
+/// $x_s = -(I + \Phi(\tau))^{-1}\Gamma(\tau)M$, and the relay switched $L$ earlier, where
+/// $e(-L) = -Cx(-L) = h$ (rising) with $x(-L)$ from the half-period symmetry. The half-period
+/// $\tau$ solves that one equation (secant from `frequency_guess`); the candidate is rejected if
+/// the relay would switch before its half-period ends. Stability is decided by simulating the
+/// loop from a 1e-7 perturbation of the orbit, with the relay's switches in flight through the
+/// delay: the orbit is stable when the deviation of the switching intervals shrinks (a delay
+/// loop's Floquet multipliers are not computed). `Ok(None)`: no solution near the guess.
+///
+/// # Errors
+/// An element other than a two-level relay; a plant that is not strictly proper.
+pub fn delayed_relay_conditions(g: &Tf, e: &Element, frequency_guess: f64) -> Result<Option<PeriodicOrbit>, SimError> {
+    let Element::Relay { output, deadzone, hysteresis } = *e else {
+        return Err(SimError::Plant("the delayed relay conditions need a two-level relay".into()));
+    };
+    if deadzone != 0.0 {
+        return Err(SimError::Plant("the delayed relay conditions need a two-level relay (no dead zone)".into()));
+    }
+    if !(frequency_guess.is_finite() && frequency_guess > 0.0) {
+        return Err(SimError::InvalidOption {
+            field: "frequency_guess",
+            requirement: "a finite number > 0",
+            value: frequency_guess,
+        });
+    }
+    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
+    let m = crate::relay::mats(&rational)?;
+    let l = g.delay();
+    let h = hysteresis;
+    let xs_of = |tau: f64| crate::relay::two_level(&m, output, h, tau).map(|(_, x)| x);
+    let residual = |tau: f64| -> Option<f64> {
+        let xs = xs_of(tau)?;
+        Some(-m.c.dot(&orbit_state(&m, &xs, output, tau, -l)) - h)
+    };
+    let (mut t0, mut t1) =
+        (std::f64::consts::PI / frequency_guess, std::f64::consts::PI / frequency_guess * (1.0 + 1e-4));
+    let (Some(mut f0), Some(mut f1)) = (residual(t0), residual(t1)) else { return Ok(None) };
+    let scale = output * m.c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE) + h;
+    let mut converged = false;
+    for _ in 0..60 {
+        if f1.abs() <= 1e-13 * scale {
+            converged = true;
+            break;
+        }
+        if f1 == f0 {
+            break;
+        }
+        let t2 = t1 - f1 * (t1 - t0) / (f1 - f0);
+        if !(t2.is_finite() && t2 > 0.0) {
+            return Ok(None);
+        }
+        (t0, f0) = (t1, f1);
+        t1 = t2;
+        let Some(f) = residual(t1) else { return Ok(None) };
+        f1 = f;
+    }
+    if !converged {
+        return Ok(None);
+    }
+    let tau = t1;
+    if (tau * frequency_guess / std::f64::consts::PI - 1.0).abs() > 0.5 {
+        return Ok(None);
+    }
+    let Some(xs) = xs_of(tau) else { return Ok(None) };
+    let err_at = |t: f64| -m.c.dot(&orbit_state(&m, &xs, output, tau, t));
+    // Valid: e rises through h at -L and stays above -h for the relay's half-period.
+    let de = err_at(-l + 1e-6 * tau) - err_at(-l);
+    if !(de > 0.0) {
+        return Ok(None);
+    }
+    let grid = 2000;
+    for k in 1..grid {
+        let t = -l + tau * k as f64 / grid as f64;
+        if err_at(t) <= -h - 1e-12 * scale {
+            return Ok(None);
+        }
+    }
+    // Amplitude (the orbit is odd-symmetric: half peak-to-peak = max |e|, refined by golden
+    // section around the largest sample) and the first harmonic (Simpson on each smooth half).
+    let samples = 4000usize;
+    let (mut kmax, mut emax) = (0usize, 0.0f64);
+    for k in 0..=samples {
+        let v = err_at(tau * k as f64 / samples as f64).abs();
+        if v > emax {
+            (kmax, emax) = (k, v);
+        }
+    }
+    let (mut a, mut b) = (
+        tau * (kmax.saturating_sub(1)) as f64 / samples as f64,
+        tau * ((kmax + 1).min(samples)) as f64 / samples as f64,
+    );
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        let (c, d) = (b - gr * (b - a), a + gr * (b - a));
+        if err_at(c).abs() > err_at(d).abs() {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let amplitude = emax.max(err_at(0.5 * (a + b)).abs());
+    let w = std::f64::consts::PI / tau;
+    let (mut ca, mut sa) = (0.0, 0.0);
+    let ns = 4000usize;
+    for k in 0..=ns {
+        let t = tau * k as f64 / ns as f64;
+        let wt = if k == 0 || k == ns {
+            1.0
+        } else if k % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        let v = err_at(t.min(tau * (1.0 - 1e-15)));
+        ca += wt * v * (w * t).cos();
+        sa += wt * v * (w * t).sin();
+    }
+    // Over a full period the second half doubles the first (odd symmetry), so the coefficient
+    // is (2/T) * 2 * integral over [0, tau] = (2/tau) * integral.
+    let fundamental = 2.0 / tau * (tau / ns as f64 / 3.0) * ca.hypot(sa);
+    let stable = relay_orbit_attracts(g, output, h, &m, &xs, tau)?;
+    Ok(Some(PeriodicOrbit {
+        period: 2.0 * tau,
+        frequency: w,
+        amplitude,
+        fundamental_amplitude: fundamental,
+        floquet: Vec::new(),
+        stable,
+        state: xs.iter().copied().collect(),
+        residual: f1.abs(),
+    }))
+}
+
+/// Whether the relay-with-delay orbit attracts: the loop simulated from a 1e-7 perturbation of
+/// its state at a relay switch, with the switches then in flight, over 40 (then 400) periods;
+/// the deviation of the switching intervals from $\tau$ shrinking means stable.
+fn relay_orbit_attracts(
+    g: &Tf,
+    output: f64,
+    h: f64,
+    m: &crate::relay::Mats,
+    xs: &DVector<f64>,
+    tau: f64,
+) -> Result<bool, SimError> {
+    let l = g.delay();
+    let (lp, n) = SwitchedLoop::relay_feedback(g, output, h)?;
+    // Start at the relay's switch to +M (time -L on the orbit).
+    let x_start = orbit_state(m, xs, output, tau, -l);
+    let size = x_start.amax().max(f64::MIN_POSITIVE);
+    let x0: Vec<f64> = x_start.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
+    let j = (-l / tau).floor() as i64;
+    let applied = if j.rem_euclid(2) == 0 { output } else { -output };
+    // Plant-input switches still to come: at orbit times -m tau > -L, i.e. L - m tau after now.
+    let mut queue: Vec<(f64, f64)> = Vec::new();
+    let mut k = 0i64;
+    while l - k as f64 * tau > 0.0 {
+        let level = if k.rem_euclid(2) == 0 { output } else { -output };
+        queue.push((l - k as f64 * tau, level));
+        k += 1;
+    }
+    queue.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let _ = n;
+    for periods in [40.0, 400.0] {
+        let mut opts = SwitchedOptions::new(periods * 2.0 * tau + l);
+        opts.dt = opts.t_end / 2000.0;
+        let tr =
+            match lp.simulate_with_history(&x0, Some(RelayHistory { level: 1.0, applied, in_flight: &queue }), &opts) {
+                Ok(tr) => tr,
+                Err(SimError::Diverged { .. }) => return Ok(false),
+                Err(e) => return Err(e),
+            };
+        let sw = &tr.switch_times;
+        if sw.len() < 12 {
+            return Ok(false);
+        }
+        let dev = |i: usize| ((sw[i] - sw[i - 1]) - tau).abs();
+        let first = (1..5).map(dev).fold(0.0f64, f64::max);
+        let last = (sw.len() - 4..sw.len()).map(dev).fold(0.0f64, f64::max);
+        if last > 2.0 * first.max(1e-12 * tau) {
+            return Ok(false);
+        }
+        if last < 0.5 * first {
+            return Ok(true);
+        }
+    }
+    // Neither growing nor shrinking by a factor of two over 400 periods: a multiplier within
+    // about 0.2 % of the unit circle; called stable (it does not depart).
+    Ok(true)
 }

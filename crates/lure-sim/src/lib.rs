@@ -16,7 +16,7 @@ pub mod orbit;
 pub mod relay;
 pub mod switched;
 
-pub use delay::{delayed_orbit, delayed_relay_orbit, exact_orbit, simulate_delayed};
+pub use delay::{delayed_orbit, delayed_relay_conditions, delayed_relay_orbit, exact_orbit, simulate_delayed};
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
 pub use lure_loop::{simulate, simulate_from_state, Oscillation, SimOptions, Trace};

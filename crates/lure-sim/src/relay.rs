@@ -42,15 +42,15 @@ pub struct RelayOrbit {
     pub floquet: Vec<num_complex::Complex64>,
 }
 
-struct Mats {
-    a: DMatrix<f64>,
-    b: DVector<f64>,
-    c: DVector<f64>,
+pub(crate) struct Mats {
+    pub(crate) a: DMatrix<f64>,
+    pub(crate) b: DVector<f64>,
+    pub(crate) c: DVector<f64>,
 }
 
 impl Mats {
     /// $(\Phi(\tau), \Gamma(\tau))$ by the block exponential.
-    fn flow(&self, tau: f64) -> (DMatrix<f64>, DVector<f64>) {
+    pub(crate) fn flow(&self, tau: f64) -> (DMatrix<f64>, DVector<f64>) {
         let n = self.a.nrows();
         let mut m = DMatrix::<f64>::zeros(n + 1, n + 1);
         m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * tau));
@@ -60,7 +60,7 @@ impl Mats {
     }
 }
 
-fn mats(g: &Tf) -> Result<Mats, SimError> {
+pub(crate) fn mats(g: &Tf) -> Result<Mats, SimError> {
     let ss = g.to_state_space().map_err(|e| SimError::Plant(e.to_string()))?;
     if ss.d != 0.0 {
         return Err(SimError::Plant("the plant must be strictly proper".into()));
@@ -69,7 +69,7 @@ fn mats(g: &Tf) -> Result<Mats, SimError> {
 }
 
 /// Two-level relay: the residual $-Cx_0(\tau) - h$ and $x_0$.
-fn two_level(m: &Mats, out: f64, h: f64, tau: f64) -> Option<(f64, DVector<f64>)> {
+pub(crate) fn two_level(m: &Mats, out: f64, h: f64, tau: f64) -> Option<(f64, DVector<f64>)> {
     let n = m.a.nrows();
     let (phi, gam) = m.flow(tau);
     let x0 = -(DMatrix::identity(n, n) + phi).lu().solve(&(gam * out))?;

@@ -89,6 +89,17 @@ pub struct SwitchedLoop<'a> {
     pub disturbance: Option<&'a dyn Fn(f64) -> f64>,
 }
 
+/// The state of a relay with a delayed actuator at the start of a simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelayHistory<'a> {
+    /// The relay's current level, $+1$ or $-1$.
+    pub level: f64,
+    /// The input the plant receives now ($\pm M$).
+    pub applied: f64,
+    /// Switches still on their way through the delay: (time, new input $\pm M$), ascending.
+    pub in_flight: &'a [(f64, f64)],
+}
+
 /// Options of [`SwitchedLoop::simulate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SwitchedOptions {
@@ -309,7 +320,24 @@ impl SwitchedLoop<'_> {
     /// [`SimError::Zeno`] when switches accumulate; more than
     /// [`SwitchedOptions::max_switches`] switches.
     pub fn simulate(&self, x0: &[f64], opts: &SwitchedOptions) -> Result<SwitchedTrace, SimError> {
+        self.simulate_with_history(x0, None, opts)
+    }
+
+    /// Simulates from the plant state `x0` with a relay history (a relay law with an actuator
+    /// delay); `None` is [`SwitchedLoop::simulate`]'s start from rest.
+    ///
+    /// # Errors
+    /// As [`SwitchedLoop::simulate`]; a history for a law other than a relay.
+    pub fn simulate_with_history(
+        &self,
+        x0: &[f64],
+        history: Option<RelayHistory<'_>>,
+        opts: &SwitchedOptions,
+    ) -> Result<SwitchedTrace, SimError> {
         self.check()?;
+        if history.is_some() && !matches!(self.law, Law::Relay { .. }) {
+            return Err(SimError::Plant("a relay history needs a relay law".into()));
+        }
         let n = self.n();
         if x0.len() != n {
             return Err(SimError::Dimension { field: "x0", expected: n, got: x0.len() });
@@ -355,6 +383,11 @@ impl SwitchedLoop<'_> {
             _ => 0.0,
         };
         let mut pending: std::collections::VecDeque<(f64, f64)> = std::collections::VecDeque::new();
+        if let Some(hist) = history {
+            mode = Mode::Level(if hist.level > 0.0 { 1.0 } else { -1.0 });
+            applied_level = hist.applied;
+            pending.extend(hist.in_flight.iter().copied());
+        }
         if q > 0 {
             let c0 = match (mode, self.law) {
                 (Mode::Level(l), _) => l * m,

@@ -53,18 +53,19 @@ fn exact_orbit_dispatch_and_refusals() {
     let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
     let relay = Element::relay(1.0, 0.0, 0.0).unwrap();
     let p = lure_descfn::predict(&g, &relay).unwrap();
-    // The fundamental (lowest-frequency) prediction has an orbit; the spurious high-frequency
-    // solutions of the delay plant have none near them.
+    // The fundamental (lowest-frequency) prediction has a stable orbit.
     let lowest = p.limit_cycles.iter().min_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
     let o = exact_orbit(&g, &relay, lowest.amplitude, lowest.frequency, lowest.n, lowest.stable).unwrap().unwrap();
     assert!((o.amplitude - (1.0 - (-1.0f64).exp())).abs() < 1e-9);
+    // The highest-frequency solution is a real orbit too, but unstable (see below).
     let highest = p.limit_cycles.iter().max_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
-    assert!(exact_orbit(&g, &relay, highest.amplitude, highest.frequency, highest.n, true).unwrap().is_none());
+    let oh = exact_orbit(&g, &relay, highest.amplitude, highest.frequency, highest.n, true).unwrap().unwrap();
+    assert!(!oh.stable && (oh.frequency / highest.frequency - 1.0).abs() < 0.05);
     // Refusals with a reason.
     let sat = Element::saturation(1.0, 1.0).unwrap();
     let backlash = Element::backlash(1.0, 0.2).unwrap();
     assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, true), Err(SimError::Plant(_))));
-    assert!(matches!(exact_orbit(&g, &relay, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
+    assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
     assert!(matches!(delayed_relay_orbit(&g, &sat, 2.0, 300.0), Err(SimError::Plant(_))));
     assert!(matches!(
         delayed_relay_orbit(&g, &relay, -1.0, 300.0),
@@ -164,4 +165,73 @@ fn relay_with_dead_zone_and_dead_time_against_an_independent_integrator() {
     // A jump at a sample of the fixed-step integrator costs it first order: 1e-4.
     assert!((o.period / period - 1.0).abs() < 2e-4, "{} vs {period}", o.period);
     assert!((o.amplitude / amp - 1.0).abs() < 2e-4, "{} vs {amp}", o.amplitude);
+}
+
+/// The exact switching conditions with the delay agree with the closed form (and so with the
+/// simulation from rest) on e^{-s}/(s+1), with and without hysteresis.
+#[test]
+fn delayed_relay_conditions_match_the_closed_form() {
+    for &h in &[0.0, 0.1] {
+        let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+        let e = Element::relay(1.0, 0.0, h).unwrap();
+        let a = 1.0 - (1.0 - h) * (-1.0f64).exp();
+        let half = 1.0 + ((1.0 + a) / (1.0 - h)).ln();
+        let o = lure_sim::delayed_relay_conditions(&g, &e, std::f64::consts::PI / half * 1.05).unwrap().unwrap();
+        assert!((o.amplitude / a - 1.0).abs() < 1e-10, "{} vs {a}", o.amplitude);
+        assert!((o.period / (2.0 * half) - 1.0).abs() < 1e-12);
+        assert!(o.stable);
+        let s = delayed_relay_orbit(&g, &e, o.frequency, 300.0).unwrap().unwrap();
+        assert!((s.fundamental_amplitude / o.fundamental_amplitude - 1.0).abs() < 1e-5);
+    }
+}
+
+/// The describing function calls every solution of a relay with dead time stable. The exact
+/// conditions find that the higher ones are real orbits but unstable: started on the orbit
+/// (with the switches in flight), the loop repeats the half-period to 1e-8 for the first
+/// switches, then departs and ends on the fundamental oscillation.
+#[test]
+fn higher_relay_delay_orbits_exist_and_are_unstable() {
+    let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let e = Element::relay(1.0, 0.0, 0.0).unwrap();
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    let mut lcs = p.limit_cycles.clone();
+    lcs.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
+    assert!(lcs.iter().all(|c| c.stable), "the describing function calls them all stable");
+    let second = &lcs[1];
+    let o = lure_sim::delayed_relay_conditions(&g, &e, second.frequency).unwrap().unwrap();
+    assert!(!o.stable);
+    assert!((o.frequency - 8.007079607622).abs() < 1e-9, "{}", o.frequency);
+    // Independent look: run the loop from the orbit itself.
+    let tau = o.period / 2.0;
+    let (lp, _) = lure_sim::switched::SwitchedLoop::relay_feedback(&g, 1.0, 0.0).unwrap();
+    // Orbit state at the relay's switch (time -L): x(-L) = (-1)^j (Phi(u) xs + Gamma(u)), here
+    // from the closed form of the first-order plant: y(t) = 1 + (y_s - 1) e^{-t} on [0, tau].
+    let ys = o.state[0];
+    let j = (-1.0 / tau).floor();
+    let u = -1.0 - j * tau;
+    let y_at = (1.0 + (ys - 1.0) * (-u).exp()) * if (j as i64).rem_euclid(2) == 0 { 1.0 } else { -1.0 };
+    let applied = if (j as i64).rem_euclid(2) == 0 { 1.0 } else { -1.0 };
+    let mut queue = Vec::new();
+    let mut k = 0;
+    while 1.0 - k as f64 * tau > 0.0 {
+        queue.push((1.0 - k as f64 * tau, if k % 2 == 0 { 1.0 } else { -1.0 }));
+        k += 1;
+    }
+    queue.sort_by(|a: &(f64, f64), b| a.0.total_cmp(&b.0));
+    let mut opts = lure_sim::switched::SwitchedOptions::new(60.0);
+    opts.dt = 1e-3;
+    let tr = lp
+        .simulate_with_history(
+            &[y_at],
+            Some(lure_sim::switched::RelayHistory { level: 1.0, applied, in_flight: &queue }),
+            &opts,
+        )
+        .unwrap();
+    let sw = &tr.switch_times;
+    for i in 1..6 {
+        assert!(((sw[i] - sw[i - 1]) - tau).abs() < 1e-8 * tau, "interval {i}: {}", sw[i] - sw[i - 1]);
+    }
+    let last = sw[sw.len() - 1] - sw[sw.len() - 2];
+    let fundamental_half = 1.0 + (2.0 - (-1.0f64).exp()).ln();
+    assert!((last - fundamental_half).abs() < 1e-6, "ends with half-period {last}");
 }
