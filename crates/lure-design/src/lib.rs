@@ -8,6 +8,34 @@
 //! | [`compensate`] | the smallest gain change or lag/lead compensator that stops a predicted limit cycle |
 //! | [`optimal`] | time-optimal (bang-bang) control of the double integrator |
 //! | [`linearise`] | feedback linearisation of the pendulum |
+//!
+//! Sliding mode on the chapter's Example 2 plant $\ddot x = u$ with $s = \dot x + x$: the state
+//! reaches the line at $x = \sqrt3 - 1$ and then decays with time constant $1/\lambda = 1$.
+//!
+//! ```
+//! use lure_design::sliding::{SlidingMode, SlidingOptions, Surface};
+//! use lure_lti::Tf;
+//! use lure_sim::switched::Actuator;
+//! let plant = Tf::new(&[1.0], &[1.0, 0.0, 0.0])?;
+//! let sm = SlidingMode::new(&plant, Surface::rate(2, 1.0)?, 1.0, None, Actuator::default())?;
+//! let r = sm.simulate(&SlidingOptions { x0: vec![1.0, 0.0], t_end: 10.0, dt: None, disturbance: None })?;
+//! let x_reach = r.reaching_point.as_ref().unwrap()[0];
+//! assert!((x_reach - (3f64.sqrt() - 1.0)).abs() < 1e-10);
+//! assert!((r.time_constants[0] - 1.0).abs() < 1e-12 && r.sliding_deviation.unwrap() < 1e-8);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Relay autotuning of $e^{-s}/(s+1)$: the describing-function estimate of the ultimate gain is
+//! 11 % below the exact one, the error the square wave's harmonics make.
+//!
+//! ```
+//! use lure_design::autotune::{autotune, RelayTest};
+//! let g = lure_lti::Tf::new(&[1.0], &[1.0, 1.0])?.with_delay(1.0)?;
+//! let r = autotune(&g, &RelayTest { amplitude: 1.0, hysteresis: 0.0, t_end: None })?;
+//! assert!((r.exact.unwrap().gain - 2.261826).abs() < 1e-6);
+//! assert!((r.gain_error.unwrap() + 0.1095).abs() < 1e-3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod antiwindup;
 pub mod autotune;
