@@ -16,8 +16,8 @@
 //!
 //! The describing function is an approximation, so each candidate is verified by an
 //! event-exact simulation of the compensated loop started on the predicted cycle's amplitude:
-//! the hunting must die out (for plants with dead time the simulation is not available and the
-//! candidate is reported unverified).
+//! the hunting must die out (dead time included; only backlash-type elements with dead time
+//! cannot be simulated, and their candidates are reported unverified).
 
 use crate::error::{positive, DesignError};
 use lure_descfn::{predict, Prediction};
@@ -92,7 +92,7 @@ pub struct Candidate {
     pub meets_margin: bool,
     /// Limit cycles still predicted for $CG$.
     pub remaining_cycles: usize,
-    /// The simulation check (`None` for plants with dead time).
+    /// The simulation check (`None` when the loop cannot be simulated).
     pub verification: Option<Verification>,
 }
 
@@ -103,7 +103,8 @@ pub struct Compensation {
     pub before: Prediction,
     /// The required margin $m$.
     pub margin: f64,
-    /// The uncompensated loop simulated from the predicted amplitude (`None` with dead time).
+    /// The uncompensated loop simulated from the predicted amplitude (`None` when it cannot be
+    /// simulated).
     pub before_verification: Option<Verification>,
     /// The gain reduction (`None` when no gain works: $\kappa(G) = 0$).
     pub gain: Option<Candidate>,
@@ -127,12 +128,14 @@ fn critical(g: &Tf, e: &Element) -> Result<(Option<f64>, usize), DesignError> {
 
 /// Simulates the loop from $y(0) = A_0$ and measures the remaining oscillation.
 fn verify(g: &Tf, e: &Element, a0: f64, w: f64) -> Result<Option<Verification>, DesignError> {
-    if g.delay() > 0.0 {
-        return Ok(None);
-    }
     let t_end = 80.0 * 2.0 * std::f64::consts::PI / w;
     let opts = SimOptions { t_end, y0: a0, dt: Some(t_end / 8000.0), ..Default::default() };
-    let tr = simulate(g, e, &opts)?;
+    let tr = match simulate(g, e, &opts) {
+        Ok(tr) => tr,
+        // Not simulable (an element with memory other than a two-level relay, with dead time).
+        Err(lure_sim::SimError::Plant(_)) => return Ok(None),
+        Err(err) => return Err(err.into()),
+    };
     let i0 = tr.t.iter().position(|t| *t >= 0.75 * t_end).unwrap_or(0);
     let (lo, hi) = tr.e[i0..].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(*v), a.1.max(*v)));
     let final_amplitude = 0.5 * (hi - lo);
@@ -168,8 +171,8 @@ pub fn compensate(g: &Tf, e: &Element, margin: f64) -> Result<Compensation, Desi
     let (a0, wh) = (hunt.amplitude, hunt.frequency);
     let mut notes = Vec::new();
     let before_verification = verify(g, e, a0, wh)?;
-    if g.delay() > 0.0 {
-        notes.push("the plant has dead time: candidates are not verified by simulation".into());
+    if before_verification.is_none() {
+        notes.push("this loop cannot be simulated (dead time with an element with memory): candidates are not verified".into());
     }
     let gain = match before.critical_gain {
         Some(k) if k > 0.0 => Some(candidate(g, e, Compensator::Gain(k / margin), margin, a0, wh)?),

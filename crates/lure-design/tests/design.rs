@@ -464,3 +464,20 @@ fn feedback_linearised_pendulum_is_linear() {
     assert!(eq.points.iter().filter(|e| e.kind == Kind::Saddle).count() >= 2);
     assert!((fl.control(0.0, 0.0)).abs() < 1e-15);
 }
+
+/// With dead time (4 e^{-s}/(s+1), unit saturation) the candidates are verified by the
+/// method-of-steps simulation: the loop hunts at the exact orbit's amplitude 2.2427 without
+/// compensation, and the gain k = 0.5655/2 stops it.
+#[test]
+fn compensate_with_dead_time_is_verified_by_simulation() {
+    let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let e = Element::saturation(1.0, 1.0).unwrap();
+    let c = compensate(&g, &e, 2.0).unwrap();
+    let before = c.before_verification.unwrap();
+    assert!(!before.hunting_stops && (before.final_amplitude - 2.242653).abs() < 1e-4, "{before:?}");
+    let gain = c.gain.unwrap();
+    let Compensator::Gain(k) = gain.compensator else { panic!("not a gain") };
+    assert!((k - c.before.critical_gain.unwrap() / 2.0).abs() < 1e-12);
+    assert!(gain.verification.unwrap().hunting_stops);
+    assert!(c.notes.iter().all(|n| !n.contains("cannot be simulated")));
+}
