@@ -172,7 +172,9 @@ pub fn compensate(g: &Tf, e: &Element, margin: f64) -> Result<Compensation, Desi
     let mut notes = Vec::new();
     let before_verification = verify(g, e, a0, wh)?;
     if before_verification.is_none() {
-        notes.push("this loop cannot be simulated (dead time with an element with memory): candidates are not verified".into());
+        notes.push(
+            "this loop cannot be simulated (dead time with an element with memory): candidates are not verified".into(),
+        );
     }
     let gain = match before.critical_gain {
         Some(k) if k > 0.0 => Some(candidate(g, e, Compensator::Gain(k / margin), margin, a0, wh)?),
