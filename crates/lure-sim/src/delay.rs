@@ -348,7 +348,7 @@ pub fn simulate_delayed(g: &Tf, e: &Element, opts: &crate::SimOptions) -> Result
     }
     if e.has_memory() {
         return Err(SimError::Plant(
-            "simulation with dead time is available for memoryless elements (and two-level relays through delayed_relay_orbit)".into(),
+            "simulation with dead time is available for memoryless elements and two-level relays (with or without hysteresis), not for backlash".into(),
         ));
     }
     if opts.reference != 0.0 {
