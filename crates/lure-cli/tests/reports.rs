@@ -94,6 +94,7 @@ snap!(design_sliding, "design", "sliding", "examples/design-sliding.toml");
 snap!(design_sliding_layer, "design", "sliding", "examples/design-sliding-boundary-layer.toml");
 snap!(design_sliding_chattering, "design", "sliding", "examples/design-sliding-chattering.toml");
 snap!(design_antiwindup, "design", "antiwindup", "examples/design-antiwindup.toml");
+snap!(design_antiwindup_dead_time, "design", "antiwindup", "examples/design-antiwindup-dead-time.toml");
 snap!(design_autotune, "design", "autotune", "examples/design-autotune.toml");
 snap!(design_compensate, "design", "compensate", "examples/design-compensate.toml");
 snap!(portrait_bang_bang, "portrait", "examples/bang-bang-double-integrator.toml", "--trajectories", "4");

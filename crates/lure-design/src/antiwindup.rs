@@ -14,7 +14,9 @@
 //!   $T_t = \sqrt{T_iT_d}$, and $T_t \approx T_i/2$ for PI).
 //!
 //! The saturation's kinks and the clamping switch are events of the integrator, so each
-//! branch is integrated smoothly. A sliding motion of the clamping rule on $v = u_{max}$
+//! branch is integrated smoothly. Dead time between the actuator and the plant is handled by
+//! the method of steps: the plant reads $u(t - L)$ from the stored dense output, segments are at
+//! most $L$ long, and each mode change at $t_c$ starts a segment at $t_c + L$. A sliding motion of the clamping rule on $v = u_{max}$
 //! (integration stops above, restarts below) is resolved by Filippov's convex combination.
 
 use crate::error::{non_negative, positive, DesignError};
@@ -138,12 +140,9 @@ impl Experiment {
     /// A step experiment.
     ///
     /// # Errors
-    /// A plant with dead time or direct feed-through; invalid controller parameters;
+    /// A plant with direct feed-through; invalid controller parameters;
     /// $u_{min} \ge u_{max}$ or non-finite limits; a zero or non-finite step; $T \le 0$.
     pub fn new(plant: &Tf, pid: Pid, limits: (f64, f64), step: f64, t_end: f64) -> Result<Self, DesignError> {
-        if !plant.is_rational() {
-            return Err(DesignError::Plant("the anti-windup experiment needs a rational plant (no dead time)".into()));
-        }
         if plant.relative_degree() == 0 {
             return Err(DesignError::Plant("the plant must be strictly proper (y = Cx)".into()));
         }
@@ -174,7 +173,10 @@ impl Experiment {
         if let AntiWindup::BackCalculation { tracking_time } = rule {
             positive("tracking_time", tracking_time)?;
         }
-        let ss = self.plant.to_state_space()?;
+        // The rational part; dead time sits between the actuator and the plant.
+        let rational = Tf::from_polys(self.plant.num().clone(), self.plant.den().clone())?;
+        let ss = rational.to_state_space()?;
+        let delay = self.plant.delay();
         let n = ss.order();
         let Pid { kp, ti, td, n: nf } = self.pid;
         let (umin, umax) = self.limits;
@@ -226,20 +228,61 @@ impl Experiment {
         };
         let mut next_sample = 0usize;
         let mut switches = 0usize;
+        // Dead time (method of steps): the plant sees u(t - L), read from the stored dense
+        // output; segments are at most L long, and a limit crossing of v at t_c starts a
+        // segment at t_c + L (a kink of the delayed input). Before t = 0 the loop is at rest, u = 0.
+        let mut history: Vec<Step> = Vec::new();
+        let mut kinks: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+        let sat_in = |reg: i8, v: f64| match reg {
+            1 => umax,
+            -1 => umin,
+            _ => v,
+        };
         loop {
             let (reg, sl) = (region, sliding);
-            let sat = |v: f64| match reg {
-                1 => umax,
-                -1 => umin,
-                _ => v,
+            let sat = |v: f64| sat_in(reg, v);
+            while kinks.front().is_some_and(|&k| k <= t) {
+                kinks.pop_front();
+            }
+            let seg_end = if delay > 0.0 {
+                (t + delay).min(kinks.front().copied().unwrap_or(f64::INFINITY)).min(self.t_end)
+            } else {
+                self.t_end
+            };
+            let hist = &history;
+            let z_at = |s: f64, buf: &mut [f64]| {
+                let k = hist.partition_point(|st| st.t1 < s).min(hist.len().saturating_sub(1));
+                hist[k].eval(s.clamp(hist[k].t0, hist[k].t1), buf);
+            };
+            let mid = 0.5 * (t + seg_end) - delay;
+            let reg_del = if delay > 0.0 && mid >= 0.0 && !hist.is_empty() {
+                let mut b = vec![0.0; nz];
+                z_at(mid, &mut b);
+                region_of(v_of(&b))
+            } else {
+                0
+            };
+            // The input the plant receives at time tt.
+            let u_plant = |tt: f64, z: &[f64]| -> f64 {
+                if delay == 0.0 {
+                    return sat(v_of(z));
+                }
+                let s_del = tt - delay;
+                if s_del < 0.0 || hist.is_empty() {
+                    return 0.0;
+                }
+                let mut b = vec![0.0; nz];
+                z_at(s_del, &mut b);
+                sat_in(reg_del, v_of(&b))
             };
             // The plant and filter rates and the integrator rate for a given integrator weight.
-            let rates = |z: &[f64], out: &mut [f64]| {
+            let rates = |tt: f64, z: &[f64], out: &mut [f64]| {
                 let v = v_of(z);
                 let u = sat(v);
+                let up = u_plant(tt, z);
                 let y = y_of(z);
                 for i in 0..n {
-                    let mut s = ss.b[i] * u;
+                    let mut s = ss.b[i] * up;
                     for j in 0..n {
                         s += ss.a[(i, j)] * z[j];
                     }
@@ -253,7 +296,7 @@ impl Experiment {
                         if sl {
                             // Filippov: the integral moves so that v stays on the limit:
                             // dv/dt = 0, clipped to the convex hull [0, kp e / ti].
-                            let dv_frozen = dv_without_integral(&ss, z, u, &self.pid, n);
+                            let dv_frozen = dv_without_integral(&ss, z, up, &self.pid, n);
                             let need = -dv_frozen;
                             let full = kp / ti * e;
                             need.clamp(full.min(0.0), full.max(0.0))
@@ -268,14 +311,13 @@ impl Experiment {
                     out[n + 1] = nf / td * (y - z[n + 1]);
                 }
             };
-            let mut f = |_t: f64, z: &[f64], o: &mut [f64]| rates(z, o);
+            let mut f = |tt: f64, z: &[f64], o: &mut [f64]| rates(tt, z, o);
             // Guards: the two limits, and for clamping the sign of e (freezing switches).
             let dirs = [Crossing::Both, Crossing::Both, Crossing::Both];
-            let lim_u = if reg > 0 { umax } else { umin };
-            let mut guards = |_t: f64, z: &[f64], o: &mut [f64]| {
+            let mut guards = |tt: f64, z: &[f64], o: &mut [f64]| {
                 if sl {
                     // Leaving the sliding motion: the Filippov weight reaches 0 or 1.
-                    let need = -dv_without_integral(&ss, z, lim_u, &self.pid, n);
+                    let need = -dv_without_integral(&ss, z, u_plant(tt, z), &self.pid, n);
                     o[0] = need;
                     o[1] = need - kp / ti * (r - y_of(z));
                     o[2] = 1.0;
@@ -287,7 +329,11 @@ impl Experiment {
                 o[2] = if matches!(rule, AntiWindup::Clamping) && reg != 0 { r - y_of(z) } else { 1.0 };
             };
             let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
+            let mut new_steps: Vec<Step> = Vec::new();
             let mut on_step = |s: &Step| {
+                if delay > 0.0 {
+                    new_steps.push(s.clone());
+                }
                 let mut buf = vec![0.0; nz];
                 while (next_sample as f64) * dt <= s.t1 + 1e-12 * dt && next_sample <= 2000 {
                     let ts = ((next_sample as f64) * dt).min(s.t1);
@@ -296,7 +342,7 @@ impl Experiment {
                     next_sample += 1;
                 }
             };
-            let o = integrate(&mut f, t, &z, self.t_end, &opts, &dirs, &mut guards, &mut on_step)?;
+            let o = integrate(&mut f, t, &z, seg_end, &opts, &dirs, &mut guards, &mut on_step)?;
             for (ts, zs) in samples {
                 let v = v_of(&zs);
                 out.t.push(ts);
@@ -305,12 +351,20 @@ impl Experiment {
                 out.u.push(sat(v).clamp(umin, umax));
                 out.integral.push(zs[n]);
             }
+            history.append(&mut new_steps);
             t = o.t;
             z = o.x;
             match o.stop {
-                Stop::End => break,
+                Stop::End if t >= self.t_end => break,
+                Stop::End => {}
                 Stop::Event { .. } => {
                     switches += 1;
+                    if delay > 0.0 {
+                        // Every mode change may put a kink into u; the plant sees it L later.
+                        let kt = t + delay;
+                        let pos = kinks.partition_point(|k| *k < kt);
+                        kinks.insert(pos, kt);
+                    }
                     if switches > 100_000 {
                         return Err(DesignError::Unsupported(format!(
                             "more than 100000 controller mode changes before t = {t}"
@@ -328,7 +382,19 @@ impl Experiment {
                         // unsaturated branch.
                         let e = r - y_of(&z);
                         let u = if near_max { umax } else { umin };
-                        let dv0 = dv_without_integral(&ss, &z, u, &self.pid, n);
+                        // The plant's input now: the actuator output, or with dead time its
+                        // value L ago.
+                        let up = if delay > 0.0 && t - delay >= 0.0 && !history.is_empty() {
+                            let k = history.partition_point(|st| st.t1 < t - delay).min(history.len() - 1);
+                            let mut b = vec![0.0; nz];
+                            history[k].eval((t - delay).clamp(history[k].t0, history[k].t1), &mut b);
+                            v_of(&b).clamp(umin, umax)
+                        } else if delay > 0.0 {
+                            0.0
+                        } else {
+                            u
+                        };
+                        let dv0 = dv_without_integral(&ss, &z, up, &self.pid, n);
                         let di_inside = match rule {
                             AntiWindup::None => kp / ti * e,
                             AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,

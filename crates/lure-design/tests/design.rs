@@ -291,8 +291,8 @@ fn antiwindup_bad_input_is_typed() {
         ex.run(AntiWindup::BackCalculation { tracking_time: -1.0 }),
         Err(DesignError::InvalidParameter { field: "tracking_time", .. })
     ));
-    let delayed = g.clone().with_delay(1.0).unwrap();
-    assert!(matches!(Experiment::new(&delayed, pid, (-1.0, 1.0), 1.0, 10.0), Err(DesignError::Plant(_))));
+    let biproper = Tf::new(&[1.0, 1.0], &[1.0, 2.0]).unwrap();
+    assert!(matches!(Experiment::new(&biproper, pid, (-1.0, 1.0), 1.0, 10.0), Err(DesignError::Plant(_))));
 }
 
 /// Relay feedback on e^{-s}/(s+1) (K = T = L = h = 1). The exact relay oscillation is known in
@@ -480,4 +480,56 @@ fn compensate_with_dead_time_is_verified_by_simulation() {
     assert!((k - c.before.critical_gain.unwrap() / 2.0).abs() < 1e-12);
     assert!(gain.verification.unwrap().hunting_stops);
     assert!(c.notes.iter().all(|n| !n.contains("cannot be simulated")));
+}
+
+/// PI on a first-order process with dead time, e^{-s}/(s+1) (the textbook windup case). Without
+/// saturation the step response equals an independent fixed-step RK4 of the delayed loop to
+/// 1e-6. With kp = 1, Ti = 1.2 and the actuator limited to [0, 1.3] the unprotected integral
+/// winds up: 21.5 % overshoot, against 2.4 % with clamping and 9.2 % with back-calculation.
+#[test]
+fn antiwindup_with_dead_time() {
+    let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let pid = Pid { kp: 0.6, ti: 1.4, td: 0.0, n: 10.0 };
+    let lin = Experiment::new(&g, pid, (-1e6, 1e6), 1.0, 30.0).unwrap().run(AntiWindup::None).unwrap();
+    // RK4 on (x, I): x' = -x + u(t - 1), I' = kp/ti (1 - x), u = kp (1 - x) + I, u = 0 for t < 0.
+    let h = 1e-3;
+    let steps = 30_000;
+    let lag = 1000;
+    let (mut x, mut i) = (vec![0.0; steps + 1], vec![0.0; steps + 1]);
+    // `left`: the limit from the left (the input jumps from 0 to kp at t = L, which a step may
+    // end on).
+    let u_at = |x: &[f64], i: &[f64], k: f64, left: bool| -> f64 {
+        let j = k - lag as f64;
+        if j < 0.0 || (j == 0.0 && left) {
+            return 0.0;
+        }
+        let (a, f) = (j.floor() as usize, j - j.floor());
+        let ua = 0.6 * (1.0 - x[a]) + i[a];
+        let ub = 0.6 * (1.0 - x[(a + 1).min(steps)]) + i[(a + 1).min(steps)];
+        ua + f * (ub - ua)
+    };
+    for k in 0..steps {
+        let kf = k as f64;
+        let rhs = |xx: f64, kk: f64, left: bool, xs: &[f64], is: &[f64]| {
+            (-xx + u_at(xs, is, kk, left), 0.6 / 1.4 * (1.0 - xx))
+        };
+        let (a1, b1) = rhs(x[k], kf, false, &x, &i);
+        let (a2, b2) = rhs(x[k] + 0.5 * h * a1, kf + 0.5, false, &x, &i);
+        let (a3, b3) = rhs(x[k] + 0.5 * h * a2, kf + 0.5, false, &x, &i);
+        let (a4, b4) = rhs(x[k] + h * a3, kf + 1.0, true, &x, &i);
+        x[k + 1] = x[k] + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+        i[k + 1] = i[k] + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+    }
+    for (t, y) in lin.t.iter().zip(&lin.y) {
+        let k = (t / h).round() as usize;
+        assert!((y - x[k]).abs() < 1e-6, "t = {t}: {y} vs {}", x[k]);
+    }
+    let tight = Pid { kp: 1.0, ti: 1.2, td: 0.0, n: 10.0 };
+    let ex = Experiment::new(&g, tight, (0.0, 1.3), 1.0, 40.0).unwrap();
+    let r = ex.compare(None).unwrap();
+    let (none, clamp, back) = (&r[0].metrics, &r[1].metrics, &r[2].metrics);
+    assert!(none.overshoot_percent > 20.0, "{none:?}");
+    assert!(clamp.overshoot_percent < 3.0 && back.overshoot_percent < 10.0, "{clamp:?} {back:?}");
+    assert!(clamp.settling_time.unwrap() < none.settling_time.unwrap());
+    assert!(none.max_integral > clamp.max_integral);
 }
