@@ -19,6 +19,7 @@ use crate::orbit::PeriodicOrbit;
 use crate::switched::{RelayHistory, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
+use lure_nonlinearities::{Direction, Guard};
 use nalgebra::DVector;
 
 /// The attracting oscillation of the relay loop $G$ with dead time, simulated from rest over
@@ -134,7 +135,7 @@ fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> O
 /// applies: shooting with Floquet multipliers ([`crate::find_orbit`]) for a rational strictly
 /// proper plant; for a plant with dead time and a two-level relay, the exact switching
 /// conditions of [`delayed_relay_conditions`] (stable or unstable orbits; the simulation of
-/// [`delayed_relay_orbit`] as the fallback); for other memoryless elements with dead time the
+/// [`delayed_relay_orbit`] as the fallback); for other elements with dead time the
 /// method of steps of [`delayed_orbit`] (predicted-stable cycles only: an unstable one is not
 /// reached by simulation). `Ok(None)`: no orbit near the prediction.
 ///
@@ -161,7 +162,7 @@ pub fn exact_orbit(
             None if predicted_stable => delayed_relay_orbit(g, e, frequency, 300.0),
             None => Ok(None),
         },
-        _ if !e.has_memory() => {
+        _ => {
             if predicted_stable {
                 delayed_orbit(g, e, amplitude, frequency, 300.0)
             } else {
@@ -170,9 +171,6 @@ pub fn exact_orbit(
                 ))
             }
         }
-        _ => Err(SimError::Plant(
-            "not computed for a plant with dead time and an element with memory other than a two-level relay".into(),
-        )),
     }
 }
 
@@ -197,6 +195,85 @@ fn delayed_error(history: &[crate::dopri::Step], c: &[f64], e0: f64, s: f64, buf
     let k = history.partition_point(|st| st.t1 < s).min(history.len() - 1);
     history[k].eval(s.clamp(history[k].t0, history[k].t1), buf);
     -c.iter().zip(buf.iter()).map(|(ci, xi)| ci * xi).sum::<f64>()
+}
+
+/// $\dot e(s)$ from the stored dense output (0 before the start).
+fn delayed_error_rate(history: &[crate::dopri::Step], c: &[f64], s: f64, buf: &mut [f64]) -> f64 {
+    if s <= 0.0 || history.is_empty() {
+        return 0.0;
+    }
+    let k = history.partition_point(|st| st.t1 < s).min(history.len() - 1);
+    history[k].eval_derivative(s.clamp(history[k].t0, history[k].t1), buf);
+    -c.iter().zip(buf.iter()).map(|(ci, xi)| ci * xi).sum::<f64>()
+}
+
+/// The first switching event of an element with memory in its (delayed) input over the input
+/// times $(a, b]$: the earliest guard of `guards` met on the stored dense output, located by
+/// bisection. Levels are met travelling in their direction, reversals where $\dot e$ changes
+/// sign from the stated direction.
+fn first_element_event(
+    history: &[crate::dopri::Step],
+    c: &[f64],
+    e0: f64,
+    a: f64,
+    b: f64,
+    guards: &[Guard],
+    buf: &mut [f64],
+) -> Option<(f64, Guard)> {
+    let lo = a.max(0.0);
+    if !(b > lo) || history.is_empty() {
+        return None;
+    }
+    // phi > 0 before the event, <= 0 at it.
+    let phi = |g: &Guard, s: f64, buf: &mut [f64]| -> f64 {
+        match *g {
+            Guard::Level { level, direction: Direction::Rising } => level - delayed_error(history, c, e0, s, buf),
+            Guard::Level { level, direction: Direction::Falling } => delayed_error(history, c, e0, s, buf) - level,
+            Guard::Reversal { from: Direction::Rising } => delayed_error_rate(history, c, s, buf),
+            Guard::Reversal { from: Direction::Falling } => -delayed_error_rate(history, c, s, buf),
+        }
+    };
+    let k0 = history.partition_point(|st| st.t1 <= lo);
+    let mut best: Option<(f64, Guard)> = None;
+    for st in history.iter().skip(k0) {
+        if st.t0 >= b {
+            break;
+        }
+        let (sa, sb) = (st.t0.max(lo), st.t1.min(b));
+        if !(sb > sa) {
+            continue;
+        }
+        for g in guards {
+            let mut prev = (sa, phi(g, sa, buf));
+            for j in 1..=8 {
+                let s = sa + (sb - sa) * j as f64 / 8.0;
+                let v = phi(g, s, buf);
+                if prev.1 > 0.0 && v <= 0.0 {
+                    let (mut l, mut r) = (prev.0, s);
+                    for _ in 0..100 {
+                        let m = 0.5 * (l + r);
+                        if m <= l || m >= r {
+                            break;
+                        }
+                        if phi(g, m, buf) > 0.0 {
+                            l = m;
+                        } else {
+                            r = m;
+                        }
+                    }
+                    if best.is_none_or(|(bt, _)| r < bt) {
+                        best = Some((r, *g));
+                    }
+                    break;
+                }
+                prev = (s, v);
+            }
+        }
+        if best.is_some() {
+            return best;
+        }
+    }
+    best
 }
 
 /// The method of steps for $\dot x = Ax + Bf(e(t - T))$, $e = -Cx$: segments at most $T$ long,
@@ -226,6 +303,8 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
     let mut bps = e.breakpoints(reach);
     bps.truncate(10_000);
     let discontinuous = e.is_discontinuous();
+    let memory = e.has_memory();
+    let mut estate = e.initial_state(e0);
     let ode = crate::Options { max_step: tau, ..crate::Options::default() };
     let mut history: Vec<crate::dopri::Step> = Vec::new();
     let mut kinks: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
@@ -249,14 +328,30 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
         while kinks.front().is_some_and(|&k| k <= t) {
             kinks.pop_front();
         }
-        let seg_end = (t + tau).min(kinks.front().copied().unwrap_or(f64::INFINITY)).min(t_end);
+        let mut seg_end = (t + tau).min(kinks.front().copied().unwrap_or(f64::INFINITY)).min(t_end);
+        // An element with memory switches when its delayed input meets a guard: the segment
+        // ends there (one delay after the input did), and the switch is applied then.
+        let mut element_event: Option<(f64, Guard)> = None;
+        if memory {
+            let gs = e.guards(&estate);
+            if let Some((s_ev, gd)) = first_element_event(&history, &c, e0, t - tau, seg_end - tau, &gs, &mut buf) {
+                if s_ev + tau < seg_end {
+                    seg_end = (s_ev + tau).max(t);
+                }
+                if s_ev + tau <= seg_end {
+                    element_event = Some((s_ev, gd));
+                }
+            }
+        }
         // The element's region for this segment, from the delayed input at its midpoint.
         let at = delayed_error(&history, &c, e0, 0.5 * (t + seg_end) - tau, &mut buf);
         let hist = &history;
         let mut hbuf = vec![0.0; n];
+        let seg_state = estate;
+        let out_of = |at: f64, ed: f64| if memory { e.output(&seg_state, ed) } else { e.branch(at, ed) };
         let mut f = |tt: f64, xx: &[f64], dx: &mut [f64]| {
             let ed = delayed_error(hist, &c, e0, tt - tau, &mut hbuf);
-            let u = e.branch(at, ed);
+            let u = out_of(at, ed);
             for i in 0..n {
                 let mut v = ss.b[i] * u;
                 for j in 0..n {
@@ -293,7 +388,7 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
             let ed = delayed_error(&history, &c, e0, ts - tau, &mut buf);
             run.trace.t.push(ts);
             run.trace.e.push(ev);
-            run.trace.u.push(e.branch(at, ed));
+            run.trace.u.push(out_of(at, ed));
             run.trace.y.push(-ev);
             run.states.push(xs);
         }
@@ -317,9 +412,25 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
             // Sample the event itself.
             run.trace.t.push(t);
             run.trace.e.push(ev);
-            run.trace.u.push(e.branch(at, delayed_error(&history, &c, e0, t - tau, &mut buf)));
+            run.trace.u.push(out_of(at, delayed_error(&history, &c, e0, t - tau, &mut buf)));
             run.trace.y.push(-ev);
             run.states.push(x.clone());
+        }
+        // The element's switch, when the segment ran to it.
+        if let (crate::Stop::End, Some((s_ev, gd))) = (&out.stop, element_event) {
+            if t >= s_ev + tau {
+                match gd {
+                    Guard::Level { direction, .. } => e.cross(&mut estate, direction),
+                    Guard::Reversal { .. } => {
+                        let xv = delayed_error(&history, &c, e0, s_ev, &mut buf);
+                        e.reverse(&mut estate, xv);
+                    }
+                }
+                run.trace.switches += 1;
+                if discontinuous {
+                    run.input_jumps.push(t);
+                }
+            }
         }
         // Keep the history to the last delay (plus a margin of steps).
         let keep_from = t - 2.0 * tau;
@@ -334,22 +445,17 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
 }
 
 /// Simulates a loop whose plant has dead time ([`crate::simulate`] dispatches here): a
-/// memoryless element by the method of steps, a two-level relay with hysteresis by scheduled
-/// switches. Before $t = 0$ the loop is taken to rest at $y = y_0$.
+/// two-level relay with hysteresis by scheduled switches, every other element by the method of
+/// steps (an element with memory switching where its delayed input meets a guard, located on
+/// the stored dense output). Before $t = 0$ the loop is taken to rest at $y = y_0$.
 ///
 /// # Errors
-/// Invalid options; an element with memory (the two-level relay with hysteresis is handled by
-/// [`delayed_relay_orbit`]); a biproper plant; divergence; the integrator's errors.
+/// Invalid options; a biproper plant; divergence; the integrator's errors.
 pub fn simulate_delayed(g: &Tf, e: &Element, opts: &crate::SimOptions) -> Result<crate::Trace, SimError> {
     if let Element::Relay { output, deadzone, hysteresis } = *e {
         if deadzone == 0.0 && hysteresis > 0.0 {
             return simulate_delayed_relay(g, output, hysteresis, opts);
         }
-    }
-    if e.has_memory() {
-        return Err(SimError::Plant(
-            "simulation with dead time is available for memoryless elements and two-level relays (with or without hysteresis), not for backlash".into(),
-        ));
     }
     if opts.reference != 0.0 {
         return Err(SimError::InvalidOption {
@@ -395,14 +501,15 @@ fn simulate_delayed_relay(
     })
 }
 
-/// The attracting oscillation of a loop with dead time and a memoryless element (saturation,
-/// dead zone, a relay with dead zone, ...), simulated by the method of steps from
+/// The attracting oscillation of a loop with dead time and any element other than the two-level
+/// relay (saturation, dead zone, a relay with dead zone, backlash, ...), simulated by the method
+/// of steps from
 /// $y = A$ (the predicted amplitude) over `max_periods` periods of the predicted frequency, and
 /// measured as in [`delayed_relay_orbit`]. `Ok(None)` when it does not settle into a periodic
 /// oscillation within 50 % of the predicted frequency.
 ///
 /// # Errors
-/// An element with memory; non-positive guesses; the simulator's errors other than divergence.
+/// Non-positive guesses; the simulator's errors other than divergence.
 pub fn delayed_orbit(
     g: &Tf,
     e: &Element,
@@ -410,9 +517,6 @@ pub fn delayed_orbit(
     frequency_guess: f64,
     max_periods: f64,
 ) -> Result<Option<PeriodicOrbit>, SimError> {
-    if e.has_memory() {
-        return Err(SimError::Plant("delayed_orbit needs a memoryless element".into()));
-    }
     for (field, v) in [("amplitude_guess", amplitude_guess), ("frequency_guess", frequency_guess)] {
         if !(v.is_finite() && v > 0.0) {
             return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });

@@ -84,6 +84,25 @@ impl Step {
         }
     }
 
+    /// The derivative of the interpolant at $t \in [t_0, t_1]$ (third order).
+    pub fn eval_derivative(&self, t: f64, out: &mut [f64]) {
+        let h = self.t1 - self.t0;
+        if h == 0.0 {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return;
+        }
+        let th = (t - self.t0) / h;
+        let th1 = 1.0 - th;
+        for (i, o) in out.iter_mut().enumerate() {
+            // y = r0 + th q, q = r1 + (1 - th) p, p = r2 + th (r3 + (1 - th) r4).
+            let p = self.r[2][i] + th * (self.r[3][i] + th1 * self.r[4][i]);
+            let dp = self.r[3][i] + (1.0 - 2.0 * th) * self.r[4][i];
+            let q = self.r[1][i] + th1 * p;
+            let dq = -p + th1 * dp;
+            *o = (q + th * dq) / h;
+        }
+    }
+
     /// Number of state components.
     pub fn r_len(&self) -> usize {
         self.r[0].len()

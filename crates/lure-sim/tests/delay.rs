@@ -64,7 +64,7 @@ fn exact_orbit_dispatch_and_refusals() {
     // Refusals with a reason.
     let sat = Element::saturation(1.0, 1.0).unwrap();
     let backlash = Element::backlash(1.0, 0.2).unwrap();
-    assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, true), Err(SimError::Plant(_))));
+    assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
     assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
     assert!(matches!(delayed_relay_orbit(&g, &sat, 2.0, 300.0), Err(SimError::Plant(_))));
     assert!(matches!(
@@ -234,4 +234,61 @@ fn higher_relay_delay_orbits_exist_and_are_unstable() {
     let last = sw[sw.len() - 1] - sw[sw.len() - 2];
     let fundamental_half = 1.0 + (2.0 - (-1.0f64).exp()).ln();
     assert!((last - fundamental_half).abs() < 1e-6, "ends with half-period {last}");
+}
+
+/// RK4 on y'' = -y' + 2 B(e(t - 0.5)), e = -y, with the backlash as the play operator
+/// u = clamp(u_prev, x - c, x + c) applied to the sampled delayed input and held over each
+/// step (first order in h); at rest before 0 with e = -1 and u = -0.8.
+fn backlash_reference(h: f64, t_end: f64) -> Vec<f64> {
+    let steps = (t_end / h).round() as usize;
+    let lag = (0.5 / h).round() as usize;
+    let (mut y, mut v) = (vec![1.0; steps + 1], vec![0.0; steps + 1]);
+    let mut ub: f64 = -0.8;
+    for k in 0..steps {
+        let ein = if k >= lag { -y[k - lag] } else { -1.0 };
+        ub = ub.clamp(ein - 0.2, ein + 0.2);
+        let f = |vv: f64| (vv, -vv + 2.0 * ub);
+        let (a1, b1) = f(v[k]);
+        let (a2, b2) = f(v[k] + 0.5 * h * b1);
+        let (a3, b3) = f(v[k] + 0.5 * h * b2);
+        let (a4, b4) = f(v[k] + h * b3);
+        y[k + 1] = y[k] + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+        v[k + 1] = v[k] + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+    }
+    y
+}
+
+/// Backlash (slope 1, gap 0.4) before 2 e^{-0.5s}/(s(s+1)): the method of steps switches the
+/// element where its delayed input reverses or meets the far side of the gap. The reference
+/// (RK4 with the play operator, first order in h: the differences at h = 1e-4 and 5e-5 were
+/// 2.9e-3 and 1.4e-3) is extrapolated from h and h/2 (Richardson); the trajectory agrees to
+/// 2e-4 over 60 s, and the orbit's period (5.0801) and amplitude to 2e-4.
+#[test]
+fn backlash_with_dead_time_against_an_independent_integrator() {
+    let g = Tf::new(&[2.0], &[1.0, 1.0, 0.0]).unwrap().with_delay(0.5).unwrap();
+    let e = Element::backlash(1.0, 0.4).unwrap();
+    let tr =
+        lure_sim::simulate(&g, &e, &lure_sim::SimOptions { t_end: 60.0, y0: 1.0, dt: Some(0.5), ..Default::default() })
+            .unwrap();
+    let h = 1e-4;
+    let (y1, y2) = (backlash_reference(h, 60.0), backlash_reference(h / 2.0, 60.0));
+    let mut worst = 0.0f64;
+    for (t, yv) in tr.t.iter().zip(&tr.y).filter(|(t, _)| ((*t / 0.5) - (*t / 0.5).round()).abs() < 1e-9) {
+        let k = (t / h).round() as usize;
+        let reference = 2.0 * y2[2 * k] - y1[k];
+        worst = worst.max((yv - reference).abs());
+    }
+    assert!(worst < 2e-4, "largest difference {worst}");
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    let lc = p.limit_cycles.iter().filter(|c| c.stable).max_by(|a, b| a.amplitude.total_cmp(&b.amplitude)).unwrap();
+    let o = lure_sim::delayed_orbit(&g, &e, lc.amplitude, lc.frequency, 200.0).unwrap().expect("an orbit");
+    // The approach to the orbit is slow (the period is still 5.13 at t = 60 s): the reference
+    // runs to 400 s for it.
+    let (h1, h2) = (2e-4, 1e-4);
+    let (z1, z2) = (backlash_reference(h1, 400.0), backlash_reference(h2, 400.0));
+    let (p1, a1) = steady(&z1, h1);
+    let (p2, a2) = steady(&z2, h2);
+    let (period, amp) = (2.0 * p2 - p1, 2.0 * a2 - a1);
+    assert!((o.period / period - 1.0).abs() < 2e-4, "{} vs {period}", o.period);
+    assert!((o.amplitude / amp - 1.0).abs() < 2e-4, "{} vs {amp}", o.amplitude);
 }
