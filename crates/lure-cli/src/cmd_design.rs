@@ -508,6 +508,22 @@ pub fn autotune_cmd(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<
             ("gain_error", opt_num(r.gain_error, "gain error")?),
             ("period_error", opt_num(r.period_error, "period error")?),
             ("tunings", tunings_json(&r.tunings)?),
+            (
+                "margins",
+                Value::Array(
+                    r.margins
+                        .iter()
+                        .map(|m| {
+                            Ok(obj(vec![
+                                ("crossover", opt_num(m.crossover, "crossover")?),
+                                ("phase_margin_deg", opt_num(m.phase_margin, "phase margin")?),
+                                ("phase_crossover", opt_num(m.phase_crossover, "phase crossover")?),
+                                ("gain_margin", opt_num(m.gain_margin, "gain margin")?),
+                            ]))
+                        })
+                        .collect::<Outcome<Vec<_>>>()?,
+                ),
+            ),
             ("exact_tunings", tunings_json(&r.exact_tunings)?),
         ]));
         return Ok(());
@@ -541,12 +557,18 @@ pub fn autotune_cmd(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<
         ),
         None => println!("  G has no phase crossover: there is no exact ultimate point to compare with"),
     }
-    println!("  {:<22} {:>10} {:>10} {:>10}   (from the estimate; from the exact point)", "rule", "Kp", "Ti", "Td");
+    println!(
+        "  {:<22} {:>9} {:>9} {:>9} {:>9} {:>7}   (settings from the estimate, margins on the true plant; settings from the exact point)",
+        "rule", "Kp", "Ti", "Td", "PM (deg)", "GM"
+    );
     for (k, t) in r.tunings.iter().enumerate() {
         let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
+        let m = r.margins.get(k);
+        let pm = m.and_then(|m| m.phase_margin).map_or("-".to_string(), |v| format!("{v:.1}"));
+        let gm = m.and_then(|m| m.gain_margin).map_or("-".to_string(), |v| format!("{v:.2}"));
         let exact =
             r.exact_tunings.get(k).map_or(String::new(), |e| format!("   ({:.4}, {}, {})", e.kp, f(e.ti), f(e.td)));
-        println!("  {:<22} {:>10.4} {:>10} {:>10}{exact}", t.rule, t.kp, f(t.ti), f(t.td));
+        println!("  {:<22} {:>9.4} {:>9} {:>9} {:>9} {:>7}{exact}", t.rule, t.kp, f(t.ti), f(t.td), pm, gm);
     }
     Ok(())
 }

@@ -44,6 +44,113 @@ pub struct Tuning {
     pub td: Option<f64>,
 }
 
+/// Stability margins of the loop $C(j\omega)G(j\omega)$ with the ideal PID
+/// $C = K_p(1 + 1/(T_is) + T_ds)$.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    /// Gain crossover $|CG| = 1$ (the first one), rad/s; `None` if $|CG|$ never reaches 1.
+    pub crossover: Option<f64>,
+    /// Phase margin $180° + \arg CG$ at the crossover, degrees.
+    pub phase_margin: Option<f64>,
+    /// Phase crossover (the first $\arg CG = -180°$), rad/s.
+    pub phase_crossover: Option<f64>,
+    /// Gain margin $1/|CG|$ there.
+    pub gain_margin: Option<f64>,
+}
+
+/// The margins of a tuning on the plant (dead time included), from the continuously unwrapped
+/// phase on a logarithmic grid of 4 000 points over eight decades around the plant's scale, each
+/// crossing refined by bisection.
+///
+/// # Errors
+/// Failures of the plant's frequency scale.
+pub fn margins(g: &Tf, t: &Tuning) -> Result<Margins, DesignError> {
+    let c = |w: f64| {
+        let jw = num_complex::Complex64::new(0.0, w);
+        let mut v = num_complex::Complex64::new(1.0, 0.0);
+        if let Some(ti) = t.ti {
+            v += 1.0 / (jw * ti);
+        }
+        if let Some(td) = t.td {
+            v += jw * td;
+        }
+        v * t.kp
+    };
+    let l = |w: f64| c(w) * g.freq(w);
+    let scale = g.frequency_scale()?.max(1e-12);
+    let (lo, hi) = (1e-4 * scale, 1e4 * scale);
+    let n = 4000;
+    let grid: Vec<f64> = (0..=n).map(|k| lo * (hi / lo).powf(k as f64 / n as f64)).collect();
+    // Phase unwrapped along the grid from its principal value at the lowest frequency (where an
+    // integrating controller gives about -90°, a proportional one about 0).
+    let mut phase = Vec::with_capacity(grid.len());
+    let mut prev = l(grid[0]).arg();
+    let mut acc = prev;
+    for &w in &grid {
+        let a = l(w).arg();
+        let mut d = a - prev;
+        while d > std::f64::consts::PI {
+            d -= 2.0 * std::f64::consts::PI;
+        }
+        while d < -std::f64::consts::PI {
+            d += 2.0 * std::f64::consts::PI;
+        }
+        acc += d;
+        prev = a;
+        phase.push(acc);
+    }
+    let bisect = |a: f64, b: f64, f: &dyn Fn(f64) -> f64| {
+        let (mut a, mut b, fa) = (a, b, f(a));
+        for _ in 0..100 {
+            let m = (a * b).sqrt();
+            if (f(m) > 0.0) == (fa > 0.0) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        (a * b).sqrt()
+    };
+    let mut crossover = None;
+    for k in 1..grid.len() {
+        let (m0, m1) = (l(grid[k - 1]).norm(), l(grid[k]).norm());
+        if (m0 - 1.0) * (m1 - 1.0) <= 0.0 && m0 != m1 {
+            crossover = Some((k, bisect(grid[k - 1], grid[k], &|w| l(w).norm() - 1.0)));
+            break;
+        }
+    }
+    // The unwrapped phase at a refined frequency: the grid value plus the small step to it.
+    let phase_at = |k: usize, w: f64| {
+        let mut d = l(w).arg() - l(grid[k]).arg();
+        while d > std::f64::consts::PI {
+            d -= 2.0 * std::f64::consts::PI;
+        }
+        while d < -std::f64::consts::PI {
+            d += 2.0 * std::f64::consts::PI;
+        }
+        phase[k] + d
+    };
+    let (crossover_w, phase_margin) = match crossover {
+        Some((k, w)) => (Some(w), Some(180.0 + phase_at(k, w).to_degrees())),
+        None => (None, None),
+    };
+    let mut phase_crossover = None;
+    for k in 1..grid.len() {
+        let target = -std::f64::consts::PI;
+        if (phase[k - 1] - target) * (phase[k] - target) <= 0.0 && phase[k - 1] != phase[k] {
+            let w = bisect(grid[k - 1], grid[k], &|w| phase_at(k - 1, w) - target);
+            phase_crossover = Some(w);
+            break;
+        }
+    }
+    Ok(Margins {
+        crossover: crossover_w,
+        phase_margin,
+        phase_crossover,
+        gain_margin: phase_crossover.map(|w| 1.0 / l(w).norm()),
+    })
+}
+
 /// Ziegler–Nichols (1942) and Tyreus–Luyben (1992) settings from an ultimate point.
 pub fn tuning_rules(u: &Ultimate) -> Vec<Tuning> {
     let (ku, tu) = (u.gain, u.period);
@@ -103,6 +210,8 @@ pub struct Autotune {
     pub period_error: Option<f64>,
     /// Settings from the estimate.
     pub tunings: Vec<Tuning>,
+    /// The margins each of those settings gives on the true plant (same order).
+    pub margins: Vec<Margins>,
     /// Settings from the exact ultimate point.
     pub exact_tunings: Vec<Tuning>,
 }
@@ -163,6 +272,7 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
         predicted,
         gain_error: exact.map(|u| estimate.gain / u.gain - 1.0),
         period_error: exact.map(|u| estimate.period / u.period - 1.0),
+        margins: tuning_rules(&estimate).iter().map(|t| margins(g, t)).collect::<Result<_, _>>()?,
         tunings: tuning_rules(&estimate),
         exact_tunings: exact.map(|u| tuning_rules(&u)).unwrap_or_default(),
         trace,

@@ -533,3 +533,40 @@ fn antiwindup_with_dead_time() {
     assert!(clamp.settling_time.unwrap() < none.settling_time.unwrap());
     assert!(none.max_integral > clamp.max_integral);
 }
+
+/// Margins of the tuned loops on e^{-s}/(s+1), checked by brute force on a dense grid (the
+/// phase of e^{-jw}/(1 + jw) is -w - atan w, exactly, so no unwrapping is needed there):
+/// Ziegler-Nichols PID from the exact ultimate point, and P control at 0.5 Ku, whose gain margin
+/// is 2 by construction.
+#[test]
+fn tuning_margins_against_brute_force() {
+    use lure_design::autotune::{margins, Tuning};
+    let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let u = exact_ultimate(&g).unwrap().unwrap();
+    let p = Tuning { rule: "P", kp: 0.5 * u.gain, ti: None, td: None };
+    let m = margins(&g, &p).unwrap();
+    assert!((m.gain_margin.unwrap() - 2.0).abs() < 1e-9, "{m:?}");
+    assert!((m.phase_crossover.unwrap() - u.frequency).abs() < 1e-9);
+    let zn = Tuning { rule: "ZN PID", kp: 0.6 * u.gain, ti: Some(0.5 * u.period), td: Some(0.125 * u.period) };
+    let m = margins(&g, &zn).unwrap();
+    // Brute force: phase = atan(w Td - 1/(w Ti)) - w - atan w; |L| = kp sqrt(1 + (w Td - 1/(w Ti))^2)/sqrt(1 + w^2).
+    let (ti, td, kp) = (0.5 * u.period, 0.125 * u.period, 0.6 * u.gain);
+    let mag = |w: f64| kp * (1.0 + (w * td - 1.0 / (w * ti)).powi(2)).sqrt() / (1.0 + w * w).sqrt();
+    let ph = |w: f64| (w * td - 1.0 / (w * ti)).atan() - w - w.atan();
+    let (mut wc, mut w180) = (None, None);
+    let mut w = 1e-3;
+    while w < 100.0 {
+        let w2 = w * 1.000_01;
+        if wc.is_none() && (mag(w) - 1.0) * (mag(w2) - 1.0) <= 0.0 {
+            wc = Some(w);
+        }
+        if w180.is_none() && (ph(w) + std::f64::consts::PI) * (ph(w2) + std::f64::consts::PI) <= 0.0 {
+            w180 = Some(w);
+        }
+        w = w2;
+    }
+    let (wc, w180) = (wc.unwrap(), w180.unwrap());
+    assert!((m.crossover.unwrap() / wc - 1.0).abs() < 2e-5);
+    assert!((m.phase_margin.unwrap() - (180.0 + ph(wc).to_degrees())).abs() < 1e-3, "{m:?}");
+    assert!((m.gain_margin.unwrap() - 1.0 / mag(w180)).abs() < 1e-4, "{m:?}");
+}
