@@ -21,7 +21,7 @@
 
 use crate::error::{non_negative, positive, DesignError};
 use lure_lti::Tf;
-use lure_sim::dopri::{integrate, Crossing, Options, Step, Stop};
+use lure_sim::dopri::{eval_steps, integrate, Crossing, Options, Step, Stop};
 
 /// PI(D) parameters (parallel ideal form with a filtered derivative).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -250,29 +250,26 @@ impl Experiment {
                 self.t_end
             };
             let hist = &history;
-            let z_at = |s: f64, buf: &mut [f64]| {
-                let k = hist.partition_point(|st| st.t1 < s).min(hist.len().saturating_sub(1));
-                hist[k].eval(s.clamp(hist[k].t0, hist[k].t1), buf);
-            };
+            // One buffer for the history lookups of this segment (the right-hand side is `Fn`).
+            let hbuf = std::cell::RefCell::new(vec![0.0; nz]);
             let mid = 0.5 * (t + seg_end) - delay;
-            let reg_del = if delay > 0.0 && mid >= 0.0 && !hist.is_empty() {
-                let mut b = vec![0.0; nz];
-                z_at(mid, &mut b);
-                region_of(v_of(&b))
-            } else {
-                0
+            let reg_del = {
+                let mut b = hbuf.borrow_mut();
+                if delay > 0.0 && mid >= 0.0 && eval_steps(hist, mid, false, &mut b) {
+                    region_of(v_of(&b))
+                } else {
+                    0
+                }
             };
             // The input the plant receives at time tt.
             let u_plant = |tt: f64, z: &[f64]| -> f64 {
                 if delay == 0.0 {
                     return sat(v_of(z));
                 }
-                let s_del = tt - delay;
-                if s_del < 0.0 || hist.is_empty() {
+                let mut b = hbuf.borrow_mut();
+                if tt - delay < 0.0 || !eval_steps(hist, tt - delay, false, &mut b) {
                     return 0.0;
                 }
-                let mut b = vec![0.0; nz];
-                z_at(s_del, &mut b);
                 sat_in(reg_del, v_of(&b))
             };
             // The plant and filter rates and the integrator rate for a given integrator weight.
@@ -384,15 +381,13 @@ impl Experiment {
                         let u = if near_max { umax } else { umin };
                         // The plant's input now: the actuator output, or with dead time its
                         // value L ago.
-                        let up = if delay > 0.0 && t - delay >= 0.0 && !history.is_empty() {
-                            let k = history.partition_point(|st| st.t1 < t - delay).min(history.len() - 1);
-                            let mut b = vec![0.0; nz];
-                            history[k].eval((t - delay).clamp(history[k].t0, history[k].t1), &mut b);
-                            v_of(&b).clamp(umin, umax)
-                        } else if delay > 0.0 {
-                            0.0
-                        } else {
+                        let mut b = vec![0.0; nz];
+                        let up = if delay == 0.0 {
                             u
+                        } else if t - delay >= 0.0 && eval_steps(&history, t - delay, false, &mut b) {
+                            v_of(&b).clamp(umin, umax)
+                        } else {
+                            0.0
                         };
                         let dv0 = dv_without_integral(&ss, &z, up, &self.pid, n);
                         let di_inside = match rule {

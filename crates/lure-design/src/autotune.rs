@@ -58,6 +58,12 @@ pub struct Margins {
     pub gain_margin: Option<f64>,
 }
 
+/// A phase difference brought into $(-\pi, \pi]$.
+fn wrap(d: f64) -> f64 {
+    let tau = 2.0 * std::f64::consts::PI;
+    d - tau * ((d + std::f64::consts::PI) / tau).ceil() + tau
+}
+
 /// The margins of a tuning on the plant (dead time included), from the continuously unwrapped
 /// phase on a logarithmic grid of 4 000 points over eight decades around the plant's scale, each
 /// crossing refined by bisection.
@@ -88,14 +94,7 @@ pub fn margins(g: &Tf, t: &Tuning) -> Result<Margins, DesignError> {
     let mut acc = prev;
     for &w in &grid {
         let a = l(w).arg();
-        let mut d = a - prev;
-        while d > std::f64::consts::PI {
-            d -= 2.0 * std::f64::consts::PI;
-        }
-        while d < -std::f64::consts::PI {
-            d += 2.0 * std::f64::consts::PI;
-        }
-        acc += d;
+        acc += wrap(a - prev);
         prev = a;
         phase.push(acc);
     }
@@ -120,16 +119,7 @@ pub fn margins(g: &Tf, t: &Tuning) -> Result<Margins, DesignError> {
         }
     }
     // The unwrapped phase at a refined frequency: the grid value plus the small step to it.
-    let phase_at = |k: usize, w: f64| {
-        let mut d = l(w).arg() - l(grid[k]).arg();
-        while d > std::f64::consts::PI {
-            d -= 2.0 * std::f64::consts::PI;
-        }
-        while d < -std::f64::consts::PI {
-            d += 2.0 * std::f64::consts::PI;
-        }
-        phase[k] + d
-    };
+    let phase_at = |k: usize, w: f64| phase[k] + wrap(l(w).arg() - l(grid[k]).arg());
     let (crossover_w, phase_margin) = match crossover {
         Some((k, w)) => (Some(w), Some(180.0 + phase_at(k, w).to_degrees())),
         None => (None, None),

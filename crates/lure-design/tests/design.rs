@@ -310,6 +310,7 @@ fn autotune_first_order_plus_dead_time_against_closed_forms() {
     assert!((r.amplitude / a - 1.0).abs() < 1e-9, "a = {}", r.amplitude);
     assert!((r.period / (2.0 * half) - 1.0).abs() < 1e-9, "T = {}", r.period);
     let ex = r.exact.unwrap();
+    assert!((ex.frequency + ex.frequency.atan() - std::f64::consts::PI).abs() < 1e-12);
     assert!((ex.frequency - 2.028757838110434).abs() < 1e-9);
     assert!((ex.gain - (1.0 + ex.frequency.powi(2)).sqrt()).abs() < 1e-12);
     let ku_hat = 4.0 / (std::f64::consts::PI * a);
@@ -351,9 +352,41 @@ fn autotune_third_order_matches_exact_relay_orbit() {
     let relay = Element::relay(1.0, 0.0, 0.0).unwrap();
     let orbit = lure_sim::relay_orbit(&g, &relay, 0.5 * r.period, 1.0).unwrap().unwrap();
     assert!((r.period / orbit.period - 1.0).abs() < 1e-9, "{} vs {}", r.period, orbit.period);
-    // The relay estimate: K_u 7.8083 (-2.4 %), T_u 3.6798 (+1.4 %): harmonics are well
-    // filtered by the third-order lag, unlike the dead-time plant above.
-    assert!((r.gain_error.unwrap() + 0.024).abs() < 1e-3 && (r.period_error.unwrap() - 0.0144).abs() < 1e-3);
+    // The amplitude independently: y(t) = C(Phi(t) x0 + Gamma(t) M) over the exact orbit's
+    // half-period from its state x0 at the switch (block matrix exponential), maximised on a
+    // fine grid and refined by golden section.
+    let ss = g.to_state_space().unwrap();
+    let n = ss.order();
+    let y_at = |t: f64| {
+        let mut m = nalgebra::DMatrix::<f64>::zeros(n + 1, n + 1);
+        m.view_mut((0, 0), (n, n)).copy_from(&(&ss.a * t));
+        m.view_mut((0, n), (n, 1)).copy_from(&(&ss.b * t));
+        let e = m.exp();
+        let x = e.view((0, 0), (n, n)) * nalgebra::DVector::from_vec(orbit.state.clone())
+            + e.view((0, n), (n, 1)).column(0);
+        (ss.c.clone() * x)[0]
+    };
+    let half = 0.5 * orbit.period;
+    let k = (0..=2000)
+        .max_by(|a, b| y_at(half * *a as f64 / 2000.0).abs().total_cmp(&y_at(half * *b as f64 / 2000.0).abs()))
+        .unwrap();
+    let (mut lo, mut hi) = (half * (k.max(1) - 1) as f64 / 2000.0, half * (k + 1).min(2000) as f64 / 2000.0);
+    for _ in 0..80 {
+        let (c, d) = (hi - 0.618_033_988_75 * (hi - lo), lo + 0.618_033_988_75 * (hi - lo));
+        if y_at(c).abs() > y_at(d).abs() {
+            hi = d;
+        } else {
+            lo = c;
+        }
+    }
+    let a = y_at(0.5 * (lo + hi)).abs();
+    assert!((r.amplitude / a - 1.0).abs() < 1e-8, "{} vs {a}", r.amplitude);
+    // So the estimate K_u = 4/(pi a) and its error against K_u = 8 follow: -2.4 % (T_u +1.4 %),
+    // the harmonics being well filtered by the third-order lag, unlike the dead-time plant.
+    let ku_hat = 4.0 / (std::f64::consts::PI * a);
+    assert!((r.gain_error.unwrap() - (ku_hat / 8.0 - 1.0)).abs() < 1e-7);
+    assert!((r.period_error.unwrap() - (orbit.period / ex.period - 1.0)).abs() < 1e-8);
+    assert!((r.gain_error.unwrap() + 0.024).abs() < 1e-3);
 }
 
 #[test]
@@ -474,6 +507,7 @@ fn compensate_with_dead_time_is_verified_by_simulation() {
     let e = Element::saturation(1.0, 1.0).unwrap();
     let c = compensate(&g, &e, 2.0).unwrap();
     let before = c.before_verification.unwrap();
+    // 2.242653: the orbit lure-sim's test checks against an independent RK4 to 1e-5.
     assert!(!before.hunting_stops && (before.final_amplitude - 2.242653).abs() < 1e-4, "{before:?}");
     let gain = c.gain.unwrap();
     let Compensator::Gain(k) = gain.compensator else { panic!("not a gain") };

@@ -189,21 +189,17 @@ struct DelayedRun {
 
 /// The delayed error $e(t - T)$ from the stored dense output (the constant $e_0$ before 0).
 fn delayed_error(history: &[crate::dopri::Step], c: &[f64], e0: f64, s: f64, buf: &mut [f64]) -> f64 {
-    if s <= 0.0 || history.is_empty() {
+    if s <= 0.0 || !crate::dopri::eval_steps(history, s, false, buf) {
         return e0;
     }
-    let k = history.partition_point(|st| st.t1 < s).min(history.len() - 1);
-    history[k].eval(s.clamp(history[k].t0, history[k].t1), buf);
     -c.iter().zip(buf.iter()).map(|(ci, xi)| ci * xi).sum::<f64>()
 }
 
 /// $\dot e(s)$ from the stored dense output (0 before the start).
 fn delayed_error_rate(history: &[crate::dopri::Step], c: &[f64], s: f64, buf: &mut [f64]) -> f64 {
-    if s <= 0.0 || history.is_empty() {
+    if s <= 0.0 || !crate::dopri::eval_steps(history, s, true, buf) {
         return 0.0;
     }
-    let k = history.partition_point(|st| st.t1 < s).min(history.len() - 1);
-    history[k].eval_derivative(s.clamp(history[k].t0, history[k].t1), buf);
     -c.iter().zip(buf.iter()).map(|(ci, xi)| ci * xi).sum::<f64>()
 }
 

@@ -114,6 +114,21 @@ impl Step {
     }
 }
 
+/// A sequence of accepted steps (ascending and contiguous, as [`integrate`] hands them to
+/// `on_step`) evaluated at `t`, clamped to their span: the state, or with `derivative` its
+/// rate. `false` (and `out` untouched) when there are no steps.
+pub fn eval_steps(steps: &[Step], t: f64, derivative: bool, out: &mut [f64]) -> bool {
+    let Some(last) = steps.len().checked_sub(1) else { return false };
+    let st = &steps[steps.partition_point(|st| st.t1 < t).min(last)];
+    let tc = t.clamp(st.t0, st.t1);
+    if derivative {
+        st.eval_derivative(tc, out);
+    } else {
+        st.eval(tc, out);
+    }
+    true
+}
+
 /// Why an integration stopped.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Stop {
