@@ -64,7 +64,7 @@ fn sector_json(p: &Prediction) -> Outcome<Value> {
 }
 
 /// How an orbit with dead time was found, and what it lacks.
-const DELAY_NOTE: &str = "with the dead time: exact switching conditions (two-level relays) or event-exact simulation (other elements), stability from a simulated perturbation; a delay loop's Floquet multipliers are not computed";
+const DELAY_NOTE: &str = "with the dead time: exact switching conditions (relays), event-exact simulation or harmonic balance checked by it (other elements), stability from a simulated perturbation; a delay loop's Floquet multipliers are not computed";
 
 /// Runs `lure analyze`.
 pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {

@@ -13,14 +13,14 @@
 //! matrix; the orbit is reported as stable because the simulation converges to it (it
 //! attracts from rest), and an unstable cycle, which no simulation converges to, is not found.
 
+use crate::delay_relay::{delayed_relay_conditions, delayed_three_level_conditions};
 use crate::dopri::Crossing;
 use crate::error::SimError;
 use crate::orbit::PeriodicOrbit;
-use crate::switched::{RelayHistory, SwitchedLoop, SwitchedOptions, SwitchedTrace};
+use crate::switched::{SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
-use lure_nonlinearities::{Direction, Guard};
-use nalgebra::DVector;
+use lure_nonlinearities::{Direction, Guard, State};
 
 /// The attracting oscillation of the relay loop $G$ with dead time, simulated from rest over
 /// `max_periods` periods of `frequency_guess` (the describing-function prediction).
@@ -133,15 +133,18 @@ fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> O
 
 /// The true orbit near a describing-function prediction $(A, \omega, N)$, by whichever method
 /// applies: shooting with Floquet multipliers ([`crate::find_orbit`]) for a rational strictly
-/// proper plant; for a plant with dead time and a two-level relay, the exact switching
-/// conditions of [`delayed_relay_conditions`] (stable or unstable orbits; the simulation of
-/// [`delayed_relay_orbit`] as the fallback); for other elements with dead time the
-/// method of steps of [`delayed_orbit`] (predicted-stable cycles only: an unstable one is not
-/// reached by simulation). `Ok(None)`: no orbit near the prediction.
+/// proper plant; for a plant with dead time and a relay, the exact switching conditions of
+/// [`delayed_relay_conditions`] (two-level) or [`delayed_three_level_conditions`] (dead zone),
+/// stable or unstable orbits, with the simulation of [`delayed_relay_orbit`] or
+/// [`delayed_orbit`] as the fallback; for other elements with dead time the method of steps of
+/// [`delayed_orbit`] for a predicted-stable cycle, and harmonic balance
+/// ([`crate::harmonic_balance`], continuous memoryless odd elements) for an unstable one or when
+/// the simulation settles elsewhere. `Ok(None)`: no orbit near the prediction.
 ///
 /// # Errors
-/// [`SimError::Plant`] naming why the orbit is not computed (dead time with another element,
-/// an unstable prediction with dead time, a biproper plant); the methods' errors.
+/// [`SimError::Plant`] naming why the orbit is not computed (an unstable prediction with dead
+/// time and an element with memory or a jump other than a relay, a biproper plant); the
+/// methods' errors.
 pub fn exact_orbit(
     g: &Tf,
     e: &Element,
@@ -162,12 +165,27 @@ pub fn exact_orbit(
             None if predicted_stable => delayed_relay_orbit(g, e, frequency, 300.0),
             None => Ok(None),
         },
+        Element::Relay { .. } => match delayed_three_level_conditions(g, e, amplitude, frequency)? {
+            Some(o) => Ok(Some(o)),
+            None if predicted_stable => delayed_orbit(g, e, amplitude, frequency, 300.0),
+            None => Ok(None),
+        },
         _ => {
+            let balanced = !e.has_memory() && !e.is_discontinuous() && e.is_odd();
             if predicted_stable {
-                delayed_orbit(g, e, amplitude, frequency, 300.0)
+                if let Some(o) = delayed_orbit(g, e, amplitude, frequency, 300.0)? {
+                    return Ok(Some(o));
+                }
+            }
+            if balanced {
+                Ok(crate::harmonic::harmonic_balance(g, e, amplitude, frequency)?.map(|b| b.orbit))
+            } else if predicted_stable {
+                Ok(None)
             } else {
                 Err(SimError::Plant(
-                    "an unstable cycle of a loop with dead time is not reached by simulation: not computed".into(),
+                    "an unstable cycle of a loop with dead time and an element with memory, a jump or no odd \
+                     symmetry is not reached by simulation or harmonic balance: not computed"
+                        .into(),
                 ))
             }
         }
@@ -176,29 +194,46 @@ pub fn exact_orbit(
 
 /// A simulation of a loop with dead time by the method of steps, with the instants where $e$
 /// crosses zero (located events).
-struct DelayedRun {
-    trace: crate::Trace,
+pub(crate) struct DelayedRun {
+    pub(crate) trace: crate::Trace,
     /// Plant states at the samples.
-    states: Vec<Vec<f64>>,
+    pub(crate) states: Vec<Vec<f64>>,
     /// Located zero crossings of $e$, both directions, ascending.
-    zero_crossings: Vec<f64>,
+    pub(crate) zero_crossings: Vec<f64>,
     /// Times where the applied input jumps (a discontinuous element's breakpoint crossing, $T$
     /// later).
-    input_jumps: Vec<f64>,
+    pub(crate) input_jumps: Vec<f64>,
 }
 
-/// The delayed error $e(t - T)$ from the stored dense output (the constant $e_0$ before 0).
-fn delayed_error(history: &[crate::dopri::Step], c: &[f64], e0: f64, s: f64, buf: &mut [f64]) -> f64 {
-    if s <= 0.0 || !crate::dopri::eval_steps(history, s, false, buf) {
-        return e0;
+/// The error before $t = 0$: `past(s, false)` is $e(s)$, `past(s, true)` is $\dot e(s)$, $s \le 0$.
+pub(crate) type PastError<'a> = &'a dyn Fn(f64, bool) -> f64;
+
+/// How a run of the method of steps begins.
+pub(crate) struct Start<'a> {
+    /// The plant state at $t = 0$.
+    pub(crate) x0: Vec<f64>,
+    /// The error over $[-T, 0]$.
+    pub(crate) past: PastError<'a>,
+    /// The element's state for the input at $-T$ (the one applied at $t = 0$).
+    pub(crate) state: State,
+    /// The element's state changes over $(-T, 0)$: (input time, new state).
+    pub(crate) switches: Vec<(f64, State)>,
+    /// Where $e$ crosses a breakpoint of a memoryless element over $(-T, 0)$.
+    pub(crate) crossings: Vec<f64>,
+}
+
+/// The delayed error $e(t - T)$ from the stored dense output (from `past` before 0).
+fn delayed_error(history: &[crate::dopri::Step], c: &[f64], past: PastError<'_>, s: f64, buf: &mut [f64]) -> f64 {
+    if s < 0.0 || !crate::dopri::eval_steps(history, s, false, buf) {
+        return past(s.min(0.0), false);
     }
     -c.iter().zip(buf.iter()).map(|(ci, xi)| ci * xi).sum::<f64>()
 }
 
-/// $\dot e(s)$ from the stored dense output (0 before the start).
-fn delayed_error_rate(history: &[crate::dopri::Step], c: &[f64], s: f64, buf: &mut [f64]) -> f64 {
-    if s <= 0.0 || !crate::dopri::eval_steps(history, s, true, buf) {
-        return 0.0;
+/// $\dot e(s)$ from the stored dense output (from `past` before 0).
+fn delayed_error_rate(history: &[crate::dopri::Step], c: &[f64], past: PastError<'_>, s: f64, buf: &mut [f64]) -> f64 {
+    if s < 0.0 || !crate::dopri::eval_steps(history, s, true, buf) {
+        return past(s.min(0.0), true);
     }
     -c.iter().zip(buf.iter()).map(|(ci, xi)| ci * xi).sum::<f64>()
 }
@@ -210,7 +245,7 @@ fn delayed_error_rate(history: &[crate::dopri::Step], c: &[f64], s: f64, buf: &m
 fn first_element_event(
     history: &[crate::dopri::Step],
     c: &[f64],
-    e0: f64,
+    past: PastError<'_>,
     a: f64,
     b: f64,
     guards: &[Guard],
@@ -223,10 +258,10 @@ fn first_element_event(
     // phi > 0 before the event, <= 0 at it.
     let phi = |g: &Guard, s: f64, buf: &mut [f64]| -> f64 {
         match *g {
-            Guard::Level { level, direction: Direction::Rising } => level - delayed_error(history, c, e0, s, buf),
-            Guard::Level { level, direction: Direction::Falling } => delayed_error(history, c, e0, s, buf) - level,
-            Guard::Reversal { from: Direction::Rising } => delayed_error_rate(history, c, s, buf),
-            Guard::Reversal { from: Direction::Falling } => -delayed_error_rate(history, c, s, buf),
+            Guard::Level { level, direction: Direction::Rising } => level - delayed_error(history, c, past, s, buf),
+            Guard::Level { level, direction: Direction::Falling } => delayed_error(history, c, past, s, buf) - level,
+            Guard::Reversal { from: Direction::Rising } => delayed_error_rate(history, c, past, s, buf),
+            Guard::Reversal { from: Direction::Falling } => -delayed_error_rate(history, c, past, s, buf),
         }
     };
     let k0 = history.partition_point(|st| st.t1 <= lo);
@@ -278,6 +313,18 @@ fn first_element_event(
 /// applied input has a kink or a jump at that instant), and within a segment the element is
 /// evaluated on the smooth piece of its region ([`Element::branch`]).
 fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<DelayedRun, SimError> {
+    run_delayed_from(g, e, y0, None, t_end, dt)
+}
+
+/// [`run_delayed`] from rest at $y = y_0$ (`start: None`) or from a given past.
+pub(crate) fn run_delayed_from(
+    g: &Tf,
+    e: &Element,
+    y0: f64,
+    start: Option<&Start<'_>>,
+    t_end: f64,
+    dt: f64,
+) -> Result<DelayedRun, SimError> {
     let tau = g.delay();
     let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
     if rational.relative_degree() == 0 {
@@ -293,17 +340,35 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
     let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
     let n = ss.order();
     let c: Vec<f64> = ss.c.iter().copied().collect();
-    let mut x = crate::lure_loop::initial_state(&ss, y0)?;
     let e0 = -y0;
-    let reach = 100.0 * (1.0 + y0.abs() + e.threshold().abs());
+    let rest = move |_s: f64, rate: bool| if rate { 0.0 } else { e0 };
+    let (mut x, past, mut estate): (Vec<f64>, PastError<'_>, State) = match start {
+        None => (crate::lure_loop::initial_state(&ss, y0)?, &rest, e.initial_state(e0)),
+        Some(st) => {
+            if st.x0.len() != n {
+                return Err(SimError::Dimension { field: "x0", expected: n, got: st.x0.len() });
+            }
+            (st.x0.clone(), st.past, st.state)
+        }
+    };
+    let size = x.iter().fold(y0.abs(), |a, v| a.max(v.abs()));
+    let reach = 100.0 * (1.0 + size + e.threshold().abs());
     let mut bps = e.breakpoints(reach);
     bps.truncate(10_000);
     let discontinuous = e.is_discontinuous();
     let memory = e.has_memory();
-    let mut estate = e.initial_state(e0);
+    // The past's own switches and breakpoint crossings take effect one delay later.
+    let mut pending: std::collections::VecDeque<(f64, State)> = start.map_or_else(Default::default, |st| {
+        st.switches.iter().map(|(s, q)| (s + tau, *q)).filter(|(t, _)| *t > 0.0).collect()
+    });
+    pending.make_contiguous().sort_by(|a, b| a.0.total_cmp(&b.0));
     let ode = crate::Options { max_step: tau, ..crate::Options::default() };
     let mut history: Vec<crate::dopri::Step> = Vec::new();
-    let mut kinks: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+    let mut kinks: std::collections::VecDeque<f64> = start.map_or_else(Default::default, |st| {
+        let mut k: Vec<f64> = st.crossings.iter().map(|s| s + tau).filter(|t| *t > 0.0).collect();
+        k.sort_by(f64::total_cmp);
+        k.into()
+    });
     let mut run = DelayedRun {
         trace: crate::Trace::default(),
         states: Vec::new(),
@@ -324,13 +389,16 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
         while kinks.front().is_some_and(|&k| k <= t) {
             kinks.pop_front();
         }
-        let mut seg_end = (t + tau).min(kinks.front().copied().unwrap_or(f64::INFINITY)).min(t_end);
+        let mut seg_end = (t + tau)
+            .min(kinks.front().copied().unwrap_or(f64::INFINITY))
+            .min(pending.front().map_or(f64::INFINITY, |p| p.0))
+            .min(t_end);
         // An element with memory switches when its delayed input meets a guard: the segment
         // ends there (one delay after the input did), and the switch is applied then.
         let mut element_event: Option<(f64, Guard)> = None;
         if memory {
             let gs = e.guards(&estate);
-            if let Some((s_ev, gd)) = first_element_event(&history, &c, e0, t - tau, seg_end - tau, &gs, &mut buf) {
+            if let Some((s_ev, gd)) = first_element_event(&history, &c, past, t - tau, seg_end - tau, &gs, &mut buf) {
                 if s_ev + tau < seg_end {
                     seg_end = (s_ev + tau).max(t);
                 }
@@ -340,13 +408,13 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
             }
         }
         // The element's region for this segment, from the delayed input at its midpoint.
-        let at = delayed_error(&history, &c, e0, 0.5 * (t + seg_end) - tau, &mut buf);
+        let at = delayed_error(&history, &c, past, 0.5 * (t + seg_end) - tau, &mut buf);
         let hist = &history;
         let mut hbuf = vec![0.0; n];
         let seg_state = estate;
         let out_of = |at: f64, ed: f64| if memory { e.output(&seg_state, ed) } else { e.branch(at, ed) };
         let mut f = |tt: f64, xx: &[f64], dx: &mut [f64]| {
-            let ed = delayed_error(hist, &c, e0, tt - tau, &mut hbuf);
+            let ed = delayed_error(hist, &c, past, tt - tau, &mut hbuf);
             let u = out_of(at, ed);
             for i in 0..n {
                 let mut v = ss.b[i] * u;
@@ -381,7 +449,7 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
         history.append(&mut new_steps);
         for (ts, xs) in samples {
             let ev = err_of(&xs);
-            let ed = delayed_error(&history, &c, e0, ts - tau, &mut buf);
+            let ed = delayed_error(&history, &c, past, ts - tau, &mut buf);
             run.trace.t.push(ts);
             run.trace.e.push(ev);
             run.trace.u.push(out_of(at, ed));
@@ -408,7 +476,7 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
             // Sample the event itself.
             run.trace.t.push(t);
             run.trace.e.push(ev);
-            run.trace.u.push(out_of(at, delayed_error(&history, &c, e0, t - tau, &mut buf)));
+            run.trace.u.push(out_of(at, delayed_error(&history, &c, past, t - tau, &mut buf)));
             run.trace.y.push(-ev);
             run.states.push(x.clone());
         }
@@ -418,10 +486,20 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
                 match gd {
                     Guard::Level { direction, .. } => e.cross(&mut estate, direction),
                     Guard::Reversal { .. } => {
-                        let xv = delayed_error(&history, &c, e0, s_ev, &mut buf);
+                        let xv = delayed_error(&history, &c, past, s_ev, &mut buf);
                         e.reverse(&mut estate, xv);
                     }
                 }
+                run.trace.switches += 1;
+                if discontinuous {
+                    run.input_jumps.push(t);
+                }
+            }
+        }
+        // A switch of the past's, when the segment ran to it.
+        if pending.front().is_some_and(|p| t >= p.0) {
+            if let Some((_, q)) = pending.pop_front() {
+                estate = q;
                 run.trace.switches += 1;
                 if discontinuous {
                     run.input_jumps.push(t);
@@ -539,209 +617,39 @@ pub fn delayed_orbit(
     Ok(measure_orbit(&st, frequency_guess, 1e-8))
 }
 
-/// On the symmetric orbit of half-period $\tau$ whose plant input switches to $+M$ at $t = 0$
-/// with state $x_s$: $x(t) = (-1)^j\,(\Phi(u)x_s + \Gamma(u)M)$, $j = \lfloor t/\tau\rfloor$,
-/// $u = t - j\tau$ (the half-period symmetry $x(t + \tau) = -x(t)$).
-fn orbit_state(m: &crate::relay::Mats, xs: &DVector<f64>, out: f64, tau: f64, t: f64) -> DVector<f64> {
-    let j = (t / tau).floor();
-    let u = t - j * tau;
-    let (phi, gam) = m.flow(u);
-    let x = &phi * xs + gam * out;
-    if (j as i64).rem_euclid(2) == 0 {
-        x
-    } else {
-        -x
-    }
-}
-
-/// The symmetric oscillation of a two-level relay loop with dead time $L$ from the exact
-/// switching conditions, stable or not (the time-domain conditions of [`crate::relay_orbit`]
-/// with the delay): the plant's input switches to $+M$ at $t = 0$ in the state
-/// $x_s = -(I + \Phi(\tau))^{-1}\Gamma(\tau)M$, and the relay switched $L$ earlier, where
-/// $e(-L) = -Cx(-L) = h$ (rising) with $x(-L)$ from the half-period symmetry. The half-period
-/// $\tau$ solves that one equation (secant from `frequency_guess`); the candidate is rejected if
-/// the relay would switch before its half-period ends. Stability is decided by simulating the
-/// loop from a 1e-7 perturbation of the orbit, with the relay's switches in flight through the
-/// delay: the orbit is stable when the deviation of the switching intervals shrinks (a delay
-/// loop's Floquet multipliers are not computed). `Ok(None)`: no solution near the guess.
-///
-/// # Errors
-/// An element other than a two-level relay; a plant that is not strictly proper.
-pub fn delayed_relay_conditions(g: &Tf, e: &Element, frequency_guess: f64) -> Result<Option<PeriodicOrbit>, SimError> {
-    let Element::Relay { output, deadzone, hysteresis } = *e else {
-        return Err(SimError::Plant("the delayed relay conditions need a two-level relay".into()));
-    };
-    if deadzone != 0.0 {
-        return Err(SimError::Plant("the delayed relay conditions need a two-level relay (no dead zone)".into()));
-    }
-    if !(frequency_guess.is_finite() && frequency_guess > 0.0) {
-        return Err(SimError::InvalidOption {
-            field: "frequency_guess",
-            requirement: "a finite number > 0",
-            value: frequency_guess,
-        });
-    }
-    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
-    let m = crate::relay::mats(&rational)?;
-    let l = g.delay();
-    let h = hysteresis;
-    let xs_of = |tau: f64| crate::relay::two_level(&m, output, h, tau).map(|(_, x)| x);
-    let residual = |tau: f64| -> Option<f64> {
-        let xs = xs_of(tau)?;
-        Some(-m.c.dot(&orbit_state(&m, &xs, output, tau, -l)) - h)
-    };
-    let (mut t0, mut t1) =
-        (std::f64::consts::PI / frequency_guess, std::f64::consts::PI / frequency_guess * (1.0 + 1e-4));
-    let (Some(mut f0), Some(mut f1)) = (residual(t0), residual(t1)) else { return Ok(None) };
-    let scale = output * m.c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE) + h;
-    let mut converged = false;
-    for _ in 0..60 {
-        if f1.abs() <= 1e-13 * scale {
-            converged = true;
-            break;
-        }
-        if f1 == f0 {
-            break;
-        }
-        let t2 = t1 - f1 * (t1 - t0) / (f1 - f0);
-        if !(t2.is_finite() && t2 > 0.0) {
-            return Ok(None);
-        }
-        (t0, f0) = (t1, f1);
-        t1 = t2;
-        let Some(f) = residual(t1) else { return Ok(None) };
-        f1 = f;
-    }
-    if !converged {
-        return Ok(None);
-    }
-    let tau = t1;
-    if (tau * frequency_guess / std::f64::consts::PI - 1.0).abs() > 0.5 {
-        return Ok(None);
-    }
-    let Some(xs) = xs_of(tau) else { return Ok(None) };
-    let err_at = |t: f64| -m.c.dot(&orbit_state(&m, &xs, output, tau, t));
-    // Valid: e rises through h at -L and stays above -h for the relay's half-period.
-    let de = err_at(-l + 1e-6 * tau) - err_at(-l);
-    if !(de > 0.0) {
-        return Ok(None);
-    }
-    let grid = 2000;
-    for k in 1..grid {
-        let t = -l + tau * k as f64 / grid as f64;
-        if err_at(t) <= -h - 1e-12 * scale {
-            return Ok(None);
-        }
-    }
-    // Amplitude (the orbit is odd-symmetric: half peak-to-peak = max |e|, refined by golden
-    // section around the largest sample) and the first harmonic (Simpson on each smooth half).
-    let samples = 4000usize;
-    let (mut kmax, mut emax) = (0usize, 0.0f64);
-    for k in 0..=samples {
-        let v = err_at(tau * k as f64 / samples as f64).abs();
-        if v > emax {
-            (kmax, emax) = (k, v);
-        }
-    }
-    let (mut a, mut b) = (
-        tau * (kmax.saturating_sub(1)) as f64 / samples as f64,
-        tau * ((kmax + 1).min(samples)) as f64 / samples as f64,
-    );
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let (c, d) = (b - gr * (b - a), a + gr * (b - a));
-        if err_at(c).abs() > err_at(d).abs() {
-            b = d;
-        } else {
-            a = c;
-        }
-    }
-    let amplitude = emax.max(err_at(0.5 * (a + b)).abs());
-    let w = std::f64::consts::PI / tau;
-    let (mut ca, mut sa) = (0.0, 0.0);
-    let ns = 4000usize;
-    for k in 0..=ns {
-        let t = tau * k as f64 / ns as f64;
-        let wt = if k == 0 || k == ns {
-            1.0
-        } else if k % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
-        let v = err_at(t.min(tau * (1.0 - 1e-15)));
-        ca += wt * v * (w * t).cos();
-        sa += wt * v * (w * t).sin();
-    }
-    // Over a full period the second half doubles the first (odd symmetry), so the coefficient
-    // is (2/T) * 2 * integral over [0, tau] = (2/tau) * integral.
-    let fundamental = 2.0 / tau * (tau / ns as f64 / 3.0) * ca.hypot(sa);
-    let stable = relay_orbit_attracts(g, output, h, &m, &xs, tau)?;
-    Ok(Some(PeriodicOrbit {
-        period: 2.0 * tau,
-        frequency: w,
-        amplitude,
-        fundamental_amplitude: fundamental,
-        floquet: Vec::new(),
-        stable,
-        state: xs.iter().copied().collect(),
-        residual: f1.abs(),
-    }))
-}
-
-/// Whether the relay-with-delay orbit attracts: the loop simulated from a 1e-7 perturbation of
-/// its state at a relay switch, with the switches then in flight, over 40 (then 400) periods;
-/// the deviation of the switching intervals from $\tau$ shrinking means stable.
-fn relay_orbit_attracts(
+/// Whether a periodic orbit of a delay loop of period `period` attracts, from a run of the
+/// method of steps that starts on it (`start`: its past over $[-L, 0]$, its plant state at 0
+/// perturbed by about $10^{-7}$), over 40 and then 400 periods. The deviation from the period
+/// of the time between zero crossings of $e$ one period (`per_period` crossings) apart
+/// shrinking by half means stable; doubling, or the loop leaving the oscillation (dying out,
+/// diverging), unstable; neither over 400 periods (a multiplier within about 0.2 % of the unit
+/// circle) is called stable, since the loop does not depart.
+pub(crate) fn attracts(
     g: &Tf,
-    output: f64,
-    h: f64,
-    m: &crate::relay::Mats,
-    xs: &DVector<f64>,
-    tau: f64,
+    e: &Element,
+    start: &Start<'_>,
+    period: f64,
+    per_period: usize,
 ) -> Result<bool, SimError> {
-    let l = g.delay();
-    let (lp, n) = SwitchedLoop::relay_feedback(g, output, h)?;
-    // Start at the relay's switch to +M (time -L on the orbit).
-    let x_start = orbit_state(m, xs, output, tau, -l);
-    let size = x_start.amax().max(f64::MIN_POSITIVE);
-    let x0: Vec<f64> = x_start.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
-    let j = (-l / tau).floor() as i64;
-    let applied = if j.rem_euclid(2) == 0 { output } else { -output };
-    // Plant-input switches still to come: at orbit times -m tau > -L, i.e. L - m tau after now.
-    let mut queue: Vec<(f64, f64)> = Vec::new();
-    let mut k = 0i64;
-    while l - k as f64 * tau > 0.0 {
-        let level = if k.rem_euclid(2) == 0 { output } else { -output };
-        queue.push((l - k as f64 * tau, level));
-        k += 1;
-    }
-    queue.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let _ = n;
     for periods in [40.0, 400.0] {
-        let mut opts = SwitchedOptions::new(periods * 2.0 * tau + l);
-        opts.dt = opts.t_end / 2000.0;
-        let tr =
-            match lp.simulate_with_history(&x0, Some(RelayHistory { level: 1.0, applied, in_flight: &queue }), &opts) {
-                Ok(tr) => tr,
-                Err(SimError::Diverged { .. }) => return Ok(false),
-                Err(e) => return Err(e),
-            };
-        let sw = &tr.switch_times;
-        if sw.len() < 12 {
+        let run = match run_delayed_from(g, e, 0.0, Some(start), periods * period, period / 20.0) {
+            Ok(r) => r,
+            Err(SimError::Diverged { .. }) => return Ok(false),
+            Err(err) => return Err(err),
+        };
+        let z = &run.zero_crossings;
+        if z.len() < 4 * per_period + 4 || z[z.len() - 1] < 0.9 * periods * period {
             return Ok(false);
         }
-        let dev = |i: usize| ((sw[i] - sw[i - 1]) - tau).abs();
-        let first = (1..5).map(dev).fold(0.0f64, f64::max);
-        let last = (sw.len() - 4..sw.len()).map(dev).fold(0.0f64, f64::max);
-        if last > 2.0 * first.max(1e-12 * tau) {
+        let dev = |i: usize| ((z[i + per_period] - z[i]) - period).abs();
+        let first = (0..2 * per_period).map(dev).fold(0.0f64, f64::max);
+        let last = (z.len() - 3 * per_period..z.len() - per_period).map(dev).fold(0.0f64, f64::max);
+        if last > 2.0 * first.max(1e-12 * period) {
             return Ok(false);
         }
         if last < 0.5 * first {
             return Ok(true);
         }
     }
-    // Neither growing nor shrinking by a factor of two over 400 periods: a multiplier within
-    // about 0.2 % of the unit circle; called stable (it does not depart).
     Ok(true)
 }

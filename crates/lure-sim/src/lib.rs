@@ -9,16 +9,20 @@
 //! | [`Trace::oscillation`] | the steady oscillation's amplitude (half peak-to-peak of $e$) and frequency |
 
 pub mod delay;
+pub mod delay_relay;
 pub mod dopri;
 pub mod error;
+pub mod harmonic;
 pub mod lure_loop;
 pub mod orbit;
 pub mod relay;
 pub mod switched;
 
-pub use delay::{delayed_orbit, delayed_relay_conditions, delayed_relay_orbit, exact_orbit, simulate_delayed};
+pub use delay::{delayed_orbit, delayed_relay_orbit, exact_orbit, simulate_delayed};
+pub use delay_relay::{delayed_relay_conditions, delayed_three_level_conditions};
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
+pub use harmonic::{harmonic_balance, BalancedOrbit};
 pub use lure_loop::{simulate, simulate_from_state, Oscillation, SimOptions, Trace};
 pub use orbit::{find_orbit, PeriodicOrbit};
 pub use relay::{relay_orbit, RelayOrbit};

@@ -126,37 +126,65 @@ pub fn relay_orbit(g: &Tf, e: &Element, half_period: f64, on_fraction: f64) -> R
             floquet,
         }));
     }
-    // Three-level: Newton in (t1, t2) with a finite-difference Jacobian, at most 50 steps.
-    let mut t = [half_period * on_fraction, half_period * (1.0 - on_fraction)];
+    // Three-level: Newton in (t1, t2) from the guess.
+    let residual = |t: [f64; 2]| three_level(&m, output, deadzone, hysteresis, t[0], t[1]).map(|r| r.0);
+    let guess = [half_period * on_fraction, half_period * (1.0 - on_fraction)];
+    let Some(t) = newton2(&residual, guess, 1e-13 * (1.0 + deadzone + hysteresis)) else { return Ok(None) };
+    let Some((_, x0)) = three_level(&m, output, deadzone, hysteresis, t[0], t[1]) else { return Ok(None) };
+    Ok(Some(RelayOrbit {
+        period: 2.0 * (t[0] + t[1]),
+        on_time: t[0],
+        off_time: t[1],
+        state: x0.iter().copied().collect(),
+        floquet: Vec::new(),
+    }))
+}
+
+/// Newton's method for two switching times $t$ with $r(t) = 0$: finite-difference Jacobian
+/// (steps $10^{-7}(1 + t_k)$), each step halved until $\max|r|$ decreases, at most 50 steps, $t_1$
+/// kept positive and $t_2$ non-negative.
+/// `None` when $r$ is undefined on the way, the Jacobian is singular, or $\max|r| \le$ `tol` is
+/// not reached.
+pub(crate) fn newton2(r: &dyn Fn([f64; 2]) -> Option<[f64; 2]>, guess: [f64; 2], tol: f64) -> Option<[f64; 2]> {
+    let floor = 1e-9 * (guess[0] + guess[1]);
+    let mut t = guess;
     for _ in 0..50 {
-        let Some((r, x0)) = three_level(&m, output, deadzone, hysteresis, t[0], t[1]) else { return Ok(None) };
-        if r[0].abs().max(r[1].abs()) <= 1e-13 * (1.0 + deadzone + hysteresis) {
-            return Ok(Some(RelayOrbit {
-                period: 2.0 * (t[0] + t[1]),
-                on_time: t[0],
-                off_time: t[1],
-                state: x0.iter().copied().collect(),
-                floquet: Vec::new(),
-            }));
+        let f = r(t)?;
+        if f[0].abs().max(f[1].abs()) <= tol {
+            return Some(t);
         }
         let mut jac = [[0.0; 2]; 2];
         for k in 0..2 {
             let hstep = 1e-7 * (1.0 + t[k]);
             let mut tp = t;
             tp[k] += hstep;
-            let Some((rp, _)) = three_level(&m, output, deadzone, hysteresis, tp[0], tp[1]) else { return Ok(None) };
-            jac[0][k] = (rp[0] - r[0]) / hstep;
-            jac[1][k] = (rp[1] - r[1]) / hstep;
+            let fp = r(tp)?;
+            jac[0][k] = (fp[0] - f[0]) / hstep;
+            jac[1][k] = (fp[1] - f[1]) / hstep;
         }
         let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
         if det == 0.0 || !det.is_finite() {
-            return Ok(None);
+            return None;
         }
-        let d0 = -(jac[1][1] * r[0] - jac[0][1] * r[1]) / det;
-        let d1 = -(-jac[1][0] * r[0] + jac[0][0] * r[1]) / det;
-        t = [(t[0] + d0).max(1e-9 * half_period), (t[1] + d1).max(0.0)];
+        let d0 = -(jac[1][1] * f[0] - jac[0][1] * f[1]) / det;
+        let d1 = -(-jac[1][0] * f[0] + jac[0][0] * f[1]) / det;
+        // Backtracking: halve the step (at most 30 times) until max|r| decreases.
+        let norm = f[0].abs().max(f[1].abs());
+        let mut lambda = 1.0;
+        let mut next = None;
+        for _ in 0..30 {
+            let tn = [(t[0] + lambda * d0).max(floor), (t[1] + lambda * d1).max(0.0)];
+            if let Some(fnew) = r(tn) {
+                if fnew[0].abs().max(fnew[1].abs()) < norm {
+                    next = Some(tn);
+                    break;
+                }
+            }
+            lambda *= 0.5;
+        }
+        t = next?;
     }
-    Ok(None)
+    None
 }
 
 /// The saltation matrix of a switch from input `u_before` to `u_after` on the surface with

@@ -65,7 +65,16 @@ fn exact_orbit_dispatch_and_refusals() {
     let sat = Element::saturation(1.0, 1.0).unwrap();
     let backlash = Element::backlash(1.0, 0.2).unwrap();
     assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
-    assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
+    let quantizer = Element::quantizer(0.5).unwrap();
+    assert!(matches!(exact_orbit(&g, &quantizer, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
+    // A saturation around e^{-s}/(s+1) (|G| < 1 at every phase crossover) has no orbit: the
+    // harmonic balance finds none near a made-up prediction.
+    assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Ok(None)));
+    assert!(matches!(lure_sim::harmonic_balance(&g, &backlash, 1.0, 2.0), Err(SimError::Plant(_))));
+    assert!(matches!(
+        lure_sim::harmonic_balance(&g, &sat, 0.0, 2.0),
+        Err(SimError::InvalidOption { field: "amplitude_guess", .. })
+    ));
     assert!(matches!(delayed_relay_orbit(&g, &sat, 2.0, 300.0), Err(SimError::Plant(_))));
     assert!(matches!(
         delayed_relay_orbit(&g, &relay, -1.0, 300.0),
@@ -292,4 +301,288 @@ fn backlash_with_dead_time_against_an_independent_integrator() {
     let (period, amp) = (2.0 * p2 - p1, 2.0 * a2 - a1);
     assert!((o.period / period - 1.0).abs() < 2e-4, "{} vs {period}", o.period);
     assert!((o.amplitude / amp - 1.0).abs() < 2e-4, "{} vs {amp}", o.amplitude);
+}
+
+/// An independent event-exact simulation of y' = -y + K v(t), v(t) = M * level(t - L), with a
+/// three-level relay (dead zone d, hysteresis h) on e = -y: between events y is an exponential,
+/// so each threshold crossing is found in closed form. `queue`: plant-input changes still in
+/// flight (time, level); `level`: the relay's level now. Returns (relay switch times, y at
+/// each, and the largest |y| since the second-to-last switch to +M).
+fn three_level_events(
+    (k, m): (f64, f64),
+    (d, h, l): (f64, f64, f64),
+    y0: f64,
+    (applied, level): (f64, i8),
+    queue: &[(f64, f64)],
+    t_end: f64,
+) -> (Vec<f64>, Vec<f64>, f64) {
+    let mut q: std::collections::VecDeque<(f64, f64)> = queue.iter().copied().collect();
+    let (mut t, mut y, mut v, mut lev) = (0.0f64, y0, applied, level);
+    let (mut sw, mut ys) = (Vec::new(), Vec::new());
+    let mut ups: Vec<usize> = Vec::new();
+    let mut peaks: Vec<f64> = Vec::new();
+    let mut peak = 0.0f64;
+    while t < t_end && sw.len() < 100_000 {
+        let yinf = k * m * v;
+        // Relay thresholds in e from this level, as (e level, new relay level).
+        let targets: Vec<(f64, i8)> = match lev {
+            1 => vec![(d - h, 0)],
+            -1 => vec![(h - d, 0)],
+            _ => vec![(d + h, 1), (-(d + h), -1)],
+        };
+        let mut next = (q.front().map_or(f64::INFINITY, |p| p.0), None);
+        for (c, nl) in targets {
+            // y(s) = yinf + (y - yinf) e^{-(s - t)} = -c, travelling the right way: e rising
+            // (y falling) to switch up, e falling (y rising) to switch down.
+            let e_rising = yinf < y;
+            if e_rising != (nl > lev) {
+                continue;
+            }
+            let r = (y - yinf) / (-c - yinf);
+            if r > 1.0 {
+                let s = t + r.ln();
+                if s < next.0 {
+                    next = (s, Some(nl));
+                }
+            }
+        }
+        let s = next.0.min(t_end);
+        // Track |y| (monotone between events, so the ends suffice).
+        let y_new = yinf + (y - yinf) * (-(s - t)).exp();
+        peak = peak.max(y.abs()).max(y_new.abs());
+        (t, y) = (s, y_new);
+        if s >= t_end {
+            break;
+        }
+        match next.1 {
+            Some(nl) => {
+                lev = nl;
+                sw.push(t);
+                ys.push(y);
+                if nl == 1 {
+                    ups.push(sw.len() - 1);
+                    peaks.push(peak);
+                    peak = 0.0;
+                }
+                q.push_back((t + l, f64::from(nl)));
+            }
+            None => {
+                if let Some((_, lv)) = q.pop_front() {
+                    v = lv;
+                }
+            }
+        }
+    }
+    let last_peak = peaks.last().copied().unwrap_or(peak).max(peak);
+    (sw, ys, last_peak)
+}
+
+/// A relay with dead zone (d = 0.2, with and without hysteresis h = 0.02) before e^{-s}/(s+1)
+/// has two describing-function cycles (A = 0.2167 unstable, 0.5195 stable for h = 0, both at
+/// w = 2.0288). The exact three-level conditions with the delay find both true orbits; the
+/// small one is 22 % smaller in amplitude and 16 % faster than predicted (A = 0.278384,
+/// w = 2.360885). Checked independently: the conditions hold on the closed-form waveform of the
+/// first-order plant, and an event-exact simulation of its own (exponentials, crossings in
+/// closed form) started on the small orbit's past repeats its period to 1e-9, and with y(0)
+/// moved by 1e-6 either way grows onto the large orbit (whose amplitude it reproduces to 1e-9)
+/// or dies out: the small orbit is the unstable boundary between the two.
+#[test]
+fn three_level_relay_with_dead_time_stable_and_unstable_orbits() {
+    let l = 1.0;
+    let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(l).unwrap();
+    let ss = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().to_state_space().unwrap();
+    for &(d, h) in &[(0.2, 0.0), (0.2, 0.02)] {
+        let e = Element::relay(1.0, d, h).unwrap();
+        let p = lure_descfn::predict(&g, &e).unwrap();
+        let mut lcs = p.limit_cycles.clone();
+        lcs.sort_by(|a, b| a.amplitude.total_cmp(&b.amplitude));
+        assert_eq!(lcs.len(), 2, "{lcs:?}");
+        assert!(!lcs[0].stable && lcs[1].stable);
+        let small =
+            lure_sim::delayed_three_level_conditions(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().unwrap();
+        let large =
+            lure_sim::delayed_three_level_conditions(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().unwrap();
+        assert!(!small.stable && large.stable, "{small:?} {large:?}");
+        if h == 0.0 {
+            assert!((small.amplitude - 0.278384).abs() < 1e-6 && (small.frequency - 2.360885).abs() < 1e-6);
+        }
+        // exact_orbit dispatches there.
+        let via = exact_orbit(&g, &e, lcs[0].amplitude, lcs[0].frequency, lcs[0].n, false).unwrap().unwrap();
+        assert_eq!(via.period, small.period);
+        // Closed form: over the half-period tau the input is +1 for t1, then 0; y_s = y(0).
+        let tau = small.period / 2.0;
+        let ys = ss.c[0] * small.state[0];
+        let t1 = (1.0 - ys * (tau.exp() + 1.0)).ln();
+        let y_at = |t: f64| {
+            let j = (t / tau).floor();
+            let u = t - j * tau;
+            let v = if u <= t1 {
+                1.0 + (ys - 1.0) * (-u).exp()
+            } else {
+                (1.0 + (ys - 1.0) * (-t1).exp()) * (-(u - t1)).exp()
+            };
+            if (j as i64).rem_euclid(2) == 0 {
+                v
+            } else {
+                -v
+            }
+        };
+        assert!((-y_at(-l) - (d + h)).abs() < 1e-10, "{}", -y_at(-l));
+        assert!((-y_at(t1 - l) - (d - h)).abs() < 1e-10, "{}", -y_at(t1 - l));
+        // The relay's switches over (-L, 0) reach the plant over (0, L).
+        let mut queue = Vec::new();
+        for k in 0..4 {
+            let base = -l + k as f64 * tau;
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            for (off, lv) in [(0.0, sign), (t1, 0.0)] {
+                if base + off > -l && base + off < 0.0 {
+                    queue.push((base + off + l, lv));
+                }
+            }
+        }
+        queue.sort_by(|a: &(f64, f64), b| a.0.total_cmp(&b.0));
+        // The relay's level at 0 (input time), and the plant input at 0+.
+        let level_at = |s: f64| -> i8 {
+            let j = ((s + l) / tau).floor();
+            let u = s + l - j * tau;
+            let sign: i8 = if (j as i64).rem_euclid(2) == 0 { 1 } else { -1 };
+            if u < t1 {
+                sign
+            } else {
+                0
+            }
+        };
+        let (sw, _, _) = three_level_events((1.0, 1.0), (d, h, l), ys, (1.0, level_at(0.0)), &queue, 4.0 * tau);
+        // On the orbit: relay switches every t1 or t2, repeating with the period.
+        for i in 4..sw.len() {
+            assert!(((sw[i] - sw[i - 4]) - 2.0 * tau).abs() < 1e-9, "switch {i}: {}", sw[i] - sw[i - 4]);
+        }
+        let (sw_up, _, peak) =
+            three_level_events((1.0, 1.0), (d, h, l), ys * (1.0 - 1e-6), (1.0, level_at(0.0)), &queue, 400.0);
+        assert!((peak / large.amplitude - 1.0).abs() < 1e-9, "{peak} vs {}", large.amplitude);
+        assert!(sw_up.len() > 200);
+        let (sw_down, _, _) =
+            three_level_events((1.0, 1.0), (d, h, l), ys * (1.0 + 1e-6), (1.0, level_at(0.0)), &queue, 400.0);
+        assert!(sw_down.last().copied().unwrap_or(0.0) < 100.0, "dies out: last switch {:?}", sw_down.last());
+    }
+}
+
+/// e(theta) from harmonic-balance coefficients E_k (odd k): Re sum E_k e^{ik theta}, and its
+/// theta-derivative.
+fn waveform(c: &[num_complex::Complex64], theta: f64) -> (f64, f64) {
+    c.iter().enumerate().fold((0.0, 0.0), |(v, d), (j, cj)| {
+        let k = (2 * j + 1) as f64;
+        let p = cj * num_complex::Complex64::from_polar(1.0, k * theta);
+        (v + p.re, d - k * p.im)
+    })
+}
+
+/// RK4 on y'' + y' = K f(e(t - L)), e = -y, from a given past e(s), s <= 0, and (y, y') at 0;
+/// the delayed value linearly interpolated in the stored samples once t - L >= 0.
+fn rk4_second_order(
+    k: f64,
+    l: f64,
+    f: &dyn Fn(f64) -> f64,
+    past: &dyn Fn(f64) -> f64,
+    y0: (f64, f64),
+    t_end: f64,
+    h: f64,
+) -> Vec<f64> {
+    let n = (t_end / h).round() as usize;
+    let (mut y, mut v) = (vec![y0.0; n + 1], vec![y0.1; n + 1]);
+    let delayed = |y: &[f64], i: f64| -> f64 {
+        let s = i * h - l;
+        if s < 0.0 {
+            return past(s);
+        }
+        let j = s / h;
+        let (a, frac) = (j.floor() as usize, j - j.floor());
+        -(y[a] + frac * (y[(a + 1).min(y.len() - 1)] - y[a]))
+    };
+    for i in 0..n {
+        let fi = i as f64;
+        let rhs = |vv: f64, ii: f64, ys: &[f64]| (vv, -vv + k * f(delayed(ys, ii)));
+        let (a1, b1) = rhs(v[i], fi, &y);
+        let (a2, b2) = rhs(v[i] + 0.5 * h * b1, fi + 0.5, &y);
+        let (a3, b3) = rhs(v[i] + 0.5 * h * b2, fi + 0.5, &y);
+        let (a4, b4) = rhs(v[i] + h * b3, fi + 1.0, &y);
+        y[i + 1] = y[i] + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+        v[i + 1] = v[i] + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+    }
+    y
+}
+
+/// A dead zone (slope 1, half-width 0.5) before 3 e^{-0.5 s}/(s(s+1)): the describing function
+/// predicts one cycle, unstable (A = 2.2270, w = 1.3065): a disturbance above it grows, below it
+/// dies out in the dead zone. No simulation converges to it; harmonic balance with up to 128 odd
+/// harmonics finds it at A = 2.179273, w = 1.299916 (the describing function is 2.2 % and 0.5 %
+/// off). Checked independently by RK4 on y'' + y' = 3 f(e(t - 0.5)) from the balance's own
+/// past: it follows the waveform over the first period to 1e-6, and started 1e-4 above or below
+/// it grows away or dies out, so the orbit is the threshold between the two.
+#[test]
+fn harmonic_balance_finds_the_unstable_dead_zone_cycle_with_dead_time() {
+    let (k, l, d) = (3.0, 0.5, 0.5);
+    let g = Tf::new(&[k], &[1.0, 1.0, 0.0]).unwrap().with_delay(l).unwrap();
+    let e = Element::deadzone(1.0, d).unwrap();
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    assert_eq!(p.limit_cycles.len(), 1);
+    let lc = &p.limit_cycles[0];
+    assert!(!lc.stable);
+    let b = lure_sim::harmonic_balance(&g, &e, lc.amplitude, lc.frequency).unwrap().expect("a balance");
+    let o = &b.orbit;
+    assert!(!o.stable);
+    assert!((o.amplitude - 2.179273).abs() < 1e-6 && (o.frequency - 1.299916).abs() < 1e-6, "{o:?}");
+    assert!(b.truncation < 1e-8 && b.deviation < 1e-6, "{} {}", b.truncation, b.deviation);
+    // exact_orbit uses it for the unstable prediction.
+    let via = exact_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n, false).unwrap().unwrap();
+    assert_eq!(via.amplitude, o.amplitude);
+    let dz = move |x: f64| {
+        if x > d {
+            x - d
+        } else if x < -d {
+            x + d
+        } else {
+            0.0
+        }
+    };
+    let w = o.frequency;
+    let h = 1e-4;
+    let run = |scale: f64, t_end: f64| {
+        let past = |s: f64| scale * waveform(&b.coefficients, w * s).0;
+        let (e0, de0) = waveform(&b.coefficients, 0.0);
+        rk4_second_order(k, l, &dz, &past, (-scale * e0, -scale * w * de0), t_end, h)
+    };
+    let y = run(1.0, o.period);
+    for (i, yv) in y.iter().enumerate() {
+        let ev = waveform(&b.coefficients, w * i as f64 * h).0;
+        assert!((yv + ev).abs() < 1e-6 * o.amplitude, "t = {}: {} vs {}", i as f64 * h, -yv, ev);
+    }
+    let t_end = 15.0 * o.period;
+    let n_last = (o.period / h) as usize;
+    let last_peak = |y: &[f64]| y[y.len() - n_last..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let up = run(1.0 + 1e-4, t_end);
+    let down = run(1.0 - 1e-4, t_end);
+    assert!(last_peak(&up) > 1.05 * o.amplitude, "above: {}", last_peak(&up));
+    assert!(last_peak(&down) < 0.95 * o.amplitude, "below: {}", last_peak(&down));
+}
+
+/// On a stable cycle (examples/delay-saturation.toml) the harmonic balance and the method of
+/// steps, two independent computations, give the same orbit: amplitude and frequency to 2e-6
+/// (the balance's truncation estimate at 128 harmonics of a first-order plant is 1e-6).
+#[test]
+fn harmonic_balance_agrees_with_the_method_of_steps_on_a_stable_cycle() {
+    let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let e = Element::saturation(1.0, 1.0).unwrap();
+    let b = lure_sim::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
+    let s = lure_sim::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
+    assert!(b.orbit.stable);
+    assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 2e-6, "{} vs {}", b.orbit.amplitude, s.amplitude);
+    assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 2e-6, "{} vs {}", b.orbit.frequency, s.frequency);
+    assert!(
+        (b.orbit.fundamental_amplitude / s.fundamental_amplitude - 1.0).abs() < 1e-5,
+        "{} vs {}",
+        b.orbit.fundamental_amplitude,
+        s.fundamental_amplitude
+    );
+    assert!(b.truncation < 2e-6);
 }

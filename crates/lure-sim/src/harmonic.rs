@@ -1,0 +1,428 @@
+//! Periodic orbits by harmonic balance with many harmonics, for loops with dead time and a
+//! continuous memoryless odd element (saturation, dead zone, ...), stable or not.
+//!
+//! On a periodic orbit every harmonic balances exactly: with $\theta = \omega t$ and the
+//! half-wave symmetry of an odd element, $e(\theta) = \operatorname{Re}\sum_{k\ \mathrm{odd}} E_k e^{ik\theta}$,
+//! $u = f(e)$ with coefficients $U_k = \frac1\pi\int_0^{2\pi} u\,e^{-ik\theta}\,d\theta$, and
+//! $$R_k = E_k + G(jk\omega)\,U_k = 0 \qquad (k = 1, 3, \dots, 2H - 1),$$
+//! because the plant's periodic response to a periodic input is $G(jk\omega)$ times each
+//! harmonic, dead time included ($e^{-jk\omega L}$), whether or not $G$ is stable. The
+//! describing function is the case $H = 1$. The phase is fixed by $E_1 = a_1 > 0$ real; the
+//! unknowns are $a_1$, $\omega$ and $E_3, \dots$. Newton's method solves the $2H$ real
+//! equations with the exact Jacobian of the Galerkin projection,
+//! $$\frac{\partial U_k}{\partial\operatorname{Re}E_m} = \tfrac12(F_{k-m} + F_{k+m}),\quad
+//! \frac{\partial U_k}{\partial\operatorname{Im}E_m} = \tfrac{j}{2}(F_{k-m} - F_{k+m}),$$
+//! where $F_p$ are the coefficients of $f'(e(\theta))$ (the motion of the breakpoint crossings
+//! contributes nothing for a continuous $f$). The integrals are computed on the pieces between
+//! breakpoint crossings of $e(\theta)$, located by bisection, with 8-point Gauss–Legendre on
+//! subintervals short enough that the highest harmonic turns by at most $\pi/4$ on each, so the
+//! coefficients are exact to rounding for the piecewise-polynomial elements.
+//! (Urabe 1965, Galerkin's procedure for periodic solutions; Nakhla & Vlach 1976.)
+//!
+//! Truncation: $H = 16, 32, 64, 128$ in turn, each started from the last, until the amplitude
+//! changes by less than $10^{-9}$; the last change is reported as the truncation estimate.
+//! Check: the loop is run by the method of steps (the exact simulator of [`crate::delay`])
+//! from the orbit's own past, and its deviation from the harmonic-balance waveform over the
+//! first period is reported as the orbit's residual; stability is decided by that run continued
+//! (the deviation's growth), as for the relay orbits of [`crate::delay_relay`].
+
+use crate::delay::{attracts, run_delayed_from, Start};
+use crate::error::SimError;
+use crate::orbit::PeriodicOrbit;
+use lure_lti::Tf;
+use lure_nonlinearities::{Element, State};
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+/// 8-point Gauss–Legendre nodes and weights on $[-1, 1]$.
+const GL8: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+];
+
+/// A harmonic-balance orbit with its truncation estimate and check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BalancedOrbit {
+    /// The orbit (amplitude: half peak-to-peak of $e$; `residual`: Newton's final
+    /// $\max_k|R_k|$ relative to $a_1$).
+    pub orbit: PeriodicOrbit,
+    /// The largest deviation of $e$ in the method-of-steps run from the orbit's past over its
+    /// first period from the harmonic-balance waveform, relative to the amplitude.
+    pub deviation: f64,
+    /// Odd harmonics kept, $H$.
+    pub harmonics: usize,
+    /// Change of the amplitude from $H/2$ to $H$ harmonics, relative.
+    pub truncation: f64,
+    /// The complex coefficients $E_1, E_3, \dots$ of $e(\theta)$.
+    pub coefficients: Vec<Complex64>,
+}
+
+/// $e(\theta)$ and $de/d\theta$ from the odd-harmonic coefficients.
+fn eval(c: &[Complex64], theta: f64) -> (f64, f64) {
+    let z = Complex64::from_polar(1.0, theta);
+    let z2 = z * z;
+    let (mut w, mut v, mut dv) = (z, 0.0, 0.0);
+    for (j, cj) in c.iter().enumerate() {
+        let k = (2 * j + 1) as f64;
+        let p = cj * w;
+        v += p.re;
+        dv -= k * p.im;
+        w *= z2;
+    }
+    (v, dv)
+}
+
+/// The coefficients $U_k$ (odd $k < 2H$) of $f(e(\theta))$ and $F_p$ (even $p < 4H$) of
+/// $f'(e(\theta))$, by Gauss–Legendre on the pieces between breakpoint crossings.
+fn coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<Complex64>, Vec<Complex64>) {
+    let h = c.len();
+    let m = 16 * h.max(4);
+    let pi = std::f64::consts::PI;
+    // Cut points on [0, pi]: the uniform grid plus every breakpoint crossing.
+    let mut cuts: Vec<f64> = (0..=m).map(|i| pi * i as f64 / m as f64).collect();
+    let vals: Vec<f64> = cuts.iter().map(|&t| eval(c, t).0).collect();
+    for &b in bps {
+        for i in 0..m {
+            let (fa, fb) = (vals[i] - b, vals[i + 1] - b);
+            if (fa < 0.0) != (fb < 0.0) {
+                let (mut lo, mut hi) = (cuts[i], cuts[i + 1]);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if ((eval(c, mid).0 - b) < 0.0) == (fa < 0.0) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                cuts.push(0.5 * (lo + hi));
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let mut u = vec![Complex64::new(0.0, 0.0); h];
+    let mut fp = vec![Complex64::new(0.0, 0.0); 2 * h];
+    for w in cuts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if !(b > a) {
+            continue;
+        }
+        let at = eval(c, 0.5 * (a + b)).0;
+        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+        for (x, wt) in GL8 {
+            let th = mid + half * x;
+            let ev = eval(c, th).0;
+            let fv = el.branch(at, ev);
+            let step = 1e-6 * (1.0 + ev.abs());
+            let dfv = (el.branch(at, ev + step) - el.branch(at, ev - step)) / (2.0 * step);
+            let q = wt * half;
+            // Over [0, 2 pi] the odd harmonics of u double, the even ones of f' too (f' is
+            // even in e, so f'(e(theta + pi)) = f'(e(theta))): (1/pi) * 2 * integral over [0, pi].
+            let zi = Complex64::from_polar(1.0, -th);
+            let zi2 = zi * zi;
+            let mut r = zi;
+            for uk in u.iter_mut() {
+                *uk += r * (2.0 / pi * q * fv);
+                r *= zi2;
+            }
+            let mut r = Complex64::new(1.0, 0.0);
+            for fk in fp.iter_mut() {
+                *fk += r * (2.0 / pi * q * dfv);
+                r *= zi2;
+            }
+        }
+    }
+    (u, fp)
+}
+
+/// $F_p$ for any even $p$ (negative: the conjugate).
+fn f_at(fp: &[Complex64], p: i64) -> Complex64 {
+    let idx = (p.unsigned_abs() / 2) as usize;
+    let v = fp.get(idx).copied().unwrap_or_default();
+    if p < 0 {
+        v.conj()
+    } else {
+        v
+    }
+}
+
+/// Newton's method on $R_k = E_k + G(jk\omega)U_k$ at $H$ harmonics from `c` and `w`; at most
+/// `max_steps` steps, each halved (at most 12 times) until $\|R\|$ decreases. Returns the
+/// coefficients, the frequency and the final $\|R\|_\infty$.
+fn newton(
+    g: &Tf,
+    el: &Element,
+    bps: &[f64],
+    (mut c, mut w): (Vec<Complex64>, f64),
+    max_steps: usize,
+) -> Option<(Vec<Complex64>, f64, f64)> {
+    let h = c.len();
+    let residual = |c: &[Complex64], w: f64| -> Vec<Complex64> {
+        let (u, _) = coefficients(el, bps, c);
+        (0..h).map(|j| c[j] + g.freq((2 * j + 1) as f64 * w) * u[j]).collect()
+    };
+    let norm = |r: &[Complex64]| r.iter().fold(0.0f64, |a, v| a.max(v.norm()));
+    let mut r = residual(&c, w);
+    for _ in 0..max_steps {
+        let scale = c[0].re.abs().max(f64::MIN_POSITIVE);
+        if norm(&r) <= 1e-13 * scale {
+            return Some((c, w, norm(&r)));
+        }
+        let (u, fp) = coefficients(el, bps, &c);
+        // Unknowns: [a1, w, Re E3, Im E3, ...]; equations: [Re R1, Im R1, Re R3, Im R3, ...].
+        let n = 2 * h;
+        let mut jac = DMatrix::<f64>::zeros(n, n);
+        for j in 0..h {
+            let kj = (2 * j + 1) as i64;
+            let gj = g.freq(kj as f64 * w);
+            for mi in 0..h {
+                let km = (2 * mi + 1) as i64;
+                let du_re = (f_at(&fp, kj - km) + f_at(&fp, kj + km)) * 0.5;
+                let du_im = (f_at(&fp, kj - km) - f_at(&fp, kj + km)) * Complex64::new(0.0, 0.5);
+                let eye = if j == mi { 1.0 } else { 0.0 };
+                let d_re = Complex64::new(eye, 0.0) + gj * du_re;
+                let d_im = Complex64::new(0.0, eye) + gj * du_im;
+                if mi == 0 {
+                    jac[(2 * j, 0)] = d_re.re;
+                    jac[(2 * j + 1, 0)] = d_re.im;
+                } else {
+                    jac[(2 * j, 2 * mi)] = d_re.re;
+                    jac[(2 * j + 1, 2 * mi)] = d_re.im;
+                    jac[(2 * j, 2 * mi + 1)] = d_im.re;
+                    jac[(2 * j + 1, 2 * mi + 1)] = d_im.im;
+                }
+            }
+            let dg = g.freq_derivative(kj as f64 * w) * kj as f64 * u[j];
+            jac[(2 * j, 1)] = dg.re;
+            jac[(2 * j + 1, 1)] = dg.im;
+        }
+        let rhs = DVector::from_iterator(n, r.iter().flat_map(|v| [-v.re, -v.im]));
+        let step = jac.lu().solve(&rhs)?;
+        let old = norm(&r);
+        let mut lambda = 1.0;
+        let mut accepted = false;
+        for _ in 0..12 {
+            let mut cn = c.clone();
+            cn[0] = Complex64::new(c[0].re + lambda * step[0], 0.0);
+            let wn = w + lambda * step[1];
+            for mi in 1..h {
+                cn[mi] += Complex64::new(lambda * step[2 * mi], lambda * step[2 * mi + 1]);
+            }
+            if wn > 0.0 && cn[0].re > 0.0 {
+                let rn = residual(&cn, wn);
+                if norm(&rn) < old {
+                    (c, w, r) = (cn, wn, rn);
+                    accepted = true;
+                    break;
+                }
+            }
+            lambda *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    let scale = c[0].re.abs().max(f64::MIN_POSITIVE);
+    let fin = norm(&r);
+    (fin <= 1e-10 * scale).then_some((c, w, fin))
+}
+
+/// Half peak-to-peak of $e(\theta)$: $\max|e|$ over 8 samples per highest harmonic, refined by
+/// golden section.
+fn peak(c: &[Complex64]) -> f64 {
+    let n = 16 * c.len().max(8);
+    let pi = std::f64::consts::PI;
+    let (mut imax, mut vmax) = (0usize, 0.0f64);
+    for i in 0..n {
+        let v = eval(c, pi * i as f64 / n as f64).0.abs();
+        if v > vmax {
+            (imax, vmax) = (i, v);
+        }
+    }
+    let (mut a, mut b) = (pi * (imax as f64 - 1.0) / n as f64, pi * (imax as f64 + 1.0) / n as f64);
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        let (p, q) = (b - gr * (b - a), a + gr * (b - a));
+        if eval(c, p).0.abs() > eval(c, q).0.abs() {
+            b = q;
+        } else {
+            a = p;
+        }
+    }
+    vmax.max(eval(c, 0.5 * (a + b)).0.abs())
+}
+
+/// The periodic orbit near a describing-function prediction $(A, \omega)$ by harmonic balance
+/// (module docs), stable or not, for a continuous memoryless odd element, with its check by
+/// the method of steps and its stability from that run. `Ok(None)`: Newton's method finds no
+/// balance near the prediction, or the balance is not confirmed by the simulation (its first
+/// period deviates by more than 1 % of the amplitude).
+///
+/// # Errors
+/// An element with memory, a discontinuous one, or one that is not odd; non-positive guesses;
+/// a plant that is not strictly proper.
+pub fn harmonic_balance(
+    g: &Tf,
+    el: &Element,
+    amplitude: f64,
+    frequency: f64,
+) -> Result<Option<BalancedOrbit>, SimError> {
+    for (field, v) in [("amplitude_guess", amplitude), ("frequency_guess", frequency)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
+        }
+    }
+    if el.has_memory() || el.is_discontinuous() || !el.is_odd() {
+        return Err(SimError::Plant(
+            "harmonic balance needs a continuous memoryless odd element (relays have exact conditions)".into(),
+        ));
+    }
+    if g.relative_degree() == 0 {
+        return Err(SimError::Plant("the plant must be strictly proper".into()));
+    }
+    let mut bps = el.breakpoints(100.0 * (amplitude + el.threshold()));
+    bps.truncate(1000);
+    let mut c = vec![Complex64::new(amplitude, 0.0)];
+    let mut w = frequency;
+    let mut last_amp = f64::NAN;
+    let mut newton_residual = f64::NAN;
+    let mut result = None;
+    for h in [16usize, 32, 64, 128] {
+        c.resize(h, Complex64::new(0.0, 0.0));
+        // From the prediction: up to 40 steps; from the balance at half as many harmonics, the
+        // new ones small, Newton converges in a few.
+        let max_steps = if h == 16 { 40 } else { 10 };
+        let Some((cn, wn, r)) = newton(g, el, &bps, (c.clone(), w), max_steps) else { return Ok(None) };
+        (c, w, newton_residual) = (cn, wn, r);
+        let amp = peak(&c);
+        let change = ((amp - last_amp) / amp).abs();
+        result = Some((h, change));
+        if change < 1e-9 {
+            break;
+        }
+        last_amp = amp;
+    }
+    let Some((harmonics, truncation)) = result else { return Ok(None) };
+    // The same oscillation as predicted (a delay loop has many balances).
+    if (w / frequency - 1.0).abs() > 0.5 {
+        return Ok(None);
+    }
+    let amplitude = peak(&c);
+    let (deviation, stable) = check_by_simulation(g, el, &bps, &c, w, amplitude)?;
+    if !(deviation <= 0.01) {
+        return Ok(None);
+    }
+    let x0 = plant_state(g, el, &bps, &c, w)?;
+    Ok(Some(BalancedOrbit {
+        orbit: PeriodicOrbit {
+            period: 2.0 * std::f64::consts::PI / w,
+            frequency: w,
+            amplitude,
+            fundamental_amplitude: c[0].norm(),
+            floquet: Vec::new(),
+            stable,
+            state: x0,
+            residual: newton_residual / c[0].re,
+        },
+        deviation,
+        harmonics,
+        truncation,
+        coefficients: c,
+    }))
+}
+
+/// The plant state at $\theta = 0$: $x = \operatorname{Re}\sum_k (jk\omega I - A)^{-1}B\,U_k e^{-jk\omega L}$.
+fn plant_state(g: &Tf, el: &Element, bps: &[f64], c: &[Complex64], w: f64) -> Result<Vec<f64>, SimError> {
+    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
+    let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+    let n = ss.order();
+    let (u, _) = coefficients(el, bps, c);
+    let a = ss.a.map(|v| Complex64::new(v, 0.0));
+    let b = ss.b.map(|v| Complex64::new(v, 0.0));
+    let mut x = vec![0.0; n];
+    for (j, uj) in u.iter().enumerate() {
+        let kw = (2 * j + 1) as f64 * w;
+        let m = DMatrix::<Complex64>::identity(n, n) * Complex64::new(0.0, kw) - &a;
+        let rhs = &b * (uj * Complex64::from_polar(1.0, -kw * g.delay()));
+        let Some(xk) = m.lu().solve(&rhs) else {
+            return Err(SimError::Orbit("the plant has a pole on a harmonic of the orbit".into()));
+        };
+        for i in 0..n {
+            x[i] += xk[i].re;
+        }
+    }
+    Ok(x)
+}
+
+/// Runs the loop by the method of steps from the orbit's past (its waveform over $[-L, 0]$,
+/// the plant state from [`plant_state`]) and returns the largest deviation of $e$ from the
+/// waveform over the first period (relative to the amplitude) and whether the orbit attracts
+/// (from a start perturbed by $10^{-7}$, by [`attracts`]).
+fn check_by_simulation(
+    g: &Tf,
+    el: &Element,
+    bps: &[f64],
+    c: &[Complex64],
+    w: f64,
+    amplitude: f64,
+) -> Result<(f64, bool), SimError> {
+    let l = g.delay();
+    let past = |s: f64, rate: bool| {
+        let (v, dv) = eval(c, w * s);
+        if rate {
+            w * dv
+        } else {
+            v
+        }
+    };
+    // Breakpoint crossings of the past over (-L, 0), on a fine grid then bisection.
+    let mut crossings = Vec::new();
+    if l > 0.0 {
+        let steps = ((l * w / std::f64::consts::PI) * 64.0 * c.len() as f64).ceil().min(1e6) as usize;
+        for &b in bps {
+            let mut prev = (-l, past(-l, false) - b);
+            for i in 1..=steps {
+                let s = -l + l * i as f64 / steps as f64;
+                let v = past(s, false) - b;
+                if (prev.1 < 0.0) != (v < 0.0) {
+                    let (mut lo, mut hi) = (prev.0, s);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if (past(mid, false) - b < 0.0) == (prev.1 < 0.0) {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    crossings.push(0.5 * (lo + hi));
+                }
+                prev = (s, v);
+            }
+        }
+    }
+    let x_orbit = plant_state(g, el, bps, c, w)?;
+    let period = 2.0 * std::f64::consts::PI / w;
+    // The first period, unperturbed: the deviation from the waveform.
+    let exact = Start { x0: x_orbit.clone(), past: &past, state: State::Memoryless, switches: Vec::new(), crossings };
+    let run = match run_delayed_from(g, el, 0.0, Some(&exact), period, period / 400.0) {
+        Ok(r) => r,
+        Err(SimError::Diverged { .. }) => return Ok((f64::INFINITY, false)),
+        Err(err) => return Err(err),
+    };
+    let deviation =
+        run.trace.t.iter().zip(&run.trace.e).fold(0.0f64, |a, (t, e)| a.max((e - past(*t, false)).abs())) / amplitude;
+    // Stability: the run continued from a perturbed start.
+    let size = x_orbit.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
+    let x0: Vec<f64> = x_orbit.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
+    let start = Start { x0, ..exact };
+    Ok((deviation, attracts(g, el, &start, period, 2)?))
+}
