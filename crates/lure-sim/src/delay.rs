@@ -138,12 +138,13 @@ fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> O
 /// stable or unstable orbits, with the simulation of [`delayed_relay_orbit`] or
 /// [`delayed_orbit`] as the fallback; for other elements with dead time the method of steps of
 /// [`delayed_orbit`] for a predicted-stable cycle, and harmonic balance
-/// ([`crate::harmonic_balance`], continuous memoryless odd elements) for an unstable one or when
+/// ([`crate::harmonic_balance`], memoryless odd elements) for an unstable one or when
 /// the simulation settles elsewhere. `Ok(None)`: no orbit near the prediction.
 ///
 /// # Errors
 /// [`SimError::Plant`] naming why the orbit is not computed (an unstable prediction with dead
-/// time and an element with memory or a jump other than a relay, a biproper plant); the
+/// time and an element with memory other than a relay or without odd symmetry, a biproper
+/// plant); the
 /// methods' errors.
 pub fn exact_orbit(
     g: &Tf,
@@ -171,7 +172,7 @@ pub fn exact_orbit(
             None => Ok(None),
         },
         _ => {
-            let balanced = !e.has_memory() && !e.is_discontinuous() && e.is_odd();
+            let balanced = !e.has_memory() && e.is_odd();
             if predicted_stable {
                 if let Some(o) = delayed_orbit(g, e, amplitude, frequency, 300.0)? {
                     return Ok(Some(o));
@@ -183,8 +184,8 @@ pub fn exact_orbit(
                 Ok(None)
             } else {
                 Err(SimError::Plant(
-                    "an unstable cycle of a loop with dead time and an element with memory, a jump or no odd \
-                     symmetry is not reached by simulation or harmonic balance: not computed"
+                    "an unstable cycle of a loop with dead time and an element with memory other than a relay, \
+                     or without odd symmetry, is not reached by simulation or harmonic balance: not computed"
                         .into(),
                 ))
             }
@@ -313,17 +314,19 @@ fn first_element_event(
 /// applied input has a kink or a jump at that instant), and within a segment the element is
 /// evaluated on the smooth piece of its region ([`Element::branch`]).
 fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<DelayedRun, SimError> {
-    run_delayed_from(g, e, y0, None, t_end, dt)
+    run_delayed_from(g, e, (y0, None), (t_end, dt), f64::INFINITY)
 }
 
-/// [`run_delayed`] from rest at $y = y_0$ (`start: None`) or from a given past.
+/// [`run_delayed`] from rest at $y = y_0$ (`start: None`) or from a given past, stopping with
+/// [`SimError::Diverged`] when $|e|$ exceeds `e_bound` (the orbit searches: a loop that grows
+/// past a thousand times the orbit's size has left it, and each breakpoint crossing of an
+/// element with many, like the quantiser, costs an event).
 pub(crate) fn run_delayed_from(
     g: &Tf,
     e: &Element,
-    y0: f64,
-    start: Option<&Start<'_>>,
-    t_end: f64,
-    dt: f64,
+    (y0, start): (f64, Option<&Start<'_>>),
+    (t_end, dt): (f64, f64),
+    e_bound: f64,
 ) -> Result<DelayedRun, SimError> {
     let tau = g.delay();
     let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
@@ -352,9 +355,11 @@ pub(crate) fn run_delayed_from(
         }
     };
     let size = x.iter().fold(y0.abs(), |a, v| a.max(v.abs()));
-    let reach = 100.0 * (1.0 + size + e.threshold().abs());
+    // The breakpoints within `reach` of zero, extended when e goes beyond a quarter of it; each
+    // segment watches only the nearest one below and above e (e meets one of them first).
+    let mut reach = 100.0 * (1.0 + size + e.threshold().abs());
     let mut bps = e.breakpoints(reach);
-    bps.truncate(10_000);
+    const MAX_BREAKPOINTS: usize = 1_000_000;
     let discontinuous = e.is_discontinuous();
     let memory = e.has_memory();
     // The past's own switches and breakpoint crossings take effect one delay later.
@@ -425,11 +430,24 @@ pub(crate) fn run_delayed_from(
             }
         };
         let mut dirs = vec![Crossing::Both];
-        dirs.extend(std::iter::repeat_n(Crossing::Both, bps.len()));
+        let e_now = err_of(&x);
+        if e_now.abs() > e_bound {
+            return Err(SimError::Diverged { time: t, bound: e_bound });
+        }
+        if e_now.abs() > 0.25 * reach {
+            reach = 4.0 * e_now.abs();
+            bps = e.breakpoints(reach);
+        }
+        if bps.len() > MAX_BREAKPOINTS {
+            return Err(SimError::Diverged { time: t, bound: reach });
+        }
+        let i_up = bps.partition_point(|b| *b <= e_now);
+        let near: Vec<f64> = bps[i_up.saturating_sub(2)..(i_up + 1).min(bps.len())].to_vec();
+        dirs.extend(std::iter::repeat_n(Crossing::Both, near.len()));
         let mut guards = |_tt: f64, xx: &[f64], out: &mut [f64]| {
             let ev = err_of(xx);
             out[0] = ev;
-            for (k, b) in bps.iter().enumerate() {
+            for (k, b) in near.iter().enumerate() {
                 out[k + 1] = ev - b;
             }
         };
@@ -464,7 +482,7 @@ pub(crate) fn run_delayed_from(
             }
             // Zero may also be a breakpoint (a relay's): then it is both.
             let ev = err_of(&x);
-            if index > 0 || bps.iter().any(|b| *b == 0.0 && ev.abs() <= 1e-12 * (1.0 + ev.abs())) {
+            if index > 0 || near.iter().any(|b| *b == 0.0 && ev.abs() <= 1e-12 * (1.0 + ev.abs())) {
                 let kt = t + tau;
                 let pos = kinks.partition_point(|k| *k < kt);
                 kinks.insert(pos, kt);
@@ -597,7 +615,14 @@ pub fn delayed_orbit(
         }
     }
     let period_guess = 2.0 * std::f64::consts::PI / frequency_guess;
-    let run = match run_delayed(g, e, amplitude_guess, max_periods * period_guess, period_guess / 1000.0) {
+    let bound = 1e3 * (1.0 + amplitude_guess + e.threshold().abs());
+    let run = match run_delayed_from(
+        g,
+        e,
+        (amplitude_guess, None),
+        (max_periods * period_guess, period_guess / 1000.0),
+        bound,
+    ) {
         Ok(r) => r,
         Err(SimError::Diverged { .. }) => return Ok(None),
         Err(err) => return Err(err),
@@ -617,7 +642,8 @@ pub fn delayed_orbit(
     Ok(measure_orbit(&st, frequency_guess, 1e-8))
 }
 
-/// Whether a periodic orbit of a delay loop of period `period` attracts, from a run of the
+/// Whether a periodic orbit of a delay loop of period `period` (and amplitude `amplitude`)
+/// attracts, from a run of the
 /// method of steps that starts on it (`start`: its past over $[-L, 0]$, its plant state at 0
 /// perturbed by about $10^{-7}$), over 40 and then 400 periods. The deviation from the period
 /// of the time between zero crossings of $e$ one period (`per_period` crossings) apart
@@ -628,11 +654,12 @@ pub(crate) fn attracts(
     g: &Tf,
     e: &Element,
     start: &Start<'_>,
-    period: f64,
+    (period, amplitude): (f64, f64),
     per_period: usize,
 ) -> Result<bool, SimError> {
+    let bound = 1e3 * (1.0 + amplitude + e.threshold().abs());
     for periods in [40.0, 400.0] {
-        let run = match run_delayed_from(g, e, 0.0, Some(start), periods * period, period / 20.0) {
+        let run = match run_delayed_from(g, e, (0.0, Some(start)), (periods * period, period / 20.0), bound) {
             Ok(r) => r,
             Err(SimError::Diverged { .. }) => return Ok(false),
             Err(err) => return Err(err),

@@ -1,5 +1,6 @@
 //! Periodic orbits by harmonic balance with many harmonics, for loops with dead time and a
-//! continuous memoryless odd element (saturation, dead zone, ...), stable or not.
+//! memoryless odd element (saturation, dead zone, quantiser, Coulomb friction, ...), stable or
+//! not.
 //!
 //! On a periodic orbit every harmonic balances exactly: with $\theta = \omega t$ and the
 //! half-wave symmetry of an odd element, $e(\theta) = \operatorname{Re}\sum_{k\ \mathrm{odd}} E_k e^{ik\theta}$,
@@ -12,11 +13,14 @@
 //! equations with the exact Jacobian of the Galerkin projection,
 //! $$\frac{\partial U_k}{\partial\operatorname{Re}E_m} = \tfrac12(F_{k-m} + F_{k+m}),\quad
 //! \frac{\partial U_k}{\partial\operatorname{Im}E_m} = \tfrac{j}{2}(F_{k-m} - F_{k+m}),$$
-//! where $F_p$ are the coefficients of $f'(e(\theta))$ (the motion of the breakpoint crossings
-//! contributes nothing for a continuous $f$). The integrals are computed on the pieces between
+//! where $F_p$ are the coefficients of $f'(e(\theta))$; a jump $J$ of $f$ at a breakpoint is
+//! the term $J\,\delta(e - b)$ of $f'$, i.e. $J/|e'(\theta_c)|$ at each crossing $\theta_c$
+//! (the crossing moves, and the integral of $u$ with it). The integrals are computed on the pieces between
 //! breakpoint crossings of $e(\theta)$, located by bisection, with 8-point Gauss–Legendre on
 //! subintervals short enough that the highest harmonic turns by at most $\pi/4$ on each, so the
-//! coefficients are exact to rounding for the piecewise-polynomial elements.
+//! coefficients are exact to rounding for the piecewise-polynomial elements. The truncation
+//! error decays with the harmonics of $e$, $|G(jk\omega)|$ times those of $u$ ($1/k$ after a
+//! jump, $1/k^2$ after a kink).
 //! (Urabe 1965, Galerkin's procedure for periodic solutions; Nakhla & Vlach 1976.)
 //!
 //! Truncation: $H = 16, 32, 64, 128$ in turn, each started from the last, until the amplitude
@@ -86,6 +90,7 @@ fn coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<Complex64>, 
     let pi = std::f64::consts::PI;
     // Cut points on [0, pi]: the uniform grid plus every breakpoint crossing.
     let mut cuts: Vec<f64> = (0..=m).map(|i| pi * i as f64 / m as f64).collect();
+    let mut jumps: Vec<(f64, f64)> = Vec::new();
     let vals: Vec<f64> = cuts.iter().map(|&t| eval(c, t).0).collect();
     for &b in bps {
         for i in 0..m {
@@ -103,7 +108,9 @@ fn coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<Complex64>, 
                         hi = mid;
                     }
                 }
-                cuts.push(0.5 * (lo + hi));
+                let tc = 0.5 * (lo + hi);
+                cuts.push(tc);
+                jumps.push((tc, b));
             }
         }
     }
@@ -139,6 +146,22 @@ fn coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<Complex64>, 
                 *fk += r * (2.0 / pi * q * dfv);
                 r *= zi2;
             }
+        }
+    }
+    // A jump J of f at a breakpoint b is J delta(e - b) in f', i.e. J / |e'| at each crossing
+    // (the motion of the crossing changes the integral of u by exactly that).
+    for (tc, b) in jumps {
+        let eps = 1e-9 * (1.0 + b.abs());
+        let jump = el.characteristic(b + eps) - el.characteristic(b - eps);
+        let slope = eval(c, tc).1.abs();
+        if jump.abs() <= 1e-12 * (1.0 + jump.abs()) || !(slope > 0.0) {
+            continue;
+        }
+        let zi2 = Complex64::from_polar(1.0, -2.0 * tc);
+        let mut r = Complex64::new(1.0, 0.0);
+        for fk in fp.iter_mut() {
+            *fk += r * (2.0 / pi * jump / slope);
+            r *= zi2;
         }
     }
     (u, fp)
@@ -262,13 +285,13 @@ fn peak(c: &[Complex64]) -> f64 {
 }
 
 /// The periodic orbit near a describing-function prediction $(A, \omega)$ by harmonic balance
-/// (module docs), stable or not, for a continuous memoryless odd element, with its check by
+/// (module docs), stable or not, for a memoryless odd element, with its check by
 /// the method of steps and its stability from that run. `Ok(None)`: Newton's method finds no
 /// balance near the prediction, or the balance is not confirmed by the simulation (its first
 /// period deviates by more than 1 % of the amplitude).
 ///
 /// # Errors
-/// An element with memory, a discontinuous one, or one that is not odd; non-positive guesses;
+/// An element with memory, or one that is not odd; non-positive guesses;
 /// a plant that is not strictly proper.
 pub fn harmonic_balance(
     g: &Tf,
@@ -281,10 +304,8 @@ pub fn harmonic_balance(
             return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
         }
     }
-    if el.has_memory() || el.is_discontinuous() || !el.is_odd() {
-        return Err(SimError::Plant(
-            "harmonic balance needs a continuous memoryless odd element (relays have exact conditions)".into(),
-        ));
+    if el.has_memory() || !el.is_odd() {
+        return Err(SimError::Plant("harmonic balance needs a memoryless odd element".into()));
     }
     if g.relative_degree() == 0 {
         return Err(SimError::Plant("the plant must be strictly proper".into()));
@@ -413,7 +434,7 @@ fn check_by_simulation(
     let period = 2.0 * std::f64::consts::PI / w;
     // The first period, unperturbed: the deviation from the waveform.
     let exact = Start { x0: x_orbit.clone(), past: &past, state: State::Memoryless, switches: Vec::new(), crossings };
-    let run = match run_delayed_from(g, el, 0.0, Some(&exact), period, period / 400.0) {
+    let run = match run_delayed_from(g, el, (0.0, Some(&exact)), (period, period / 400.0), 1e3 * (1.0 + amplitude)) {
         Ok(r) => r,
         Err(SimError::Diverged { .. }) => return Ok((f64::INFINITY, false)),
         Err(err) => return Err(err),
@@ -424,5 +445,5 @@ fn check_by_simulation(
     let size = x_orbit.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
     let x0: Vec<f64> = x_orbit.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
     let start = Start { x0, ..exact };
-    Ok((deviation, attracts(g, el, &start, period, 2)?))
+    Ok((deviation, attracts(g, el, &start, (period, amplitude), 2)?))
 }

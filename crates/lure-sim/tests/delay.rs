@@ -65,8 +65,9 @@ fn exact_orbit_dispatch_and_refusals() {
     let sat = Element::saturation(1.0, 1.0).unwrap();
     let backlash = Element::backlash(1.0, 0.2).unwrap();
     assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
-    let quantizer = Element::quantizer(0.5).unwrap();
-    assert!(matches!(exact_orbit(&g, &quantizer, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
+    let lopsided = Element::custom("x + 0.2*x^2").unwrap();
+    assert!(!lopsided.is_odd());
+    assert!(matches!(exact_orbit(&g, &lopsided, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
     // A saturation around e^{-s}/(s+1) (|G| < 1 at every phase crossover) has no orbit: the
     // harmonic balance finds none near a made-up prediction.
     assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Ok(None)));
@@ -477,10 +478,10 @@ fn waveform(c: &[num_complex::Complex64], theta: f64) -> (f64, f64) {
     })
 }
 
-/// RK4 on y'' + y' = K f(e(t - L)), e = -y, from a given past e(s), s <= 0, and (y, y') at 0;
-/// the delayed value linearly interpolated in the stored samples once t - L >= 0.
+/// RK4 on y'' + a1 y' + a0 y = K f(e(t - L)), e = -y, from a given past e(s), s <= 0, and
+/// (y, y') at 0; the delayed value linearly interpolated in the stored samples once t - L >= 0.
 fn rk4_second_order(
-    k: f64,
+    (k, a1, a0): (f64, f64, f64),
     l: f64,
     f: &dyn Fn(f64) -> f64,
     past: &dyn Fn(f64) -> f64,
@@ -501,13 +502,13 @@ fn rk4_second_order(
     };
     for i in 0..n {
         let fi = i as f64;
-        let rhs = |vv: f64, ii: f64, ys: &[f64]| (vv, -vv + k * f(delayed(ys, ii)));
-        let (a1, b1) = rhs(v[i], fi, &y);
-        let (a2, b2) = rhs(v[i] + 0.5 * h * b1, fi + 0.5, &y);
-        let (a3, b3) = rhs(v[i] + 0.5 * h * b2, fi + 0.5, &y);
-        let (a4, b4) = rhs(v[i] + h * b3, fi + 1.0, &y);
-        y[i + 1] = y[i] + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-        v[i + 1] = v[i] + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+        let rhs = |yy: f64, vv: f64, ii: f64, ys: &[f64]| (vv, -a1 * vv - a0 * yy + k * f(delayed(ys, ii)));
+        let (p1, q1) = rhs(y[i], v[i], fi, &y);
+        let (p2, q2) = rhs(y[i] + 0.5 * h * p1, v[i] + 0.5 * h * q1, fi + 0.5, &y);
+        let (p3, q3) = rhs(y[i] + 0.5 * h * p2, v[i] + 0.5 * h * q2, fi + 0.5, &y);
+        let (p4, q4) = rhs(y[i] + h * p3, v[i] + h * q3, fi + 1.0, &y);
+        y[i + 1] = y[i] + h / 6.0 * (p1 + 2.0 * p2 + 2.0 * p3 + p4);
+        v[i + 1] = v[i] + h / 6.0 * (q1 + 2.0 * q2 + 2.0 * q3 + q4);
     }
     y
 }
@@ -550,7 +551,7 @@ fn harmonic_balance_finds_the_unstable_dead_zone_cycle_with_dead_time() {
     let run = |scale: f64, t_end: f64| {
         let past = |s: f64| scale * waveform(&b.coefficients, w * s).0;
         let (e0, de0) = waveform(&b.coefficients, 0.0);
-        rk4_second_order(k, l, &dz, &past, (-scale * e0, -scale * w * de0), t_end, h)
+        rk4_second_order((k, 1.0, 0.0), l, &dz, &past, (-scale * e0, -scale * w * de0), t_end, h)
     };
     let y = run(1.0, o.period);
     for (i, yv) in y.iter().enumerate() {
@@ -585,4 +586,74 @@ fn harmonic_balance_agrees_with_the_method_of_steps_on_a_stable_cycle() {
         s.fundamental_amplitude
     );
     assert!(b.truncation < 2e-6);
+}
+
+/// A quantiser (step 0.5) before 4 e^{-0.5 s}/(s+1)^2: the describing function gives an
+/// unstable cycle (A = 0.2998, w = 1.9204) below a stable one (A = 0.4530). Harmonic balance,
+/// with the jumps of the quantiser in its Jacobian as J/|e'| at each crossing, finds the true
+/// unstable orbit at A = 0.260132, w = 1.751730 (13 % and 9 % off the prediction) and the stable
+/// one at the amplitude and frequency the converged simulation gives, to 1e-6. RK4 from the
+/// unstable orbit's own past, started 1e-3 above or below, ends on the stable orbit or at rest.
+#[test]
+fn harmonic_balance_with_jumps_finds_the_unstable_quantiser_cycle() {
+    let (k, l, q) = (4.0, 0.5, 0.5);
+    let g = Tf::new(&[k], &[1.0, 2.0, 1.0]).unwrap().with_delay(l).unwrap();
+    let e = Element::quantizer(q).unwrap();
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    let mut lcs = p.limit_cycles.clone();
+    lcs.sort_by(|a, b| a.amplitude.total_cmp(&b.amplitude));
+    assert_eq!(lcs.len(), 2);
+    assert!(!lcs[0].stable && lcs[1].stable);
+    let small = lure_sim::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().expect("a balance");
+    let large = lure_sim::harmonic_balance(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().expect("a balance");
+    assert!(!small.orbit.stable && large.orbit.stable);
+    assert!((small.orbit.amplitude - 0.260132).abs() < 1e-5 && (small.orbit.frequency - 1.751730).abs() < 1e-5);
+    let sim = lure_sim::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().unwrap();
+    assert!(
+        (large.orbit.amplitude / sim.amplitude - 1.0).abs() < 1e-6,
+        "{} vs {}",
+        large.orbit.amplitude,
+        sim.amplitude
+    );
+    assert!((large.orbit.frequency / sim.frequency - 1.0).abs() < 1e-6);
+    let quant = move |x: f64| q * (x / q).round();
+    let w = small.orbit.frequency;
+    let h = 1e-4;
+    let run = |scale: f64, t_end: f64| {
+        let past = |s: f64| scale * waveform(&small.coefficients, w * s).0;
+        let (e0, de0) = waveform(&small.coefficients, 0.0);
+        rk4_second_order((k, 2.0, 1.0), l, &quant, &past, (-scale * e0, -scale * w * de0), t_end, h)
+    };
+    let t_end = 40.0 * small.orbit.period;
+    let n_last = (sim.period / h) as usize;
+    let last_peak = |y: &[f64]| y[y.len() - n_last..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let up = run(1.0 + 1e-3, t_end);
+    let down = run(1.0 - 1e-3, t_end);
+    // Fixed-step RK4 with jumps between its steps is first order: 1e-3 of the amplitude.
+    assert!((last_peak(&up) / sim.amplitude - 1.0).abs() < 1e-3, "above: {} vs {}", last_peak(&up), sim.amplitude);
+    assert!(last_peak(&down) < 1e-3, "below: {}", last_peak(&down));
+}
+
+/// A quantiser (step 0.5) before 5 e^{-0.5 s}/(s+1)^2 diverges (|G| = 1.067 at the phase
+/// crossover, and the quantiser's gain tends to 1). The method of steps once watched only the
+/// breakpoints within 100 times the starting size: beyond that the input was held between
+/// delays, and a spurious periodic orbit of amplitude 389 appeared. It now follows the growth,
+/// checked against RK4 to 1e-3 of the peak over t <= 160 (|y| beyond 500).
+#[test]
+fn method_of_steps_follows_a_quantiser_loop_beyond_its_first_breakpoints() {
+    let g = Tf::new(&[5.0], &[1.0, 2.0, 1.0]).unwrap().with_delay(0.5).unwrap();
+    let e = Element::quantizer(0.5).unwrap();
+    let t_end = 160.0;
+    let tr = lure_sim::simulate(&g, &e, &lure_sim::SimOptions { t_end, y0: 1.3, dt: Some(0.5), ..Default::default() })
+        .unwrap();
+    let h = 1e-4;
+    let y = rk4_second_order((5.0, 2.0, 1.0), 0.5, &|x: f64| 0.5 * (x / 0.5).round(), &|_| -1.3, (1.3, 0.0), t_end, h);
+    let peak = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(peak > 500.0, "{peak}");
+    for (t, yv) in tr.t.iter().zip(&tr.y).filter(|(t, _)| ((*t / 0.5) - (*t / 0.5).round()).abs() < 1e-9) {
+        let i = (t / h).round() as usize;
+        assert!((yv - y[i]).abs() < 1e-3 * peak, "t = {t}: {yv} vs {}", y[i]);
+    }
+    // The orbit search from the describing function's outer prediction finds none.
+    assert!(lure_sim::delayed_orbit(&g, &e, 1.2525587, 1.9203777, 300.0).unwrap().is_none());
 }
