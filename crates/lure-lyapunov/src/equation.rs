@@ -3,8 +3,11 @@
 //! # Method
 //! Bartels & Stewart (*Solution of the matrix equation AX + XB = C*, CACM 15, 1972): reduce
 //! $A = UTU^T$ to real Schur form (quasi-upper-triangular $T$ with $1\times1$ and $2\times2$
-//! blocks; nalgebra's `try_schur` with an explicit iteration bound), transform
-//! $C = U^TQU$, and solve $T^TX + XT = -C$ for $X = U^TPU$ block column by block column:
+//! blocks; nalgebra's `try_schur` with an iteration bound), transform $C = U^TQU$, and solve
+//! $T^TX + XT = -C$ for $X = U^TPU$. The continuous equation is solved recursively (halving
+//! $T$, the couplings by matrix products; Jonsson & Kågström 2002), down to blocks of 32 rows
+//! solved by substitution; the discrete one by substitution throughout,
+//! block column by block column:
 //! for block column $j$, with $R = -C_{:,j} - \sum_{l<j} X_{:,l}T_{lj}$, forward substitution
 //! over block rows $i$ solves the small Sylvester equations
 //! $T_{ii}^TX_{ij} + X_{ij}T_{jj} = R_i - \sum_{k<i}T_{ki}^TX_{kj}$ (at most $4\times4$ linear
@@ -48,9 +51,6 @@ pub struct LyapunovSolution {
     /// unit disc for the discrete equation).
     pub a_stable: bool,
 }
-
-/// Iteration bound per row for the Schur iteration.
-const SCHUR_ITERATIONS_PER_ROW: usize = 100;
 
 /// Checks that `m` is square of size `n` (if given) and finite.
 pub fn check_matrix(field: &'static str, m: &DMatrix<f64>, n: Option<usize>) -> Result<(), LyapunovError> {
@@ -119,12 +119,8 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
     let n = a.nrows();
     check_matrix("q", q, Some(n))?;
     check_symmetric("q", q)?;
-    let schur = a.clone().try_schur(f64::EPSILON, SCHUR_ITERATIONS_PER_ROW * n).ok_or(LyapunovError::NotConverged {
-        what: "the real Schur iteration",
-        iterations: SCHUR_ITERATIONS_PER_ROW * n,
-    })?;
-    let eig: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
-    let (u, t) = schur.unpack();
+    let (u, t) = crate::schur::real_schur(a)?;
+    let eig = crate::schur::eigenvalues(&t);
     let anorm = a.norm();
     // Uniqueness: closest pair to the singular relation.
     let mut worst = (f64::INFINITY, 0, 0);
@@ -151,14 +147,28 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
             distance: worst.0,
         });
     }
-    let c = u.transpose() * q * &u;
-    let x = solve_quasi_triangular(&t, &c, kind)?;
-    let mut p = &u * x * u.transpose();
+    // Explicit transposes: nalgebra's transposed products are column dot products, its plain
+    // product is the blocked kernel.
+    let ut = u.transpose();
+    let c = &ut * (q * &u);
+    let x = match kind {
+        Kind::Continuous => {
+            let mut x = -c;
+            lyapunov_recursive(&t, (0, n), &mut x.as_view_mut())?;
+            x
+        }
+        Kind::Discrete => solve_quasi_triangular(&t, &c, kind)?,
+    };
+    let mut p = &u * x * &ut;
     // Symmetrise (the exact solution is symmetric).
     let pt = p.transpose();
     p = (&p + pt) * 0.5;
     let r = match kind {
-        Kind::Continuous => a.transpose() * &p + &p * a + q,
+        // A^T P = (P A)^T for the symmetric P.
+        Kind::Continuous => {
+            let w = &p * a;
+            &w + w.transpose() + q
+        }
         Kind::Discrete => a.transpose() * &p * a - &p + q,
     };
     let pn = p.norm();
@@ -178,19 +188,7 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
 
 /// Block boundaries of a quasi-upper-triangular matrix: start index and size of each block.
 fn blocks(t: &DMatrix<f64>) -> Vec<(usize, usize)> {
-    let n = t.nrows();
-    let mut b = Vec::new();
-    let mut i = 0;
-    while i < n {
-        if i + 1 < n && t[(i + 1, i)] != 0.0 {
-            b.push((i, 2));
-            i += 2;
-        } else {
-            b.push((i, 1));
-            i += 1;
-        }
-    }
-    b
+    blocks_in(t, 0, t.nrows())
 }
 
 /// Solves $T^TX + XT = -C$ (continuous) or $T^TXT - X = -C$ (discrete) for quasi-upper-
@@ -233,6 +231,136 @@ fn solve_quasi_triangular(t: &DMatrix<f64>, c: &DMatrix<f64>, kind: Kind) -> Res
         }
     }
     Ok(x)
+}
+
+/// Below this order the recursive solvers substitute block by block.
+const RECURSION_BASE: usize = 32;
+
+/// A split point of the diagonal range $[r_0, r_0 + m)$ of $T$ near its middle that does not
+/// cut a $2\times2$ block.
+fn split(t: &DMatrix<f64>, r0: usize, m: usize) -> usize {
+    let mut s = m / 2;
+    if t[(r0 + s, r0 + s - 1)] != 0.0 {
+        s += 1;
+    }
+    s
+}
+
+/// Solves $T_{rr}^TX + XT_{cc} = R$ in place of `c` (rows: the diagonal range `rows` of $T$,
+/// columns: `cols`), recursively (Jonsson & Kågström, *Recursive blocked algorithms for
+/// solving triangular systems*, ACM TOMS 28, 2002): the larger of the two ranges is halved and
+/// the coupling moved to the right-hand side by one matrix product, so that almost all of the
+/// $O(mk(m + k))$ work is in matrix multiplication.
+fn sylvester_recursive(
+    t: &DMatrix<f64>,
+    (r0, m): (usize, usize),
+    (c0, k): (usize, usize),
+    c: &mut nalgebra::DMatrixViewMut<'_, f64>,
+) -> Result<(), LyapunovError> {
+    if m == 0 || k == 0 {
+        return Ok(());
+    }
+    if m <= RECURSION_BASE && k <= RECURSION_BASE {
+        return sylvester_base(t, (r0, m), (c0, k), c);
+    }
+    if m >= k {
+        let m1 = split(t, r0, m);
+        let (mut top, mut bottom) = c.rows_range_pair_mut(0..m1, m1..m);
+        sylvester_recursive(t, (r0, m1), (c0, k), &mut top)?;
+        // R_2 - A_12^T X_1.
+        bottom.gemm(-1.0, &t.view((r0, r0 + m1), (m1, m - m1)).transpose(), &top, 1.0);
+        sylvester_recursive(t, (r0 + m1, m - m1), (c0, k), &mut bottom)
+    } else {
+        let k1 = split(t, c0, k);
+        let (mut left, mut right) = c.columns_range_pair_mut(0..k1, k1..k);
+        sylvester_recursive(t, (r0, m), (c0, k1), &mut left)?;
+        // R_2 - X_1 B_12.
+        right.gemm(-1.0, &left, &t.view((c0, c0 + k1), (k1, k - k1)), 1.0);
+        sylvester_recursive(t, (r0, m), (c0 + k1, k - k1), &mut right)
+    }
+}
+
+/// The blocks ($1\times1$, $2\times2$) of the diagonal range $[r_0, r_0 + m)$ of $T$, as offsets
+/// into the range.
+fn blocks_in(t: &DMatrix<f64>, r0: usize, m: usize) -> Vec<(usize, usize)> {
+    let mut b = Vec::new();
+    let mut i = 0;
+    while i < m {
+        if i + 1 < m && t[(r0 + i + 1, r0 + i)] != 0.0 {
+            b.push((i, 2));
+            i += 2;
+        } else {
+            b.push((i, 1));
+            i += 1;
+        }
+    }
+    b
+}
+
+/// [`sylvester_recursive`] for small ranges: block column by block column, block row by block
+/// row, each a Sylvester equation of order at most 4.
+fn sylvester_base(
+    t: &DMatrix<f64>,
+    (r0, m): (usize, usize),
+    (c0, k): (usize, usize),
+    c: &mut nalgebra::DMatrixViewMut<'_, f64>,
+) -> Result<(), LyapunovError> {
+    let (rb, cb) = (blocks_in(t, r0, m), blocks_in(t, c0, k));
+    for &(j0, q) in &cb {
+        if j0 > 0 {
+            let (left, mut right) = c.columns_range_pair_mut(0..j0, j0..j0 + q);
+            right.gemm(-1.0, &left, &t.view((c0, c0 + j0), (j0, q)), 1.0);
+        }
+        let tjj = t.view((c0 + j0, c0 + j0), (q, q)).into_owned();
+        for &(i0, p) in &rb {
+            let tii = t.view((r0 + i0, r0 + i0), (p, p)).into_owned();
+            let y = small_sylvester(&tii, &tjj, &c.view((i0, j0), (p, q)).into_owned(), Kind::Continuous)?;
+            c.view_mut((i0, j0), (p, q)).copy_from(&y);
+            let below = m - (i0 + p);
+            if below > 0 {
+                let mut rest = c.view_mut((i0 + p, j0), (below, q));
+                rest.gemm(-1.0, &t.view((r0 + i0, r0 + i0 + p), (p, below)).transpose(), &y, 1.0);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves $T^TX + XT = R$ on the diagonal range `(r0, m)` of $T$ in place of the symmetric `c`,
+/// recursively: with $T = \begin{bmatrix}T_{11} & T_{12}\\ 0 & T_{22}\end{bmatrix}$,
+/// $T_{11}^TX_{11} + X_{11}T_{11} = R_{11}$, then the Sylvester equation
+/// $T_{11}^TX_{12} + X_{12}T_{22} = R_{12} - X_{11}T_{12}$, then
+/// $T_{22}^TX_{22} + X_{22}T_{22} = R_{22} - W - W^T$ with $W = T_{12}^TX_{12}$ (Jonsson &
+/// Kågström 2002, RECLYCT).
+fn lyapunov_recursive(
+    t: &DMatrix<f64>,
+    (r0, m): (usize, usize),
+    c: &mut nalgebra::DMatrixViewMut<'_, f64>,
+) -> Result<(), LyapunovError> {
+    if m <= RECURSION_BASE {
+        return sylvester_base(t, (r0, m), (r0, m), c);
+    }
+    let m1 = split(t, r0, m);
+    let m2 = m - m1;
+    let t12 = t.view((r0, r0 + m1), (m1, m2));
+    {
+        let (mut left, mut right) = c.columns_range_pair_mut(0..m1, m1..m);
+        let mut x11 = left.rows_mut(0, m1);
+        lyapunov_recursive(t, (r0, m1), &mut x11)?;
+        let mut x12 = right.rows_mut(0, m1);
+        x12.gemm(-1.0, &x11, &t12, 1.0);
+        sylvester_recursive(t, (r0, m1), (r0 + m1, m2), &mut x12)?;
+    }
+    let x12 = c.view((0, m1), (m1, m2)).into_owned();
+    let w = t12.transpose() * &x12;
+    {
+        let mut x22 = c.view_mut((m1, m1), (m2, m2));
+        x22 -= &w;
+        x22 -= w.transpose();
+        lyapunov_recursive(t, (r0 + m1, m2), &mut x22)?;
+    }
+    c.view_mut((m1, 0), (m2, m1)).copy_from(&x12.transpose());
+    Ok(())
 }
 
 /// Solves $T_{ii}^TY + YT_{jj} = R$ (continuous) or $T_{ii}^TYT_{jj} - Y = R$ (discrete) for

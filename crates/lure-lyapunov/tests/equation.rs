@@ -130,3 +130,47 @@ fn bad_matrices() {
     assert!(matches!(solve_continuous(&a, &q), Err(LyapunovError::NotSymmetric { field: "q", .. })));
     assert!(matches!(solve_continuous(&a, &DMatrix::identity(3, 3)), Err(LyapunovError::Shape { field: "q", .. })));
 }
+
+/// The recursive solver (blocks of 32 rows at the bottom, halving above) on matrices made of
+/// 2x2 rotation blocks, so that complex pairs straddle every candidate split point: odd and
+/// even orders around the recursion threshold and well above it. Checked by the unnormalised
+/// residual with a general Q and against the Kronecker form solved by LU at n = 40.
+#[test]
+fn recursive_solver_with_complex_pairs_at_the_splits() {
+    let mut r = Rng(99);
+    for n in [31usize, 32, 33, 40, 65, 97, 130] {
+        let mut a = DMatrix::from_fn(n, n, |_, _| 0.05 * r.next());
+        for k in (0..n - 1).step_by(2) {
+            let w = 1.0 + k as f64;
+            a[(k, k)] -= 1.0;
+            a[(k + 1, k + 1)] -= 1.0;
+            a[(k, k + 1)] += w;
+            a[(k + 1, k)] -= w;
+        }
+        if n % 2 == 1 {
+            a[(n - 1, n - 1)] -= 2.0;
+        }
+        let g = DMatrix::from_fn(n, n, |_, _| r.next());
+        let q = &g * g.transpose() + DMatrix::identity(n, n);
+        let s = solve_continuous(&a, &q).unwrap();
+        let res = a.transpose() * &s.p + &s.p * &a + &q;
+        assert!(s.residual <= 1e-14 * n as f64, "n = {n}: {:e}", s.residual);
+        assert!(res.norm() <= 1e-12 * (a.norm() * s.p.norm() + q.norm()), "n = {n}: {:e}", res.norm());
+        if n == 40 {
+            // vec(A^T P + P A) = (I kron A^T + A^T kron I) vec(P).
+            let mut k = DMatrix::<f64>::zeros(n * n, n * n);
+            for j in 0..n {
+                for i in 0..n {
+                    for l in 0..n {
+                        k[(j * n + i, j * n + l)] += a[(l, i)];
+                        k[(j * n + i, l * n + i)] += a[(l, j)];
+                    }
+                }
+            }
+            let rhs = nalgebra::DVector::from_iterator(n * n, q.iter().map(|v| -v));
+            let p = k.lu().solve(&rhs).unwrap();
+            let pk = DMatrix::from_column_slice(n, n, p.as_slice());
+            assert!((&pk - &s.p).norm() <= 1e-11 * pk.norm(), "{:e}", (&pk - &s.p).norm());
+        }
+    }
+}

@@ -172,7 +172,7 @@ pub fn exact_orbit(
             None => Ok(None),
         },
         _ => {
-            let balanced = !e.has_memory() && e.is_odd();
+            let balanced = (!e.has_memory() || matches!(e, Element::Backlash { .. })) && e.is_odd();
             if predicted_stable {
                 if let Some(o) = delayed_orbit(g, e, amplitude, frequency, 300.0)? {
                     return Ok(Some(o));

@@ -1,6 +1,6 @@
 //! Periodic orbits by harmonic balance with many harmonics, for loops with dead time and a
-//! memoryless odd element (saturation, dead zone, quantiser, Coulomb friction, ...), stable or
-//! not.
+//! memoryless odd element (saturation, dead zone, quantiser, Coulomb friction, ...) or backlash,
+//! stable or not.
 //!
 //! On a periodic orbit every harmonic balances exactly: with $\theta = \omega t$ and the
 //! half-wave symmetry of an odd element, $e(\theta) = \operatorname{Re}\sum_{k\ \mathrm{odd}} E_k e^{ik\theta}$,
@@ -15,7 +15,10 @@
 //! \frac{\partial U_k}{\partial\operatorname{Im}E_m} = \tfrac{j}{2}(F_{k-m} - F_{k+m}),$$
 //! where $F_p$ are the coefficients of $f'(e(\theta))$; a jump $J$ of $f$ at a breakpoint is
 //! the term $J\,\delta(e - b)$ of $f'$, i.e. $J/|e'(\theta_c)|$ at each crossing $\theta_c$
-//! (the crossing moves, and the integral of $u$ with it). The integrals are computed on the pieces between
+//! (the crossing moves, and the integral of $u$ with it). Backlash (slope $K$, gap $b$) on a
+//! waveform with one maximum $e_M$ per period holds $K(e_M - b/2)$ from the maximum until $e$
+//! has fallen by $b$, then follows $K(e + b/2)$: its local gain is $K$ on contact, and the hold
+//! adds the rank-one term $K\,\partial e(\theta_M)/\partial x$ times the hold's coefficients. The integrals are computed on the pieces between
 //! breakpoint crossings of $e(\theta)$, located by bisection, with 8-point Gauss–Legendre on
 //! subintervals short enough that the highest harmonic turns by at most $\pi/4$ on each, so the
 //! coefficients are exact to rounding for the piecewise-polynomial elements. The truncation
@@ -82,9 +85,123 @@ fn eval(c: &[Complex64], theta: f64) -> (f64, f64) {
     (v, dv)
 }
 
+/// The Galerkin data of $u = f(e(\theta))$: the coefficients $U_k$ (odd $k < 2H$), the
+/// coefficients $F_p$ (even $p < 4H$) of the local gain $\partial u/\partial e$, and for
+/// backlash the hold term (the held output depends on $e$ at its maximum $\theta_M$):
+/// $\partial U_k/\partial x \mathrel{+}= \frac{\partial e(\theta_M)}{\partial x}\,KH_k$.
+struct Coeffs {
+    u: Vec<Complex64>,
+    fp: Vec<Complex64>,
+    hold: Option<(f64, Vec<Complex64>)>,
+}
+
+/// [`Coeffs`] of the element for the waveform `c`; `None` when backlash cannot follow it
+/// (the amplitude does not exceed half the gap, or $e$ has more than one maximum per period).
+fn coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> Option<Coeffs> {
+    if let Element::Backlash { slope, gap } = *el {
+        return backlash_coefficients(slope, gap, c);
+    }
+    let (u, fp) = memoryless_coefficients(el, bps, c);
+    Some(Coeffs { u, fp, hold: None })
+}
+
+/// $\int_a^b e^{-ik\theta}\,d\theta$.
+fn exp_integral(k: f64, a: f64, b: f64) -> Complex64 {
+    if k == 0.0 {
+        return Complex64::new(b - a, 0.0);
+    }
+    (Complex64::from_polar(1.0, -k * b) - Complex64::from_polar(1.0, -k * a)) * Complex64::new(0.0, 1.0 / k)
+}
+
+/// The maximum of $e(\theta)$ and where: the largest of 32 samples per harmonic, refined by
+/// bisection on $e'$.
+fn maximum(c: &[Complex64]) -> (f64, f64) {
+    let n = 32 * c.len().max(8);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let (mut imax, mut vmax) = (0usize, f64::NEG_INFINITY);
+    for i in 0..n {
+        let v = eval(c, two_pi * i as f64 / n as f64).0;
+        if v > vmax {
+            (imax, vmax) = (i, v);
+        }
+    }
+    let (mut a, mut b) = (two_pi * (imax as f64 - 1.0) / n as f64, two_pi * (imax as f64 + 1.0) / n as f64);
+    // e' > 0 before the maximum, < 0 after.
+    for _ in 0..80 {
+        let m = 0.5 * (a + b);
+        if eval(c, m).1 > 0.0 {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    let tm = 0.5 * (a + b);
+    (tm, eval(c, tm).0.max(vmax))
+}
+
+/// Where backlash re-engages after the maximum $e_M$ at $\theta_M$: $e(\theta_1) = e_M - b$ on
+/// $(\theta_M, \theta_M + \pi)$, where $e$ falls monotonically (bisection).
+fn reengagement(c: &[Complex64], tm: f64, em: f64, gap: f64) -> f64 {
+    let (mut a, mut b) = (tm, tm + std::f64::consts::PI);
+    for _ in 0..100 {
+        let m = 0.5 * (a + b);
+        if eval(c, m).0 > em - gap {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Backlash of slope $K$ and gap $b$ driven by the half-wave symmetric $e(\theta)$ with one
+/// maximum $e_M$ at $\theta_M$ per period: from $\theta_M$ it holds $K(e_M - b/2)$ until $e$
+/// has fallen by $b$ (at $\theta_1$), then follows $K(e + b/2)$ down to the minimum at
+/// $\theta_M + \pi$; the other half mirrors it. The hold is integrated in closed form, the
+/// contact by Gauss–Legendre.
+fn backlash_coefficients(k: f64, gap: f64, c: &[Complex64]) -> Option<Coeffs> {
+    let h = c.len();
+    let pi = std::f64::consts::PI;
+    let (tm, em) = maximum(c);
+    if !(em > 0.5 * gap) {
+        return None;
+    }
+    // One maximum per period: e falls monotonically over (tm, tm + pi).
+    let grid = 32 * h.max(8);
+    for i in 1..grid {
+        if eval(c, tm + pi * i as f64 / grid as f64).1 > 1e-9 * em {
+            return None;
+        }
+    }
+    let t1 = reengagement(c, tm, em, gap);
+    let held = k * (em - 0.5 * gap);
+    let mut u: Vec<Complex64> = (0..h).map(|j| exp_integral((2 * j + 1) as f64, tm, t1) * (2.0 / pi * held)).collect();
+    let hold: Vec<Complex64> = (0..h).map(|j| exp_integral((2 * j + 1) as f64, tm, t1) * (2.0 / pi * k)).collect();
+    let fp: Vec<Complex64> = (0..2 * h).map(|j| exp_integral((2 * j) as f64, t1, tm + pi) * (2.0 / pi * k)).collect();
+    let pieces = ((tm + pi - t1) / (pi / (16.0 * h as f64))).ceil().max(1.0) as usize;
+    let step = (tm + pi - t1) / pieces as f64;
+    for piece in 0..pieces {
+        let mid = t1 + step * (piece as f64 + 0.5);
+        for (x, wt) in GL8 {
+            let th = mid + 0.5 * step * x;
+            let out = k * (eval(c, th).0 + 0.5 * gap);
+            let q = 2.0 / pi * wt * 0.5 * step * out;
+            let zi = Complex64::from_polar(1.0, -th);
+            let zi2 = zi * zi;
+            let mut r = zi;
+            for uk in u.iter_mut() {
+                *uk += r * q;
+                r *= zi2;
+            }
+        }
+    }
+    Some(Coeffs { u, fp, hold: Some((tm, hold)) })
+}
+
 /// The coefficients $U_k$ (odd $k < 2H$) of $f(e(\theta))$ and $F_p$ (even $p < 4H$) of
-/// $f'(e(\theta))$, by Gauss–Legendre on the pieces between breakpoint crossings.
-fn coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<Complex64>, Vec<Complex64>) {
+/// $f'(e(\theta))$ for a memoryless element, by Gauss–Legendre on the pieces between
+/// breakpoint crossings.
+fn memoryless_coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<Complex64>, Vec<Complex64>) {
     let h = c.len();
     let m = 16 * h.max(4);
     let pi = std::f64::consts::PI;
@@ -189,18 +306,18 @@ fn newton(
     max_steps: usize,
 ) -> Option<(Vec<Complex64>, f64, f64)> {
     let h = c.len();
-    let residual = |c: &[Complex64], w: f64| -> Vec<Complex64> {
-        let (u, _) = coefficients(el, bps, c);
-        (0..h).map(|j| c[j] + g.freq((2 * j + 1) as f64 * w) * u[j]).collect()
+    let residual = |c: &[Complex64], w: f64| -> Option<Vec<Complex64>> {
+        let co = coefficients(el, bps, c)?;
+        Some((0..h).map(|j| c[j] + g.freq((2 * j + 1) as f64 * w) * co.u[j]).collect())
     };
     let norm = |r: &[Complex64]| r.iter().fold(0.0f64, |a, v| a.max(v.norm()));
-    let mut r = residual(&c, w);
+    let mut r = residual(&c, w)?;
     for _ in 0..max_steps {
         let scale = c[0].re.abs().max(f64::MIN_POSITIVE);
         if norm(&r) <= 1e-13 * scale {
             return Some((c, w, norm(&r)));
         }
-        let (u, fp) = coefficients(el, bps, &c);
+        let Coeffs { u, fp, hold } = coefficients(el, bps, &c)?;
         // Unknowns: [a1, w, Re E3, Im E3, ...]; equations: [Re R1, Im R1, Re R3, Im R3, ...].
         let n = 2 * h;
         let mut jac = DMatrix::<f64>::zeros(n, n);
@@ -209,8 +326,13 @@ fn newton(
             let gj = g.freq(kj as f64 * w);
             for mi in 0..h {
                 let km = (2 * mi + 1) as i64;
-                let du_re = (f_at(&fp, kj - km) + f_at(&fp, kj + km)) * 0.5;
-                let du_im = (f_at(&fp, kj - km) - f_at(&fp, kj + km)) * Complex64::new(0.0, 0.5);
+                let mut du_re = (f_at(&fp, kj - km) + f_at(&fp, kj + km)) * 0.5;
+                let mut du_im = (f_at(&fp, kj - km) - f_at(&fp, kj + km)) * Complex64::new(0.0, 0.5);
+                if let Some((tm, kh)) = &hold {
+                    // e(theta_M) = Re sum E_m e^{i k_m theta_M}.
+                    du_re += kh[j] * (km as f64 * tm).cos();
+                    du_im -= kh[j] * (km as f64 * tm).sin();
+                }
                 let eye = if j == mi { 1.0 } else { 0.0 };
                 let d_re = Complex64::new(eye, 0.0) + gj * du_re;
                 let d_im = Complex64::new(0.0, eye) + gj * du_im;
@@ -241,7 +363,10 @@ fn newton(
                 cn[mi] += Complex64::new(lambda * step[2 * mi], lambda * step[2 * mi + 1]);
             }
             if wn > 0.0 && cn[0].re > 0.0 {
-                let rn = residual(&cn, wn);
+                let Some(rn) = residual(&cn, wn) else {
+                    lambda *= 0.5;
+                    continue;
+                };
                 if norm(&rn) < old {
                     (c, w, r) = (cn, wn, rn);
                     accepted = true;
@@ -291,7 +416,7 @@ fn peak(c: &[Complex64]) -> f64 {
 /// period deviates by more than 1 % of the amplitude).
 ///
 /// # Errors
-/// An element with memory, or one that is not odd; non-positive guesses;
+/// An element with memory other than backlash, or one that is not odd; non-positive guesses;
 /// a plant that is not strictly proper.
 pub fn harmonic_balance(
     g: &Tf,
@@ -304,8 +429,8 @@ pub fn harmonic_balance(
             return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
         }
     }
-    if el.has_memory() || !el.is_odd() {
-        return Err(SimError::Plant("harmonic balance needs a memoryless odd element".into()));
+    if (el.has_memory() && !matches!(el, Element::Backlash { .. })) || !el.is_odd() {
+        return Err(SimError::Plant("harmonic balance needs a memoryless odd element or backlash".into()));
     }
     if g.relative_degree() == 0 {
         return Err(SimError::Plant("the plant must be strictly proper".into()));
@@ -366,7 +491,9 @@ fn plant_state(g: &Tf, el: &Element, bps: &[f64], c: &[Complex64], w: f64) -> Re
     let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
     let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
     let n = ss.order();
-    let (u, _) = coefficients(el, bps, c);
+    let Some(Coeffs { u, .. }) = coefficients(el, bps, c) else {
+        return Err(SimError::Orbit("the element cannot follow the balanced waveform".into()));
+    };
     let a = ss.a.map(|v| Complex64::new(v, 0.0));
     let b = ss.b.map(|v| Complex64::new(v, 0.0));
     let mut x = vec![0.0; n];
@@ -433,7 +560,11 @@ fn check_by_simulation(
     let x_orbit = plant_state(g, el, bps, c, w)?;
     let period = 2.0 * std::f64::consts::PI / w;
     // The first period, unperturbed: the deviation from the waveform.
-    let exact = Start { x0: x_orbit.clone(), past: &past, state: State::Memoryless, switches: Vec::new(), crossings };
+    let (state, switches) = match *el {
+        Element::Backlash { slope, gap } => backlash_past(slope, gap, c, w, l)?,
+        _ => (State::Memoryless, Vec::new()),
+    };
+    let exact = Start { x0: x_orbit.clone(), past: &past, state, switches, crossings };
     let run = match run_delayed_from(g, el, (0.0, Some(&exact)), (period, period / 400.0), 1e3 * (1.0 + amplitude)) {
         Ok(r) => r,
         Err(SimError::Diverged { .. }) => return Ok((f64::INFINITY, false)),
@@ -446,4 +577,38 @@ fn check_by_simulation(
     let x0: Vec<f64> = x_orbit.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
     let start = Start { x0, ..exact };
     Ok((deviation, attracts(g, el, &start, (period, amplitude), 2)?))
+}
+
+/// Backlash on the balanced orbit over the past $[-L, 0]$: its state for the input at $-L$ and
+/// its changes after (to hold at each extremum of $e$, to contact where $e$ has moved by the
+/// gap since), in input time.
+fn backlash_past(
+    slope: f64,
+    gap: f64,
+    c: &[Complex64],
+    w: f64,
+    l: f64,
+) -> Result<(State, Vec<(f64, State)>), SimError> {
+    let pi = std::f64::consts::PI;
+    let (tm, em) = maximum(c);
+    let t1 = reengagement(c, tm, em, gap);
+    let held = slope * (em - 0.5 * gap);
+    // Events in theta: the maximum (j even) or minimum (j odd) at tm + j pi, then re-engagement
+    // at t1 + j pi, driving down after a maximum, up after a minimum.
+    let theta_l = -w * l;
+    let j_lo = ((theta_l - tm) / pi).floor() as i64 - 1;
+    let j_hi = ((0.0 - tm) / pi).ceil() as i64 + 1;
+    let mut events: Vec<(f64, State)> = Vec::new();
+    for j in j_lo..=j_hi {
+        let sign = if j.rem_euclid(2) == 0 { 1.0 } else { -1.0 };
+        let mode: i8 = if j.rem_euclid(2) == 0 { -1 } else { 1 };
+        events.push((tm + j as f64 * pi, State::Backlash { y: sign * held, mode: 0 }));
+        events.push((t1 + (j as f64) * pi, State::Backlash { y: sign * held, mode }));
+    }
+    events.sort_by(|p, q| p.0.total_cmp(&q.0));
+    let Some(state) = events.iter().rev().find(|e| e.0 <= theta_l).map(|e| e.1) else {
+        return Err(SimError::Orbit("backlash state on the balanced orbit".into()));
+    };
+    let switches = events.iter().filter(|e| e.0 > theta_l && e.0 < 0.0).map(|e| (e.0 / w, e.1)).collect();
+    Ok((state, switches))
 }

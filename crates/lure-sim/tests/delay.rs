@@ -64,14 +64,15 @@ fn exact_orbit_dispatch_and_refusals() {
     // Refusals with a reason.
     let sat = Element::saturation(1.0, 1.0).unwrap();
     let backlash = Element::backlash(1.0, 0.2).unwrap();
-    assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
+    assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, false), Ok(None)));
     let lopsided = Element::custom("x + 0.2*x^2").unwrap();
     assert!(!lopsided.is_odd());
     assert!(matches!(exact_orbit(&g, &lopsided, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
     // A saturation around e^{-s}/(s+1) (|G| < 1 at every phase crossover) has no orbit: the
     // harmonic balance finds none near a made-up prediction.
     assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Ok(None)));
-    assert!(matches!(lure_sim::harmonic_balance(&g, &backlash, 1.0, 2.0), Err(SimError::Plant(_))));
+    let hysteretic = Element::relay(1.0, 0.0, 0.1).unwrap();
+    assert!(matches!(lure_sim::harmonic_balance(&g, &hysteretic, 1.0, 2.0), Err(SimError::Plant(_))));
     assert!(matches!(
         lure_sim::harmonic_balance(&g, &sat, 0.0, 2.0),
         Err(SimError::InvalidOption { field: "amplitude_guess", .. })
@@ -656,4 +657,28 @@ fn method_of_steps_follows_a_quantiser_loop_beyond_its_first_breakpoints() {
     }
     // The orbit search from the describing function's outer prediction finds none.
     assert!(lure_sim::delayed_orbit(&g, &e, 1.2525587, 1.9203777, 300.0).unwrap().is_none());
+}
+
+/// Backlash (slope 1, gap 0.5) before 2 e^{-0.5 s}/(s(s+1)): harmonic balance with the hold term
+/// (the held output depends on e at its maximum) and the method of steps, two independent
+/// computations, give the same stable orbit: amplitude 5.006269 and frequency 1.236819 to 1e-8
+/// (the describing function: 4.9712 at 1.2364). The describing function's small cycle
+/// (A = 0.2968, w = 0.3697, called unstable) has no balance near it: the residual stalls at
+/// 1.7e-2, and `exact_orbit` reports none.
+#[test]
+fn harmonic_balance_with_backlash_agrees_with_the_method_of_steps() {
+    let g = Tf::new(&[2.0], &[1.0, 1.0, 0.0]).unwrap().with_delay(0.5).unwrap();
+    let e = Element::backlash(1.0, 0.5).unwrap();
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    let mut lcs = p.limit_cycles.clone();
+    lcs.sort_by(|a, b| a.amplitude.total_cmp(&b.amplitude));
+    assert_eq!(lcs.len(), 2);
+    let b = lure_sim::harmonic_balance(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().expect("a balance");
+    let s = lure_sim::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().expect("an orbit");
+    assert!(b.orbit.stable);
+    assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.amplitude, s.amplitude);
+    assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.frequency, s.frequency);
+    assert!((b.orbit.amplitude - 5.006269).abs() < 1e-6 && b.deviation < 1e-6);
+    assert!(lure_sim::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().is_none());
+    assert!(exact_orbit(&g, &e, lcs[0].amplitude, lcs[0].frequency, lcs[0].n, false).unwrap().is_none());
 }
