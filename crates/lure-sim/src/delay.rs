@@ -138,12 +138,12 @@ fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> O
 /// stable or unstable orbits, with the simulation of [`delayed_relay_orbit`] or
 /// [`delayed_orbit`] as the fallback; for other elements with dead time the method of steps of
 /// [`delayed_orbit`] for a predicted-stable cycle, and harmonic balance
-/// ([`crate::harmonic_balance`], memoryless odd elements) for an unstable one or when
+/// ([`crate::harmonic_balance`], memoryless elements and backlash) for an unstable one or when
 /// the simulation settles elsewhere. `Ok(None)`: no orbit near the prediction.
 ///
 /// # Errors
-/// [`SimError::Plant`] naming why the orbit is not computed (an unstable prediction with dead
-/// time and an element with memory other than a relay or without odd symmetry, a biproper
+/// [`SimError::Plant`] or [`SimError::Orbit`] naming why the orbit is not computed (a biproper
+/// plant; with dead time, the bias of an element without odd symmetry around an integrating
 /// plant); the
 /// methods' errors.
 pub fn exact_orbit(
@@ -172,7 +172,7 @@ pub fn exact_orbit(
             None => Ok(None),
         },
         _ => {
-            let balanced = (!e.has_memory() || matches!(e, Element::Backlash { .. })) && e.is_odd();
+            let balanced = !e.has_memory() || matches!(e, Element::Backlash { .. });
             if predicted_stable {
                 if let Some(o) = delayed_orbit(g, e, amplitude, frequency, 300.0)? {
                     return Ok(Some(o));
@@ -199,7 +199,7 @@ pub(crate) struct DelayedRun {
     pub(crate) trace: crate::Trace,
     /// Plant states at the samples.
     pub(crate) states: Vec<Vec<f64>>,
-    /// Located zero crossings of $e$, both directions, ascending.
+    /// Located crossings of $e$ through zero (or the start's level), both directions, ascending.
     pub(crate) zero_crossings: Vec<f64>,
     /// Times where the applied input jumps (a discontinuous element's breakpoint crossing, $T$
     /// later).
@@ -221,6 +221,8 @@ pub(crate) struct Start<'a> {
     pub(crate) switches: Vec<(f64, State)>,
     /// Where $e$ crosses a breakpoint of a memoryless element over $(-T, 0)$.
     pub(crate) crossings: Vec<f64>,
+    /// The level whose crossings by $e$ are located (the orbit's mean; 0 for a symmetric one).
+    pub(crate) level: f64,
 }
 
 /// The delayed error $e(t - T)$ from the stored dense output (from `past` before 0).
@@ -345,6 +347,7 @@ pub(crate) fn run_delayed_from(
     let c: Vec<f64> = ss.c.iter().copied().collect();
     let e0 = -y0;
     let rest = move |_s: f64, rate: bool| if rate { 0.0 } else { e0 };
+    let level = start.map_or(0.0, |st| st.level);
     let (mut x, past, mut estate): (Vec<f64>, PastError<'_>, State) = match start {
         None => (crate::lure_loop::initial_state(&ss, y0)?, &rest, e.initial_state(e0)),
         Some(st) => {
@@ -446,7 +449,7 @@ pub(crate) fn run_delayed_from(
         dirs.extend(std::iter::repeat_n(Crossing::Both, near.len()));
         let mut guards = |_tt: f64, xx: &[f64], out: &mut [f64]| {
             let ev = err_of(xx);
-            out[0] = ev;
+            out[0] = ev - level;
             for (k, b) in near.iter().enumerate() {
                 out[k + 1] = ev - b;
             }
@@ -482,7 +485,7 @@ pub(crate) fn run_delayed_from(
             }
             // Zero may also be a breakpoint (a relay's): then it is both.
             let ev = err_of(&x);
-            if index > 0 || near.iter().any(|b| *b == 0.0 && ev.abs() <= 1e-12 * (1.0 + ev.abs())) {
+            if index > 0 || (level == 0.0 && near.iter().any(|b| *b == 0.0 && ev.abs() <= 1e-12 * (1.0 + ev.abs()))) {
                 let kt = t + tau;
                 let pos = kinks.partition_point(|k| *k < kt);
                 kinks.insert(pos, kt);

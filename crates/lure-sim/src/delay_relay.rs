@@ -385,7 +385,7 @@ fn orbit_attracts(g: &Tf, e: &Element, o: &SymOrbit<'_>, output: f64) -> Result<
     let size = o.xs.amax().max(f64::MIN_POSITIVE);
     let x0: Vec<f64> = o.xs.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
     let past = |s: f64, rate: bool| if rate { o.error_rate(s) } else { o.error(s) };
-    let start = Start { x0, past: &past, state, switches, crossings };
+    let start = Start { x0, past: &past, state, switches, crossings, level: 0.0 };
     let amplitude = (0..64).fold(0.0f64, |a, k| a.max(o.error(o.half * k as f64 / 64.0).abs()));
     attracts(g, e, &start, (2.0 * o.half, amplitude), per_period)
 }

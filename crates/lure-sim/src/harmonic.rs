@@ -1,6 +1,6 @@
 //! Periodic orbits by harmonic balance with many harmonics, for loops with dead time and a
-//! memoryless odd element (saturation, dead zone, quantiser, Coulomb friction, ...) or backlash,
-//! stable or not.
+//! memoryless element (saturation, dead zone, quantiser, Coulomb friction, custom
+//! characteristics, ...) or backlash, stable or not.
 //!
 //! On a periodic orbit every harmonic balances exactly: with $\theta = \omega t$ and the
 //! half-wave symmetry of an odd element, $e(\theta) = \operatorname{Re}\sum_{k\ \mathrm{odd}} E_k e^{ik\theta}$,
@@ -25,6 +25,12 @@
 //! error decays with the harmonics of $e$, $|G(jk\omega)|$ times those of $u$ ($1/k$ after a
 //! jump, $1/k^2$ after a kink).
 //! (Urabe 1965, Galerkin's procedure for periodic solutions; Nakhla & Vlach 1976.)
+//!
+//! An element without odd symmetry has orbits without half-wave symmetry: then every harmonic
+//! $k = 0, 1, 2, \dots$ is kept, $e = E_0/2 + \operatorname{Re}\sum_{k\ge1}E_ke^{ik\theta}$, the
+//! integrals run over the whole period, and the bias balances as $E_0 + G(0)U_0 = 0$ (for an
+//! integrating plant $U_0 = 0$; the bias of its state is then not determined by the balance and
+//! the orbit is not computed).
 //!
 //! Truncation: $H = 16, 32, 64, 128$ in turn, each started from the last, until the amplitude
 //! changes by less than $10^{-9}$; the last change is reported as the truncation estimate.
@@ -62,25 +68,59 @@ pub struct BalancedOrbit {
     /// The largest deviation of $e$ in the method-of-steps run from the orbit's past over its
     /// first period from the harmonic-balance waveform, relative to the amplitude.
     pub deviation: f64,
-    /// Odd harmonics kept, $H$.
+    /// Harmonics kept, $H$ (odd ones for an odd element, all from 0 otherwise).
     pub harmonics: usize,
     /// Change of the amplitude from $H/2$ to $H$ harmonics, relative.
     pub truncation: f64,
-    /// The complex coefficients $E_1, E_3, \dots$ of $e(\theta)$.
+    /// The complex coefficients of $e(\theta)$: $E_1, E_3, \dots$ for an odd element,
+    /// $E_0, E_1, E_2, \dots$ otherwise ($E_0$ real, the bias $E_0/2$).
     pub coefficients: Vec<Complex64>,
 }
 
-/// $e(\theta)$ and $de/d\theta$ from the odd-harmonic coefficients.
-fn eval(c: &[Complex64], theta: f64) -> (f64, f64) {
+/// Which harmonics the waveform has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Basis {
+    /// Odd harmonics $1, 3, 5, \dots$ (an odd element: half-wave symmetric orbits); entry $j$
+    /// is harmonic $2j + 1$.
+    Odd,
+    /// Every harmonic $0, 1, 2, \dots$ (an element without odd symmetry: the orbit has a bias
+    /// $E_0/2$ and even harmonics); entry $j$ is harmonic $j$.
+    All,
+}
+
+impl Basis {
+    /// The harmonic number of entry `j`.
+    fn k(self, j: usize) -> usize {
+        match self {
+            Basis::Odd => 2 * j + 1,
+            Basis::All => j,
+        }
+    }
+
+    /// The entry of the fundamental, whose coefficient $E_1 = a_1 > 0$ fixes the phase.
+    fn first(self) -> usize {
+        match self {
+            Basis::Odd => 0,
+            Basis::All => 1,
+        }
+    }
+}
+
+/// $e(\theta)$ and $de/d\theta$ from the coefficients
+/// ($e = [E_0/2] + \operatorname{Re}\sum_{k \ge 1} E_k e^{ik\theta}$).
+fn eval(basis: Basis, c: &[Complex64], theta: f64) -> (f64, f64) {
     let z = Complex64::from_polar(1.0, theta);
-    let z2 = z * z;
-    let (mut w, mut v, mut dv) = (z, 0.0, 0.0);
-    for (j, cj) in c.iter().enumerate() {
-        let k = (2 * j + 1) as f64;
+    let (mut w, step, skip) = match basis {
+        Basis::Odd => (z, z * z, 0),
+        Basis::All => (z, z, 1),
+    };
+    let (mut v, mut dv) = if skip == 1 { (0.5 * c.first().map_or(0.0, |c0| c0.re), 0.0) } else { (0.0, 0.0) };
+    for (j, cj) in c.iter().enumerate().skip(skip) {
+        let k = basis.k(j) as f64;
         let p = cj * w;
         v += p.re;
         dv -= k * p.im;
-        w *= z2;
+        w *= step;
     }
     (v, dv)
 }
@@ -97,11 +137,11 @@ struct Coeffs {
 
 /// [`Coeffs`] of the element for the waveform `c`; `None` when backlash cannot follow it
 /// (the amplitude does not exceed half the gap, or $e$ has more than one maximum per period).
-fn coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> Option<Coeffs> {
+fn coefficients(basis: Basis, el: &Element, bps: &[f64], c: &[Complex64]) -> Option<Coeffs> {
     if let Element::Backlash { slope, gap } = *el {
-        return backlash_coefficients(slope, gap, c);
+        return (basis == Basis::Odd).then(|| backlash_coefficients(slope, gap, c)).flatten();
     }
-    let (u, fp) = memoryless_coefficients(el, bps, c);
+    let (u, fp) = memoryless_coefficients(basis, el, bps, c);
     Some(Coeffs { u, fp, hold: None })
 }
 
@@ -116,11 +156,12 @@ fn exp_integral(k: f64, a: f64, b: f64) -> Complex64 {
 /// The maximum of $e(\theta)$ and where: the largest of 32 samples per harmonic, refined by
 /// bisection on $e'$.
 fn maximum(c: &[Complex64]) -> (f64, f64) {
+    let basis = Basis::Odd;
     let n = 32 * c.len().max(8);
     let two_pi = 2.0 * std::f64::consts::PI;
     let (mut imax, mut vmax) = (0usize, f64::NEG_INFINITY);
     for i in 0..n {
-        let v = eval(c, two_pi * i as f64 / n as f64).0;
+        let v = eval(basis, c, two_pi * i as f64 / n as f64).0;
         if v > vmax {
             (imax, vmax) = (i, v);
         }
@@ -129,23 +170,24 @@ fn maximum(c: &[Complex64]) -> (f64, f64) {
     // e' > 0 before the maximum, < 0 after.
     for _ in 0..80 {
         let m = 0.5 * (a + b);
-        if eval(c, m).1 > 0.0 {
+        if eval(basis, c, m).1 > 0.0 {
             a = m;
         } else {
             b = m;
         }
     }
     let tm = 0.5 * (a + b);
-    (tm, eval(c, tm).0.max(vmax))
+    (tm, eval(basis, c, tm).0.max(vmax))
 }
 
 /// Where backlash re-engages after the maximum $e_M$ at $\theta_M$: $e(\theta_1) = e_M - b$ on
 /// $(\theta_M, \theta_M + \pi)$, where $e$ falls monotonically (bisection).
 fn reengagement(c: &[Complex64], tm: f64, em: f64, gap: f64) -> f64 {
+    let basis = Basis::Odd;
     let (mut a, mut b) = (tm, tm + std::f64::consts::PI);
     for _ in 0..100 {
         let m = 0.5 * (a + b);
-        if eval(c, m).0 > em - gap {
+        if eval(basis, c, m).0 > em - gap {
             a = m;
         } else {
             b = m;
@@ -160,6 +202,7 @@ fn reengagement(c: &[Complex64], tm: f64, em: f64, gap: f64) -> f64 {
 /// $\theta_M + \pi$; the other half mirrors it. The hold is integrated in closed form, the
 /// contact by Gauss–Legendre.
 fn backlash_coefficients(k: f64, gap: f64, c: &[Complex64]) -> Option<Coeffs> {
+    let basis = Basis::Odd;
     let h = c.len();
     let pi = std::f64::consts::PI;
     let (tm, em) = maximum(c);
@@ -169,7 +212,7 @@ fn backlash_coefficients(k: f64, gap: f64, c: &[Complex64]) -> Option<Coeffs> {
     // One maximum per period: e falls monotonically over (tm, tm + pi).
     let grid = 32 * h.max(8);
     for i in 1..grid {
-        if eval(c, tm + pi * i as f64 / grid as f64).1 > 1e-9 * em {
+        if eval(basis, c, tm + pi * i as f64 / grid as f64).1 > 1e-9 * em {
             return None;
         }
     }
@@ -177,14 +220,17 @@ fn backlash_coefficients(k: f64, gap: f64, c: &[Complex64]) -> Option<Coeffs> {
     let held = k * (em - 0.5 * gap);
     let mut u: Vec<Complex64> = (0..h).map(|j| exp_integral((2 * j + 1) as f64, tm, t1) * (2.0 / pi * held)).collect();
     let hold: Vec<Complex64> = (0..h).map(|j| exp_integral((2 * j + 1) as f64, tm, t1) * (2.0 / pi * k)).collect();
-    let fp: Vec<Complex64> = (0..2 * h).map(|j| exp_integral((2 * j) as f64, t1, tm + pi) * (2.0 / pi * k)).collect();
+    // Indexed by p; the odd ones vanish (the contact indicator repeats every half-period).
+    let fp: Vec<Complex64> = (0..4 * h)
+        .map(|p| if p % 2 == 0 { exp_integral(p as f64, t1, tm + pi) * (2.0 / pi * k) } else { Complex64::default() })
+        .collect();
     let pieces = ((tm + pi - t1) / (pi / (16.0 * h as f64))).ceil().max(1.0) as usize;
     let step = (tm + pi - t1) / pieces as f64;
     for piece in 0..pieces {
         let mid = t1 + step * (piece as f64 + 0.5);
         for (x, wt) in GL8 {
             let th = mid + 0.5 * step * x;
-            let out = k * (eval(c, th).0 + 0.5 * gap);
+            let out = k * (eval(basis, c, th).0 + 0.5 * gap);
             let q = 2.0 / pi * wt * 0.5 * step * out;
             let zi = Complex64::from_polar(1.0, -th);
             let zi2 = zi * zi;
@@ -198,17 +244,29 @@ fn backlash_coefficients(k: f64, gap: f64, c: &[Complex64]) -> Option<Coeffs> {
     Some(Coeffs { u, fp, hold: Some((tm, hold)) })
 }
 
-/// The coefficients $U_k$ (odd $k < 2H$) of $f(e(\theta))$ and $F_p$ (even $p < 4H$) of
-/// $f'(e(\theta))$ for a memoryless element, by Gauss–Legendre on the pieces between
-/// breakpoint crossings.
-fn memoryless_coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<Complex64>, Vec<Complex64>) {
+/// The coefficients $U_k$ of $f(e(\theta))$ (the harmonics of `basis`) and $F_p$ of
+/// $f'(e(\theta))$ (indexed by $p$, up to twice the highest harmonic) for a memoryless element,
+/// by Gauss–Legendre on the pieces between breakpoint crossings: over $[0, \pi]$ doubled for
+/// odd harmonics (the odd harmonics of $u$ and the even ones of $f'$ repeat over the second
+/// half-period), over $[0, 2\pi]$ otherwise.
+fn memoryless_coefficients(
+    basis: Basis,
+    el: &Element,
+    bps: &[f64],
+    c: &[Complex64],
+) -> (Vec<Complex64>, Vec<Complex64>) {
     let h = c.len();
     let m = 16 * h.max(4);
     let pi = std::f64::consts::PI;
-    // Cut points on [0, pi]: the uniform grid plus every breakpoint crossing.
-    let mut cuts: Vec<f64> = (0..=m).map(|i| pi * i as f64 / m as f64).collect();
+    let (span, factor, pstep) = match basis {
+        Basis::Odd => (pi, 2.0 / pi, 2usize),
+        Basis::All => (2.0 * pi, 1.0 / pi, 1usize),
+    };
+    let kmax = basis.k(h - 1);
+    // Cut points: the uniform grid plus every breakpoint crossing.
+    let mut cuts: Vec<f64> = (0..=m).map(|i| span * i as f64 / m as f64).collect();
     let mut jumps: Vec<(f64, f64)> = Vec::new();
-    let vals: Vec<f64> = cuts.iter().map(|&t| eval(c, t).0).collect();
+    let vals: Vec<f64> = cuts.iter().map(|&t| eval(basis, c, t).0).collect();
     for &b in bps {
         for i in 0..m {
             let (fa, fb) = (vals[i] - b, vals[i + 1] - b);
@@ -219,7 +277,7 @@ fn memoryless_coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<C
                     if mid <= lo || mid >= hi {
                         break;
                     }
-                    if ((eval(c, mid).0 - b) < 0.0) == (fa < 0.0) {
+                    if ((eval(basis, c, mid).0 - b) < 0.0) == (fa < 0.0) {
                         lo = mid;
                     } else {
                         hi = mid;
@@ -234,34 +292,34 @@ fn memoryless_coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<C
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
     let mut u = vec![Complex64::new(0.0, 0.0); h];
-    let mut fp = vec![Complex64::new(0.0, 0.0); 2 * h];
+    let mut fp = vec![Complex64::new(0.0, 0.0); 2 * kmax + 1];
+    let ustart = if basis == Basis::Odd { 1 } else { 0 };
     for w in cuts.windows(2) {
         let (a, b) = (w[0], w[1]);
         if !(b > a) {
             continue;
         }
-        let at = eval(c, 0.5 * (a + b)).0;
+        let at = eval(basis, c, 0.5 * (a + b)).0;
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
         for (x, wt) in GL8 {
             let th = mid + half * x;
-            let ev = eval(c, th).0;
+            let ev = eval(basis, c, th).0;
             let fv = el.branch(at, ev);
             let step = 1e-6 * (1.0 + ev.abs());
             let dfv = (el.branch(at, ev + step) - el.branch(at, ev - step)) / (2.0 * step);
-            let q = wt * half;
-            // Over [0, 2 pi] the odd harmonics of u double, the even ones of f' too (f' is
-            // even in e, so f'(e(theta + pi)) = f'(e(theta))): (1/pi) * 2 * integral over [0, pi].
+            let q = factor * wt * half;
             let zi = Complex64::from_polar(1.0, -th);
-            let zi2 = zi * zi;
-            let mut r = zi;
+            let zstep = if basis == Basis::Odd { zi * zi } else { zi };
+            let mut r = if ustart == 1 { zi } else { Complex64::new(1.0, 0.0) };
             for uk in u.iter_mut() {
-                *uk += r * (2.0 / pi * q * fv);
-                r *= zi2;
+                *uk += r * (q * fv);
+                r *= zstep;
             }
+            let zp = Complex64::from_polar(1.0, -(pstep as f64) * th);
             let mut r = Complex64::new(1.0, 0.0);
-            for fk in fp.iter_mut() {
-                *fk += r * (2.0 / pi * q * dfv);
-                r *= zi2;
+            for fk in fp.iter_mut().step_by(pstep) {
+                *fk += r * (q * dfv);
+                r *= zp;
             }
         }
     }
@@ -270,23 +328,23 @@ fn memoryless_coefficients(el: &Element, bps: &[f64], c: &[Complex64]) -> (Vec<C
     for (tc, b) in jumps {
         let eps = 1e-9 * (1.0 + b.abs());
         let jump = el.characteristic(b + eps) - el.characteristic(b - eps);
-        let slope = eval(c, tc).1.abs();
+        let slope = eval(basis, c, tc).1.abs();
         if jump.abs() <= 1e-12 * (1.0 + jump.abs()) || !(slope > 0.0) {
             continue;
         }
-        let zi2 = Complex64::from_polar(1.0, -2.0 * tc);
+        let zp = Complex64::from_polar(1.0, -(pstep as f64) * tc);
         let mut r = Complex64::new(1.0, 0.0);
-        for fk in fp.iter_mut() {
-            *fk += r * (2.0 / pi * jump / slope);
-            r *= zi2;
+        for fk in fp.iter_mut().step_by(pstep) {
+            *fk += r * (factor * jump / slope);
+            r *= zp;
         }
     }
     (u, fp)
 }
 
-/// $F_p$ for any even $p$ (negative: the conjugate).
+/// $F_p$ for any $p$ (negative: the conjugate; beyond the computed ones: 0).
 fn f_at(fp: &[Complex64], p: i64) -> Complex64 {
-    let idx = (p.unsigned_abs() / 2) as usize;
+    let idx = p.unsigned_abs() as usize;
     let v = fp.get(idx).copied().unwrap_or_default();
     if p < 0 {
         v.conj()
@@ -295,74 +353,135 @@ fn f_at(fp: &[Complex64], p: i64) -> Complex64 {
     }
 }
 
-/// Newton's method on $R_k = E_k + G(jk\omega)U_k$ at $H$ harmonics from `c` and `w`; at most
+/// One unknown of the balance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Var {
+    /// $\operatorname{Re}E$ of entry `j`.
+    Re(usize),
+    /// $\operatorname{Im}E$ of entry `j`.
+    Im(usize),
+    /// The frequency.
+    Omega,
+}
+
+/// The unknowns, in order: $a_1 = E_1$ (real: the phase), $\omega$, then the real and imaginary
+/// parts of the other harmonics; with every harmonic the bias $E_0$ (real) comes first. The
+/// equations are the real and imaginary parts of $R_k$ in entry order ($R_0$: its real part).
+fn unknowns(basis: Basis, h: usize) -> Vec<Var> {
+    let mut v = Vec::with_capacity(2 * h);
+    if basis == Basis::All {
+        v.push(Var::Re(0));
+    }
+    v.push(Var::Re(basis.first()));
+    v.push(Var::Omega);
+    for j in basis.first() + 1..h {
+        v.push(Var::Re(j));
+        v.push(Var::Im(j));
+    }
+    v
+}
+
+/// Newton's method on $R_k = E_k + G(jk\omega)U_k$ (for $k = 0$ with an integrating plant:
+/// $R_0 = U_0$, the input's mean must vanish) at the harmonics of `c` from `c` and `w`; at most
 /// `max_steps` steps, each halved (at most 12 times) until $\|R\|$ decreases. Returns the
 /// coefficients, the frequency and the final $\|R\|_\infty$.
 fn newton(
-    g: &Tf,
-    el: &Element,
-    bps: &[f64],
+    basis: Basis,
+    (g, el, bps): (&Tf, &Element, &[f64]),
     (mut c, mut w): (Vec<Complex64>, f64),
     max_steps: usize,
 ) -> Option<(Vec<Complex64>, f64, f64)> {
     let h = c.len();
+    let first = basis.first();
+    let g0 = g.freq(0.0);
+    let integrating = !(g0.re.is_finite() && g0.im.is_finite());
+    let gain = |j: usize, w: f64| if basis.k(j) == 0 { g0 } else { g.freq(basis.k(j) as f64 * w) };
     let residual = |c: &[Complex64], w: f64| -> Option<Vec<Complex64>> {
-        let co = coefficients(el, bps, c)?;
-        Some((0..h).map(|j| c[j] + g.freq((2 * j + 1) as f64 * w) * co.u[j]).collect())
+        let co = coefficients(basis, el, bps, c)?;
+        Some(
+            (0..h)
+                .map(|j| if basis.k(j) == 0 && integrating { co.u[j] } else { c[j] + gain(j, w) * co.u[j] })
+                .collect(),
+        )
     };
     let norm = |r: &[Complex64]| r.iter().fold(0.0f64, |a, v| a.max(v.norm()));
+    let vars = unknowns(basis, h);
+    let n = vars.len();
     let mut r = residual(&c, w)?;
     for _ in 0..max_steps {
-        let scale = c[0].re.abs().max(f64::MIN_POSITIVE);
+        let scale = c[first].re.abs().max(f64::MIN_POSITIVE);
         if norm(&r) <= 1e-13 * scale {
             return Some((c, w, norm(&r)));
         }
-        let Coeffs { u, fp, hold } = coefficients(el, bps, &c)?;
-        // Unknowns: [a1, w, Re E3, Im E3, ...]; equations: [Re R1, Im R1, Re R3, Im R3, ...].
-        let n = 2 * h;
+        let Coeffs { u, fp, hold } = coefficients(basis, el, bps, &c)?;
         let mut jac = DMatrix::<f64>::zeros(n, n);
+        let mut row = 0;
         for j in 0..h {
-            let kj = (2 * j + 1) as i64;
-            let gj = g.freq(kj as f64 * w);
-            for mi in 0..h {
-                let km = (2 * mi + 1) as i64;
-                let mut du_re = (f_at(&fp, kj - km) + f_at(&fp, kj + km)) * 0.5;
-                let mut du_im = (f_at(&fp, kj - km) - f_at(&fp, kj + km)) * Complex64::new(0.0, 0.5);
-                if let Some((tm, kh)) = &hold {
-                    // e(theta_M) = Re sum E_m e^{i k_m theta_M}.
-                    du_re += kh[j] * (km as f64 * tm).cos();
-                    du_im -= kh[j] * (km as f64 * tm).sin();
-                }
-                let eye = if j == mi { 1.0 } else { 0.0 };
-                let d_re = Complex64::new(eye, 0.0) + gj * du_re;
-                let d_im = Complex64::new(0.0, eye) + gj * du_im;
-                if mi == 0 {
-                    jac[(2 * j, 0)] = d_re.re;
-                    jac[(2 * j + 1, 0)] = d_re.im;
-                } else {
-                    jac[(2 * j, 2 * mi)] = d_re.re;
-                    jac[(2 * j + 1, 2 * mi)] = d_re.im;
-                    jac[(2 * j, 2 * mi + 1)] = d_im.re;
-                    jac[(2 * j + 1, 2 * mi + 1)] = d_im.im;
-                }
+            let kj = basis.k(j) as i64;
+            let bias_only = kj == 0 && integrating;
+            let gj = if bias_only { Complex64::new(1.0, 0.0) } else { gain(j, w) };
+            let eye = if bias_only { 0.0 } else { 1.0 };
+            let mut d = vec![Complex64::default(); n];
+            for (col, var) in vars.iter().enumerate() {
+                d[col] = match *var {
+                    Var::Omega if kj == 0 => Complex64::default(),
+                    Var::Omega => g.freq_derivative(kj as f64 * w) * kj as f64 * u[j],
+                    Var::Re(m) | Var::Im(m) => {
+                        let km = basis.k(m) as i64;
+                        let (plus, minus) = (f_at(&fp, kj + km), f_at(&fp, kj - km));
+                        let mut du = match *var {
+                            Var::Re(_) if km == 0 => f_at(&fp, kj) * 0.5,
+                            Var::Re(_) => (minus + plus) * 0.5,
+                            _ => (minus - plus) * Complex64::new(0.0, 0.5),
+                        };
+                        if let Some((tm, kh)) = &hold {
+                            // e(theta_M) = Re sum E_m e^{i k_m theta_M}.
+                            let phase = km as f64 * tm;
+                            du += kh[j] * if matches!(var, Var::Re(_)) { phase.cos() } else { -phase.sin() };
+                        }
+                        let own = if m == j {
+                            if matches!(var, Var::Re(_)) {
+                                Complex64::new(eye, 0.0)
+                            } else {
+                                Complex64::new(0.0, eye)
+                            }
+                        } else {
+                            Complex64::default()
+                        };
+                        own + gj * du
+                    }
+                };
             }
-            let dg = g.freq_derivative(kj as f64 * w) * kj as f64 * u[j];
-            jac[(2 * j, 1)] = dg.re;
-            jac[(2 * j + 1, 1)] = dg.im;
+            for (col, dv) in d.iter().enumerate() {
+                jac[(row, col)] = dv.re;
+            }
+            row += 1;
+            if kj != 0 {
+                for (col, dv) in d.iter().enumerate() {
+                    jac[(row, col)] = dv.im;
+                }
+                row += 1;
+            }
         }
-        let rhs = DVector::from_iterator(n, r.iter().flat_map(|v| [-v.re, -v.im]));
+        let rhs = DVector::from_iterator(
+            n,
+            r.iter().enumerate().flat_map(|(j, v)| if basis.k(j) == 0 { vec![-v.re] } else { vec![-v.re, -v.im] }),
+        );
         let step = jac.lu().solve(&rhs)?;
         let old = norm(&r);
         let mut lambda = 1.0;
         let mut accepted = false;
         for _ in 0..12 {
             let mut cn = c.clone();
-            cn[0] = Complex64::new(c[0].re + lambda * step[0], 0.0);
-            let wn = w + lambda * step[1];
-            for mi in 1..h {
-                cn[mi] += Complex64::new(lambda * step[2 * mi], lambda * step[2 * mi + 1]);
+            let mut wn = w;
+            for (col, var) in vars.iter().enumerate() {
+                match *var {
+                    Var::Re(m) => cn[m].re += lambda * step[col],
+                    Var::Im(m) => cn[m].im += lambda * step[col],
+                    Var::Omega => wn += lambda * step[col],
+                }
             }
-            if wn > 0.0 && cn[0].re > 0.0 {
+            if wn > 0.0 && cn[first].re > 0.0 {
                 let Some(rn) = residual(&cn, wn) else {
                     lambda *= 0.5;
                     continue;
@@ -379,44 +498,47 @@ fn newton(
             break;
         }
     }
-    let scale = c[0].re.abs().max(f64::MIN_POSITIVE);
+    let scale = c[first].re.abs().max(f64::MIN_POSITIVE);
     let fin = norm(&r);
     (fin <= 1e-10 * scale).then_some((c, w, fin))
 }
 
-/// Half peak-to-peak of $e(\theta)$: $\max|e|$ over 8 samples per highest harmonic, refined by
-/// golden section.
-fn peak(c: &[Complex64]) -> f64 {
-    let n = 16 * c.len().max(8);
-    let pi = std::f64::consts::PI;
-    let (mut imax, mut vmax) = (0usize, 0.0f64);
-    for i in 0..n {
-        let v = eval(c, pi * i as f64 / n as f64).0.abs();
-        if v > vmax {
-            (imax, vmax) = (i, v);
+/// Half peak-to-peak of $e(\theta)$: the largest and smallest of 16 samples per harmonic
+/// entry over a period, each refined by golden section.
+fn peak(basis: Basis, c: &[Complex64]) -> f64 {
+    let n = 32 * c.len().max(8);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let extreme = |sign: f64| -> f64 {
+        let (mut imax, mut vmax) = (0usize, f64::NEG_INFINITY);
+        for i in 0..n {
+            let v = sign * eval(basis, c, two_pi * i as f64 / n as f64).0;
+            if v > vmax {
+                (imax, vmax) = (i, v);
+            }
         }
-    }
-    let (mut a, mut b) = (pi * (imax as f64 - 1.0) / n as f64, pi * (imax as f64 + 1.0) / n as f64);
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let (p, q) = (b - gr * (b - a), a + gr * (b - a));
-        if eval(c, p).0.abs() > eval(c, q).0.abs() {
-            b = q;
-        } else {
-            a = p;
+        let (mut a, mut b) = (two_pi * (imax as f64 - 1.0) / n as f64, two_pi * (imax as f64 + 1.0) / n as f64);
+        let gr = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (p, q) = (b - gr * (b - a), a + gr * (b - a));
+            if sign * eval(basis, c, p).0 > sign * eval(basis, c, q).0 {
+                b = q;
+            } else {
+                a = p;
+            }
         }
-    }
-    vmax.max(eval(c, 0.5 * (a + b)).0.abs())
+        vmax.max(sign * eval(basis, c, 0.5 * (a + b)).0)
+    };
+    0.5 * (extreme(1.0) + extreme(-1.0))
 }
 
 /// The periodic orbit near a describing-function prediction $(A, \omega)$ by harmonic balance
-/// (module docs), stable or not, for a memoryless odd element, with its check by
+/// (module docs), stable or not, for a memoryless element or backlash, with its check by
 /// the method of steps and its stability from that run. `Ok(None)`: Newton's method finds no
 /// balance near the prediction, or the balance is not confirmed by the simulation (its first
 /// period deviates by more than 1 % of the amplitude).
 ///
 /// # Errors
-/// An element with memory other than backlash, or one that is not odd; non-positive guesses;
+/// An element with memory other than backlash; non-positive guesses;
 /// a plant that is not strictly proper.
 pub fn harmonic_balance(
     g: &Tf,
@@ -429,15 +551,17 @@ pub fn harmonic_balance(
             return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
         }
     }
-    if (el.has_memory() && !matches!(el, Element::Backlash { .. })) || !el.is_odd() {
-        return Err(SimError::Plant("harmonic balance needs a memoryless odd element or backlash".into()));
+    if el.has_memory() && !matches!(el, Element::Backlash { .. }) {
+        return Err(SimError::Plant("harmonic balance needs a memoryless element or backlash".into()));
     }
+    let basis = if el.is_odd() { Basis::Odd } else { Basis::All };
     if g.relative_degree() == 0 {
         return Err(SimError::Plant("the plant must be strictly proper".into()));
     }
     let mut bps = el.breakpoints(100.0 * (amplitude + el.threshold()));
     bps.truncate(1000);
-    let mut c = vec![Complex64::new(amplitude, 0.0)];
+    let mut c = vec![Complex64::new(0.0, 0.0); basis.first() + 1];
+    c[basis.first()] = Complex64::new(amplitude, 0.0);
     let mut w = frequency;
     let mut last_amp = f64::NAN;
     let mut newton_residual = f64::NAN;
@@ -447,9 +571,9 @@ pub fn harmonic_balance(
         // From the prediction: up to 40 steps; from the balance at half as many harmonics, the
         // new ones small, Newton converges in a few.
         let max_steps = if h == 16 { 40 } else { 10 };
-        let Some((cn, wn, r)) = newton(g, el, &bps, (c.clone(), w), max_steps) else { return Ok(None) };
+        let Some((cn, wn, r)) = newton(basis, (g, el, &bps), (c.clone(), w), max_steps) else { return Ok(None) };
         (c, w, newton_residual) = (cn, wn, r);
-        let amp = peak(&c);
+        let amp = peak(basis, &c);
         let change = ((amp - last_amp) / amp).abs();
         result = Some((h, change));
         if change < 1e-9 {
@@ -462,22 +586,22 @@ pub fn harmonic_balance(
     if (w / frequency - 1.0).abs() > 0.5 {
         return Ok(None);
     }
-    let amplitude = peak(&c);
-    let (deviation, stable) = check_by_simulation(g, el, &bps, &c, w, amplitude)?;
+    let amplitude = peak(basis, &c);
+    let (deviation, stable) = check_by_simulation(basis, (g, el, &bps), &c, w, amplitude)?;
     if !(deviation <= 0.01) {
         return Ok(None);
     }
-    let x0 = plant_state(g, el, &bps, &c, w)?;
+    let x0 = plant_state(basis, (g, el, &bps), &c, w)?;
     Ok(Some(BalancedOrbit {
         orbit: PeriodicOrbit {
             period: 2.0 * std::f64::consts::PI / w,
             frequency: w,
             amplitude,
-            fundamental_amplitude: c[0].norm(),
+            fundamental_amplitude: c[basis.first()].norm(),
             floquet: Vec::new(),
             stable,
             state: x0,
-            residual: newton_residual / c[0].re,
+            residual: newton_residual / c[basis.first()].re,
         },
         deviation,
         harmonics,
@@ -486,23 +610,33 @@ pub fn harmonic_balance(
     }))
 }
 
-/// The plant state at $\theta = 0$: $x = \operatorname{Re}\sum_k (jk\omega I - A)^{-1}B\,U_k e^{-jk\omega L}$.
-fn plant_state(g: &Tf, el: &Element, bps: &[f64], c: &[Complex64], w: f64) -> Result<Vec<f64>, SimError> {
+/// The plant state at $\theta = 0$: $x = \operatorname{Re}\sum_k (jk\omega I - A)^{-1}B\,U_k e^{-jk\omega L}$
+/// (the bias: $-A^{-1}BU_0/2$).
+fn plant_state(
+    basis: Basis,
+    (g, el, bps): (&Tf, &Element, &[f64]),
+    c: &[Complex64],
+    w: f64,
+) -> Result<Vec<f64>, SimError> {
     let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
     let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
     let n = ss.order();
-    let Some(Coeffs { u, .. }) = coefficients(el, bps, c) else {
+    let Some(Coeffs { u, .. }) = coefficients(basis, el, bps, c) else {
         return Err(SimError::Orbit("the element cannot follow the balanced waveform".into()));
     };
     let a = ss.a.map(|v| Complex64::new(v, 0.0));
     let b = ss.b.map(|v| Complex64::new(v, 0.0));
     let mut x = vec![0.0; n];
     for (j, uj) in u.iter().enumerate() {
-        let kw = (2 * j + 1) as f64 * w;
+        let kw = basis.k(j) as f64 * w;
         let m = DMatrix::<Complex64>::identity(n, n) * Complex64::new(0.0, kw) - &a;
-        let rhs = &b * (uj * Complex64::from_polar(1.0, -kw * g.delay()));
+        let weight = if basis.k(j) == 0 { 0.5 } else { 1.0 };
+        let rhs = &b * (uj * Complex64::from_polar(weight, -kw * g.delay()));
         let Some(xk) = m.lu().solve(&rhs) else {
-            return Err(SimError::Orbit("the plant has a pole on a harmonic of the orbit".into()));
+            return Err(SimError::Orbit(
+                "the plant has a pole on a harmonic of the orbit (a bias around an integrating plant is not balanced)"
+                    .into(),
+            ));
         };
         for i in 0..n {
             x[i] += xk[i].re;
@@ -516,16 +650,15 @@ fn plant_state(g: &Tf, el: &Element, bps: &[f64], c: &[Complex64], w: f64) -> Re
 /// waveform over the first period (relative to the amplitude) and whether the orbit attracts
 /// (from a start perturbed by $10^{-7}$, by [`attracts`]).
 fn check_by_simulation(
-    g: &Tf,
-    el: &Element,
-    bps: &[f64],
+    basis: Basis,
+    (g, el, bps): (&Tf, &Element, &[f64]),
     c: &[Complex64],
     w: f64,
     amplitude: f64,
 ) -> Result<(f64, bool), SimError> {
     let l = g.delay();
     let past = |s: f64, rate: bool| {
-        let (v, dv) = eval(c, w * s);
+        let (v, dv) = eval(basis, c, w * s);
         if rate {
             w * dv
         } else {
@@ -557,14 +690,28 @@ fn check_by_simulation(
             }
         }
     }
-    let x_orbit = plant_state(g, el, bps, c, w)?;
+    let x_orbit = plant_state(basis, (g, el, bps), c, w)?;
     let period = 2.0 * std::f64::consts::PI / w;
     // The first period, unperturbed: the deviation from the waveform.
     let (state, switches) = match *el {
         Element::Backlash { slope, gap } => backlash_past(slope, gap, c, w, l)?,
         _ => (State::Memoryless, Vec::new()),
     };
-    let exact = Start { x0: x_orbit.clone(), past: &past, state, switches, crossings };
+    // Crossings of the mean level, per period, counted on the waveform.
+    let level = if basis == Basis::All { 0.5 * c[0].re } else { 0.0 };
+    let per_period = {
+        let grid = 64 * c.len();
+        let two_pi = 2.0 * std::f64::consts::PI;
+        (0..grid)
+            .filter(|&i| {
+                let a = eval(basis, c, two_pi * i as f64 / grid as f64).0 - level;
+                let b = eval(basis, c, two_pi * (i + 1) as f64 / grid as f64).0 - level;
+                (a < 0.0) != (b < 0.0)
+            })
+            .count()
+            .max(2)
+    };
+    let exact = Start { x0: x_orbit.clone(), past: &past, state, switches, crossings, level };
     let run = match run_delayed_from(g, el, (0.0, Some(&exact)), (period, period / 400.0), 1e3 * (1.0 + amplitude)) {
         Ok(r) => r,
         Err(SimError::Diverged { .. }) => return Ok((f64::INFINITY, false)),
@@ -576,7 +723,7 @@ fn check_by_simulation(
     let size = x_orbit.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
     let x0: Vec<f64> = x_orbit.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
     let start = Start { x0, ..exact };
-    Ok((deviation, attracts(g, el, &start, (period, amplitude), 2)?))
+    Ok((deviation, attracts(g, el, &start, (period, amplitude), per_period)?))
 }
 
 /// Backlash on the balanced orbit over the past $[-L, 0]$: its state for the input at $-L$ and

@@ -65,9 +65,14 @@ fn exact_orbit_dispatch_and_refusals() {
     let sat = Element::saturation(1.0, 1.0).unwrap();
     let backlash = Element::backlash(1.0, 0.2).unwrap();
     assert!(matches!(exact_orbit(&g, &backlash, 1.0, 2.0, lowest.n, false), Ok(None)));
-    let lopsided = Element::custom("x + 0.2*x^2").unwrap();
+    // An element without odd symmetry around an integrating plant: the bias cannot be balanced.
+    let lopsided = Element::custom("sat(x) + 0.25*abs(sat(x))").unwrap();
     assert!(!lopsided.is_odd());
-    assert!(matches!(exact_orbit(&g, &lopsided, 1.0, 2.0, lowest.n, false), Err(SimError::Plant(_))));
+    let integrating = Tf::new(&[2.0], &[1.0, 1.0, 0.0]).unwrap().with_delay(0.5).unwrap();
+    assert!(matches!(
+        exact_orbit(&integrating, &lopsided, 2.0, 1.3, lowest.n, false),
+        Err(SimError::Orbit(_)) | Ok(None)
+    ));
     // A saturation around e^{-s}/(s+1) (|G| < 1 at every phase crossover) has no orbit: the
     // harmonic balance finds none near a made-up prediction.
     assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Ok(None)));
@@ -681,4 +686,41 @@ fn harmonic_balance_with_backlash_agrees_with_the_method_of_steps() {
     assert!((b.orbit.amplitude - 5.006269).abs() < 1e-6 && b.deviation < 1e-6);
     assert!(lure_sim::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().is_none());
     assert!(exact_orbit(&g, &e, lcs[0].amplitude, lcs[0].frequency, lcs[0].n, false).unwrap().is_none());
+}
+
+/// An element without odd symmetry, the saturation sat(x) + 0.25|sat(x)| (limits +1.25 and
+/// -0.75), before 4 e^{-s}/(s+1): the orbit has a bias and even harmonics, so the balance keeps
+/// every harmonic (up to 128) and the mean. It agrees with the method of steps on the stable
+/// cycle: amplitude (half peak-to-peak) to 1e-6, frequency to 1e-8; the bias of e is -0.41216
+/// (the describing function, which assumes none, says A = 2.1692 at w = 2.0288).
+#[test]
+fn harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry() {
+    let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let e = Element::custom("sat(x) + 0.25*abs(sat(x))").unwrap();
+    assert!(!e.is_odd());
+    let b = lure_sim::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
+    let s = lure_sim::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
+    assert!(b.orbit.stable);
+    assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 1e-6, "{} vs {}", b.orbit.amplitude, s.amplitude);
+    assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.frequency, s.frequency);
+    assert!((0.5 * b.coefficients[0].re + 0.41216).abs() < 1e-4, "bias {}", 0.5 * b.coefficients[0].re);
+    // The bias is the mean of e over the last period of a simulation from rest too
+    // (trapezoidal on 4000 samples plus the located events).
+    let tr = lure_sim::simulate(
+        &g,
+        &e,
+        &lure_sim::SimOptions {
+            t_end: 200.0 * s.period,
+            y0: 2.169187,
+            dt: Some(s.period / 4000.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let t_end = *tr.t.last().unwrap();
+    let pts: Vec<(f64, f64)> =
+        tr.t.iter().zip(&tr.e).filter(|(t, _)| **t >= t_end - s.period - 1e-12).map(|(t, e)| (*t, *e)).collect();
+    let integral: f64 = pts.windows(2).map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1)).sum();
+    let mean = integral / (pts[pts.len() - 1].0 - pts[0].0);
+    assert!((mean - 0.5 * b.coefficients[0].re).abs() < 1e-4, "{mean} vs {}", 0.5 * b.coefficients[0].re);
 }
