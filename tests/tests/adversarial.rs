@@ -213,3 +213,25 @@ fn phase_plane_windows_of_extreme_size() {
         }
     });
 }
+
+/// An asymmetric dead zone given as an expression (kinks the element cannot name, so the
+/// amplitude grid is not refined at them) around 6e^{-0.5s}/(s+1)^2. The numeric describing
+/// function near the kink at A = 0.5 costs tens of ms per evaluation and fails to converge
+/// there; Brent's method once ran its 200 iterations on such a bracket at every crossover
+/// (an absolute tolerance below the spacing of doubles, NaNs not stopping it): more than five
+/// minutes. It now stops at a NaN and converges relative to the amplitude, and the whole
+/// analysis, with the harmonic balance of the unstable cycle (bias and all harmonics: the
+/// element is not odd), takes a few seconds.
+#[test]
+fn custom_element_with_unnamed_kinks_and_dead_time() {
+    within(120, || {
+        let g = Tf::new(&[6.0], &[1.0, 2.0, 1.0]).unwrap().with_delay(0.5).unwrap();
+        let e = Element::custom("x - 0.5*sat(2*x) + 0.2*abs(x - 0.5*sat(2*x))").unwrap();
+        let p = predict(&g, &e).unwrap();
+        assert_eq!(p.limit_cycles.len(), 1);
+        let lc = &p.limit_cycles[0];
+        assert!(!lc.stable && (lc.amplitude - 2.896517).abs() < 1e-5, "{lc:?}");
+        let o = lure_sim::exact_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n, lc.stable).unwrap().unwrap();
+        assert!(!o.stable && (o.amplitude - 3.162542).abs() < 1e-5, "{o:?}");
+    });
+}

@@ -161,9 +161,28 @@ fn amplitude_grid(e: &Element, points: usize) -> Vec<f64> {
     v
 }
 
+/// Brent's method on $[a, b]$ to a few units in the last place of the amplitude: an absolute
+/// tolerance would be below the spacing of doubles for amplitudes above 10, so every
+/// iteration would run, each a describing-function evaluation (a numeric one costs up to tens
+/// of ms). A NaN (a numeric describing function that did not converge) ends the search at once
+/// with no root.
 fn brent(f: impl Fn(f64) -> f64, a: f64, b: f64) -> Option<f64> {
-    let mut conv = roots::SimpleConvergency { eps: 1e-15, max_iter: 200 };
-    roots::find_root_brent(a, b, f, &mut conv).ok()
+    let mut conv = roots::SimpleConvergency { eps: 4.0 * f64::EPSILON * a.abs().max(b.abs()), max_iter: 200 };
+    let failed = std::cell::Cell::new(false);
+    let g = |x: f64| {
+        let v = f(x);
+        if v.is_nan() {
+            failed.set(true);
+            return 0.0;
+        }
+        v
+    };
+    let r = roots::find_root_brent(a, b, g, &mut conv).ok();
+    if failed.get() {
+        None
+    } else {
+        r
+    }
 }
 
 type Cycles = Vec<(f64, f64)>;
