@@ -17,6 +17,7 @@ pub fn all(root: &Path) -> Result<Vec<(String, String)>> {
         ("docs/reference/worked-examples.md".into(), worked_examples()?),
         ("docs/figures/example4-nyquist.svg".into(), figure_example4()?),
         ("docs/figures/pendulum-portrait.svg".into(), figure_pendulum()?),
+        ("docs/figures/deadzone-dead-time-orbit.svg".into(), figure_unstable_delay_orbit()?),
     ])
 }
 
@@ -247,4 +248,30 @@ fn figure_pendulum() -> Result<String> {
     let opts = lure_phaseplane::PortraitOptions { trajectories: 36, duration: 8.0, cycles: false };
     let p = lure_phaseplane::portrait(&sys, &w, &opts)?;
     Ok(lure_plot::phase_portrait(&p).to_svg())
+}
+
+/// examples/deadzone-dead-time.toml: the unstable cycle found by harmonic balance, and the loop
+/// run by the method of steps from its own past and from that past 1 % larger or smaller.
+fn figure_unstable_delay_orbit() -> Result<String> {
+    let g = Tf::new(&[3.0], &[1.0, 1.0, 0.0])?.with_delay(0.5)?;
+    let e = Element::deadzone(1.0, 0.5)?;
+    let p = predict(&g, &e)?;
+    let lc = p.limit_cycles.first().ok_or_else(|| anyhow::anyhow!("no predicted cycle"))?;
+    let b =
+        lure_sim::harmonic_balance(&g, &e, lc.amplitude, lc.frequency)?.ok_or_else(|| anyhow::anyhow!("no balance"))?;
+    let t_end = 5.0 * b.orbit.period;
+    let dt = b.orbit.period / 200.0;
+    let runs =
+        [(1.01, "started 1 % above: grows"), (1.0, "started on the orbit"), (0.99, "started 1 % below: dies out")];
+    let mut traces = Vec::new();
+    for (scale, label) in runs {
+        let tr = lure_sim::run_from_balance(&g, &e, &b, scale, (t_end, dt))?;
+        traces.push((tr, label));
+    }
+    let series: Vec<lure_plot::Series<'_>> = traces
+        .iter()
+        .map(|(tr, label)| lure_plot::Series { label: (*label).into(), x: &tr.t, y: &tr.e, dashed: false })
+        .collect();
+    let title = format!("Unstable cycle with dead time: A = {:.6}, w = {:.6}", b.orbit.amplitude, b.orbit.frequency);
+    Ok(lure_plot::lines(&title, "t (s)", "e", &series).to_svg())
 }

@@ -645,40 +645,40 @@ fn plant_state(
     Ok(x)
 }
 
-/// Runs the loop by the method of steps from the orbit's past (its waveform over $[-L, 0]$,
-/// the plant state from [`plant_state`]) and returns the largest deviation of $e$ from the
-/// waveform over the first period (relative to the amplitude) and whether the orbit attracts
-/// (from a start perturbed by $10^{-7}$, by [`attracts`]).
-fn check_by_simulation(
+/// What a run of the method of steps needs to start on a waveform (its past over $[-L, 0]$ is
+/// the waveform itself).
+struct OrbitStart {
+    x0: Vec<f64>,
+    crossings: Vec<f64>,
+    state: State,
+    switches: Vec<(f64, State)>,
+    level: f64,
+}
+
+/// The plant state at 0, the breakpoint crossings of the past (memoryless elements), the
+/// element's state and switches there (backlash) and the mean level of the waveform `c`.
+fn orbit_start(
     basis: Basis,
     (g, el, bps): (&Tf, &Element, &[f64]),
     c: &[Complex64],
     w: f64,
-    amplitude: f64,
-) -> Result<(f64, bool), SimError> {
+) -> Result<OrbitStart, SimError> {
     let l = g.delay();
-    let past = |s: f64, rate: bool| {
-        let (v, dv) = eval(basis, c, w * s);
-        if rate {
-            w * dv
-        } else {
-            v
-        }
-    };
+    let past = |s: f64| eval(basis, c, w * s).0;
     // Breakpoint crossings of the past over (-L, 0), on a fine grid then bisection.
     let mut crossings = Vec::new();
     if l > 0.0 {
         let steps = ((l * w / std::f64::consts::PI) * 64.0 * c.len() as f64).ceil().min(1e6) as usize;
         for &b in bps {
-            let mut prev = (-l, past(-l, false) - b);
+            let mut prev = (-l, past(-l) - b);
             for i in 1..=steps {
                 let s = -l + l * i as f64 / steps as f64;
-                let v = past(s, false) - b;
+                let v = past(s) - b;
                 if (prev.1 < 0.0) != (v < 0.0) {
                     let (mut lo, mut hi) = (prev.0, s);
                     for _ in 0..60 {
                         let mid = 0.5 * (lo + hi);
-                        if (past(mid, false) - b < 0.0) == (prev.1 < 0.0) {
+                        if (past(mid) - b < 0.0) == (prev.1 < 0.0) {
                             lo = mid;
                         } else {
                             hi = mid;
@@ -690,15 +690,78 @@ fn check_by_simulation(
             }
         }
     }
-    let x_orbit = plant_state(basis, (g, el, bps), c, w)?;
-    let period = 2.0 * std::f64::consts::PI / w;
-    // The first period, unperturbed: the deviation from the waveform.
+    let x0 = plant_state(basis, (g, el, bps), c, w)?;
     let (state, switches) = match *el {
         Element::Backlash { slope, gap } => backlash_past(slope, gap, c, w, l)?,
         _ => (State::Memoryless, Vec::new()),
     };
-    // Crossings of the mean level, per period, counted on the waveform.
     let level = if basis == Basis::All { 0.5 * c[0].re } else { 0.0 };
+    Ok(OrbitStart { x0, crossings, state, switches, level })
+}
+
+/// Runs the loop by the method of steps from the balanced orbit `b` scaled by `scale`: its
+/// waveform over $[-L, 0]$ as the past and its plant state at 0, both times `scale` (1: the
+/// orbit itself), to `t_end`, sampled every `dt`. Started just above or below an unstable
+/// orbit, the loop departs one way or the other; started on a stable one, it stays.
+///
+/// # Errors
+/// Non-positive or non-finite `scale`, `t_end` or `dt`; an element the balance does not
+/// cover; the simulator's errors.
+pub fn run_from_balance(
+    g: &Tf,
+    el: &Element,
+    b: &BalancedOrbit,
+    scale: f64,
+    (t_end, dt): (f64, f64),
+) -> Result<crate::Trace, SimError> {
+    for (field, v) in [("scale", scale), ("t_end", t_end), ("dt", dt)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
+        }
+    }
+    if el.has_memory() && !matches!(el, Element::Backlash { .. }) {
+        return Err(SimError::Plant("harmonic balance needs a memoryless element or backlash".into()));
+    }
+    let basis = if el.is_odd() { Basis::Odd } else { Basis::All };
+    let c: Vec<Complex64> = b.coefficients.iter().map(|v| v * scale).collect();
+    let w = b.orbit.frequency;
+    let mut bps = el.breakpoints(100.0 * (scale * b.orbit.amplitude + el.threshold()));
+    bps.truncate(1000);
+    let past = |s: f64, rate: bool| {
+        let (v, dv) = eval(basis, &c, w * s);
+        if rate {
+            w * dv
+        } else {
+            v
+        }
+    };
+    let OrbitStart { x0, crossings, state, switches, level } = orbit_start(basis, (g, el, &bps), &c, w)?;
+    let start = Start { x0, past: &past, state, switches, crossings, level };
+    Ok(run_delayed_from(g, el, (0.0, Some(&start)), (t_end, dt), f64::INFINITY)?.trace)
+}
+
+/// Runs the loop by the method of steps from the orbit's past (its waveform over $[-L, 0]$,
+/// the plant state from [`plant_state`]) and returns the largest deviation of $e$ from the
+/// waveform over the first period (relative to the amplitude) and whether the orbit attracts
+/// (from a start perturbed by $10^{-7}$, by [`attracts`]).
+fn check_by_simulation(
+    basis: Basis,
+    (g, el, bps): (&Tf, &Element, &[f64]),
+    c: &[Complex64],
+    w: f64,
+    amplitude: f64,
+) -> Result<(f64, bool), SimError> {
+    let past = |s: f64, rate: bool| {
+        let (v, dv) = eval(basis, c, w * s);
+        if rate {
+            w * dv
+        } else {
+            v
+        }
+    };
+    let OrbitStart { x0: x_orbit, crossings, state, switches, level } = orbit_start(basis, (g, el, bps), c, w)?;
+    let period = 2.0 * std::f64::consts::PI / w;
+    // Crossings of the mean level, per period, counted on the waveform.
     let per_period = {
         let grid = 64 * c.len();
         let two_pi = 2.0 * std::f64::consts::PI;
@@ -711,6 +774,7 @@ fn check_by_simulation(
             .count()
             .max(2)
     };
+    // The first period, unperturbed: the deviation from the waveform.
     let exact = Start { x0: x_orbit.clone(), past: &past, state, switches, crossings, level };
     let run = match run_delayed_from(g, el, (0.0, Some(&exact)), (period, period / 400.0), 1e3 * (1.0 + amplitude)) {
         Ok(r) => r,

@@ -22,7 +22,7 @@ pub use delay::{delayed_orbit, delayed_relay_orbit, exact_orbit, simulate_delaye
 pub use delay_relay::{delayed_relay_conditions, delayed_three_level_conditions};
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
-pub use harmonic::{harmonic_balance, BalancedOrbit};
+pub use harmonic::{harmonic_balance, run_from_balance, BalancedOrbit};
 pub use lure_loop::{simulate, simulate_from_state, Oscillation, SimOptions, Trace};
 pub use orbit::{find_orbit, PeriodicOrbit};
 pub use relay::{relay_orbit, RelayOrbit};

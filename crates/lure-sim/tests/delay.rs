@@ -564,6 +564,18 @@ fn harmonic_balance_finds_the_unstable_dead_zone_cycle_with_dead_time() {
         let ev = waveform(&b.coefficients, w * i as f64 * h).0;
         assert!((yv + ev).abs() < 1e-6 * o.amplitude, "t = {}: {} vs {}", i as f64 * h, -yv, ev);
     }
+    // The public run from the balance follows the waveform too (method of steps), and departs
+    // upwards from 1 % above.
+    let tr = lure_sim::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 200.0)).unwrap();
+    for (t, ev) in tr.t.iter().zip(&tr.e) {
+        assert!((ev - waveform(&b.coefficients, w * t).0).abs() < 1e-6 * o.amplitude, "t = {t}");
+    }
+    let above = lure_sim::run_from_balance(&g, &e, &b, 1.01, (8.0 * o.period, o.period / 200.0)).unwrap();
+    assert!(above.e.iter().fold(0.0f64, |a, v| a.max(v.abs())) > 1.2 * o.amplitude);
+    assert!(matches!(
+        lure_sim::run_from_balance(&g, &e, &b, 0.0, (1.0, 0.1)),
+        Err(SimError::InvalidOption { field: "scale", .. })
+    ));
     let t_end = 15.0 * o.period;
     let n_last = (o.period / h) as usize;
     let last_peak = |y: &[f64]| y[y.len() - n_last..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
