@@ -7,6 +7,7 @@ use crate::json::{complex, num, num_or_unbounded, obj, print};
 use lure_descfn::{default_method, describing_function, predict, Method, Prediction};
 use lure_nonlinearities::Element;
 use lure_sim::PeriodicOrbit;
+use rayon::prelude::*;
 use serde_json::Value;
 use std::path::Path;
 
@@ -72,9 +73,10 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let e: Element =
         e.ok_or_else(|| Failure::input("missing [nonlinearity] table (lure analyze needs the loop's element)"))?;
     let p = predict(&g, &e).map_err(|err| Failure::internal(err.to_string()))?;
+    // The cycles' orbits are independent: one per thread.
     let exact: Vec<Result<Option<PeriodicOrbit>, String>> = p
         .limit_cycles
-        .iter()
+        .par_iter()
         .map(|lc| {
             lure_sim::exact_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n, lc.stable).map_err(|err| err.to_string())
         })

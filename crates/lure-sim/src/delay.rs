@@ -136,15 +136,14 @@ fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> O
 /// proper plant; for a plant with dead time and a relay, the exact switching conditions of
 /// [`delayed_relay_conditions`] (two-level) or [`delayed_three_level_conditions`] (dead zone),
 /// stable or unstable orbits, with the simulation of [`delayed_relay_orbit`] or
-/// [`delayed_orbit`] as the fallback; for other elements with dead time the method of steps of
-/// [`delayed_orbit`] for a predicted-stable cycle, and harmonic balance
-/// ([`crate::harmonic_balance`], memoryless elements and backlash) for an unstable one or when
-/// the simulation settles elsewhere. `Ok(None)`: no orbit near the prediction.
+/// [`delayed_orbit`] as the fallback; for other elements with dead time harmonic balance
+/// ([`crate::harmonic_balance`], memoryless elements and backlash), stable or not, with the
+/// method of steps of [`delayed_orbit`] as the fallback for a predicted-stable cycle.
+/// `Ok(None)`: no orbit near the prediction.
 ///
 /// # Errors
-/// [`SimError::Plant`] or [`SimError::Orbit`] naming why the orbit is not computed (a biproper
-/// plant; with dead time, the bias of an element without odd symmetry around an integrating
-/// plant); the
+/// [`SimError::Plant`] naming why the orbit is not computed (a biproper plant; with dead time,
+/// the bias of an element without odd symmetry around an integrating plant); the
 /// methods' errors.
 pub fn exact_orbit(
     g: &Tf,
@@ -173,19 +172,21 @@ pub fn exact_orbit(
         },
         _ => {
             let balanced = !e.has_memory() || matches!(e, Element::Backlash { .. });
-            if predicted_stable {
-                if let Some(o) = delayed_orbit(g, e, amplitude, frequency, 300.0)? {
-                    return Ok(Some(o));
+            // Harmonic balance first (stable or not, a fraction of a second); a predicted-stable
+            // cycle it does not find is looked for by simulation from rest.
+            if balanced {
+                if let Some(b) = crate::harmonic::harmonic_balance(g, e, amplitude, frequency)? {
+                    return Ok(Some(b.orbit));
                 }
             }
-            if balanced {
-                Ok(crate::harmonic::harmonic_balance(g, e, amplitude, frequency)?.map(|b| b.orbit))
-            } else if predicted_stable {
+            if predicted_stable {
+                delayed_orbit(g, e, amplitude, frequency, 300.0)
+            } else if balanced {
                 Ok(None)
             } else {
                 Err(SimError::Plant(
-                    "an unstable cycle of a loop with dead time and an element with memory other than a relay, \
-                     or without odd symmetry, is not reached by simulation or harmonic balance: not computed"
+                    "an unstable cycle of a loop with dead time and an element with memory other than a relay \
+                     or backlash is not reached by simulation or harmonic balance: not computed"
                         .into(),
                 ))
             }
@@ -648,7 +649,9 @@ pub fn delayed_orbit(
 /// Whether a periodic orbit of a delay loop of period `period` (and amplitude `amplitude`)
 /// attracts, from a run of the
 /// method of steps that starts on it (`start`: its past over $[-L, 0]$, its plant state at 0
-/// perturbed by about $10^{-7}$), over 40 and then 400 periods. The deviation from the period
+/// perturbed by about $10^{-7}$), over 40 and then 400 periods, and at least 8 and then 40
+/// delays, after the first delay (until then the plant is driven by the past alone, open loop;
+/// after it, a perturbation returns once per delay). The deviation from the period
 /// of the time between zero crossings of $e$ one period (`per_period` crossings) apart
 /// shrinking by half means stable; doubling, or the loop leaving the oscillation (dying out,
 /// diverging), unstable; neither over 400 periods (a multiplier within about 0.2 % of the unit
@@ -661,14 +664,20 @@ pub(crate) fn attracts(
     per_period: usize,
 ) -> Result<bool, SimError> {
     let bound = 1e3 * (1.0 + amplitude + e.threshold().abs());
-    for periods in [40.0, 400.0] {
-        let run = match run_delayed_from(g, e, (0.0, Some(start)), (periods * period, period / 20.0), bound) {
+    // Over the first delay the plant is driven by the (exact) past alone: the loop closes at
+    // t = L, so the deviation is compared from then on.
+    let closed = g.delay();
+    // A perturbation comes back once per delay: the run spans at least 8 (then 40) of them.
+    for (periods, rounds) in [(40.0, 8.0), (400.0, 40.0)] {
+        let t_end = closed + (periods * period).max(rounds * closed);
+        let run = match run_delayed_from(g, e, (0.0, Some(start)), (t_end, period / 20.0), bound) {
             Ok(r) => r,
             Err(SimError::Diverged { .. }) => return Ok(false),
             Err(err) => return Err(err),
         };
-        let z = &run.zero_crossings;
-        if z.len() < 4 * per_period + 4 || z[z.len() - 1] < 0.9 * periods * period {
+        let z0 = run.zero_crossings.partition_point(|t| *t < closed);
+        let z = &run.zero_crossings[z0..];
+        if z.len() < 4 * per_period + 4 || z[z.len() - 1] < t_end - 0.1 * (t_end - closed) {
             return Ok(false);
         }
         let dev = |i: usize| ((z[i + per_period] - z[i]) - period).abs();

@@ -622,7 +622,7 @@ fn plant_state(
     let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
     let n = ss.order();
     let Some(Coeffs { u, .. }) = coefficients(basis, el, bps, c) else {
-        return Err(SimError::Orbit("the element cannot follow the balanced waveform".into()));
+        return Err(SimError::Plant("the element cannot follow the balanced waveform".into()));
     };
     let a = ss.a.map(|v| Complex64::new(v, 0.0));
     let b = ss.b.map(|v| Complex64::new(v, 0.0));
@@ -633,7 +633,7 @@ fn plant_state(
         let weight = if basis.k(j) == 0 { 0.5 } else { 1.0 };
         let rhs = &b * (uj * Complex64::from_polar(weight, -kw * g.delay()));
         let Some(xk) = m.lu().solve(&rhs) else {
-            return Err(SimError::Orbit(
+            return Err(SimError::Plant(
                 "the plant has a pole on a harmonic of the orbit (a bias around an integrating plant is not balanced)"
                     .into(),
             ));
@@ -818,7 +818,7 @@ fn backlash_past(
     }
     events.sort_by(|p, q| p.0.total_cmp(&q.0));
     let Some(state) = events.iter().rev().find(|e| e.0 <= theta_l).map(|e| e.1) else {
-        return Err(SimError::Orbit("backlash state on the balanced orbit".into()));
+        return Err(SimError::Plant("backlash state on the balanced orbit".into()));
     };
     let switches = events.iter().filter(|e| e.0 > theta_l && e.0 < 0.0).map(|e| (e.0 / w, e.1)).collect();
     Ok((state, switches))

@@ -736,3 +736,56 @@ fn harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry() {
     let mean = integral / (pts[pts.len() - 1].0 - pts[0].0);
     assert!((mean - 0.5 * b.coefficients[0].re).abs() < 1e-4, "{mean} vs {}", 0.5 * b.coefficients[0].re);
 }
+
+/// With a long delay a perturbation comes back only once per delay. e^{-5s}/(s+1) under a relay:
+/// the describing-function solution near 60 rad/s has a period of 0.1 s, so 40 periods are less
+/// than one delay, and a stability test that watched only those saw the plant run open loop
+/// (the perturbation decaying with the plant's own pole) and called the orbit stable. Watched
+/// over 8 and more delays, it is unstable, as the lower ones are; an independent simulation
+/// (scheduled relay switches) started on it departs from its half-period.
+#[test]
+fn long_delay_orbits_are_judged_over_many_delays() {
+    let l = 5.0;
+    let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(l).unwrap();
+    let e = Element::relay(1.0, 0.0, 0.0).unwrap();
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    let lc =
+        p.limit_cycles.iter().min_by(|a, b| (a.frequency - 60.0).abs().total_cmp(&(b.frequency - 60.0).abs())).unwrap();
+    assert!(lc.stable, "the describing function calls it stable");
+    let o = lure_sim::delayed_relay_conditions(&g, &e, lc.frequency).unwrap().unwrap();
+    assert!(2.0 * std::f64::consts::PI / o.frequency * 40.0 < l);
+    assert!(!o.stable, "{o:?}");
+    // The fundamental is stable.
+    let low = p.limit_cycles.iter().min_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
+    assert!(lure_sim::delayed_relay_conditions(&g, &e, low.frequency).unwrap().unwrap().stable);
+    // Independent look: the switched simulator started on the orbit (y(t) = 1 + (y_s - 1)e^{-t}
+    // after the plant's switch to +1), with the switches of the last delay in flight.
+    let tau = o.period / 2.0;
+    let ys = o.state[0];
+    let j = (-l / tau).floor();
+    let u = -l - j * tau;
+    let sign = |j: f64| if (j as i64).rem_euclid(2) == 0 { 1.0 } else { -1.0 };
+    let y_at = (1.0 + (ys - 1.0) * (-u).exp()) * sign(j);
+    let mut queue = Vec::new();
+    let mut k = 0;
+    while l - k as f64 * tau > 0.0 {
+        queue.push((l - k as f64 * tau, if k % 2 == 0 { 1.0 } else { -1.0 }));
+        k += 1;
+    }
+    queue.sort_by(|a: &(f64, f64), b| a.0.total_cmp(&b.0));
+    let (lp, _) = lure_sim::switched::SwitchedLoop::relay_feedback(&g, 1.0, 0.0).unwrap();
+    let mut opts = lure_sim::switched::SwitchedOptions::new(20.0 * l);
+    opts.dt = 1e-3;
+    let tr = lp
+        .simulate_with_history(
+            &[y_at * (1.0 + 1e-9)],
+            Some(lure_sim::switched::RelayHistory { level: 1.0, applied: sign(j), in_flight: &queue }),
+            &opts,
+        )
+        .unwrap();
+    let sw = &tr.switch_times;
+    let dev = |i: usize| ((sw[i] - sw[i - 1]) - tau).abs();
+    assert!(dev(2) < 1e-6 * tau, "starts on the orbit: {}", dev(2));
+    let worst = (sw.len() - 10..sw.len()).map(dev).fold(0.0f64, f64::max);
+    assert!(worst > 1e-3 * tau, "departs: {worst}");
+}

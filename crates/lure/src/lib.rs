@@ -162,17 +162,20 @@ impl Loop {
     /// Failures of the underlying analyses (non-convergence of a bounded iteration, ...).
     pub fn report(&self) -> Result<LoopReport, LoopError> {
         let prediction = lure_descfn::predict(&self.plant, &self.element)?;
-        let mut exact = Vec::new();
-        for lc in &prediction.limit_cycles {
-            exact.push(
+        use rayon::prelude::*;
+        // The cycles' orbits are independent: one per thread.
+        let exact = prediction
+            .limit_cycles
+            .par_iter()
+            .map(|lc| {
                 match lure_sim::exact_orbit(&self.plant, &self.element, lc.amplitude, lc.frequency, lc.n, lc.stable) {
-                    Ok(o) => o,
+                    Ok(o) => Ok(o),
                     // Not computable for this loop (the reason is in the error): no orbit.
-                    Err(lure_sim::SimError::Plant(_)) => None,
-                    Err(e) => return Err(e.into()),
-                },
-            );
-        }
+                    Err(lure_sim::SimError::Plant(_)) => Ok(None),
+                    Err(e) => Err(e),
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let (circle, popov) = match self.element.sector() {
             Some(s) => {
                 let b = lure_sector::SectorBounds::new(s.k1, s.k2)?;
