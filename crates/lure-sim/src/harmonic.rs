@@ -20,8 +20,8 @@
 //! has fallen by $b$, then follows $K(e + b/2)$: its local gain is $K$ on contact, and the hold
 //! adds the rank-one term $K\,\partial e(\theta_M)/\partial x$ times the hold's coefficients. The integrals are computed on the pieces between
 //! breakpoint crossings of $e(\theta)$, located by bisection, with 8-point Gauss–Legendre on
-//! subintervals short enough that the highest harmonic turns by at most $\pi/4$ on each, so the
-//! coefficients are exact to rounding for the piecewise-polynomial elements. The truncation
+//! subintervals short enough that the highest harmonic of $u$ turns by at most $\pi/4$ on each,
+//! so the coefficients are exact to rounding for the piecewise-polynomial elements. The truncation
 //! error decays with the harmonics of $e$, $|G(jk\omega)|$ times those of $u$ ($1/k$ after a
 //! jump, $1/k^2$ after a kink).
 //! (Urabe 1965, Galerkin's procedure for periodic solutions; Nakhla & Vlach 1976.)
@@ -256,7 +256,10 @@ fn memoryless_coefficients(
     c: &[Complex64],
 ) -> (Vec<Complex64>, Vec<Complex64>) {
     let h = c.len();
-    let m = 16 * h.max(4);
+    // Subintervals on which the highest harmonic of u turns by at most pi/4 (pi/2 for those of
+    // f', which only steer Newton); twice as many for a custom characteristic, whose kinks are
+    // not known breakpoints and fall inside the pieces.
+    let m = if matches!(el, Element::Custom(_)) { 16 } else { 8 } * h.max(4);
     let pi = std::f64::consts::PI;
     let (span, factor, pstep) = match basis {
         Basis::Odd => (pi, 2.0 / pi, 2usize),
