@@ -221,7 +221,9 @@ fn phase_plane_windows_of_extreme_size() {
 /// (an absolute tolerance below the spacing of doubles, NaNs not stopping it): more than five
 /// minutes. It now stops at a NaN and converges relative to the amplitude, and the whole
 /// analysis, with the harmonic balance of the unstable cycle (bias and all harmonics: the
-/// element is not odd), takes a few seconds.
+/// element is not odd), takes a few seconds. The amplitudes are regression values; the
+/// balance for elements without odd symmetry is checked against the method of steps in
+/// lure-sim's `harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry`.
 #[test]
 fn custom_element_with_unnamed_kinks_and_dead_time() {
     within(120, || {

@@ -17,7 +17,7 @@ use crate::delay_relay::{delayed_relay_conditions, delayed_three_level_condition
 use crate::dopri::Crossing;
 use crate::error::SimError;
 use crate::orbit::PeriodicOrbit;
-use crate::switched::{SwitchedLoop, SwitchedOptions, SwitchedTrace};
+use crate::switched::{positive, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
 use lure_nonlinearities::{Direction, Guard, State};
@@ -44,13 +44,7 @@ pub fn delayed_relay_orbit(
             "exact orbits with dead time are computed for two-level relays only (no dead zone)".into(),
         ));
     }
-    if !(frequency_guess.is_finite() && frequency_guess > 0.0) {
-        return Err(SimError::InvalidOption {
-            field: "frequency_guess",
-            requirement: "a finite number > 0",
-            value: frequency_guess,
-        });
-    }
+    positive("frequency_guess", frequency_guess)?;
     if !(max_periods.is_finite() && max_periods >= 20.0) {
         return Err(SimError::InvalidOption {
             field: "max_periods",
@@ -332,10 +326,7 @@ pub(crate) fn run_delayed_from(
     e_bound: f64,
 ) -> Result<DelayedRun, SimError> {
     let tau = g.delay();
-    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
-    if rational.relative_degree() == 0 {
-        return Err(SimError::Plant("the plant must be strictly proper".into()));
-    }
+    let rational = strictly_proper_part(g)?;
     if t_end / tau > 1e6 {
         return Err(SimError::InvalidOption {
             field: "t_end",
@@ -613,11 +604,8 @@ pub fn delayed_orbit(
     frequency_guess: f64,
     max_periods: f64,
 ) -> Result<Option<PeriodicOrbit>, SimError> {
-    for (field, v) in [("amplitude_guess", amplitude_guess), ("frequency_guess", frequency_guess)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
-        }
-    }
+    positive("amplitude_guess", amplitude_guess)?;
+    positive("frequency_guess", frequency_guess)?;
     let period_guess = 2.0 * std::f64::consts::PI / frequency_guess;
     let bound = 1e3 * (1.0 + amplitude_guess + e.threshold().abs());
     let run = match run_delayed_from(
@@ -646,10 +634,32 @@ pub fn delayed_orbit(
     Ok(measure_orbit(&st, frequency_guess, 1e-8))
 }
 
+/// The rational part $N/D$ of $G = (N/D)e^{-sL}$, which must be strictly proper.
+pub(crate) fn strictly_proper_part(g: &Tf) -> Result<Tf, SimError> {
+    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
+    if rational.relative_degree() == 0 {
+        return Err(SimError::Plant("the plant must be strictly proper".into()));
+    }
+    Ok(rational)
+}
+
+/// How many times $e(t)$ crosses `level` over one `period`, counted on `grid` samples (at
+/// least 2).
+pub(crate) fn crossings_per_period(e: impl Fn(f64) -> f64, period: f64, level: f64, grid: usize) -> usize {
+    (0..grid)
+        .filter(|&k| {
+            let a = e(period * k as f64 / grid as f64) - level;
+            let b = e(period * (k + 1) as f64 / grid as f64) - level;
+            (a < 0.0) != (b < 0.0)
+        })
+        .count()
+        .max(2)
+}
+
 /// Whether a periodic orbit of a delay loop of period `period` (and amplitude `amplitude`)
-/// attracts, from a run of the
-/// method of steps that starts on it (`start`: its past over $[-L, 0]$, its plant state at 0
-/// perturbed by about $10^{-7}$), over 40 and then 400 periods, and at least 8 and then 40
+/// attracts, from a run of the method of steps that starts on it (`exact`: its past over
+/// $[-L, 0]$ and its plant state at 0, which is perturbed here by about $10^{-7}$ of its size),
+/// over 40 and then 400 periods, and at least 8 and then 40
 /// delays, after the first delay (until then the plant is driven by the past alone, open loop;
 /// after it, a perturbation returns once per delay). The deviation from the period
 /// of the time between zero crossings of $e$ one period (`per_period` crossings) apart
@@ -659,10 +669,19 @@ pub fn delayed_orbit(
 pub(crate) fn attracts(
     g: &Tf,
     e: &Element,
-    start: &Start<'_>,
+    exact: &Start<'_>,
     (period, amplitude): (f64, f64),
     per_period: usize,
 ) -> Result<bool, SimError> {
+    let size = exact.x0.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
+    let start = &Start {
+        x0: exact.x0.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect(),
+        past: exact.past,
+        state: exact.state,
+        switches: exact.switches.clone(),
+        crossings: exact.crossings.clone(),
+        level: exact.level,
+    };
     let bound = 1e3 * (1.0 + amplitude + e.threshold().abs());
     // Over the first delay the plant is driven by the (exact) past alone: the loop closes at
     // t = L, so the deviation is compared from then on.

@@ -18,10 +18,11 @@
 //! $[-L, 0]$ exact, the plant state perturbed by $10^{-7}$); the orbit is stable when the
 //! deviation of the intervals between its crossings shrinks.
 
-use crate::delay::{attracts, Start};
+use crate::delay::{attracts, crossings_per_period, Start};
 use crate::error::SimError;
 use crate::orbit::PeriodicOrbit;
 use crate::relay::Mats;
+use crate::switched::positive;
 use lure_lti::Tf;
 use lure_nonlinearities::{Element, State};
 use nalgebra::{DMatrix, DVector};
@@ -190,17 +191,8 @@ impl SymOrbit<'_> {
     }
 }
 
-fn check_guess(field: &'static str, v: f64) -> Result<(), SimError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v })
-    }
-}
-
 fn rational_mats(g: &Tf) -> Result<Mats, SimError> {
-    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
-    crate::relay::mats(&rational)
+    crate::relay::mats(&crate::delay::strictly_proper_part(g)?)
 }
 
 /// The symmetric oscillation of a two-level relay loop with dead time $L$ from the exact
@@ -224,7 +216,7 @@ pub fn delayed_relay_conditions(g: &Tf, e: &Element, frequency_guess: f64) -> Re
     if deadzone != 0.0 {
         return Err(SimError::Plant("the delayed relay conditions need a two-level relay (no dead zone)".into()));
     }
-    check_guess("frequency_guess", frequency_guess)?;
+    positive("frequency_guess", frequency_guess)?;
     let m = rational_mats(g)?;
     let l = g.delay();
     let h = hysteresis;
@@ -301,8 +293,8 @@ pub fn delayed_three_level_conditions(
     if d == 0.0 {
         return Err(SimError::Plant("the three-level conditions need a relay with dead zone > 0".into()));
     }
-    check_guess("amplitude_guess", amplitude_guess)?;
-    check_guess("frequency_guess", frequency_guess)?;
+    positive("amplitude_guess", amplitude_guess)?;
+    positive("frequency_guess", frequency_guess)?;
     let m = rational_mats(g)?;
     let l = g.delay();
     let half = std::f64::consts::PI / frequency_guess;
@@ -339,12 +331,9 @@ pub fn delayed_three_level_conditions(
     Ok(Some(o.periodic(g, e, output, residual(t).map_or(f64::NAN, |r| r[0].abs().max(r[1].abs())))?))
 }
 
-/// Whether a symmetric relay orbit with dead time attracts: the loop run by the method of
-/// steps from the orbit's exact past over $[-L, 0]$ (with the relay's switches there, which
-/// reach the plant after $t = 0$) and the plant state at $t = 0$ perturbed by $10^{-7}$ of its
-/// size, over 40 and then 400 periods. The deviation from the period of the time between
-/// crossings of zero one period apart shrinking means stable; growing, or the loop leaving the
-/// oscillation (dying out, diverging), unstable.
+/// Whether a symmetric relay orbit with dead time attracts ([`attracts`]): the loop run by the
+/// method of steps from the orbit's exact past over $[-L, 0]$, with the relay's switches there,
+/// which reach the plant after $t = 0$.
 fn orbit_attracts(g: &Tf, e: &Element, o: &SymOrbit<'_>, output: f64) -> Result<bool, SimError> {
     let l = g.delay();
     // The relay's switches in input time over (-L, 0): where each piece of the plant input
@@ -371,21 +360,9 @@ fn orbit_attracts(g: &Tf, e: &Element, o: &SymOrbit<'_>, output: f64) -> Result<
         (State::Memoryless, Vec::new(), switches.iter().map(|s| s.0).collect())
     };
     // Zero crossings of e per period, counted on the orbit.
-    let per_period = {
-        let grid = 4000;
-        let period = 2.0 * o.half;
-        (0..grid)
-            .filter(|&k| {
-                let (a, b) = (o.error(period * k as f64 / grid as f64), o.error(period * (k + 1) as f64 / grid as f64));
-                (a < 0.0) != (b < 0.0)
-            })
-            .count()
-            .max(2)
-    };
-    let size = o.xs.amax().max(f64::MIN_POSITIVE);
-    let x0: Vec<f64> = o.xs.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
+    let per_period = crossings_per_period(|t| o.error(t), 2.0 * o.half, 0.0, 4000);
     let past = |s: f64, rate: bool| if rate { o.error_rate(s) } else { o.error(s) };
-    let start = Start { x0, past: &past, state, switches, crossings, level: 0.0 };
+    let start = Start { x0: o.xs.iter().copied().collect(), past: &past, state, switches, crossings, level: 0.0 };
     let amplitude = (0..64).fold(0.0f64, |a, k| a.max(o.error(o.half * k as f64 / 64.0).abs()));
     attracts(g, e, &start, (2.0 * o.half, amplitude), per_period)
 }

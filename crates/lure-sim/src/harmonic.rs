@@ -39,9 +39,10 @@
 //! first period is reported as the orbit's residual; stability is decided by that run continued
 //! (the deviation's growth), as for the relay orbits of [`crate::delay_relay`].
 
-use crate::delay::{attracts, run_delayed_from, Start};
+use crate::delay::{attracts, crossings_per_period, run_delayed_from, Start};
 use crate::error::SimError;
 use crate::orbit::PeriodicOrbit;
+use crate::switched::positive;
 use lure_lti::Tf;
 use lure_nonlinearities::{Element, State};
 use nalgebra::{DMatrix, DVector};
@@ -399,24 +400,25 @@ fn newton(
     let g0 = g.freq(0.0);
     let integrating = !(g0.re.is_finite() && g0.im.is_finite());
     let gain = |j: usize, w: f64| if basis.k(j) == 0 { g0 } else { g.freq(basis.k(j) as f64 * w) };
-    let residual = |c: &[Complex64], w: f64| -> Option<Vec<Complex64>> {
+    // The residual with the coefficients it was computed from (the Jacobian at an accepted
+    // point reuses them).
+    let residual = |c: &[Complex64], w: f64| -> Option<(Vec<Complex64>, Coeffs)> {
         let co = coefficients(basis, el, bps, c)?;
-        Some(
-            (0..h)
-                .map(|j| if basis.k(j) == 0 && integrating { co.u[j] } else { c[j] + gain(j, w) * co.u[j] })
-                .collect(),
-        )
+        let r = (0..h)
+            .map(|j| if basis.k(j) == 0 && integrating { co.u[j] } else { c[j] + gain(j, w) * co.u[j] })
+            .collect();
+        Some((r, co))
     };
     let norm = |r: &[Complex64]| r.iter().fold(0.0f64, |a, v| a.max(v.norm()));
     let vars = unknowns(basis, h);
     let n = vars.len();
-    let mut r = residual(&c, w)?;
+    let (mut r, mut co) = residual(&c, w)?;
     for _ in 0..max_steps {
         let scale = c[first].re.abs().max(f64::MIN_POSITIVE);
         if norm(&r) <= 1e-13 * scale {
             return Some((c, w, norm(&r)));
         }
-        let Coeffs { u, fp, hold } = coefficients(basis, el, bps, &c)?;
+        let Coeffs { u, fp, hold } = &co;
         let mut jac = DMatrix::<f64>::zeros(n, n);
         let mut row = 0;
         for j in 0..h {
@@ -431,9 +433,9 @@ fn newton(
                     Var::Omega => g.freq_derivative(kj as f64 * w) * kj as f64 * u[j],
                     Var::Re(m) | Var::Im(m) => {
                         let km = basis.k(m) as i64;
-                        let (plus, minus) = (f_at(&fp, kj + km), f_at(&fp, kj - km));
+                        let (plus, minus) = (f_at(fp, kj + km), f_at(fp, kj - km));
                         let mut du = match *var {
-                            Var::Re(_) if km == 0 => f_at(&fp, kj) * 0.5,
+                            Var::Re(_) if km == 0 => f_at(fp, kj) * 0.5,
                             Var::Re(_) => (minus + plus) * 0.5,
                             _ => (minus - plus) * Complex64::new(0.0, 0.5),
                         };
@@ -485,12 +487,12 @@ fn newton(
                 }
             }
             if wn > 0.0 && cn[first].re > 0.0 {
-                let Some(rn) = residual(&cn, wn) else {
+                let Some((rn, con)) = residual(&cn, wn) else {
                     lambda *= 0.5;
                     continue;
                 };
                 if norm(&rn) < old {
-                    (c, w, r) = (cn, wn, rn);
+                    (c, w, r, co) = (cn, wn, rn, con);
                     accepted = true;
                     break;
                 }
@@ -549,20 +551,10 @@ pub fn harmonic_balance(
     amplitude: f64,
     frequency: f64,
 ) -> Result<Option<BalancedOrbit>, SimError> {
-    for (field, v) in [("amplitude_guess", amplitude), ("frequency_guess", frequency)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
-        }
-    }
-    if el.has_memory() && !matches!(el, Element::Backlash { .. }) {
-        return Err(SimError::Plant("harmonic balance needs a memoryless element or backlash".into()));
-    }
-    let basis = if el.is_odd() { Basis::Odd } else { Basis::All };
-    if g.relative_degree() == 0 {
-        return Err(SimError::Plant("the plant must be strictly proper".into()));
-    }
-    let mut bps = el.breakpoints(100.0 * (amplitude + el.threshold()));
-    bps.truncate(1000);
+    positive("amplitude_guess", amplitude)?;
+    positive("frequency_guess", frequency)?;
+    crate::delay::strictly_proper_part(g)?;
+    let (basis, bps) = setup(el, amplitude)?;
     let mut c = vec![Complex64::new(0.0, 0.0); basis.first() + 1];
     c[basis.first()] = Complex64::new(amplitude, 0.0);
     let mut w = frequency;
@@ -621,8 +613,7 @@ fn plant_state(
     c: &[Complex64],
     w: f64,
 ) -> Result<Vec<f64>, SimError> {
-    let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|err| SimError::Plant(err.to_string()))?;
-    let ss = rational.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+    let ss = crate::delay::strictly_proper_part(g)?.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
     let n = ss.order();
     let Some(Coeffs { u, .. }) = coefficients(basis, el, bps, c) else {
         return Err(SimError::Plant("the element cannot follow the balanced waveform".into()));
@@ -646,6 +637,28 @@ fn plant_state(
         }
     }
     Ok(x)
+}
+
+/// The basis of the element's orbits and its breakpoints out to 100 times `size`; an element
+/// with memory other than backlash is refused.
+fn setup(el: &Element, size: f64) -> Result<(Basis, Vec<f64>), SimError> {
+    if el.has_memory() && !matches!(el, Element::Backlash { .. }) {
+        return Err(SimError::Plant("harmonic balance needs a memoryless element or backlash".into()));
+    }
+    let basis = if el.is_odd() { Basis::Odd } else { Basis::All };
+    let mut bps = el.breakpoints(100.0 * (size + el.threshold()));
+    bps.truncate(1000);
+    Ok((basis, bps))
+}
+
+/// The waveform as the past of a run in time $s$: $e(\omega s)$, or $\dot e = \omega e'(\omega s)$.
+fn waveform_past(basis: Basis, c: &[Complex64], w: f64, s: f64, rate: bool) -> f64 {
+    let (v, dv) = eval(basis, c, w * s);
+    if rate {
+        w * dv
+    } else {
+        v
+    }
 }
 
 /// What a run of the method of steps needs to start on a waveform (its past over $[-L, 0]$ is
@@ -717,27 +730,13 @@ pub fn run_from_balance(
     scale: f64,
     (t_end, dt): (f64, f64),
 ) -> Result<crate::Trace, SimError> {
-    for (field, v) in [("scale", scale), ("t_end", t_end), ("dt", dt)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
-        }
-    }
-    if el.has_memory() && !matches!(el, Element::Backlash { .. }) {
-        return Err(SimError::Plant("harmonic balance needs a memoryless element or backlash".into()));
-    }
-    let basis = if el.is_odd() { Basis::Odd } else { Basis::All };
+    positive("scale", scale)?;
+    positive("t_end", t_end)?;
+    positive("dt", dt)?;
+    let (basis, bps) = setup(el, scale * b.orbit.amplitude)?;
     let c: Vec<Complex64> = b.coefficients.iter().map(|v| v * scale).collect();
     let w = b.orbit.frequency;
-    let mut bps = el.breakpoints(100.0 * (scale * b.orbit.amplitude + el.threshold()));
-    bps.truncate(1000);
-    let past = |s: f64, rate: bool| {
-        let (v, dv) = eval(basis, &c, w * s);
-        if rate {
-            w * dv
-        } else {
-            v
-        }
-    };
+    let past = |s: f64, rate: bool| waveform_past(basis, &c, w, s, rate);
     let OrbitStart { x0, crossings, state, switches, level } = orbit_start(basis, (g, el, &bps), &c, w)?;
     let start = Start { x0, past: &past, state, switches, crossings, level };
     Ok(run_delayed_from(g, el, (0.0, Some(&start)), (t_end, dt), f64::INFINITY)?.trace)
@@ -754,31 +753,13 @@ fn check_by_simulation(
     w: f64,
     amplitude: f64,
 ) -> Result<(f64, bool), SimError> {
-    let past = |s: f64, rate: bool| {
-        let (v, dv) = eval(basis, c, w * s);
-        if rate {
-            w * dv
-        } else {
-            v
-        }
-    };
+    let past = |s: f64, rate: bool| waveform_past(basis, c, w, s, rate);
     let OrbitStart { x0: x_orbit, crossings, state, switches, level } = orbit_start(basis, (g, el, bps), c, w)?;
     let period = 2.0 * std::f64::consts::PI / w;
     // Crossings of the mean level, per period, counted on the waveform.
-    let per_period = {
-        let grid = 64 * c.len();
-        let two_pi = 2.0 * std::f64::consts::PI;
-        (0..grid)
-            .filter(|&i| {
-                let a = eval(basis, c, two_pi * i as f64 / grid as f64).0 - level;
-                let b = eval(basis, c, two_pi * (i + 1) as f64 / grid as f64).0 - level;
-                (a < 0.0) != (b < 0.0)
-            })
-            .count()
-            .max(2)
-    };
+    let per_period = crossings_per_period(|t| eval(basis, c, w * t).0, period, level, 64 * c.len());
     // The first period, unperturbed: the deviation from the waveform.
-    let exact = Start { x0: x_orbit.clone(), past: &past, state, switches, crossings, level };
+    let exact = Start { x0: x_orbit, past: &past, state, switches, crossings, level };
     let run = match run_delayed_from(g, el, (0.0, Some(&exact)), (period, period / 400.0), 1e3 * (1.0 + amplitude)) {
         Ok(r) => r,
         Err(SimError::Diverged { .. }) => return Ok((f64::INFINITY, false)),
@@ -786,11 +767,7 @@ fn check_by_simulation(
     };
     let deviation =
         run.trace.t.iter().zip(&run.trace.e).fold(0.0f64, |a, (t, e)| a.max((e - past(*t, false)).abs())) / amplitude;
-    // Stability: the run continued from a perturbed start.
-    let size = x_orbit.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
-    let x0: Vec<f64> = x_orbit.iter().enumerate().map(|(i, v)| v + 1e-7 * size * (1.0 + 0.37 * i as f64)).collect();
-    let start = Start { x0, ..exact };
-    Ok((deviation, attracts(g, el, &start, (period, amplitude), per_period)?))
+    Ok((deviation, attracts(g, el, &exact, (period, amplitude), per_period)?))
 }
 
 /// Backlash on the balanced orbit over the past $[-L, 0]$: its state for the input at $-L$ and

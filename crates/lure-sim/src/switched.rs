@@ -202,10 +202,7 @@ impl SwitchedLoop<'static> {
     /// # Errors
     /// A plant that is not strictly proper; invalid coefficients.
     pub fn relay_feedback(g: &Tf, output: f64, hysteresis: f64) -> Result<(Self, usize), SimError> {
-        let rational = Tf::from_polys(g.num().clone(), g.den().clone()).map_err(|e| SimError::Plant(e.to_string()))?;
-        if rational.relative_degree() == 0 {
-            return Err(SimError::Plant("the plant must be strictly proper".into()));
-        }
+        let rational = crate::delay::strictly_proper_part(g)?;
         let ss = rational.to_state_space().map_err(|e| SimError::Plant(e.to_string()))?;
         let n = ss.order();
         let lp = SwitchedLoop {
@@ -588,7 +585,8 @@ impl SwitchedLoop<'_> {
     }
 }
 
-fn positive(field: &'static str, v: f64) -> Result<f64, SimError> {
+/// `v` if it is finite and positive, else the typed error naming `field`.
+pub(crate) fn positive(field: &'static str, v: f64) -> Result<f64, SimError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {

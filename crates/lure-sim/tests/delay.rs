@@ -411,6 +411,9 @@ fn three_level_relay_with_dead_time_stable_and_unstable_orbits() {
             lure_sim::delayed_three_level_conditions(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().unwrap();
         assert!(!small.stable && large.stable, "{small:?} {large:?}");
         if h == 0.0 {
+            // Independently: scipy.optimize.fsolve on the first-order closed form of the two
+            // conditions gives t1 = 0.43380269, t2 = 0.89688141, so w = pi/(t1 + t2) = 2.360885;
+            // the peak |y| of that waveform is y at the plant's switch to 0, 0.278384.
             assert!((small.amplitude - 0.278384).abs() < 1e-6 && (small.frequency - 2.360885).abs() < 1e-6);
         }
         // exact_orbit dispatches there.
