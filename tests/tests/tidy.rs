@@ -48,6 +48,18 @@ fn the_detector_finds_what_it_looks_for() {
     assert_eq!(offences("let a = 1;\n#[cfg(test)]\nmod tests { fn t() { x.unwrap(); } }").len(), 0);
     assert_eq!(offences("if bad { panic!(\"no\") }").len(), 1);
     assert_eq!(offences("x.unwrap_or(0.0)").len(), 0);
+    let schur = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/lure-lyapunov/src/schur");
+    assert!(is_test_module_file(&schur.join("tests.rs")));
+    assert!(!is_test_module_file(&schur.join("aed.rs")));
+}
+
+/// A `tests.rs` declared as `#[cfg(test)] mod tests;` by the `mod.rs` beside it.
+fn is_test_module_file(f: &Path) -> bool {
+    f.file_name().is_some_and(|n| n == "tests.rs")
+        && f.parent()
+            .map(|d| d.join("mod.rs"))
+            .and_then(|m| std::fs::read_to_string(m).ok())
+            .is_some_and(|m| m.contains("#[cfg(test)]\nmod tests;"))
 }
 
 #[test]
@@ -63,7 +75,7 @@ fn no_panicking_calls_outside_tests() {
     rust_files(&root.join("xtask/src"), &mut files);
     assert!(files.len() > 40, "found only {} source files", files.len());
     let mut report = Vec::new();
-    for f in &files {
+    for f in files.iter().filter(|f| !is_test_module_file(f)) {
         let text = std::fs::read_to_string(f).unwrap();
         for (line, code) in offences(&text) {
             report.push(format!("{}:{line}: {}", f.display(), code.trim()));

@@ -1,0 +1,174 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+use super::*;
+
+fn rng(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+fn random(n: usize, seed: u64) -> DMatrix<f64> {
+    let mut r = rng(seed);
+    DMatrix::from_fn(n, n, |_, _| r())
+}
+
+/// Checks $A = UTU^T$, $U^TU = I$, $T$ quasi-triangular with standardised complex blocks, and
+/// the eigenvalues against nalgebra's independent computation.
+fn check(a: &DMatrix<f64>, what: &str) {
+    let n = a.nrows();
+    let (u, t) = real_schur(a).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let scale = a.norm().max(f64::MIN_POSITIVE);
+    let back = (&u * &t * u.transpose() - a).norm() / scale;
+    let orth = (u.transpose() * &u - DMatrix::identity(n, n)).norm();
+    let tol = 1e-14 * (n as f64).max(1.0);
+    assert!(back <= tol, "{what}: backward error {back:e}");
+    assert!(orth <= tol, "{what}: orthogonality {orth:e}");
+    let mut i = 0;
+    while i < n {
+        for r in i + 2..n {
+            assert_eq!(t[(r, i)], 0.0, "{what}: T[{r},{i}]");
+        }
+        if i + 1 < n && t[(i + 1, i)] != 0.0 {
+            assert_eq!(t[(i, i)], t[(i + 1, i + 1)], "{what}: block at {i} not standard");
+            assert!(t[(i, i + 1)] * t[(i + 1, i)] < 0.0, "{what}: block at {i} has real eigenvalues");
+            assert!(i + 2 >= n || t[(i + 2, i + 1)] == 0.0, "{what}: blocks overlap at {i}");
+            i += 2;
+        } else {
+            i += 1;
+        }
+    }
+    // Eigenvalues: every one of nalgebra's has a match in ours (greedy, within a tolerance
+    // scaled by the norm; multiple eigenvalues are only accurate to a root of eps).
+    let ours = eigenvalues(&t);
+    // (nalgebra's bounded Schur iteration: its unbounded `complex_eigenvalues` does not return
+    // on the zero matrix.)
+    let Some(theirs) = a.clone().try_schur(f64::EPSILON, 1000 * n.max(1)).map(|s| s.complex_eigenvalues()) else {
+        return;
+    };
+    let mut used = vec![false; n];
+    for z in theirs.iter() {
+        let (best, d) = ours
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !used[*k])
+            .map(|(k, w)| (k, (w - z).norm()))
+            .fold((usize::MAX, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+        assert!(d <= 1e-6 * scale.max(1.0), "{what}: eigenvalue {z} unmatched ({d:e})");
+        used[best] = true;
+    }
+}
+
+#[test]
+fn random_matrices_of_every_size_class() {
+    for (k, n) in [1usize, 2, 3, 4, 5, 10, 31, 74, 75, 76, 100, 149, 150, 151, 200, 260].into_iter().enumerate() {
+        check(&random(n, 7 + k as u64), &format!("random n={n}"));
+    }
+}
+
+#[test]
+fn structured_matrices() {
+    for n in [6usize, 80, 160] {
+        // Skew-symmetric: every eigenvalue on the imaginary axis.
+        let r = random(n, 11);
+        check(&(&r - r.transpose()), &format!("skew n={n}"));
+        // Symmetric: real eigenvalues only.
+        check(&(&r + r.transpose()), &format!("symmetric n={n}"));
+        // A Jordan block (a defective eigenvalue) and a shifted one.
+        let j = DMatrix::from_fn(n, n, |i, k| {
+            if i == k {
+                -1.0
+            } else if k == i + 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        check(&j, &format!("jordan n={n}"));
+        // Already triangular, diagonal, zero, identity.
+        check(&r.upper_triangle(), &format!("triangular n={n}"));
+        check(&DMatrix::from_diagonal(&r.column(0).clone_owned()), &format!("diagonal n={n}"));
+        check(&DMatrix::zeros(n, n), &format!("zero n={n}"));
+        check(&DMatrix::identity(n, n), &format!("identity n={n}"));
+        // A companion matrix (cyclic shift: the n-th roots of unity).
+        let c = DMatrix::from_fn(n, n, |i, k| if i == (k + 1) % n { 1.0 } else { 0.0 });
+        check(&c, &format!("cyclic n={n}"));
+        // Graded entries over many orders of magnitude.
+        let g = DMatrix::from_fn(n, n, |i, k| r[(i, k)] * 10f64.powi(-((i + k) as i32) / 8));
+        check(&g, &format!("graded n={n}"));
+    }
+}
+
+#[test]
+fn blocked_hessenberg_reduction() {
+    for n in [0usize, 1, 2, 3, 4, 33, 34, 35, 64, 65, 97, 300] {
+        let a = random(n, 40 + n as u64);
+        let (q, h) = hessenberg::hessenberg(&a);
+        let scale = a.norm().max(1.0);
+        let back = (&q * &h * q.transpose() - &a).norm() / scale;
+        let orth = (q.transpose() * &q - DMatrix::identity(n, n)).norm();
+        assert!(back <= 1e-14 * n.max(1) as f64, "n={n}: {back:e}");
+        assert!(orth <= 1e-14 * n.max(1) as f64, "n={n}: {orth:e}");
+        for j in 0..n {
+            for i in j + 2..n {
+                assert_eq!(h[(i, j)], 0.0, "n={n}: H[{i},{j}]");
+            }
+        }
+        // Independent check: the same Hessenberg matrix as nalgebra's unblocked reduction up
+        // to the signs of the reflectors, so equal entries in absolute value.
+        if n > 2 {
+            let hn = a.clone().hessenberg().h();
+            let diff = (h.map(f64::abs) - hn.map(f64::abs)).norm() / scale;
+            assert!(diff <= 1e-10, "n={n}: differs from nalgebra's by {diff:e}");
+        }
+    }
+}
+
+#[test]
+fn lanv2_standardises_and_reproduces_the_block() {
+    let mut r = rng(3);
+    for _ in 0..2000 {
+        let (a, b, c, d) = (r(), r(), r(), r());
+        let s = lanv2(a, b, c, d);
+        // [a b; c d] = R [a' b'; c' d'] R^T with R = [cs -sn; sn cs].
+        let rot = DMatrix::from_row_slice(2, 2, &[s.cs, -s.sn, s.sn, s.cs]);
+        let m = DMatrix::from_row_slice(2, 2, &[s.a, s.b, s.c, s.d]);
+        let back = &rot * m * rot.transpose();
+        let orig = DMatrix::from_row_slice(2, 2, &[a, b, c, d]);
+        assert!((back - orig).norm() <= 1e-15 * 8.0, "{a} {b} {c} {d}");
+        assert!(s.c == 0.0 || (s.a == s.d && s.b * s.c < 0.0));
+    }
+}
+
+#[test]
+fn block_swaps_keep_the_similarity() {
+    // Blocks of every combination of orders, moved to the top and back.
+    let mut r = rng(5);
+    for pattern in [[1usize, 1], [1, 2], [2, 1], [2, 2]] {
+        let n = 6;
+        let mut t = DMatrix::from_fn(n, n, |i, j| if j >= i { r() } else { 0.0 });
+        let mut i = 0;
+        for &size in pattern.iter().chain([1usize, 1].iter()) {
+            if size == 2 && i + 1 < n {
+                // A complex pair in standard form.
+                t[(i + 1, i + 1)] = t[(i, i)];
+                t[(i, i + 1)] = 1.0 + r().abs();
+                t[(i + 1, i)] = -(0.5 + r().abs());
+            }
+            i += size;
+        }
+        let orig = t.clone();
+        let mut q = DMatrix::identity(n, n);
+        let mut to = 0;
+        assert!(aed::trexc(&mut t, &mut q, pattern[0], &mut to));
+        let back = (&q * &t * q.transpose() - &orig).norm() / orig.norm();
+        assert!(back < 1e-14, "{pattern:?}: {back:e}");
+        let mut to = n - 1;
+        assert!(aed::trexc(&mut t, &mut q, 0, &mut to));
+        let back = (&q * &t * q.transpose() - &orig).norm() / orig.norm();
+        assert!(back < 1e-14, "{pattern:?} down: {back:e}");
+    }
+}
