@@ -3,7 +3,8 @@
 //! # Method
 //! Bartels & Stewart (*Solution of the matrix equation AX + XB = C*, CACM 15, 1972): reduce
 //! $A = UTU^T$ to real Schur form (quasi-upper-triangular $T$ with $1\times1$ and $2\times2$
-//! blocks; nalgebra's `try_schur` with an iteration bound), transform $C = U^TQU$, and solve
+//! blocks: a blocked Hessenberg reduction and the multishift QR algorithm with aggressive early
+//! deflation, every loop bounded), transform $C = U^TQU$, and solve
 //! $T^TX + XT = -C$ for $X = U^TPU$. The continuous equation is solved recursively (halving
 //! $T$, the couplings by matrix products; Jonsson & Kågström 2002), down to blocks of 32 rows
 //! solved by substitution; the discrete one by substitution throughout,

@@ -45,7 +45,11 @@ fn check(a: &DMatrix<f64>, what: &str) {
     // scaled by the norm; multiple eigenvalues are only accurate to a root of eps).
     let ours = eigenvalues(&t);
     // (nalgebra's bounded Schur iteration: its unbounded `complex_eigenvalues` does not return
-    // on the zero matrix.)
+    // on the zero matrix. Above order 100 it takes seconds on the defective and cyclic cases; there
+    // the backward error and orthogonality above already certify the factorisation.)
+    if n > 100 {
+        return;
+    }
     let Some(theirs) = a.clone().try_schur(f64::EPSILON, 1000 * n.max(1)).map(|s| s.complex_eigenvalues()) else {
         return;
     };
@@ -170,5 +174,77 @@ fn block_swaps_keep_the_similarity() {
         assert!(aed::trexc(&mut t, &mut q, 0, &mut to));
         let back = (&q * &t * q.transpose() - &orig).norm() / orig.norm();
         assert!(back < 1e-14, "{pattern:?} down: {back:e}");
+    }
+}
+
+/// Matrices built to provoke the corner cases: exact zeros scattered through the matrix
+/// (splittings anywhere), repeated and clustered eigenvalues, entries over many orders of
+/// magnitude, and sizes on both sides of every switch. Each either factorises accurately or
+/// reports non-convergence; none may panic.
+#[test]
+fn adversarial_structures_factorise_or_fail_cleanly() {
+    let mut r = rng(99);
+    let mut failures = 0;
+    for case in 0..160 {
+        let n = [1usize, 2, 3, 5, 8, 40, 74, 75, 90, 120, 151, 170][case % 12];
+        let kind = case / 12 % 7;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            let x = r();
+            match kind {
+                // Sparse: three quarters exact zeros.
+                0 => {
+                    if r() > 0.5 {
+                        x
+                    } else {
+                        0.0
+                    }
+                }
+                // Clustered: a multiple of the identity plus a tiny perturbation.
+                1 => f64::from(u8::from(i == j)) * 2.0 + 1e-13 * x,
+                // Badly scaled rows and columns.
+                2 => x * 10f64.powi(((i as i32) - (j as i32)) % 12),
+                // Integers in a small range (many repeated eigenvalues).
+                3 => (3.0 * x).round(),
+                // Huge and tiny magnitudes.
+                4 => x * 1e150,
+                5 => x * 1e-150,
+                // Block upper triangular with rotation blocks.
+                _ => {
+                    if j + 1 >= i {
+                        x
+                    } else {
+                        0.0
+                    }
+                }
+            }
+        });
+        match real_schur(&a) {
+            Ok((u, t)) => {
+                let scale = a.norm().max(f64::MIN_POSITIVE);
+                let back = (&u * &t * u.transpose() - &a).norm() / scale;
+                let orth = (u.transpose() * &u - DMatrix::identity(n, n)).norm();
+                assert!(
+                    back <= 1e-14 * n as f64 && orth <= 1e-14 * n as f64,
+                    "case {case} (n={n}, kind {kind}): {back:e} {orth:e}"
+                );
+            }
+            Err(_) => failures += 1,
+        }
+    }
+    assert_eq!(failures, 0, "the iteration gave up on {failures} matrices");
+}
+
+/// The skew-symmetric orders on which faer-evd 0.17's multishift QR failed.
+#[test]
+fn large_skew_symmetric_matrices() {
+    for n in [500usize, 589] {
+        let r = random(n, n as u64);
+        let a = &r - r.transpose();
+        let (u, t) = real_schur(&a).unwrap();
+        let back = (&u * &t * u.transpose() - &a).norm() / a.norm();
+        assert!(back <= 1e-14 * n as f64, "n={n}: {back:e}");
+        // Every eigenvalue on the imaginary axis, to rounding.
+        let re = eigenvalues(&t).iter().fold(0.0f64, |m, z| m.max(z.re.abs()));
+        assert!(re <= 1e-12 * a.norm(), "n={n}: real part {re:e}");
     }
 }
