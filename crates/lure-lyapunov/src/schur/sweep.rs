@@ -160,8 +160,9 @@ pub(super) fn sweep(
                     let mend = mbot.min(((j as isize - krcol + 2) / 3) as usize);
                     let col = &mut data[j * ld..(j + 1) * ld];
                     for (m, v) in vv.iter().enumerate().take(mend).skip(mtop) {
-                        let k = (krcol + 3 * m as isize) as usize;
-                        let c = &mut col[k + 1..k + 4];
+                        // The reflector's first row (its bulge column may be ktop - 1 < 0).
+                        let r = (krcol + 3 * m as isize + 1) as usize;
+                        let c = &mut col[r..r + 3];
                         let refsum = v[0] * (c[0] + v[1] * c[1] + v[2] * c[2]);
                         c[0] -= refsum;
                         c[1] -= refsum * v[1];
@@ -170,12 +171,12 @@ pub(super) fn sweep(
                 }
             }
             if bmp22 {
-                let k = (krcol + 3 * m22 as isize) as usize;
+                let r = (krcol + 3 * m22 as isize + 1) as usize;
                 let v = vv[m22];
-                for j in k + 1..=jbot {
-                    let refsum = v[0] * (h[(k + 1, j)] + v[1] * h[(k + 2, j)]);
-                    h[(k + 1, j)] -= refsum;
-                    h[(k + 2, j)] -= refsum * v[1];
+                for j in r..=jbot {
+                    let refsum = v[0] * (h[(r, j)] + v[1] * h[(r + 1, j)]);
+                    h[(r, j)] -= refsum;
+                    h[(r + 1, j)] -= refsum * v[1];
                 }
             }
             // From the right; the last row of each bulge is filled in after the deflation check.
@@ -185,17 +186,18 @@ pub(super) fn sweep(
                 if v[0] == 0.0 {
                     continue;
                 }
-                let k = (krcol + 3 * m as isize) as usize;
-                reflect3_right(h, jtop..kbot.min(k + 3) + 1, k + 1, v[0], v[1], v[2]);
+                let r = (krcol + 3 * m as isize + 1) as usize;
+                reflect3_right(h, jtop..kbot.min(r + 2) + 1, r, v[0], v[1], v[2]);
                 if accumulate {
-                    let kms = (k as isize - incol) as usize;
+                    // Column r of H is column r - incol - 1 of U.
+                    let kms = (r as isize - incol - 1) as usize;
                     reflect3_right(&mut u, urow..kdu, kms, v[0], v[1], v[2]);
                 } else {
-                    reflect3_right(z, 0..nz, k + 1, v[0], v[1], v[2]);
+                    reflect3_right(z, 0..nz, r, v[0], v[1], v[2]);
                 }
             }
             if bmp22 && vv[m22][0] != 0.0 {
-                let k = (krcol + 3 * m22 as isize) as usize;
+                let r = (krcol + 3 * m22 as isize + 1) as usize;
                 let v = vv[m22];
                 let two = |a: &mut DMatrix<f64>, rows: std::ops::Range<usize>, c: usize| {
                     for j in rows {
@@ -204,12 +206,12 @@ pub(super) fn sweep(
                         a[(j, c + 1)] -= refsum * v[1];
                     }
                 };
-                two(h, jtop..kbot.min(k + 3) + 1, k + 1);
+                two(h, jtop..kbot.min(r + 2) + 1, r);
                 if accumulate {
-                    let kms = (k as isize - incol) as usize;
+                    let kms = (r as isize - incol - 1) as usize;
                     two(&mut u, urow..kdu, kms);
                 } else {
-                    two(z, 0..nz, k + 1);
+                    two(z, 0..nz, r);
                 }
             }
             // Vigilant deflation check on the subdiagonal entries the bulges left behind.
@@ -266,18 +268,18 @@ pub(super) fn sweep(
             // Fill in the last row of each bulge.
             let mend = nbmps.min(((kb - krcol - 1) / 3) as usize);
             for (m, v) in vv.iter().enumerate().take(mend).skip(mtop) {
-                let k = (krcol + 3 * m as isize) as usize;
-                let refsum = v[0] * v[2] * h[(k + 4, k + 3)];
-                h[(k + 4, k + 1)] = -refsum;
-                h[(k + 4, k + 2)] = -refsum * v[1];
-                h[(k + 4, k + 3)] -= refsum * v[2];
+                let r = (krcol + 3 * m as isize + 1) as usize;
+                let refsum = v[0] * v[2] * h[(r + 3, r + 2)];
+                h[(r + 3, r)] = -refsum;
+                h[(r + 3, r + 1)] = -refsum * v[1];
+                h[(r + 3, r + 2)] -= refsum * v[2];
             }
         }
         if accumulate {
             // The window's accumulated transformation applied away from the diagonal.
             let k1 = (kt - incol - 1).max(0) as usize;
             let nu = kdu - (ndcol - kb).max(0) as usize - k1;
-            let c0 = (incol + 1) as usize + k1;
+            let c0 = (incol + 1 + k1 as isize) as usize;
             let uu = u.view((k1, k1), (nu, nu));
             let jstart = (ndcol.min(kb) + 1) as usize;
             if jstart < n {
