@@ -337,7 +337,7 @@ fn laexc(t: &mut DMatrix<f64>, q: &mut DMatrix<f64>, j1: usize, n1: usize, n2: u
         return true;
     }
     let nd = n1 + n2;
-    let mut d = t.view((j1, j1), (nd, nd)).clone_owned();
+    let mut d = DMatrix::from_fn(nd, nd, |i, j| t[(j1 + i, j1 + j)]);
     let dnorm = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let eps = f64::EPSILON;
     let smlnum = f64::MIN_POSITIVE / eps;

@@ -33,6 +33,25 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>
     if n == 0 {
         return Ok((DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)));
     }
+    // As LAPACK's `xGEES`: a matrix whose largest entry is outside [SMLNUM, 1/SMLNUM] is scaled
+    // by a power of two into that range first (the deflation tests compare with absolute
+    // thresholds near underflow), and T scaled back exactly.
+    let smlnum = f64::MIN_POSITIVE.sqrt() / f64::EPSILON;
+    let anrm = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let exponent = if anrm > 0.0 && anrm < smlnum {
+        (smlnum / anrm).log2().ceil() as i32
+    } else if anrm > 1.0 / smlnum {
+        -((anrm * smlnum).log2().ceil() as i32)
+    } else {
+        0
+    };
+    let scaled;
+    let a = if exponent != 0 {
+        scaled = a * 2f64.powi(exponent);
+        &scaled
+    } else {
+        a
+    };
     // nalgebra's unblocked reduction is the faster below the panel crossover.
     let (mut u, mut t) =
         if n < BLOCKED_HESSENBERG { a.clone().hessenberg().unpack() } else { hessenberg::hessenberg(a) };
@@ -51,6 +70,9 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>
         for i in j + 2..n {
             t[(i, j)] = 0.0;
         }
+    }
+    if exponent != 0 {
+        t *= 2f64.powi(-exponent);
     }
     Ok((u, t))
 }
@@ -331,11 +353,22 @@ fn multiply_block_right<'a>(
 /// Householder reflector (LAPACK's `xLARFG`): for $[\alpha, x]$ returns $(\beta, \tau)$ and
 /// overwrites $x$ with $v_{1:}$ so that $(I - \tau v v^T)[\alpha; x] = [\beta; 0]$, $v_0 = 1$.
 fn larfg(alpha: f64, x: &mut [f64]) -> (f64, f64) {
+    let ss: f64 = x.iter().map(|v| v * v).sum();
+    let safmin = f64::MIN_POSITIVE / (0.5 * f64::EPSILON);
+    let total = alpha * alpha + ss;
+    // (Squares of entries below 1e-154 underflow: only a sum safely above the underflow
+    // threshold takes the short path; a zero vector is recognised by the scaled norm below.)
+    if ss > safmin && total.is_finite() {
+        // The common case: no scaling needed, one square root.
+        let beta = -total.sqrt().copysign(alpha);
+        let scal = 1.0 / (alpha - beta);
+        x.iter_mut().for_each(|v| *v *= scal);
+        return (beta, (beta - alpha) / beta);
+    }
     let mut xnorm = norm2(x);
     if xnorm == 0.0 {
         return (alpha, 0.0);
     }
-    let safmin = f64::MIN_POSITIVE / (0.5 * f64::EPSILON);
     let mut alpha = alpha;
     let mut beta = -pythag(alpha, xnorm).copysign(alpha);
     let mut knt = 0;
@@ -421,6 +454,15 @@ fn reflect_right(a: &mut DMatrix<f64>, rows: std::ops::Range<usize>, c0: usize, 
     }
     let ld = a.nrows();
     let data = a.as_mut_slice();
+    if v.len() <= 4 {
+        // Short reflectors (block swaps): row by row, no workspace.
+        for i in rows {
+            let s: f64 = v.iter().enumerate().map(|(k, vk)| vk * data[(c0 + k) * ld + i]).sum();
+            let f = tau * s;
+            v.iter().enumerate().for_each(|(k, vk)| data[(c0 + k) * ld + i] -= f * vk);
+        }
+        return;
+    }
     let mut w = vec![0.0; rows.len()];
     for (k, &vk) in v.iter().enumerate() {
         let col = &data[(c0 + k) * ld + rows.start..(c0 + k) * ld + rows.end];

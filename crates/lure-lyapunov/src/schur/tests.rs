@@ -179,15 +179,17 @@ fn block_swaps_keep_the_similarity() {
 
 /// Matrices built to provoke the corner cases: exact zeros scattered through the matrix
 /// (splittings anywhere), repeated and clustered eigenvalues, entries over many orders of
-/// magnitude, and sizes on both sides of every switch. Each either factorises accurately or
+/// magnitude and near underflow and overflow, and sizes on both sides of every switch. (The
+/// 1e-150 and 1e-161 cases found a reflector taken for zero when the squares of its entries
+/// underflowed, which stalled the iteration.) Each either factorises accurately or
 /// reports non-convergence; none may panic.
 #[test]
 fn adversarial_structures_factorise_or_fail_cleanly() {
     let mut r = rng(99);
     let mut failures = 0;
-    for case in 0..160 {
+    for case in 0..240 {
         let n = [1usize, 2, 3, 5, 8, 40, 74, 75, 90, 120, 151, 170][case % 12];
-        let kind = case / 12 % 7;
+        let kind = case / 12 % 10;
         let a = DMatrix::from_fn(n, n, |i, j| {
             let x = r();
             match kind {
@@ -208,6 +210,10 @@ fn adversarial_structures_factorise_or_fail_cleanly() {
                 // Huge and tiny magnitudes.
                 4 => x * 1e150,
                 5 => x * 1e-150,
+                // Squares underflow (1e-161); entries near underflow and near overflow.
+                6 => x * 1e-161,
+                7 => x * 1e-300,
+                8 => x * 1e300,
                 // Block upper triangular with rotation blocks.
                 _ => {
                     if j + 1 >= i {
@@ -220,8 +226,13 @@ fn adversarial_structures_factorise_or_fail_cleanly() {
         });
         match real_schur(&a) {
             Ok((u, t)) => {
-                let scale = a.norm().max(f64::MIN_POSITIVE);
-                let back = (&u * &t * u.transpose() - &a).norm() / scale;
+                // Checked at unit scale (a power of two, exact), so that the norms neither
+                // overflow nor underflow.
+                let amax = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let s = if amax > 0.0 { 2f64.powi(-(amax.log2().round() as i32)) } else { 1.0 };
+                let (a1, t1) = (&a * s, &t * s);
+                let scale = a1.norm().max(f64::MIN_POSITIVE);
+                let back = (&u * &t1 * u.transpose() - &a1).norm() / scale;
                 let orth = (u.transpose() * &u - DMatrix::identity(n, n)).norm();
                 assert!(
                     back <= 1e-14 * n as f64 && orth <= 1e-14 * n as f64,
