@@ -123,7 +123,7 @@ pub(super) fn aed(
             reflect_left(&mut t, 0, 0..jw, &w, tau);
             reflect_right(&mut t, 0..ns, 0, &w, tau);
             reflect_right(&mut v, 0..jw, 0, &w, tau);
-            hessenberg_leading(&mut t, &mut v, ns);
+            super::hessenberg::unblocked(&mut t, &mut v, ns);
         }
         if kwtop > 0 {
             h[(kwtop, kwtop - 1)] = s * v[(0, 0)];
@@ -176,24 +176,6 @@ fn sort_blocks(t: &mut DMatrix<f64>, v: &mut DMatrix<f64>, from: usize, ns: usiz
             let iu = i as usize;
             k = if i == kend || t[(iu + 1, iu)] == 0.0 { i + 1 } else { i + 2 };
         }
-    }
-}
-
-/// Householder reduction of the leading `ns` rows and columns of `t` to Hessenberg form (the
-/// trailing columns of those rows transformed too), accumulated into the columns of `v`.
-fn hessenberg_leading(t: &mut DMatrix<f64>, v: &mut DMatrix<f64>, ns: usize) {
-    let jw = t.nrows();
-    for c in 0..ns.saturating_sub(2) {
-        let mut w: Vec<f64> = (c + 1..ns).map(|i| t[(i, c)]).collect();
-        let (beta, tau) = larfg(w[0], &mut w[1..]);
-        w[0] = 1.0;
-        t[(c + 1, c)] = beta;
-        for i in c + 2..ns {
-            t[(i, c)] = 0.0;
-        }
-        reflect_left(t, c + 1, c + 1..jw, &w, tau);
-        reflect_right(t, 0..ns, c + 1, &w, tau);
-        reflect_right(v, 0..jw, c + 1, &w, tau);
     }
 }
 

@@ -7,7 +7,7 @@
 //! reflectors); the trailing matrix then receives both sides by matrix products. Only the
 //! product of the trailing matrix with each new reflector remains a matrix–vector product.
 
-use super::larfg;
+use super::{larfg, reflect_left, reflect_right};
 use nalgebra::{DMatrix, DVector};
 
 /// Panel width.
@@ -131,4 +131,23 @@ fn reduce_panel(h: &mut DMatrix<f64>, p: usize, nb: usize) -> Panel {
         apply_block_left(&mut trailing, &v, &t, true);
     }
     Panel { p, v, t }
+}
+
+/// Householder reduction of the leading `ns` rows and columns of `t` to Hessenberg form (the
+/// trailing columns of those rows transformed too), accumulated into the columns of `v`
+/// (the whole matrix with `ns = n` and `v = I`; LAPACK's `xGEHD2`).
+pub(super) fn unblocked(t: &mut DMatrix<f64>, v: &mut DMatrix<f64>, ns: usize) {
+    let jw = t.nrows();
+    for c in 0..ns.saturating_sub(2) {
+        let mut w: Vec<f64> = (c + 1..ns).map(|i| t[(i, c)]).collect();
+        let (beta, tau) = larfg(w[0], &mut w[1..]);
+        w[0] = 1.0;
+        t[(c + 1, c)] = beta;
+        for i in c + 2..ns {
+            t[(i, c)] = 0.0;
+        }
+        reflect_left(t, c + 1, c + 1..jw, &w, tau);
+        reflect_right(t, 0..ns, c + 1, &w, tau);
+        reflect_right(v, 0..jw, c + 1, &w, tau);
+    }
 }

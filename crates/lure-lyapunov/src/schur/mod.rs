@@ -52,9 +52,16 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>
     } else {
         a
     };
-    // nalgebra's unblocked reduction is the faster below the panel crossover.
-    let (mut u, mut t) =
-        if n < BLOCKED_HESSENBERG { a.clone().hessenberg().unpack() } else { hessenberg::hessenberg(a) };
+    // Unblocked below the panel crossover. (Not nalgebra's reduction: it loses all accuracy
+    // on some matrices whose entries are below about 1e-130, as a fuzzed sparse one showed.)
+    let (mut u, mut t) = if n < BLOCKED_HESSENBERG {
+        let mut t = a.clone();
+        let mut u = DMatrix::identity(n, n);
+        hessenberg::unblocked(&mut t, &mut u, n);
+        (u, t)
+    } else {
+        hessenberg::hessenberg(a)
+    };
     let mut wr = vec![0.0; n];
     let mut wi = vec![0.0; n];
     let result = if n < NMIN {

@@ -181,15 +181,16 @@ fn block_swaps_keep_the_similarity() {
 /// (splittings anywhere), repeated and clustered eigenvalues, entries over many orders of
 /// magnitude and near underflow and overflow, and sizes on both sides of every switch. (The
 /// 1e-150 and 1e-161 cases found a reflector taken for zero when the squares of its entries
-/// underflowed, which stalled the iteration.) Each either factorises accurately or
+/// underflowed, which stalled the iteration; the sparse tiny ones, that nalgebra's Hessenberg
+/// reduction loses all accuracy below about 1e-130.) Each either factorises accurately or
 /// reports non-convergence; none may panic.
 #[test]
 fn adversarial_structures_factorise_or_fail_cleanly() {
     let mut r = rng(99);
     let mut failures = 0;
-    for case in 0..240 {
+    for case in 0..264 {
         let n = [1usize, 2, 3, 5, 8, 40, 74, 75, 90, 120, 151, 170][case % 12];
-        let kind = case / 12 % 10;
+        let kind = case / 12 % 11;
         let a = DMatrix::from_fn(n, n, |i, j| {
             let x = r();
             match kind {
@@ -214,6 +215,14 @@ fn adversarial_structures_factorise_or_fail_cleanly() {
                 6 => x * 1e-161,
                 7 => x * 1e-300,
                 8 => x * 1e300,
+                // Sparse and tiny (nalgebra's Hessenberg reduction fails on these).
+                9 => {
+                    if (i + j) % 3 == 0 && r() > 0.5 {
+                        x * 1e-180
+                    } else {
+                        0.0
+                    }
+                }
                 // Block upper triangular with rotation blocks.
                 _ => {
                     if j + 1 >= i {
@@ -257,5 +266,37 @@ fn large_skew_symmetric_matrices() {
         // Every eigenvalue on the imaginary axis, to rounding.
         let re = eigenvalues(&t).iter().fold(0.0f64, |m, z| m.max(z.re.abs()));
         assert!(re <= 1e-12 * a.norm(), "n={n}: real part {re:e}");
+    }
+}
+
+/// Both Hessenberg reductions at every scale from 1e-300 to 1e300, on sparse matrices (a fuzzed
+/// one of this pattern made nalgebra's reduction lose all accuracy below about 1e-130).
+#[test]
+fn hessenberg_reductions_are_scale_invariant() {
+    let mut r = rng(31);
+    for n in [19usize, 120] {
+        let base = DMatrix::from_fn(n, n, |i, j| {
+            let x = r();
+            if (i + j) % 3 == 0 && r() > 0.5 {
+                x
+            } else {
+                0.0
+            }
+        });
+        for k in (-990..=990).step_by(30) {
+            let s = 2f64.powi(k);
+            let a = &base * s;
+            let (q, h) = if n < BLOCKED_HESSENBERG {
+                let mut h = a.clone();
+                let mut q = DMatrix::identity(n, n);
+                hessenberg::unblocked(&mut h, &mut q, n);
+                (q, h)
+            } else {
+                hessenberg::hessenberg(&a)
+            };
+            // At unit scale (exact powers of two).
+            let back = (&q * (&h / s) * q.transpose() - &base).norm() / base.norm();
+            assert!(back <= 1e-14 * n as f64, "n={n}, scale 2^{k}: {back:e}");
+        }
     }
 }
