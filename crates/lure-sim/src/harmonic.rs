@@ -681,14 +681,19 @@ fn orbit_start(
 ) -> Result<OrbitStart, SimError> {
     let l = g.delay();
     let past = |s: f64| eval(basis, c, w * s).0;
-    // Breakpoint crossings of the past over (-L, 0), on a fine grid then bisection.
+    // Breakpoint crossings of the past over (-L, 0), on a fine grid then bisection. The past is
+    // periodic: one period (or the whole of (-L, 0) if shorter) is scanned and its crossings
+    // repeated every period.
     let mut crossings = Vec::new();
     if l > 0.0 {
-        let steps = ((l * w / std::f64::consts::PI) * 64.0 * c.len() as f64).ceil().min(1e6) as usize;
+        let period = std::f64::consts::TAU / w;
+        let span = period.min(l);
+        let steps = ((span * w / std::f64::consts::PI) * 64.0 * c.len() as f64).ceil().min(1e6) as usize;
         for &b in bps {
+            let mut first = Vec::new();
             let mut prev = (-l, past(-l) - b);
             for i in 1..=steps {
-                let s = -l + l * i as f64 / steps as f64;
+                let s = -l + span * i as f64 / steps as f64;
                 let v = past(s) - b;
                 if (prev.1 < 0.0) != (v < 0.0) {
                     let (mut lo, mut hi) = (prev.0, s);
@@ -700,9 +705,13 @@ fn orbit_start(
                             hi = mid;
                         }
                     }
-                    crossings.push(0.5 * (lo + hi));
+                    first.push(0.5 * (lo + hi));
                 }
                 prev = (s, v);
+            }
+            let periods = if span < l { (l / period).ceil() as usize + 1 } else { 1 };
+            for k in 0..periods {
+                crossings.extend(first.iter().map(|&s| s + k as f64 * period).filter(|&s| s < 0.0));
             }
         }
     }
@@ -802,4 +811,50 @@ fn backlash_past(
     };
     let switches = events.iter().filter(|e| e.0 > theta_l && e.0 < 0.0).map(|e| (e.0 / w, e.1)).collect();
     Ok((state, switches))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+
+    /// The crossings of the past found over one period and repeated are those of a scan of
+    /// the whole delay: the same count and the same times to 1e-12.
+    #[test]
+    fn past_crossings_repeat_every_period() {
+        let (l, w) = (2.0, 19.0); // about six periods in the delay
+        let g = Tf::new(&[20.0], &[1.0, 1.0]).unwrap().with_delay(l).unwrap();
+        let el = Element::saturation(1.0, 1.0).unwrap();
+        let (basis, bps) = setup(&el, 1.5).unwrap();
+        let c = vec![Complex64::new(1.5, 0.0), Complex64::from_polar(0.3, 0.7), Complex64::from_polar(0.1, -1.1)];
+        let start = orbit_start(basis, (&g, &el, &bps), &c, w).unwrap();
+        let mut brute = Vec::new();
+        let steps = 2_000_000;
+        for &b in &bps {
+            let f = |s: f64| eval(basis, &c, w * s).0 - b;
+            let mut prev = (-l, f(-l));
+            for i in 1..=steps {
+                let s = -l + l * i as f64 / steps as f64;
+                let v = f(s);
+                if (prev.1 < 0.0) != (v < 0.0) {
+                    let (mut lo, mut hi) = (prev.0, s);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if (f(mid) < 0.0) == (prev.1 < 0.0) {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    brute.push(0.5 * (lo + hi));
+                }
+                prev = (s, v);
+            }
+        }
+        assert!(brute.len() > 12, "{}", brute.len());
+        assert_eq!(start.crossings.len(), brute.len());
+        for (a, b) in start.crossings.iter().zip(&brute) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
+    }
 }

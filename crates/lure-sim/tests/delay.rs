@@ -792,3 +792,25 @@ fn long_delay_orbits_are_judged_over_many_delays() {
     let worst = (sw.len() - 10..sw.len()).map(dev).fold(0.0f64, f64::max);
     assert!(worst > 1e-3 * tau, "departs: {worst}");
 }
+
+/// Saturation around 20e^{-2s}/(s+1): the describing function gives a cycle at every phase
+/// crossover up to ~20 rad/s, the highest with a period of ~0.3 s, a seventh of the delay, so
+/// the balance's past holds many periods (its breakpoint crossings are found over one period and
+/// repeated; the unit test `past_crossings_repeat_every_period` checks them against a scan of the
+/// whole delay). The balance exists and the method of steps from its past repeats it.
+#[test]
+fn harmonic_balance_with_many_periods_inside_the_delay() {
+    let g = Tf::new(&[20.0], &[1.0, 1.0]).unwrap().with_delay(2.0).unwrap();
+    let e = Element::saturation(1.0, 1.0).unwrap();
+    let p = lure_descfn::predict(&g, &e).unwrap();
+    let lc = p.limit_cycles.iter().max_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
+    assert!(std::f64::consts::TAU / lc.frequency < 2.0 / 6.0, "w = {}", lc.frequency);
+    let b = lure_sim::harmonic_balance(&g, &e, lc.amplitude, lc.frequency).unwrap().expect("a balance");
+    assert!(b.truncation < 1e-5 && b.deviation < 1e-5, "{} {}", b.truncation, b.deviation);
+    // The run from the balance's past follows its waveform over a period.
+    let o = &b.orbit;
+    let tr = lure_sim::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 100.0)).unwrap();
+    for (t, ev) in tr.t.iter().zip(&tr.e) {
+        assert!((ev - waveform(&b.coefficients, o.frequency * t).0).abs() < 1e-5 * o.amplitude, "t = {t}");
+    }
+}
