@@ -99,6 +99,18 @@ fn field(sys: &dyn Field, mode: &Mode, t: f64, x: [f64; 2]) -> [f64; 2] {
     }
 }
 
+/// $|f|$: the plain square root when the squares neither overflow nor underflow, `hypot`
+/// otherwise.
+#[inline]
+fn norm(f: [f64; 2]) -> f64 {
+    let ss = f[0] * f[0] + f[1] * f[1];
+    if ss.is_finite() && ss > f64::MIN_POSITIVE / f64::EPSILON {
+        ss.sqrt()
+    } else {
+        f[0].hypot(f[1])
+    }
+}
+
 /// What counts as zero in $\nabla s\cdot f^\pm$: rounding of the products.
 fn tangency(n: [f64; 2], fp: [f64; 2], fm: [f64; 2]) -> f64 {
     1e-10 * n[0].hypot(n[1]) * fp[0].hypot(fp[1]).max(fm[0].hypot(fm[1]))
@@ -174,9 +186,22 @@ pub fn trajectory(
         let v0 = field(sys, &m, t, x);
         let mut pts: Vec<(f64, [f64; 2])> = Vec::new();
         let nsamp = opts.samples_per_step.max(1);
+        // The integrator's last evaluation of a step is at the step's end, where the guards are
+        // evaluated next: they reuse it instead of evaluating the field again.
+        let last = std::cell::Cell::new((f64::NAN, [f64::NAN; 2], [0.0f64; 2]));
+        let field_at = |tt: f64, p: [f64; 2]| {
+            let (lt, lx, lf) = last.get();
+            if lt == tt && lx == p {
+                lf
+            } else {
+                field(sys, &m, tt, p)
+            }
+        };
         let out = integrate(
             &mut |tt, xx, dx| {
-                let f = field(sys, &m, tt, [xx[0], xx[1]]);
+                let p = [xx[0], xx[1]];
+                let f = field(sys, &m, tt, p);
+                last.set((tt, p, f));
                 dx[0] = f[0];
                 dx[1] = f[1];
             },
@@ -192,8 +217,8 @@ pub fn trajectory(
                 g[1] = if big == 0.0 { p[0] - w.x1[1] } else { -1.0 };
                 g[2] = if big == 0.0 { p[1] - w.x2[0] } else { 1.0 };
                 g[3] = if big == 0.0 { p[1] - w.x2[1] } else { -1.0 };
-                let f = field(sys, &m, tt, p);
-                g[4] = f[0].hypot(f[1]) - rest;
+                let f = field_at(tt, p);
+                g[4] = norm(f) - rest;
                 match &m {
                     Mode::Signs(_) => {
                         let s = sys.switching(p);
