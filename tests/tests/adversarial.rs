@@ -214,18 +214,19 @@ fn phase_plane_windows_of_extreme_size() {
     });
 }
 
-/// An asymmetric dead zone given as an expression (kinks the element cannot name, so the
-/// amplitude grid is not refined at them) around 6e^{-0.5s}/(s+1)^2. The numeric describing
-/// function near the kink at A = 0.5 costs tens of ms per evaluation and fails to converge
-/// there; Brent's method once ran its 200 iterations on such a bracket at every crossover
-/// (an absolute tolerance below the spacing of doubles, NaNs not stopping it): more than five
-/// minutes. It now stops at a NaN and converges relative to the amplitude, and the whole
-/// analysis, with the harmonic balance of the unstable cycle (bias and all harmonics: the
-/// element is not odd), takes a few seconds. The amplitudes are regression values; the
+/// An asymmetric dead zone given as an expression around 6e^{-0.5s}/(s+1)^2. Its kinks at
+/// x = ±0.5 used to be unknown to the element: the numeric describing function near A = 0.5
+/// cost tens of ms per evaluation and failed to converge, and Brent's method once ran its 200
+/// iterations on such a bracket at every crossover (an absolute tolerance below the spacing of
+/// doubles, NaNs not stopping it): more than five minutes. Brent now stops at a NaN and
+/// converges relative to the amplitude; the kinks are now located from the expression (where
+/// the argument of `sat` is ±1), so the quadrature runs between them and the amplitude grid is
+/// refined at them. The whole analysis, with the harmonic balance of the unstable cycle (bias
+/// and all harmonics: the element is not odd), takes a fraction of a second. The amplitudes are regression values; the
 /// balance for elements without odd symmetry is checked against the method of steps in
 /// lure-sim's `harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry`.
 #[test]
-fn custom_element_with_unnamed_kinks_and_dead_time() {
+fn custom_element_with_kinks_and_dead_time() {
     within(120, || {
         let g = Tf::new(&[6.0], &[1.0, 2.0, 1.0]).unwrap().with_delay(0.5).unwrap();
         let e = Element::custom("x - 0.5*sat(2*x) + 0.2*abs(x - 0.5*sat(2*x))").unwrap();

@@ -7,7 +7,9 @@
 //! * memoryless elements: at $\theta = \sin^{-1}(p/A)$ and $\pi - \sin^{-1}(p/A)$ for every
 //!   breakpoint $|p| < A$ of the characteristic; odd elements use quarter-wave symmetry,
 //!   $b_1 = \frac4\pi\int_0^{\pi/2} f(A\sin\theta)\sin\theta\,d\theta$, $a_1 = 0$; custom
-//!   expressions (breakpoints unknown) are integrated adaptively.
+//!   expressions are integrated adaptively on the pieces between the angles of their jumps
+//!   and kinks (located from the expression: the zeros of the arguments of `sgn`, `abs` and
+//!   `sqrt`, where those of `sat` are ±1).
 //! * elements with memory: a fresh copy of the element (reset state, nothing carried over from
 //!   another amplitude) is driven from $x = -A$ through one settling cycle; on the measured cycle
 //!   each switching angle is found exactly from the switching level ($\theta = \sin^{-1}(L/A)$
@@ -33,7 +35,7 @@ pub fn eval(e: &Element, a: f64) -> Result<Complex64, DfError> {
         Ok(memory(e, a))
     } else if let Element::Custom(c) = e {
         let f = |x: f64| c.function().eval(&[x]);
-        custom(&f, e.is_odd(), a)
+        custom(&f, e.is_odd(), a, &e.breakpoints(a))
     } else {
         Ok(static_odd(e, a))
     }
@@ -67,22 +69,56 @@ fn static_odd(e: &Element, a: f64) -> Complex64 {
 /// piecewise-smooth characteristic needs a few hundred).
 const CUSTOM_BUDGET: usize = 20_000;
 
-fn custom(f: &dyn Fn(f64) -> f64, odd: bool, a: f64) -> Result<Complex64, DfError> {
-    let scale = (0..=16).map(|k| f(a * (k as f64 / 16.0)).abs()).fold(0.0, f64::max).max(1e-300);
+/// The angles in $[0, 2\pi]$ where $A\sin\theta$ meets a breakpoint $|p| < A$, with the
+/// quadrant boundaries, sorted: the pieces on which the integrand is smooth.
+fn custom_cuts(a: f64, bps: &[f64], odd: bool) -> Vec<f64> {
+    let end = if odd { FRAC_PI_2 } else { 2.0 * PI };
+    let mut cuts: Vec<f64> = (0..=4).map(|q| q as f64 * FRAC_PI_2).filter(|t| *t <= end).collect();
+    for &p in bps.iter().filter(|p| p.abs() < a) {
+        let base = (p / a).atan2(((a - p.abs()) * (a + p.abs())).sqrt() / a);
+        for t in [base, PI - base, base + 2.0 * PI] {
+            if t > 0.0 && t < end {
+                cuts.push(t);
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    cuts
+}
+
+fn custom(f: &dyn Fn(f64) -> f64, odd: bool, a: f64, bps: &[f64]) -> Result<Complex64, DfError> {
+    // The tolerance is relative to the element's gain around the amplitude, |f(x)| A/|x| for
+    // |x| up to 2A: near a threshold the output over [-A, A] is tiny and computed with
+    // cancellation (a dead zone x - 0.5 sat(2x) at A = 0.5 + 1e-9 is 1e-9 with rounding noise
+    // 1e-16), so a tolerance relative to that output alone could never be met.
+    let scale = (1..=16)
+        .flat_map(|k| {
+            let x = a * k as f64 / 8.0;
+            [f(x).abs(), f(-x).abs()].map(|v| v * a / x)
+        })
+        .fold(0.0, f64::max)
+        .max(1e-300);
     let tol = 1e-15 * scale;
     let mut budget = CUSTOM_BUDGET;
     let fail = DfError::NotConverged {
         what: "the adaptive quadrature of the describing function (is the characteristic unbounded?)",
         iterations: CUSTOM_BUDGET,
     };
+    // Adaptive on each piece between the angles of the element's jumps and kinks (located from
+    // its expression), so that no piece straddles a corner.
+    let cuts = custom_cuts(a, bps, odd);
+    let pieces = cuts.windows(2).map(|w| (w[0], w[1]));
     if odd {
-        let b1 = adaptive(0.0, FRAC_PI_2, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30, &mut budget).ok_or(fail)?;
+        let mut b1 = 0.0;
+        for (lo, hi) in pieces {
+            b1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30, &mut budget).ok_or(fail.clone())?;
+        }
         Ok(Complex64::new(4.0 / PI * b1 / a, 0.0))
     } else {
         let mut b1 = 0.0;
         let mut a1 = 0.0;
-        for q in 0..4 {
-            let (lo, hi) = (q as f64 * FRAC_PI_2, (q + 1) as f64 * FRAC_PI_2);
+        for (lo, hi) in pieces {
             b1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.sin(), tol, 30, &mut budget).ok_or(fail.clone())?;
             a1 += adaptive(lo, hi, &mut |t: f64| f(a * t.sin()) * t.cos(), tol, 30, &mut budget).ok_or(fail.clone())?;
         }

@@ -152,6 +152,20 @@ fn custom_elements_match_their_catalogue_twins() {
             assert!((n - want).norm() <= 1e-11 * want.norm().max(twin.scale()), "{src} at {a}: {n} vs {want}");
         }
     }
+    // Kinks inside the pieces used to be crossed by the adaptive quadrature, which then
+    // stopped early (errors up to 6e-9): now each piece ends at a kink located from the
+    // expression. A dead zone written with sat, and the same plus an even part that adds no
+    // fundamental (0.2 |dz(x)| repeats every half-period), against the closed form.
+    let dz = Element::deadzone(1.0, 0.5).unwrap();
+    for src in ["x - 0.5*sat(2*x)", "x - 0.5*sat(2*x) + 0.2*abs(x - 0.5*sat(2*x))"] {
+        let c = Element::custom(src).unwrap();
+        for k in 0..200 {
+            let a = 0.5 + 0.05 * k as f64 + if k % 3 == 0 { 1e-9 } else { 0.0 };
+            let n = describing_function(&c, a, Method::Numeric).unwrap();
+            let want = describing_function(&dz, a, Method::Analytic).unwrap();
+            assert!((n - want).norm() <= 1e-14, "{src} at {a}: {n} vs {want}");
+        }
+    }
     // A non-odd element still has a real N (a static characteristic has no phase).
     let c = Element::custom("x + 0.3*x^2").unwrap();
     let n = describing_function(&c, 1.7, Method::Numeric).unwrap();

@@ -393,6 +393,17 @@ impl Function {
         out.into_iter().map(|e| Function::from_expr(e, &names)).collect()
     }
 
+    /// The functions whose zeros are the kinks of the expression (where it is continuous but
+    /// its derivative jumps or is unbounded): $a$ of each $|a|$ and $\sqrt{a}$, $a - 1$ and
+    /// $a + 1$ of each $\operatorname{sat}(a)$ (and of its derivative), $a$ of each $a^c$ with a
+    /// non-integer exponent. The jumps are [`Function::switching_functions`].
+    pub fn kink_functions(&self) -> Vec<Function> {
+        let mut out = Vec::new();
+        self.expr.collect_kinks(&mut out);
+        let names: Vec<&str> = self.vars.iter().map(|s| s.as_str()).collect();
+        out.into_iter().map(|e| Function::from_expr(e, &names)).collect()
+    }
+
     /// Evaluates with the `k`-th `sgn` call replaced by `signs[k]` where given (Filippov's
     /// one-sided fields); calls beyond the list are evaluated normally.
     pub fn eval_with_signs(&self, x: &[f64], signs: &[f64]) -> f64 {
@@ -438,6 +449,35 @@ impl Expr {
             Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
                 a.collect_sgn(out);
                 c.collect_sgn(out);
+            }
+        }
+    }
+
+    fn collect_kinks(&self, out: &mut Vec<Expr>) {
+        match self {
+            Expr::Num(_) | Expr::Var(_) => {}
+            Expr::Call(f, a) => {
+                a.collect_kinks(out);
+                match f {
+                    Func::Abs | Func::Sqrt => out.push((**a).clone()),
+                    Func::Sat | Func::SatSlope => {
+                        out.push(Expr::Sub(a.clone(), b(Expr::Num(1.0))));
+                        out.push(Expr::Add(a.clone(), b(Expr::Num(1.0))));
+                    }
+                    _ => {}
+                }
+            }
+            Expr::Neg(a) => a.collect_kinks(out),
+            Expr::Pow(a, c) => {
+                a.collect_kinks(out);
+                c.collect_kinks(out);
+                if !matches!(**c, Expr::Num(n) if n == n.trunc()) {
+                    out.push((**a).clone());
+                }
+            }
+            Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) => {
+                a.collect_kinks(out);
+                c.collect_kinks(out);
             }
         }
     }
@@ -703,6 +743,25 @@ mod tests {
 
     fn f(s: &str) -> Function {
         Function::parse(s, &["x1", "x2", "t"]).unwrap()
+    }
+
+    #[test]
+    fn kink_functions_name_every_corner() {
+        let k: Vec<String> = f("abs(x1 - 1) + sat(2*x2) + sqrt(x1^2) + x1^1.5 + x2^2 + sgn(x1)")
+            .kink_functions()
+            .iter()
+            .map(|g| g.to_string())
+            .collect();
+        // abs's argument, sat's argument minus and plus one, sqrt's argument, the base of the
+        // non-integer power; the integer power and sgn (a jump, not a kink) give none.
+        assert_eq!(k.len(), 5, "{k:?}");
+        for (g, at, zero) in
+            [(0, [1.0, 0.0], true), (1, [0.0, 0.5], true), (2, [0.0, -0.5], true), (4, [0.0, 0.0], true)]
+        {
+            let fun = &f("abs(x1 - 1) + sat(2*x2) + sqrt(x1^2) + x1^1.5 + x2^2 + sgn(x1)").kink_functions()[g];
+            assert_eq!(fun.eval(&[at[0], at[1], 0.0]) == 0.0, zero, "{} at {at:?}", k[g]);
+        }
+        assert!(f("x1^3 - sin(x2)").kink_functions().is_empty());
     }
 
     #[test]

@@ -86,7 +86,48 @@ pub struct Custom {
     odd: bool,
     /// The zeros of the arguments of its `sgn` calls on $|x| \le 10^3$ (its jumps).
     jumps: Vec<f64>,
+    /// The zeros on $|x| \le 10^3$ of its [`Function::kink_functions`] (its kinks), jumps
+    /// excluded.
+    kinks: Vec<f64>,
     switching: Vec<Function>,
+}
+
+/// The zeros on $|x| \le 10^3$ of one-variable functions: sign changes between finite values
+/// on a grid of 20 000 intervals refined by 60 bisections, and exact zeros of the grid (of a
+/// run of exact zeros, such as the argument of `abs(x - sat(x))` on $|x| \le 1$, only its
+/// ends); sorted, near-duplicates merged.
+fn zeros_of(fs: &[Function]) -> Vec<f64> {
+    let n = 20_000;
+    let xs = |k: usize| -1e3 + 2e3 * k as f64 / n as f64;
+    let mut out = Vec::new();
+    for s in fs {
+        let vals: Vec<f64> = (0..=n).map(|k| s.eval(&[xs(k)])).collect();
+        for k in 0..=n {
+            let v = vals[k];
+            if v == 0.0 {
+                if k == 0 || k == n || vals[k - 1] != 0.0 || vals[k + 1] != 0.0 {
+                    out.push(xs(k));
+                }
+                continue;
+            }
+            let prev = if k > 0 { vals[k - 1] } else { f64::NAN };
+            if prev != 0.0 && prev.is_finite() && v.is_finite() && (v < 0.0) != (prev < 0.0) {
+                let (mut a, mut b) = (xs(k - 1), xs(k));
+                for _ in 0..60 {
+                    let m = 0.5 * (a + b);
+                    if (s.eval(&[m]) < 0.0) == (prev < 0.0) {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                out.push(0.5 * (a + b));
+            }
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup_by(|b, a| (*b - *a).abs() <= 1e-12 * (1.0 + a.abs()));
+    out
 }
 
 impl Custom {
@@ -110,39 +151,22 @@ impl Custom {
             }
         }
         let switching = f.switching_functions();
-        let mut jumps = Vec::new();
-        for s in &switching {
-            // Sign changes on a fine grid, refined by bisection (60 halvings).
-            let n = 20_000;
-            let xs = |k: usize| -1e3 + 2e3 * k as f64 / n as f64;
-            let mut prev = s.eval(&[xs(0)]);
-            for k in 1..=n {
-                let v = s.eval(&[xs(k)]);
-                if v == 0.0 {
-                    jumps.push(xs(k));
-                } else if prev != 0.0 && (v < 0.0) != (prev < 0.0) {
-                    let (mut a, mut b) = (xs(k - 1), xs(k));
-                    for _ in 0..60 {
-                        let m = 0.5 * (a + b);
-                        if (s.eval(&[m]) < 0.0) == (prev < 0.0) {
-                            a = m;
-                        } else {
-                            b = m;
-                        }
-                    }
-                    jumps.push(0.5 * (a + b));
-                }
-                prev = v;
-            }
-        }
-        jumps.sort_by(f64::total_cmp);
-        jumps.dedup_by(|b, a| (*b - *a).abs() <= 1e-12 * (1.0 + a.abs()));
-        Ok(Custom { f, odd, jumps, switching })
+        let jumps = zeros_of(&switching);
+        let mut kinks = zeros_of(&f.kink_functions());
+        kinks.retain(|k| !jumps.iter().any(|j| (k - j).abs() <= 1e-12 * (1.0 + j.abs())));
+        Ok(Custom { f, odd, jumps, kinks, switching })
     }
 
     /// The inputs in $|x| \le 10^3$ where the expression jumps (zeros of its `sgn` arguments).
     pub fn jumps(&self) -> &[f64] {
         &self.jumps
+    }
+
+    /// The inputs in $|x| \le 10^3$ where the expression is continuous but not smooth (the
+    /// zeros of the arguments of `abs` and `sqrt`, where the argument of `sat` is ±1, the bases
+    /// of non-integer powers).
+    pub fn kinks(&self) -> &[f64] {
+        &self.kinks
     }
 
     /// The expression.
@@ -469,7 +493,9 @@ impl Element {
     /// the fixed switching levels), ascending.
     pub fn breakpoints(&self, a: f64) -> Vec<f64> {
         if let Element::Custom(c) = self {
-            return c.jumps.iter().copied().filter(|x| x.abs() <= a).collect();
+            let mut v: Vec<f64> = c.jumps.iter().chain(&c.kinks).copied().filter(|x| x.abs() <= a).collect();
+            v.sort_by(f64::total_cmp);
+            return v;
         }
         let mut v: Vec<f64> = match self {
             Element::Saturation { breakpoint, .. } => vec![*breakpoint],

@@ -280,3 +280,28 @@ fn custom_jumps_and_branches() {
     let r = el("custom(expr=\"sgn(x)\")");
     assert_eq!(r.breakpoints(1.0), vec![0.0]);
 }
+
+#[test]
+fn custom_kinks_are_located_from_the_expression() {
+    // A dead zone written with sat: kinks where 2x = +-1; abs of its output adds none (its
+    // argument is zero on the whole dead band: only the band's ends count).
+    let c = el("custom(expr=\"x - 0.5*sat(2*x) + 0.2*abs(x - 0.5*sat(2*x))\")");
+    assert_eq!(c.breakpoints(10.0), vec![-0.5, 0.5]);
+    if let lure_nonlinearities::Element::Custom(k) = &c {
+        assert!(k.jumps().is_empty());
+        assert_eq!(k.kinks(), &[-0.5, 0.5]);
+    } else {
+        panic!("not custom");
+    }
+    // abs, sqrt and non-integer powers: the zeros of their arguments, to bisection accuracy.
+    let c = el("custom(expr=\"abs(x - 0.3) + sqrt(x^2 + 1) - 1 + abs(x + 2)^1.5\")");
+    let b = c.breakpoints(10.0);
+    assert_eq!(b.len(), 2, "{b:?}");
+    assert!((b[0] + 2.0).abs() < 1e-12 && (b[1] - 0.3).abs() < 1e-12, "{b:?}");
+    // Smooth expressions have none; kinks beyond the amplitude are left out.
+    assert!(el("custom(expr=\"x - x^3/3\")").breakpoints(10.0).is_empty());
+    assert_eq!(el("custom(expr=\"sat(x/4)\")").breakpoints(3.0), Vec::<f64>::new());
+    // A jump and a kink at the same input count once.
+    let c = el("custom(expr=\"sgn(x) + abs(x)\")");
+    assert_eq!(c.breakpoints(1.0), vec![0.0]);
+}

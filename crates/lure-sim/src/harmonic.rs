@@ -258,8 +258,9 @@ fn memoryless_coefficients(
 ) -> (Vec<Complex64>, Vec<Complex64>) {
     let h = c.len();
     // Subintervals on which the highest harmonic of u turns by at most pi/4 (pi/2 for those of
-    // f', which only steer Newton); twice as many for a custom characteristic, whose kinks are
-    // not known breakpoints and fall inside the pieces.
+    // f', which only steer Newton); twice as many for a custom characteristic: its kinks are
+    // located from the expression by sign changes, so one whose argument only touches zero
+    // (`sqrt((x - 0.3)^2)`) is not found and may fall inside a piece.
     let m = if matches!(el, Element::Custom(_)) { 16 } else { 8 } * h.max(4);
     let pi = std::f64::consts::PI;
     let (span, factor, pstep) = match basis {
