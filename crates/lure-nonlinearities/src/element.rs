@@ -92,6 +92,9 @@ pub struct Custom {
     switching: Vec<Function>,
 }
 
+/// How many of a custom expression's kink functions are searched for zeros.
+const MAX_KINK_FUNCTIONS: usize = 64;
+
 /// The zeros on $|x| \le 10^3$ of one-variable functions: sign changes between finite values
 /// on a grid of 20 000 intervals refined by 60 bisections, and exact zeros of the grid (of a
 /// run of exact zeros, such as the argument of `abs(x - sat(x))` on $|x| \le 1$, only its
@@ -152,7 +155,10 @@ impl Custom {
         }
         let switching = f.switching_functions();
         let jumps = zeros_of(&switching);
-        let mut kinks = zeros_of(&f.kink_functions());
+        // Kinks only improve the quadrature (it converges without them), so the search is
+        // bounded: the first 64 kink functions.
+        let kink_fns = f.kink_functions();
+        let mut kinks = zeros_of(&kink_fns[..kink_fns.len().min(MAX_KINK_FUNCTIONS)]);
         kinks.retain(|k| !jumps.iter().any(|j| (k - j).abs() <= 1e-12 * (1.0 + j.abs())));
         Ok(Custom { f, odd, jumps, kinks, switching })
     }
@@ -164,7 +170,8 @@ impl Custom {
 
     /// The inputs in $|x| \le 10^3$ where the expression is continuous but not smooth (the
     /// zeros of the arguments of `abs` and `sqrt`, where the argument of `sat` is ±1, the bases
-    /// of non-integer powers).
+    /// of non-integer powers; from the first 64 such arguments, found by sign changes, so a
+    /// zero where an argument only touches 0 is missed).
     pub fn kinks(&self) -> &[f64] {
         &self.kinks
     }
