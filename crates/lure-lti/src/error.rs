@@ -66,6 +66,22 @@ pub enum LtiError {
         /// Its value.
         value: f64,
     },
+    /// A matrix given to [`crate::schur`] is not square.
+    #[error("{field} must be square (got {rows} x {cols})")]
+    NotSquare {
+        /// The matrix.
+        field: &'static str,
+        /// Its rows.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+    },
+    /// The real Schur iteration hit its bound ($30\max(10, n)$ sweeps and deflation windows).
+    #[error("the real Schur iteration did not converge (order {order})")]
+    SchurNotConverged {
+        /// Order of the matrix.
+        order: usize,
+    },
     /// The eigenvalue iteration behind a root computation hit its iteration bound.
     #[error("polynomial root finding did not converge (degree {degree})")]
     RootsNotConverged {

@@ -7,6 +7,7 @@
 //! | [`StateSpace`] | $\dot x = Ax + Bu,\ y = Cx + Du$ (controllable canonical form) |
 //! | [`Crossings`] | $\{\omega > 0 : \operatorname{Im} G(j\omega) = c\}$, exact for rational $G$ |
 //! | [`NyquistPoint`] | samples of $G(j\omega)$ refined where the plot bends |
+//! | [`schur::RealSchur`] | $A = UTU^T$, $U$ orthogonal, $T$ quasi-triangular (multishift QR) |
 //!
 //! ```
 //! use lure_lti::Tf;
@@ -23,6 +24,7 @@ pub mod error;
 pub mod nyquist;
 pub mod poly;
 pub mod roots;
+pub mod schur;
 pub mod ss;
 pub mod tf;
 

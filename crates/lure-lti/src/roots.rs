@@ -5,7 +5,7 @@
 //! For $p(s) = c_n \prod (s - r_k)$ the roots are the eigenvalues of the companion matrix of the
 //! monic polynomial $p/c_n$ (Edelman & Murakami, *Polynomial roots from companion matrix
 //! eigenvalues*, Math. Comp. 64, 1995). The matrix is first balanced (Parlett & Reinsch 1969) and
-//! reduced to real Schur form by nalgebra's `try_schur` with an explicit iteration bound, so no
+//! reduced to real Schur form by [`crate::schur`] (multishift QR, every loop bounded), so no
 //! input can make it loop.
 //!
 //! A root of multiplicity $m$ is perturbed by about $\varepsilon^{1/m}$ by any backward-stable
@@ -19,9 +19,6 @@ use crate::error::LtiError;
 use crate::poly::Poly;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-
-/// Iteration bound per unit of dimension handed to the Schur iteration.
-const SCHUR_ITERATIONS_PER_ROW: usize = 60;
 
 /// All complex roots of `p`, with multiplicity, sorted by real part then imaginary part.
 ///
@@ -72,10 +69,7 @@ fn companion_eigenvalues(q: &Poly) -> Result<Vec<Complex64>, LtiError> {
         a[(i, i - 1)] = 1.0;
     }
     balance(&mut a);
-    let schur =
-        a.try_schur(f64::EPSILON, SCHUR_ITERATIONS_PER_ROW * n).ok_or(LtiError::RootsNotConverged { degree: n })?;
-    let ev = schur.complex_eigenvalues();
-    let v: Vec<Complex64> = ev.iter().copied().collect();
+    let v = crate::schur::eigenvalues_of(&a).map_err(|_| LtiError::RootsNotConverged { degree: n })?;
     if v.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
         return Err(LtiError::RootsNotConverged { degree: n });
     }

@@ -120,8 +120,14 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
     let n = a.nrows();
     check_matrix("q", q, Some(n))?;
     check_symmetric("q", q)?;
-    let (u, t) = crate::schur::real_schur(a)?;
-    let eig = crate::schur::eigenvalues(&t);
+    let lure_lti::schur::RealSchur { u, t } = lure_lti::schur::RealSchur::new(a).map_err(|e| match e {
+        lure_lti::LtiError::SchurNotConverged { order } => {
+            LyapunovError::NotConverged { what: "the real Schur iteration", iterations: 30 * order.max(10) }
+        }
+        // (a is checked square and finite above; any other error is reported as it is.)
+        other => LyapunovError::Invalid { field: "a", reason: other.to_string() },
+    })?;
+    let eig = lure_lti::schur::eigenvalues(&t);
     let anorm = a.norm();
     // Uniqueness: closest pair to the singular relation.
     let mut worst = (f64::INFINITY, 0, 0);

@@ -27,7 +27,6 @@ pub mod equation;
 pub mod error;
 pub mod krasovskii;
 pub mod roa;
-mod schur;
 pub mod vdot;
 
 pub use definite::{definiteness, Definiteness};

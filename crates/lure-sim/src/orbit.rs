@@ -304,13 +304,8 @@ pub fn find_orbit(
     let floquet: Vec<Complex64> = if dim == 0 {
         Vec::new()
     } else {
-        jac.clone()
-            .try_schur(f64::EPSILON, 200 * dim)
-            .ok_or_else(|| SimError::Orbit("eigenvalues of the monodromy did not converge".into()))?
-            .complex_eigenvalues()
-            .iter()
-            .copied()
-            .collect()
+        lure_lti::schur::eigenvalues_of(&jac)
+            .map_err(|_| SimError::Orbit("eigenvalues of the monodromy did not converge".into()))?
     };
     let stable = floquet.iter().all(|m| m.norm() < 1.0);
     Ok(Some(PeriodicOrbit {

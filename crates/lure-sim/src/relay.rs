@@ -214,14 +214,8 @@ fn monodromy_multipliers(
         return Err(SimError::Orbit("the orbit grazes a switching surface (n'f = 0)".into()));
     };
     let mono = &s1 * &phi * &s2 * &phi;
-    let k = mono.nrows();
-    let mut ev: Vec<num_complex::Complex64> = mono
-        .try_schur(f64::EPSILON, 200 * k.max(1))
-        .ok_or_else(|| SimError::Orbit("eigenvalues of the monodromy did not converge".into()))?
-        .complex_eigenvalues()
-        .iter()
-        .copied()
-        .collect();
+    let mut ev: Vec<num_complex::Complex64> = lure_lti::schur::eigenvalues_of(&mono)
+        .map_err(|_| SimError::Orbit("eigenvalues of the monodromy did not converge".into()))?;
     // Remove the trivial multiplier (the one closest to 1).
     if let Some((i, _)) = ev.iter().enumerate().min_by(|a, b| (a.1 - 1.0).norm().total_cmp(&(b.1 - 1.0).norm())) {
         ev.remove(i);

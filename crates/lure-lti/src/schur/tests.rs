@@ -300,3 +300,20 @@ fn hessenberg_reductions_are_scale_invariant() {
         }
     }
 }
+
+#[test]
+fn public_entry_points_check_their_input() {
+    let r = RealSchur::new(&DMatrix::zeros(2, 3));
+    assert!(matches!(r, Err(LtiError::NotSquare { field: "a", rows: 2, cols: 3 })));
+    let mut a = DMatrix::identity(3, 3);
+    a[(1, 2)] = f64::NAN;
+    assert!(matches!(RealSchur::new(&a), Err(LtiError::NonFinite { field: "a", index: 7, .. })));
+    a[(1, 2)] = f64::INFINITY;
+    assert!(matches!(eigenvalues_of(&a), Err(LtiError::NonFinite { field: "a", .. })));
+    // The empty matrix has an empty decomposition.
+    let e = RealSchur::new(&DMatrix::zeros(0, 0)).unwrap();
+    assert!(e.u.is_empty() && e.t.is_empty() && e.eigenvalues().is_empty());
+    // A rotation generator: the pair +-2j.
+    let ev = eigenvalues_of(&DMatrix::from_row_slice(2, 2, &[0.0, 2.0, -2.0, 0.0])).unwrap();
+    assert!(ev.iter().all(|z| z.re.abs() < 1e-15 && (z.im.abs() - 2.0).abs() < 1e-15), "{ev:?}");
+}

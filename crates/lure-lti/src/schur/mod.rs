@@ -1,5 +1,18 @@
 //! The real Schur form $A = UTU^T$ with a bounded iteration, and the eigenvalues from its
-//! diagonal blocks.
+//! diagonal blocks: [`RealSchur::new`], [`eigenvalues`].
+//!
+//! ```
+//! use lure_lti::schur::RealSchur;
+//! use nalgebra::DMatrix;
+//! // Eigenvalues -1 and -2 (the chapter's Example 6).
+//! let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -3.0]);
+//! let s = RealSchur::new(&a)?;
+//! assert!((&s.u * &s.t * s.u.transpose() - &a).norm() < 1e-14);
+//! let mut ev: Vec<f64> = s.eigenvalues().iter().map(|z| z.re).collect();
+//! ev.sort_by(f64::total_cmp);
+//! assert!((ev[0] + 2.0).abs() < 1e-14 && (ev[1] + 1.0).abs() < 1e-14);
+//! # Ok::<(), lure_lti::LtiError>(())
+//! ```
 //!
 //! Blocked Householder reduction to Hessenberg form, then the small-bulge multishift QR
 //! algorithm with aggressive early deflation of Braman, Byers and Mathias ("The multishift QR
@@ -16,7 +29,7 @@ mod hessenberg;
 mod lahqr;
 mod sweep;
 
-use crate::error::LyapunovError;
+use crate::error::LtiError;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -26,9 +39,51 @@ const BLOCKED_HESSENBERG: usize = 96;
 /// Below this order the double-shift iteration alone is used (LAPACK's `NMIN`).
 const NMIN: usize = 75;
 
+/// A real Schur decomposition $A = UTU^T$.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RealSchur {
+    /// The orthogonal $U$ (the Schur vectors).
+    pub u: DMatrix<f64>,
+    /// The quasi-upper-triangular $T$: $1\times1$ blocks for the real eigenvalues, $2\times2$
+    /// blocks $\begin{bmatrix}a&b\\c&a\end{bmatrix}$ with $bc < 0$ for the complex pairs
+    /// $a \pm j\sqrt{-bc}$, zeros below.
+    pub t: DMatrix<f64>,
+}
+
+impl RealSchur {
+    /// The decomposition of the square, finite `a`.
+    ///
+    /// # Errors
+    /// [`LtiError::NotSquare`], [`LtiError::NonFinite`] (field `a`, the column-major index), or
+    /// [`LtiError::SchurNotConverged`] when the iteration reaches its bound.
+    pub fn new(a: &DMatrix<f64>) -> Result<Self, LtiError> {
+        if a.nrows() != a.ncols() {
+            return Err(LtiError::NotSquare { field: "a", rows: a.nrows(), cols: a.ncols() });
+        }
+        if let Some((index, &value)) = a.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(LtiError::NonFinite { field: "a", index, value });
+        }
+        let (u, t) = real_schur(a)?;
+        Ok(RealSchur { u, t })
+    }
+
+    /// The eigenvalues, in the order of the diagonal blocks of $T$ (see [`eigenvalues`]).
+    pub fn eigenvalues(&self) -> Vec<Complex64> {
+        eigenvalues(&self.t)
+    }
+}
+
+/// The eigenvalues of the square, finite `a`, from its real Schur form.
+///
+/// # Errors
+/// As [`RealSchur::new`].
+pub fn eigenvalues_of(a: &DMatrix<f64>) -> Result<Vec<Complex64>, LtiError> {
+    Ok(RealSchur::new(a)?.eigenvalues())
+}
+
 /// $U$ (orthogonal) and $T$ (quasi-upper-triangular, with $2\times2$ blocks only for complex
-/// pairs, in the standard form of [`lanv2`]) with $A = UTU^T$.
-pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LyapunovError> {
+/// pairs, in the standard form of [`lanv2`]) with $A = UTU^T$; `a` square and finite.
+fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError> {
     let n = a.nrows();
     if n == 0 {
         return Ok((DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)));
@@ -70,7 +125,7 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>
         multishift_qr(&mut t, &mut u, &mut wr, &mut wi)
     };
     if result.is_err() {
-        return Err(LyapunovError::NotConverged { what: "the real Schur iteration", iterations: 30 * n.max(10) });
+        return Err(LtiError::SchurNotConverged { order: n });
     }
     // Entries below the first subdiagonal are rounding debris of the bulges.
     for j in 0..n {
@@ -86,7 +141,7 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>
 
 /// The eigenvalues of a quasi-triangular $T$, from its diagonal blocks (a $2\times2$ block
 /// $\begin{bmatrix}a & b\\ c & d\end{bmatrix}$ has $\frac{a+d}{2} \pm \sqrt{(a-d)^2/4 + bc}$).
-pub(crate) fn eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
+pub fn eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
     let n = t.nrows();
     let mut ev = Vec::with_capacity(n);
     let mut i = 0;
