@@ -84,3 +84,47 @@ pub fn expression(data: &[u8]) {
         }
     }
 }
+
+/// The real Schur form of a matrix built from the bytes (order from the first byte, entries
+/// as little-endian doubles, non-finite ones replaced by powers of two from the byte): it must
+/// converge, and $A = UTU^T$ with $U$ orthogonal and $T$ quasi-triangular in standard form,
+/// checked at unit scale.
+pub fn schur(data: &[u8]) {
+    use lure_lti::schur::RealSchur;
+    use nalgebra::DMatrix;
+    let Some((&first, rest)) = data.split_first() else { return };
+    let n = 1 + (first as usize % 48);
+    let mut vals = rest.chunks_exact(8).map(|c| {
+        let v = f64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
+        if v.is_finite() {
+            v
+        } else {
+            2f64.powi(i32::from(c[0] % 64) - 32)
+        }
+    });
+    let a = DMatrix::from_fn(n, n, |_, _| vals.next().unwrap_or(0.0));
+    let s = match RealSchur::new(&a) {
+        Ok(s) => s,
+        // Entries near the largest double: T (whose norm is A's) may not be representable.
+        Err(lure_lti::LtiError::SchurOverflow { .. }) if a.iter().any(|v| v.abs() > 1e300) => return,
+        Err(e) => panic!("{n}x{n}: {e}"),
+    };
+    let amax = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // A power of two in two factors (one alone overflows for subnormal entries).
+    let e = if amax > 0.0 { -(amax.log2().round() as i32) } else { 0 };
+    let (k1, k2) = (2f64.powi(e / 2), 2f64.powi(e - e / 2));
+    let (a1, t1) = (&a * k1 * k2, &s.t * k1 * k2);
+    let back = (&s.u * &t1 * s.u.transpose() - &a1).norm() / a1.norm().max(f64::MIN_POSITIVE);
+    let orth = (s.u.transpose() * &s.u - DMatrix::identity(n, n)).norm();
+    assert!(back <= 1e-13 * n as f64 && orth <= 1e-13 * n as f64, "{n}x{n}: backward {back:e}, orthogonality {orth:e}");
+    for j in 0..n {
+        for i in j + 2..n {
+            assert_eq!(s.t[(i, j)], 0.0, "T[{i},{j}]");
+        }
+        if j + 1 < n && s.t[(j + 1, j)] != 0.0 {
+            // (Signs, not the product b c, which underflows for tiny blocks.)
+            let (b, c) = (s.t[(j, j + 1)], s.t[(j + 1, j)]);
+            assert!(s.t[(j, j)] == s.t[(j + 1, j + 1)] && b != 0.0 && b.signum() != c.signum(), "block at {j}");
+        }
+    }
+}

@@ -45,3 +45,8 @@ fn element_inline_findings() {
 fn expression_findings() {
     replay("expression", bodies::expression, Duration::from_secs(5));
 }
+
+#[test]
+fn schur_findings() {
+    replay("schur", bodies::schur, Duration::from_secs(2));
+}

@@ -82,6 +82,15 @@ pub enum LtiError {
         /// Order of the matrix.
         order: usize,
     },
+    /// The Schur form of a matrix with entries near the largest double is not representable
+    /// ($\|T\|_F = \|A\|_F$ can exceed it).
+    #[error(
+        "the real Schur form of the {order}x{order} matrix overflows (its entries are too close to the largest double)"
+    )]
+    SchurOverflow {
+        /// Order of the matrix.
+        order: usize,
+    },
     /// The eigenvalue iteration behind a root computation hit its iteration bound.
     #[error("polynomial root finding did not converge (degree {degree})")]
     RootsNotConverged {

@@ -48,12 +48,30 @@ pub(super) fn lahqr(
         let iu = i as usize;
         let mut l = ilo;
         let mut split = false;
-        for _ in 0..=itmax {
+        for its in 0..=itmax {
+            // After half the budget the classical test alone (still backward stable in norm):
+            // on strongly graded matrices the conservative one can refuse every subdiagonal.
+            // (Not in LAPACK's xLAHQR, which reports the failure; both found by fuzzing.)
+            let relaxed = its >= itmax / 2;
+            // And then also a subdiagonal below eps times the active block's largest entry
+            // (when the neighbouring diagonal entries are themselves negligible, the local test
+            // keeps an entry that the QR step cannot reduce either).
+            let anorm = if relaxed {
+                let mut m = 0.0f64;
+                for j in l..=iu {
+                    for r in l..=(j + 1).min(iu) {
+                        m = m.max(h[(r, j)].abs());
+                    }
+                }
+                m
+            } else {
+                0.0
+            };
             // A single negligible subdiagonal entry.
             let mut k = iu;
             while k > l {
                 let hkk1 = h[(k, k - 1)].abs();
-                if hkk1 <= smlnum {
+                if hkk1 <= smlnum || (relaxed && hkk1 <= ulp * anorm) {
                     break;
                 }
                 let mut tst = h[(k - 1, k - 1)].abs() + h[(k, k)].abs();
@@ -67,6 +85,9 @@ pub(super) fn lahqr(
                 }
                 // Ahues and Kressner's conservative criterion.
                 if hkk1 <= ulp * tst {
+                    if relaxed {
+                        break;
+                    }
                     let hk1k = h[(k - 1, k)].abs();
                     let ab = hkk1.max(hk1k);
                     let ba = hkk1.min(hk1k);

@@ -54,8 +54,10 @@ impl RealSchur {
     /// The decomposition of the square, finite `a`.
     ///
     /// # Errors
-    /// [`LtiError::NotSquare`], [`LtiError::NonFinite`] (field `a`, the column-major index), or
-    /// [`LtiError::SchurNotConverged`] when the iteration reaches its bound.
+    /// [`LtiError::NotSquare`], [`LtiError::NonFinite`] (field `a`, the column-major index),
+    /// [`LtiError::SchurNotConverged`] when the iteration reaches its bound, or
+    /// [`LtiError::SchurOverflow`] when $T$ is not representable (entries near the largest
+    /// double).
     pub fn new(a: &DMatrix<f64>) -> Result<Self, LtiError> {
         if a.nrows() != a.ncols() {
             return Err(LtiError::NotSquare { field: "a", rows: a.nrows(), cols: a.ncols() });
@@ -136,11 +138,15 @@ fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError
     if exponent != 0 {
         t *= 2f64.powi(-exponent);
     }
+    if t.iter().any(|v| !v.is_finite()) {
+        return Err(LtiError::SchurOverflow { order: n });
+    }
     Ok((u, t))
 }
 
 /// The eigenvalues of a quasi-triangular $T$, from its diagonal blocks (a $2\times2$ block
-/// $\begin{bmatrix}a & b\\ c & d\end{bmatrix}$ has $\frac{a+d}{2} \pm \sqrt{(a-d)^2/4 + bc}$).
+/// $\begin{bmatrix}a & b\\ c & d\end{bmatrix}$ has $\frac{a+d}{2} \pm \sqrt{(a-d)^2/4 + bc}$;
+/// a standard one, $a = d$ and $bc < 0$, $a \pm j\sqrt{|b|}\sqrt{|c|}$).
 pub fn eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
     let n = t.nrows();
     let mut ev = Vec::with_capacity(n);
@@ -148,6 +154,15 @@ pub fn eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
     while i < n {
         if i + 1 < n && t[(i + 1, i)] != 0.0 {
             let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
+            if a == d && b != 0.0 && b.signum() != c.signum() {
+                // A standard block: a +- j sqrt(|b|) sqrt(|c|), without the product bc (which
+                // underflows for tiny blocks).
+                let im = b.abs().sqrt() * c.abs().sqrt();
+                ev.push(Complex64::new(a, im));
+                ev.push(Complex64::new(a, -im));
+                i += 2;
+                continue;
+            }
             let mean = 0.5 * (a + d);
             let disc = 0.25 * (a - d) * (a - d) + b * c;
             if disc >= 0.0 {
@@ -345,7 +360,12 @@ fn multishift_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>, wr: &mut [f64], wi:
         }
         ndfl = if ld > 0 { 1 } else { ndfl + 1 };
     }
-    Err(())
+    // The bound reached (found by fuzzing on strongly graded matrices): the double-shift
+    // iteration, with its relaxed deflation after stagnation, finishes the rows left.
+    if kbot >= ilo as isize {
+        return lahqr::lahqr(true, h, ilo, kbot as usize, wr, wi, Some(z)).map_err(|_| ());
+    }
+    Ok(())
 }
 
 /// Euclidean norm without overflow or harmful underflow: the plain sum of squares when it is

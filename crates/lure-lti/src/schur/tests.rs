@@ -34,7 +34,9 @@ fn check(a: &DMatrix<f64>, what: &str) {
         }
         if i + 1 < n && t[(i + 1, i)] != 0.0 {
             assert_eq!(t[(i, i)], t[(i + 1, i + 1)], "{what}: block at {i} not standard");
-            assert!(t[(i, i + 1)] * t[(i + 1, i)] < 0.0, "{what}: block at {i} has real eigenvalues");
+            // (Signs, not the product, which underflows for tiny blocks.)
+            let (b, c) = (t[(i, i + 1)], t[(i + 1, i)]);
+            assert!(b != 0.0 && b.signum() != c.signum(), "{what}: block at {i} has real eigenvalues");
             assert!(i + 2 >= n || t[(i + 2, i + 1)] == 0.0, "{what}: blocks overlap at {i}");
             i += 2;
         } else {
@@ -310,10 +312,47 @@ fn public_entry_points_check_their_input() {
     assert!(matches!(RealSchur::new(&a), Err(LtiError::NonFinite { field: "a", index: 7, .. })));
     a[(1, 2)] = f64::INFINITY;
     assert!(matches!(eigenvalues_of(&a), Err(LtiError::NonFinite { field: "a", .. })));
+    // Entries at the largest double: the eigenvalue 2 * 1.5e308 overflows.
+    let big = DMatrix::from_element(2, 2, 1.5e308);
+    assert!(matches!(RealSchur::new(&big), Err(LtiError::SchurOverflow { order: 2 })));
+    // One subnormal entry: scaled up, factorised, scaled back exactly.
+    let mut tiny = DMatrix::zeros(46, 46);
+    tiny[(3, 7)] = 9.098847323849e-311;
+    let s = RealSchur::new(&tiny).unwrap();
+    assert_eq!((&s.u * &s.t * s.u.transpose())[(3, 7)], 9.098847323849e-311);
+    // A tiny rotation block: the imaginary parts survive (b c underflows).
+    let ev = eigenvalues_of(&DMatrix::from_row_slice(2, 2, &[0.0, 1e-200, -1e-170, 0.0])).unwrap();
+    assert!(ev.iter().all(|z| (z.im.abs() - 1e-185).abs() < 1e-199), "{ev:?}");
     // The empty matrix has an empty decomposition.
     let e = RealSchur::new(&DMatrix::zeros(0, 0)).unwrap();
     assert!(e.u.is_empty() && e.t.is_empty() && e.eigenvalues().is_empty());
     // A rotation generator: the pair +-2j.
     let ev = eigenvalues_of(&DMatrix::from_row_slice(2, 2, &[0.0, 2.0, -2.0, 0.0])).unwrap();
     assert!(ev.iter().all(|z| z.re.abs() < 1e-15 && (z.im.abs() - 2.0).abs() < 1e-15), "{ev:?}");
+}
+
+/// Found by fuzzing: entries from 1e-4 to 1e268. The conservative deflation test refused every
+/// subdiagonal (each perturbs a tiny eigenvalue) and the iteration stalled at its bound; after
+/// half the bound the classical test now deflates, backward stable in norm.
+#[test]
+fn strongly_graded_matrix_converges() {
+    let a = DMatrix::from_column_slice(
+        3,
+        3,
+        &[
+            -1.2999379664683721e208,
+            1.5863648870734253e268,
+            113.00628196623857,
+            -303.1340604073973,
+            92.04719918142621,
+            -0.0009774207686138012,
+            4.645825814168285,
+            0.0,
+            0.0,
+        ],
+    );
+    let s = RealSchur::new(&a).unwrap();
+    let k = 2f64.powi(-890);
+    let back = (&s.u * (&s.t * k) * s.u.transpose() - &a * k).norm() / (&a * k).norm();
+    assert!(back <= 1e-15, "{back:e}");
 }
