@@ -153,6 +153,17 @@ pub(super) fn lahqr(
                 v[1] = h21s * (h[(m, m)] + h[(m + 1, m + 1)] - rt1r - rt2r);
                 v[2] = h21s * h[(m + 2, m + 1)];
                 let s = v[0].abs() + v[1].abs() + v[2].abs();
+                if s == 0.0 || !s.is_finite() {
+                    // (H - s1)(H - s2) e_m vanishes (the shifts are exact there, or it
+                    // underflows): an identity step, left to the exceptional shifts and the
+                    // relaxed deflation; dividing by s would fill H with NaN (found by fuzzing).
+                    v = [1.0, 0.0, 0.0];
+                    if m == l {
+                        break;
+                    }
+                    m -= 1;
+                    continue;
+                }
                 v.iter_mut().for_each(|x| *x /= s);
                 if m == l {
                     break;
