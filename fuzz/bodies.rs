@@ -116,7 +116,12 @@ pub fn schur(data: &[u8]) {
     let (a1, t1) = (&a * k1 * k2, &s.t * k1 * k2);
     let back = (&s.u * &t1 * s.u.transpose() - &a1).norm() / a1.norm().max(f64::MIN_POSITIVE);
     let orth = (s.u.transpose() * &s.u - DMatrix::identity(n, n)).norm();
-    assert!(back <= 1e-13 * n as f64 && orth <= 1e-13 * n as f64, "{n}x{n}: backward {back:e}, orthogonality {orth:e}");
+    // T of a matrix of subnormal entries is itself subnormal: representable only to 2^-1074.
+    let floor = (n * n) as f64 * 2f64.powi(-1074) * k1 * k2 / a1.norm().max(f64::MIN_POSITIVE);
+    assert!(
+        back <= 1e-13 * n as f64 + floor && orth <= 1e-13 * n as f64,
+        "{n}x{n}: backward {back:e}, orthogonality {orth:e}"
+    );
     for j in 0..n {
         for i in j + 2..n {
             assert_eq!(s.t[(i, j)], 0.0, "T[{i},{j}]");
