@@ -747,20 +747,16 @@ mod tests {
 
     #[test]
     fn kink_functions_name_every_corner() {
-        let k: Vec<String> = f("abs(x1 - 1) + sat(2*x2) + sqrt(x1^2) + x1^1.5 + x2^2 + sgn(x1)")
-            .kink_functions()
-            .iter()
-            .map(|g| g.to_string())
-            .collect();
+        let kinks = f("abs(x1 - 1) + sat(2*x2) + sqrt(x1^2) + x1^1.5 + x2^2 + sgn(x1)").kink_functions();
+        let names: Vec<String> = kinks.iter().map(|g| g.to_string()).collect();
         // abs's argument, sat's argument minus and plus one, sqrt's argument, the base of the
         // non-integer power; the integer power and sgn (a jump, not a kink) give none.
-        assert_eq!(k.len(), 5, "{k:?}");
-        for (g, at, zero) in
-            [(0, [1.0, 0.0], true), (1, [0.0, 0.5], true), (2, [0.0, -0.5], true), (4, [0.0, 0.0], true)]
-        {
-            let fun = &f("abs(x1 - 1) + sat(2*x2) + sqrt(x1^2) + x1^1.5 + x2^2 + sgn(x1)").kink_functions()[g];
-            assert_eq!(fun.eval(&[at[0], at[1], 0.0]) == 0.0, zero, "{} at {at:?}", k[g]);
+        assert_eq!(kinks.len(), 5, "{names:?}");
+        for (g, at) in [(0, [1.0, 0.0]), (1, [0.0, 0.5]), (2, [0.0, -0.5]), (3, [0.0, 0.0]), (4, [0.0, 0.0])] {
+            assert_eq!(kinks[g].eval(&[at[0], at[1], 0.0]), 0.0, "{} at {at:?}", names[g]);
         }
+        // Away from the corners none vanishes.
+        assert!(kinks.iter().all(|g| g.eval(&[0.3, 0.2, 0.0]) != 0.0), "{names:?}");
         assert!(f("x1^3 - sin(x2)").kink_functions().is_empty());
     }
 

@@ -354,9 +354,7 @@ fn multishift_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>, wr: &mut [f64], wi:
             ns = ns.min(kb + 1 - ks);
             ns -= ns % 2;
             ks = kb + 1 - ns;
-            let sr = wr[ks..=kb].to_vec();
-            let si = wi[ks..=kb].to_vec();
-            sweep::sweep(accumulate, ktop, kb, &sr, &si, h, z);
+            sweep::sweep(accumulate, ktop, kb, &wr[ks..=kb], &wi[ks..=kb], h, z);
         }
         ndfl = if ld > 0 { 1 } else { ndfl + 1 };
     }
