@@ -7,10 +7,46 @@ use lure_phaseplane::{ExprSystem, Window};
 use std::path::Path;
 use toml::{Table, Value};
 
-/// Reads and parses a TOML file.
+/// Largest input file read, in bytes (a loop or system file is a few hundred bytes; the
+/// bound keeps `lure analyze /dev/zero` from reading without end).
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// Largest expression accepted in a file or on the command line, in nodes (numbers, names and
+/// operations). Every analysis evaluates its expressions millions of times; at this size the
+/// slowest command (a phase portrait) still finishes in about two seconds.
+pub const MAX_EXPRESSION_NODES: usize = 2000;
+
+/// Checks the size of the expression `text` (in the variables `vars`) given for `field`.
+///
+/// A text that does not parse passes here: its own parser reports the syntax error.
+pub fn expression_budget(text: &str, vars: &[&str], field: &str) -> Outcome<()> {
+    if let Ok(f) = lure_expr::Function::parse(text, vars) {
+        let n = f.expr().size();
+        if n > MAX_EXPRESSION_NODES {
+            return Err(Failure::input(format!(
+                "{field}: the expression has {n} terms and operations, more than the limit of {MAX_EXPRESSION_NODES}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Reads and parses a TOML file (at most [`MAX_FILE_BYTES`]).
 pub fn read_toml(path: &Path) -> Outcome<Table> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
+    use std::io::Read;
+    let cannot = |e: std::io::Error| Failure::input(format!("cannot read {}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(Failure::input(format!(
+            "{}: the file is larger than {} MiB, the limit for an input file",
+            path.display(),
+            MAX_FILE_BYTES >> 20
+        )));
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|e| Failure::input(format!("cannot read {}: not UTF-8 text ({e})", path.display())))?;
     parse_toml(&text, &path.display().to_string())
 }
 
@@ -125,7 +161,10 @@ pub fn element(doc: &Table) -> Outcome<Option<Element>> {
             continue;
         }
         let pv = match v {
-            Value::String(s) => ParamValue::Text(s.clone()),
+            Value::String(s) => {
+                expression_budget(s, &["x"], &format!("nonlinearity.{k}"))?;
+                ParamValue::Text(s.clone())
+            }
             other => ParamValue::Number(number(other, &format!("nonlinearity.{k}"))?),
         };
         params.push((k.clone(), pv));
@@ -147,6 +186,14 @@ pub fn loop_doc(doc: &Table) -> Outcome<(Tf, Option<Element>)> {
 
 /// An element from its inline form.
 pub fn inline_element(text: &str) -> Outcome<Element> {
+    if let Ok(Element::Custom(c)) = Element::from_inline(text) {
+        let n = c.function().expr().size();
+        if n > MAX_EXPRESSION_NODES {
+            return Err(Failure::input(format!(
+                "ELEMENT: the expression has {n} terms and operations, more than the limit of {MAX_EXPRESSION_NODES}"
+            )));
+        }
+    }
     Element::from_inline(text).map_err(|e| Failure::input(format!("ELEMENT: {e}")))
 }
 
@@ -221,6 +268,8 @@ pub fn system(doc: Table) -> Outcome<SystemFile> {
         }
     };
     let (x1, x2) = (get("x1")?, get("x2")?);
+    expression_budget(&x1, &["x1", "x2"], "system.x1")?;
+    expression_budget(&x2, &["x1", "x2"], "system.x2")?;
     let system = ExprSystem::parse(&x1, &x2).map_err(|e| Failure::input(e.to_string()))?;
     let (r1, r2) = match doc.get("window") {
         None => (None, None),

@@ -228,9 +228,43 @@ fn run(cli: Cli) -> Result<(), Failure> {
     }
 }
 
+/// Stack of the thread that does the work: recursion over expression trees is bounded by the
+/// parser's depth limit, and this leaves a wide margin for it.
+const WORK_STACK_BYTES: usize = 64 << 20;
+
+/// One line on stderr and exit 1 for an output that cannot be written.
+fn output_failure(what: &str) -> ! {
+    eprintln!("lure: cannot write the output to stdout: {what}");
+    std::process::exit(1)
+}
+
+/// Whether the program was started with stdout closed (`lure ... >&-`).
+///
+/// The Rust runtime reopens a closed standard descriptor on `/dev/null` (read-write) before
+/// `main`; a shell redirection `> /dev/null` opens it write-only. So a stdout that is
+/// `/dev/null` opened read-write was closed at the start.
+fn stdout_was_closed() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let is_null = std::fs::read_link("/proc/self/fd/1").is_ok_and(|p| p == std::path::Path::new("/dev/null"));
+        if !is_null {
+            return false;
+        }
+        let Ok(info) = std::fs::read_to_string("/proc/self/fdinfo/1") else { return false };
+        let flags = info.lines().find_map(|l| l.strip_prefix("flags:")).map(str::trim);
+        // O_ACCMODE = 0o3, O_RDWR = 0o2.
+        flags.and_then(|f| u32::from_str_radix(f, 8).ok()).is_some_and(|f| f & 0o3 == 0o2)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
+}
+
 fn main() -> ExitCode {
     // A closed pipe on stdout (`lure ... | head`) ends the program quietly instead of with a
-    // panic message: the reader has what it wanted.
+    // panic message: the reader has what it wanted. Any other failure to write stdout (a full
+    // disk, a closed descriptor) is exit 1 with one line.
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         let msg = info
@@ -239,11 +273,18 @@ fn main() -> ExitCode {
             .map(String::as_str)
             .or_else(|| info.payload().downcast_ref::<&str>().copied())
             .unwrap_or("");
-        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
-            std::process::exit(0);
+        if let Some(reason) = msg.strip_prefix("failed printing to stdout: ") {
+            if reason.contains("Broken pipe") {
+                std::process::exit(0);
+            }
+            output_failure(reason);
         }
         default_hook(info);
     }));
+    // A report written nowhere must not end in exit 0.
+    if stdout_was_closed() {
+        output_failure("stdout is closed");
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -258,7 +299,25 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match run(cli) {
+    let work = std::thread::Builder::new().name("lure".into()).stack_size(WORK_STACK_BYTES).spawn(move || run(cli));
+    let result = match work {
+        Ok(handle) => match handle.join() {
+            Ok(r) => r,
+            // The panic hook has printed the message.
+            Err(_) => return ExitCode::from(101),
+        },
+        Err(e) => Err(Failure::internal(format!("cannot start the worker thread: {e}"))),
+    };
+    // The last line of a text report may still sit in stdout's buffer; its write can fail too.
+    {
+        use std::io::Write;
+        if let Err(e) = std::io::stdout().flush() {
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                output_failure(&e.to_string());
+            }
+        }
+    }
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
             eprintln!("lure: {}", f.message);

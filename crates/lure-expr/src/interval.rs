@@ -96,21 +96,57 @@ impl Interval {
         if n == 0 {
             return Interval::point(1.0);
         }
-        if n < 0 {
-            return Interval::point(1.0) / self.powi(-n);
-        }
-        if n % 2 == 0 {
-            let m = self.sqr();
-            let mut r = Interval::point(1.0);
-            for _ in 0..n / 2 {
-                r = r * m;
-            }
-            r
+        // `unsigned_abs`: `-i32::MIN` does not exist.
+        let p = self.powu(n.unsigned_abs());
+        let r = if n < 0 { Interval::point(1.0) / p } else { p };
+        if (n % 2 == 0 || self.lo >= 0.0) && !r.is_nan() {
+            // Even powers, and powers of a non-negative base, are non-negative (the reciprocal
+            // of an underflowed [0, hi] is not).
+            Interval { lo: r.lo.max(0.0), hi: r.hi }
         } else {
-            // Odd powers are monotone.
-            let k = n as usize;
-            Interval { lo: down_n(self.lo.powi(n), k + 1), hi: up_n(self.hi.powi(n), k + 1) }
+            r
         }
+    }
+
+    /// $x^k$ for $k \ge 1$: the monotone closed forms for moderate $k$ (tight), binary
+    /// exponentiation beyond (still an enclosure, in $O(\log k)$ operations).
+    fn powu(self, k: u32) -> Interval {
+        if k.is_multiple_of(2) {
+            let m = self.sqr();
+            let half = k / 2;
+            if half <= 64 {
+                let mut r = Interval::point(1.0);
+                for _ in 0..half {
+                    r = r * m;
+                }
+                r
+            } else {
+                m.pow_binary(half)
+            }
+        } else if k <= 1025 {
+            // Odd powers are monotone; `powi` rounds at most once per multiplication.
+            let n = k as i32;
+            let ulps = k as usize + 1;
+            Interval { lo: down_n(self.lo.powi(n), ulps), hi: up_n(self.hi.powi(n), ulps) }
+        } else {
+            self * self.sqr().pow_binary(k / 2)
+        }
+    }
+
+    /// $m^k$ by square and multiply on intervals (each product outward rounded).
+    fn pow_binary(self, mut k: u32) -> Interval {
+        let mut r = Interval::point(1.0);
+        let mut b = self;
+        while k > 0 {
+            if k & 1 == 1 {
+                r = r * b;
+            }
+            k >>= 1;
+            if k > 0 {
+                b = b * b;
+            }
+        }
+        r
     }
 
     /// Applies a built-in function.

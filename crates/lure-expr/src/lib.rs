@@ -36,7 +36,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ExprError {
     /// The text is not a well-formed expression.
-    #[error("cannot parse `{source_text}` at position {position}: {message}")]
+    #[error("cannot parse `{}` at position {position}: {message}", excerpt(source_text))]
     Syntax {
         /// The whole source text.
         source_text: String,
@@ -46,7 +46,7 @@ pub enum ExprError {
         message: String,
     },
     /// A name that is neither an allowed variable, a constant nor a function.
-    #[error("unknown variable `{name}` in `{source_text}` (allowed: {allowed})")]
+    #[error("unknown variable `{}` in `{}` (allowed: {allowed})", excerpt(name), excerpt(source_text))]
     UnknownVariable {
         /// The whole source text.
         source_text: String,
@@ -56,13 +56,27 @@ pub enum ExprError {
         allowed: String,
     },
     /// A function name that is not in the language.
-    #[error("unknown function `{name}` in `{source_text}` (known: sin cos tan exp ln sqrt abs sgn sat)")]
+    #[error(
+        "unknown function `{}` in `{}` (known: sin cos tan exp ln sqrt abs sgn sat)",
+        excerpt(name),
+        excerpt(source_text)
+    )]
     UnknownFunction {
         /// The whole source text.
         source_text: String,
         /// The unknown name.
         name: String,
     },
+}
+
+/// The text itself when short, else its first 60 characters and its length: an error message
+/// stays one readable line whatever the size of the input.
+fn excerpt(text: &str) -> String {
+    const SHOWN: usize = 60;
+    match text.char_indices().nth(SHOWN) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}... ({} bytes in all)", &text[..cut], text.len()),
+    }
 }
 
 /// A built-in function of one argument.
@@ -423,6 +437,43 @@ fn b(e: Expr) -> Box<Expr> {
 }
 
 impl Expr {
+    /// The depth of the tree (a leaf has depth 1), computed without recursion.
+    pub fn depth(&self) -> usize {
+        let mut deepest = 0;
+        let mut stack = vec![(self, 1usize)];
+        while let Some((e, d)) = stack.pop() {
+            deepest = deepest.max(d);
+            match e {
+                Expr::Num(_) | Expr::Var(_) => {}
+                Expr::Neg(a) | Expr::Call(_, a) => stack.push((a, d + 1)),
+                Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
+                    stack.push((a, d + 1));
+                    stack.push((c, d + 1));
+                }
+            }
+        }
+        deepest
+    }
+
+    /// The number of nodes of the tree (numbers, variables and operations), computed without
+    /// recursion: the cost of one evaluation.
+    pub fn size(&self) -> usize {
+        let mut count = 0;
+        let mut stack = vec![self];
+        while let Some(e) = stack.pop() {
+            count += 1;
+            match e {
+                Expr::Num(_) | Expr::Var(_) => {}
+                Expr::Neg(a) | Expr::Call(_, a) => stack.push(a),
+                Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
+                    stack.push(a);
+                    stack.push(c);
+                }
+            }
+        }
+        count
+    }
+
     /// Evaluates with `x[i]` for `Var(i)`.
     pub fn eval(&self, x: &[f64]) -> f64 {
         match self {

@@ -13,12 +13,87 @@ struct Parser<'a> {
 /// Nesting bound: deeper input is rejected instead of overflowing the stack.
 const MAX_DEPTH: usize = 200;
 
+/// Longest run of terms (or factors) kept as the left-to-right chain the text describes;
+/// longer runs are chains of this length joined in a balanced tree, so that the tree's depth
+/// grows with the logarithm of the length, not with the length.
+const CHAIN: usize = 16;
+
+/// Bound on the depth of the parsed tree (every later pass — evaluation, derivatives,
+/// printing — recurses over it).
+pub(crate) const MAX_TREE_DEPTH: usize = 600;
+
+/// Which operators a chain joins.
+#[derive(Clone, Copy)]
+enum Chain {
+    /// `+` and `-`.
+    Sum,
+    /// `*` and `/`.
+    Product,
+}
+
+/// `a op b`, where `inverse` selects `-` (or `/`) instead of `+` (or `*`).
+fn join(kind: Chain, a: Expr, inverse: bool, c: Expr) -> Expr {
+    match (kind, inverse) {
+        (Chain::Sum, false) => Expr::Add(b(a), b(c)),
+        (Chain::Sum, true) => Expr::Sub(b(a), b(c)),
+        (Chain::Product, false) => Expr::Mul(b(a), b(c)),
+        (Chain::Product, true) => Expr::Div(b(a), b(c)),
+    }
+}
+
+/// The expression `t0 op1 t1 op2 t2 ...` (the first operand has `inverse == false`).
+///
+/// Up to [`CHAIN`] operands give the left-deep tree of left-to-right evaluation. Longer runs
+/// are cut into chains of [`CHAIN`] operands and joined pairwise: a chain whose first operand
+/// is subtracted (divided) is built with the signs of its other operands flipped and then
+/// subtracted (divided) as a whole, which is the same expression.
+fn chain(operands: Vec<(bool, Expr)>, kind: Chain) -> Expr {
+    // (inverse, tree): the value is `tree`, or its negation (reciprocal) when `inverse`.
+    let mut level: Vec<(bool, Expr)> = Vec::with_capacity(operands.len() / CHAIN + 1);
+    let mut it = operands.into_iter().peekable();
+    while let Some((lead, first)) = it.next() {
+        let mut acc = first;
+        for _ in 1..CHAIN {
+            match it.next() {
+                Some((inv, e)) => acc = join(kind, acc, inv != lead, e),
+                None => break,
+            }
+        }
+        level.push((lead, acc));
+    }
+    while level.len() > 1 {
+        let mut next = Vec::with_capacity(level.len() / 2 + 1);
+        let mut pairs = level.into_iter();
+        while let Some((i1, t1)) = pairs.next() {
+            match pairs.next() {
+                // s1 t1 + s2 t2 = s1 (t1 + s1 s2 t2)
+                Some((i2, t2)) => next.push((i1, join(kind, t1, i1 != i2, t2))),
+                None => next.push((i1, t1)),
+            }
+        }
+        level = next;
+    }
+    match level.pop() {
+        Some((false, e)) => e,
+        Some((true, e)) => match kind {
+            Chain::Sum => Expr::Neg(b(e)),
+            Chain::Product => Expr::Div(b(Expr::Num(1.0)), b(e)),
+        },
+        None => Expr::Num(0.0),
+    }
+}
+
 pub(crate) fn parse(src: &str, vars: &[&str]) -> Result<Expr, ExprError> {
     let mut p = Parser { src, bytes: src.as_bytes(), pos: 0, vars, depth: 0 };
     let e = p.expr()?;
     p.skip_ws();
     if p.pos < p.bytes.len() {
         return Err(p.err("unexpected input after the end of the expression"));
+    }
+    let depth = e.depth();
+    if depth > MAX_TREE_DEPTH {
+        p.pos = 0;
+        return Err(p.err(&format!("expression nested too deeply (depth {depth}, at most {MAX_TREE_DEPTH})")));
     }
     Ok(e)
 }
@@ -58,32 +133,33 @@ impl Parser<'_> {
 
     fn expr(&mut self) -> Result<Expr, ExprError> {
         self.enter()?;
-        let mut lhs = self.term()?;
+        // A flat list of terms, not a left-deep tree: a sum of any length keeps a bounded depth.
+        let mut terms = vec![(false, self.term()?)];
         loop {
             if self.eat(b'+') {
-                lhs = Expr::Add(b(lhs), b(self.term()?));
+                terms.push((false, self.term()?));
             } else if self.eat(b'-') {
-                lhs = Expr::Sub(b(lhs), b(self.term()?));
+                terms.push((true, self.term()?));
             } else {
                 break;
             }
         }
         self.depth -= 1;
-        Ok(lhs)
+        Ok(chain(terms, Chain::Sum))
     }
 
     fn term(&mut self) -> Result<Expr, ExprError> {
-        let mut lhs = self.unary()?;
+        let mut factors = vec![(false, self.unary()?)];
         loop {
             if self.eat(b'*') {
-                lhs = Expr::Mul(b(lhs), b(self.unary()?));
+                factors.push((false, self.unary()?));
             } else if self.eat(b'/') {
-                lhs = Expr::Div(b(lhs), b(self.unary()?));
+                factors.push((true, self.unary()?));
             } else {
                 break;
             }
         }
-        Ok(lhs)
+        Ok(chain(factors, Chain::Product))
     }
 
     fn unary(&mut self) -> Result<Expr, ExprError> {

@@ -1,0 +1,129 @@
+//! The binary in a hostile environment: unwritable or closed stdout, endless or huge input
+//! files, expressions of any size, and a memory limit. Every case ends in seconds with a clean
+//! exit code and one line on stderr.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_lure");
+
+fn example(name: &str) -> String {
+    format!("{}/../../examples/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs `script` under `sh` with `$LURE` set to the binary; returns (code, stderr, seconds).
+fn sh(script: &str) -> (i32, String, f64) {
+    let t = Instant::now();
+    let out = Command::new("sh").arg("-c").arg(script).env("LURE", BIN).stdout(Stdio::null()).output().expect("run sh");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned(), t.elapsed().as_secs_f64())
+}
+
+fn one_clean_line(stderr: &str) {
+    assert_eq!(stderr.lines().count(), 1, "one line on stderr: {stderr:?}");
+    assert!(!stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"), "{stderr}");
+}
+
+fn temp(name: &str, text: &str) -> std::path::PathBuf {
+    let p = std::env::temp_dir().join(format!("lure-resources-{}-{name}", std::process::id()));
+    std::fs::write(&p, text).expect("write temp file");
+    p
+}
+
+#[test]
+fn a_full_disk_on_stdout_is_exit_1_with_one_line() {
+    if !std::path::Path::new("/dev/full").exists() {
+        return;
+    }
+    for args in ["analyze EX --json", "analyze EX", "plant EX"] {
+        let script = format!("\"$LURE\" {} > /dev/full", args.replace("EX", &example("example3-saturation.toml")));
+        let (code, err, _) = sh(&script);
+        assert_eq!(code, 1, "{args}: {err}");
+        one_clean_line(&err);
+        assert!(err.contains("No space left"), "{err}");
+    }
+}
+
+#[test]
+fn a_closed_stdout_is_exit_1_not_a_silent_success() {
+    let script = format!("\"$LURE\" analyze {} >&-", example("example3-saturation.toml"));
+    let (code, err, _) = sh(&script);
+    assert_eq!(code, 1, "{err}");
+    one_clean_line(&err);
+    // Redirection to /dev/null is a choice, not a failure.
+    let script = format!("\"$LURE\" analyze {} > /dev/null", example("example3-saturation.toml"));
+    assert_eq!(sh(&script).0, 0);
+}
+
+#[test]
+fn an_endless_input_file_is_refused_at_the_size_limit() {
+    let (code, err, secs) = sh("ulimit -v 1048576; \"$LURE\" analyze /dev/zero");
+    assert_eq!(code, 2, "{err}");
+    one_clean_line(&err);
+    assert!(err.contains("larger than 16 MiB"), "{err}");
+    assert!(secs < 10.0, "{secs} s");
+}
+
+/// A 450 KB system file whose equation has 60 000 terms (it once overflowed the stack) and a
+/// custom element with 600 000 terms: refused by the expression budget, naming the field.
+#[test]
+fn huge_expressions_are_refused_naming_the_field() {
+    let t = vec!["0.0001*x1*x2"; 15_000].join(" + ");
+    let sys = temp(
+        "big-system.toml",
+        &format!("[system]\nx1 = \"x2\"\nx2 = \"-x2 - x1 - ({t}) + ({t})\"\n[window]\nx1 = [-2, 2]\nx2 = [-2, 2]\n"),
+    );
+    for cmd in ["vdot SYS --v x1^2+x2^2", "roa SYS", "portrait SYS"] {
+        let script = format!("ulimit -v 1048576; \"$LURE\" {}", cmd.replace("SYS", sys.to_str().expect("utf-8")));
+        let (code, err, secs) = sh(&script);
+        assert_eq!(code, 2, "{cmd}: {err}");
+        one_clean_line(&err);
+        assert!(err.contains("system.x2") && err.contains("limit of 2000"), "{err}");
+        assert!(secs < 10.0, "{cmd}: {secs} s");
+    }
+    let c = vec!["0.000001*x"; 300_000].join(" + ");
+    let lp = temp("big-custom.toml", &format!(
+        "[plant]\nnum = [12.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\nkind = \"custom\"\nexpr = \"sat(x) + ({c}) - ({c})\"\n"
+    ));
+    let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" analyze {}", lp.display()));
+    assert_eq!(code, 2, "{err}");
+    one_clean_line(&err);
+    assert!(err.contains("nonlinearity.expr"), "{err}");
+    assert!(secs < 10.0, "{secs} s");
+    let _ = std::fs::remove_file(sys);
+    let _ = std::fs::remove_file(lp);
+}
+
+/// Below the budget, long flat sums work: 400 terms that cancel to the pendulum's field give
+/// the pendulum's five equilibria.
+#[test]
+fn long_flat_sums_below_the_budget_work() {
+    let t = vec!["0.001*x1"; 200].join(" + ");
+    let sys = temp(
+        "long-sum.toml",
+        &format!(
+            "[system]\nx1 = \"x2\"\nx2 = \"-x2 - 10*sin(x1) + ({t}) - ({t})\"\n[window]\nx1 = [-7, 7]\nx2 = [-6, 6]\n"
+        ),
+    );
+    let out = Command::new(BIN).args(["portrait", sys.to_str().expect("utf-8"), "--json"]).output().expect("run");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    // x = k*pi for k = -2..2: five equilibria (each prints one "kind"), saddles at odd k.
+    assert_eq!(text.matches("\"kind\"").count(), 5, "{text}");
+    assert_eq!(text.matches("\"saddle\"").count(), 2, "{text}");
+    let _ = std::fs::remove_file(sys);
+}
+
+#[test]
+fn deep_nesting_is_exit_2_with_one_line() {
+    let deep = format!("{}x{}", "(".repeat(3000), ")".repeat(3000));
+    let t = Instant::now();
+    let out =
+        Command::new(BIN).args(["df", &format!("custom(expr=\"{deep}\")"), "--amplitudes", "1"]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    one_clean_line(&err);
+    assert!(err.contains("nested too deeply"), "{err}");
+    assert!(err.len() < 400, "a short line: {} bytes", err.len());
+    assert!(t.elapsed() < Duration::from_secs(10));
+}
