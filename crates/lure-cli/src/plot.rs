@@ -1,20 +1,60 @@
 //! Writing figures.
 
 use crate::fail::{Failure, Outcome};
+use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The first existing ancestor of `dir` that is not a directory, if any (`create_dir_all`
+/// reports such a path as "File exists", which hides the problem).
+fn blocking_file(dir: &Path) -> Option<&Path> {
+    dir.ancestors().find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir())
+}
+
+fn create_dir(dir: &Path) -> Outcome<()> {
+    if let Some(file) = blocking_file(dir) {
+        return Err(Failure::input(format!(
+            "--plot: cannot create {}: {} is a file, not a directory",
+            dir.display(),
+            file.display()
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Failure::input(format!("--plot: cannot create {}: {e}", dir.display())))
+}
 
 /// Writes an SVG document to `path`, creating its directory.
+///
+/// The document goes to a temporary file beside `path` (named after this process and a
+/// counter), which is then renamed over `path`: a reader, or another run writing the same
+/// figure, sees the old file or the new one, never a partial one.
 pub fn write(path: &Path, svg: &str) -> Outcome<()> {
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| Failure::input(format!("--plot: cannot create {}: {e}", dir.display())))?;
-        }
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    if let Some(dir) = dir {
+        create_dir(dir)?;
     }
-    std::fs::write(path, svg).map_err(|e| Failure::input(format!("--plot: cannot write {}: {e}", path.display())))
+    if path.is_dir() {
+        return Err(Failure::input(format!("--plot: {} is a directory, not a file", path.display())));
+    }
+    let cannot = |e: std::io::Error| Failure::input(format!("--plot: cannot write {}: {e}", path.display()));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "figure.svg".into());
+    let tmp_name = format!(".{name}.{}.{}.tmp", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
+    let tmp = match dir {
+        Some(d) => d.join(tmp_name),
+        None => Path::new(&tmp_name).to_path_buf(),
+    };
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
+        f.write_all(svg.as_bytes())?;
+        f.sync_all()
+    });
+    if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(cannot(e));
+    }
+    Ok(())
 }
 
 /// Creates directory `dir` for `--plot DIR`.
 pub fn dir(dir: &Path) -> Outcome<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Failure::input(format!("--plot: cannot create {}: {e}", dir.display())))
+    create_dir(dir)
 }

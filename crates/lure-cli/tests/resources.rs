@@ -127,3 +127,45 @@ fn deep_nesting_is_exit_2_with_one_line() {
     assert!(err.len() < 400, "a short line: {} bytes", err.len());
     assert!(t.elapsed() < Duration::from_secs(10));
 }
+
+/// Two runs writing the same figure at once leave one whole figure (the write is a rename of
+/// a finished temporary file), never an interleaving of both.
+#[test]
+fn concurrent_plots_of_one_file_leave_a_whole_figure() {
+    let dir = std::env::temp_dir().join(format!("lure-resources-{}-race", std::process::id()));
+    let svg = dir.join("sim.svg");
+    let svg_s = svg.to_str().expect("utf-8").to_string();
+    let ex = example("example4-relay-hysteresis.toml");
+    let alone = {
+        let out = Command::new(BIN).args(["simulate", &ex, "--plot", &svg_s]).output().expect("run");
+        assert_eq!(out.status.code(), Some(0));
+        std::fs::read_to_string(&svg).expect("figure")
+    };
+    for _ in 0..10 {
+        let spawn = || {
+            Command::new(BIN).args(["simulate", &ex, "--plot", &svg_s]).stdout(Stdio::null()).spawn().expect("spawn")
+        };
+        let (mut a, mut b) = (spawn(), spawn());
+        assert!(a.wait().expect("wait").success() && b.wait().expect("wait").success());
+        assert_eq!(std::fs::read_to_string(&svg).expect("figure"), alone, "a torn figure");
+    }
+    // No temporary file is left behind.
+    let left: Vec<_> = std::fs::read_dir(&dir).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_plot_path_under_a_regular_file_names_the_file() {
+    let f = temp("not-a-dir", "x");
+    let target = f.join("sub");
+    let out = Command::new(BIN)
+        .args(["analyze", &example("example3-saturation.toml"), "--plot", target.to_str().expect("utf-8")])
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    one_clean_line(&err);
+    assert!(err.contains("is a file, not a directory"), "{err}");
+    let _ = std::fs::remove_file(f);
+}
