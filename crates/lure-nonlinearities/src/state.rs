@@ -55,9 +55,28 @@ pub enum Guard {
 }
 
 impl Element {
+    /// [`Element::initial_state`] for a finite `x`.
+    ///
+    /// # Errors
+    /// [`NlError::InvalidValue`] naming the input when `x` is NaN or infinite.
+    pub fn try_initial_state(&self, x: f64) -> Result<State, crate::NlError> {
+        if !x.is_finite() {
+            return Err(crate::NlError::InvalidValue {
+                kind: self.kind().name(),
+                param: "initial input",
+                requirement: "finite",
+                value: x,
+            });
+        }
+        Ok(self.initial_state(x))
+    }
+
     /// The state consistent with input `x` for an element at rest: a relay at the level the
     /// input forces (at $0$ inside the band where both are possible, or at the sign of `x` for
     /// a two-level relay); backlash with its output the value nearest $0$ within the gap.
+    ///
+    /// A non-finite `x` gives the state of an element at rest near $0$; use
+    /// [`Element::try_initial_state`] to have it rejected.
     pub fn initial_state(&self, x: f64) -> State {
         match self {
             Element::Relay { deadzone, hysteresis, .. } if self.has_memory() => {
@@ -78,7 +97,8 @@ impl Element {
                 State::Relay { level }
             }
             Element::Backlash { slope, gap } if self.has_memory() => {
-                let y = 0f64.clamp(slope * (x - gap / 2.0), slope * (x + gap / 2.0));
+                // max/min rather than clamp: a NaN bound must not panic (it leaves y = 0).
+                let y = 0f64.max(slope * (x - gap / 2.0)).min(slope * (x + gap / 2.0));
                 State::Backlash { y, mode: 0 }
             }
             _ => State::Memoryless,

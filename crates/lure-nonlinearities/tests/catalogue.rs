@@ -305,3 +305,28 @@ fn custom_kinks_are_located_from_the_expression() {
     let c = el("custom(expr=\"sgn(x) + abs(x)\")");
     assert_eq!(c.breakpoints(1.0), vec![0.0]);
 }
+
+/// Non-finite inputs to the state constructors: a typed error from the checked form, a
+/// state without panic from the total one.
+#[test]
+fn initial_states_of_non_finite_inputs() {
+    let elements = [
+        Element::backlash(1.0, 0.4).expect("valid"),
+        Element::relay(1.0, 0.1, 0.2).expect("valid"),
+        Element::saturation(1.0, 1.0).expect("valid"),
+    ];
+    for e in &elements {
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let err = e.try_initial_state(x).expect_err("non-finite input");
+            assert!(err.to_string().contains("initial input"), "{err}");
+            let _ = e.initial_state(x);
+        }
+        assert_eq!(e.try_initial_state(0.3).expect("finite"), e.initial_state(0.3));
+    }
+    // Backlash at rest with input 0.3 and gap 0.4 (half-width 0.2): the output nearest 0 in
+    // [slope (x - 0.2), slope (x + 0.2)] = [0.1, 0.5] is 0.1.
+    match elements[0].initial_state(0.3) {
+        lure_nonlinearities::State::Backlash { y, .. } => assert!((y - 0.1).abs() < 1e-15, "{y}"),
+        other => panic!("{other:?}"),
+    }
+}
