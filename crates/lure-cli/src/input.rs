@@ -181,7 +181,37 @@ pub fn read_loop(path: &Path) -> Outcome<(Tf, Option<Element>)> {
 pub fn loop_doc(doc: &Table) -> Outcome<(Tf, Option<Element>)> {
     check_keys(doc, "file", &["plant", "nonlinearity", "simulation"])
         .map_err(|f| Failure::input(f.message.replace("file.", "")))?;
+    simulation_defaults(doc)?;
     Ok((plant(doc)?, element(doc)?))
+}
+
+/// Defaults for `lure simulate` from the file's `[simulation]` table: `t_end`, `y0` and `dt`
+/// (each optional; the command line overrides them). Any other key is an error.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimulationDefaults {
+    /// Final time, s (> 0).
+    pub t_end: Option<f64>,
+    /// Initial plant output.
+    pub y0: Option<f64>,
+    /// Sample spacing, s (> 0).
+    pub dt: Option<f64>,
+}
+
+/// Reads and checks `[simulation]`.
+pub fn simulation_defaults(doc: &Table) -> Outcome<SimulationDefaults> {
+    let Some(t) = section(doc, "simulation")? else { return Ok(SimulationDefaults::default()) };
+    check_keys(t, "simulation", &["t_end", "y0", "dt"])?;
+    let get = |k: &str, positive: bool| -> Outcome<Option<f64>> {
+        let Some(v) = t.get(k) else { return Ok(None) };
+        let field = format!("simulation.{k}");
+        let x = number(v, &field)?;
+        if !x.is_finite() || (positive && !(x > 0.0)) {
+            let want = if positive { "a finite number > 0" } else { "a finite number" };
+            return Err(Failure::input(format!("{field} must be {want} (got {x})")));
+        }
+        Ok(Some(x))
+    };
+    Ok(SimulationDefaults { t_end: get("t_end", true)?, y0: get("y0", false)?, dt: get("dt", true)? })
 }
 
 /// An element from its inline form.
@@ -251,6 +281,11 @@ pub fn system(doc: Table) -> Outcome<SystemFile> {
         if !["system", "window", "lyapunov"].contains(&k.as_str()) {
             return Err(Failure::input(format!("{k}: unknown table (allowed: system, window, lyapunov)")));
         }
+    }
+    match doc.get("lyapunov") {
+        None => {}
+        Some(toml::Value::Table(l)) => check_keys(l, "lyapunov", &["p"])?,
+        Some(_) => return Err(Failure::input("[lyapunov] must be a table with p = [[p11, p12], [p21, p22]]")),
     }
     let Some(toml::Value::Table(sys)) = doc.get("system") else {
         return Err(Failure::input("missing [system] table with x1 = \"...\" and x2 = \"...\""));

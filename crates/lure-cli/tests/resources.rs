@@ -169,3 +169,39 @@ fn a_plot_path_under_a_regular_file_names_the_file() {
     assert!(err.contains("is a file, not a directory"), "{err}");
     let _ = std::fs::remove_file(f);
 }
+
+/// Keys nobody reads are errors, not silently ignored: `[simulation]` takes t_end, y0 and dt;
+/// `[lyapunov]` takes p (lower case).
+#[test]
+fn unknown_keys_in_optional_tables_are_rejected() {
+    let lp = temp(
+        "sim-junk.toml",
+        "[plant]\nnum = [12.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\nkind = \"saturation\"\nbreakpoint = 1.0\n[simulation]\nt_end = 10.0\njunk = 1\n",
+    );
+    let out = Command::new(BIN).args(["analyze", lp.to_str().expect("utf-8")]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    one_clean_line(&err);
+    assert!(err.contains("simulation.junk"), "{err}");
+    let bad_value = temp(
+        "sim-bad.toml",
+        "[plant]\nnum = [12.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\nkind = \"saturation\"\nbreakpoint = 1.0\n[simulation]\nt_end = -1.0\n",
+    );
+    let out = Command::new(BIN).args(["analyze", bad_value.to_str().expect("utf-8")]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("simulation.t_end"));
+    for key in ["P", "q", "c"] {
+        let sys = temp(
+            &format!("lyap-{key}.toml"),
+            &format!("[system]\nx1 = \"x2\"\nx2 = \"-x1 - x2\"\n[lyapunov]\n{key} = [[1.0, 0.0], [0.0, 1.0]]\n"),
+        );
+        let out = Command::new(BIN).args(["roa", sys.to_str().expect("utf-8")]).output().expect("run");
+        assert_eq!(out.status.code(), Some(2), "{key}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        one_clean_line(&err);
+        assert!(err.contains(&format!("lyapunov.{key}")), "{err}");
+        let _ = std::fs::remove_file(sys);
+    }
+    let _ = std::fs::remove_file(lp);
+    let _ = std::fs::remove_file(bad_value);
+}
