@@ -66,6 +66,85 @@ fn plant_json_fields() {
     assert_eq!(v["real_axis_degenerate"], serde_json::Value::Bool(false));
 }
 
+/// Example 3 with time scaled by 1e7: the crossover at sqrt(2) 1e7 rad/s with G = -2 (closed
+/// form: Im D(jw) = w (2e14 - w^2)); the default range is 100 x the fastest pole, 2e9 rad/s.
+#[test]
+fn plant_fast_example3() {
+    let f = file("[plant]\nnum=[1.2e22]\nden=[1, 3e7, 2e14, 0]\n[nonlinearity]\nkind=\"saturation\"\nbreakpoint=1\n");
+    let (code, out, _) = lure(&["plant", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["max_frequency"].as_f64().unwrap(), 2e9);
+    let pc = v["phase_crossovers"].as_array().unwrap();
+    assert_eq!(pc.len(), 1);
+    assert!((pc[0]["frequency"].as_f64().unwrap() / (2f64.sqrt() * 1e7) - 1.0).abs() < 1e-12);
+    assert!((pc[0]["g"]["re"].as_f64().unwrap() + 2.0).abs() < 1e-12);
+    assert_eq!(v["form"], "coefficients");
+    assert_eq!(v["poles_accurate"], true);
+    assert_eq!(v["notes"].as_array().unwrap().len(), 0);
+}
+
+/// 110 poles at -1: given as poles they stay exact (no right-half-plane pole; the crossings
+/// tan(k pi/110), k = 1..54, closed form of 110 atan w = k pi); expanded, the report withholds
+/// the stability count and says why.
+#[test]
+fn plant_high_order_forms() {
+    let poles = vec!["-1.0"; 110].join(", ");
+    let f = file(&format!("[plant]\npoles = [{poles}]\ngain = 1\n"));
+    let (code, out, _) = lure(&["plant", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert_eq!(v["rhp_poles"], 0);
+    assert_eq!(v["form"], "zpk");
+    assert!(v["poles"].as_array().unwrap().iter().all(|p| p["re"] == -1.0 && p["im"] == 0.0));
+    let c = v["real_axis_crossings"].as_array().unwrap();
+    assert_eq!(c.len(), 54);
+    for (k, x) in (1..=54).zip(c) {
+        let want = (k as f64 * std::f64::consts::PI / 110.0).tan();
+        assert!((x["frequency"].as_f64().unwrap() / want - 1.0).abs() < 1e-12);
+    }
+    let (code, out, _) = lure(&["sector", f.s(), "--sector", "0,1"]);
+    assert_eq!(code, 0);
+    assert!(!out.contains("not Hurwitz"), "{out}");
+    let mut row = vec![1.0f64];
+    for _ in 0..110 {
+        let mut next = vec![1.0; row.len() + 1];
+        for k in 1..row.len() {
+            next[k] = row[k - 1] + row[k];
+        }
+        row = next;
+    }
+    let den = row.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(", ");
+    let f = file(&format!("[plant]\nnum = [1.0]\nden = [{den}]\n"));
+    let (code, out, _) = lure(&["plant", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    assert!(v["rhp_poles"].is_null());
+    assert_eq!(v["poles_accurate"], false);
+    assert_eq!(v["crossings_accurate"], false);
+    assert_eq!(v["notes"].as_array().unwrap().len(), 3);
+    let (code, text, _) = lure(&["plant", f.s()]);
+    assert_eq!(code, 0);
+    assert!(text.contains("right-half-plane poles: undetermined"), "{text}");
+    assert!(text.contains("give the plant as zeros/poles/gain"), "{text}");
+}
+
+/// A dead time of 1e6 s with the contract's default range of 100 rad/s would list about 3e7
+/// crossings: a bad-input exit naming --max-frequency, not a truncated or garbled list.
+#[test]
+fn plant_slow_delay_needs_a_range() {
+    let f = file("[plant]\nnum=[1e-6]\nden=[1.0, 1e-6]\ndelay=1e6\n");
+    let (code, _, err) = lure(&["plant", f.s()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--max-frequency"), "{err}");
+    let (code, out, _) = lure(&["plant", f.s(), "--max-frequency", "1e-4", "--json"]);
+    assert_eq!(code, 0);
+    // The first root of w/a + atan(w/a) = pi, a = 1e-6 (a 50-digit solve: 2.028757838110434 a).
+    let v = json(&out);
+    let w = v["real_axis_crossings"][0]["frequency"].as_f64().unwrap();
+    assert!((w / 2.028_757_838_110_434e-6 - 1.0).abs() < 1e-12, "{w}");
+}
+
 #[test]
 fn plant_delay_and_degenerate() {
     let f = file("[plant]\nnum=[1.0]\nden=[1.0,1.0]\ndelay=1.0\n");

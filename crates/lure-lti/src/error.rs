@@ -103,4 +103,36 @@ pub enum LtiError {
         /// What was asked.
         operation: &'static str,
     },
+    /// The expanded coefficients do not settle on which side of the imaginary axis a pole lies:
+    /// its error bound ([`crate::Tf::pole_error_bounds`]) reaches the axis.
+    #[error(
+        "{field}: the poles of this expanded order-{order} polynomial are determined by its double-precision coefficients only to within {radius:.3e}, which does not settle their side of the imaginary axis (give the plant as zeros/poles/gain)"
+    )]
+    StabilityUndetermined {
+        /// `den` (or `num` for zeros).
+        field: &'static str,
+        /// Degree of the polynomial.
+        order: usize,
+        /// The largest error bound of its roots.
+        radius: f64,
+    },
+    /// The frequency range holds more crossings than can be listed (a dead time much longer than
+    /// $1/\omega_{\max}$ gives about $\omega_{\max}T/\pi$ of them).
+    #[error(
+        "max_frequency = {max_frequency:e} rad/s holds about {estimate:.3e} crossings (more than {limit}): give a lower maximum frequency"
+    )]
+    TooManyCrossings {
+        /// The upper frequency of the search.
+        max_frequency: f64,
+        /// Estimated number of crossings below it.
+        estimate: f64,
+        /// The most that are listed.
+        limit: usize,
+    },
+    /// The crossing search reached its bound on subdivisions without settling every interval.
+    #[error("the crossing search did not settle below max_frequency = {max_frequency:e} rad/s within its bound")]
+    CrossingSearchExhausted {
+        /// The upper frequency of the search.
+        max_frequency: f64,
+    },
 }

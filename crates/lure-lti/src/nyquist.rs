@@ -33,12 +33,15 @@ pub struct NyquistOptions {
 }
 
 impl NyquistOptions {
-    /// A two-decade margin around the plant's poles and zeros, 5° resolution, 4000 points.
+    /// From $10^{-3}$ to $10^2$ times the plant's largest frequency scale (the magnitudes of its
+    /// poles, zeros and $1/T$; 1 rad/s when all are zero), 5° resolution, 4000 points. The range
+    /// scales with the plant: rescaling time by $a$ rescales it by $a$.
     ///
     /// # Errors
     /// As [`Tf::poles`].
     pub fn for_plant(g: &Tf) -> Result<Self, LtiError> {
-        let scale = g.frequency_scale()?.max(1e-3);
+        let scale = g.frequency_scale()?;
+        let scale = if scale > 0.0 && scale.is_finite() { scale } else { 1.0 };
         Ok(NyquistOptions {
             min_frequency: scale * 1e-3,
             max_frequency: scale * 1e2,

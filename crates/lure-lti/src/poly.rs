@@ -165,4 +165,80 @@ impl Poly {
     pub fn roots(&self) -> Result<Vec<Complex64>, LtiError> {
         crate::roots::roots(self)
     }
+
+    /// The polynomial $|p|(x) = \sum_k |c_k|\,x^k$ of the coefficients' magnitudes: the
+    /// coefficient-wise scale of the terms that make up $p$ (rounding errors of sums and
+    /// products are small multiples of $\varepsilon$ times it).
+    pub fn abs(&self) -> Poly {
+        Poly::from_ascending(self.c.iter().map(|v| v.abs()).collect())
+    }
+
+    /// The polynomial in the non-dimensional variable $\sigma = s/2^e$:
+    /// returns $(\hat p, E)$ with $p(2^e\sigma) = 2^E\,\hat p(\sigma)$ and the largest
+    /// coefficient of $\hat p$ in $[1, 2)$.
+    ///
+    /// Scaling by a power of two is exact (no rounding) unless a coefficient of $\hat p$ falls
+    /// below the smallest normal double, where it is as close as the format allows; the
+    /// intermediate $c_k 2^{ek}$, which may lie outside the floating-point range, is never formed.
+    pub fn rescaled(&self, e: i32) -> (Poly, i32) {
+        if self.is_zero() {
+            return (Poly::default(), 0);
+        }
+        // Exponent of each term: exponent(c_k) + e k.
+        let exps: Vec<Option<i64>> = self
+            .c
+            .iter()
+            .enumerate()
+            .map(|(k, &ck)| (ck != 0.0).then(|| i64::from(exponent(ck)) + i64::from(e) * k as i64))
+            .collect();
+        let big = exps.iter().flatten().copied().max().unwrap_or(0);
+        let big = big.clamp(i64::from(i32::MIN / 2), i64::from(i32::MAX / 2));
+        let c = self
+            .c
+            .iter()
+            .zip(&exps)
+            .map(|(&ck, ex)| match ex {
+                // c_k 2^(e k - big) = m_k 2^(exp_k - big) with m_k = c_k 2^-exponent(c_k) in [1, 2).
+                Some(x) => ldexp(ldexp(ck, -exponent(ck)), (x - big).clamp(-2200, 0) as i32),
+                None => 0.0,
+            })
+            .collect();
+        (Poly::from_ascending(c), big as i32)
+    }
+}
+
+/// The binary exponent $\lfloor\log_2|x|\rfloor$ of a finite non-zero `x` (0 for 0 and
+/// non-finite values).
+pub(crate) fn exponent(x: f64) -> i32 {
+    if x == 0.0 || !x.is_finite() {
+        return 0;
+    }
+    let bits = x.abs().to_bits();
+    let raw = ((bits >> 52) & 0x7ff) as i32;
+    if raw == 0 {
+        // Subnormal: normalise first.
+        exponent(x * 2f64.powi(64)) - 64
+    } else {
+        raw - 1023
+    }
+}
+
+/// $x\,2^k$, exact whenever the result is a normal double, in steps that never overflow an
+/// intermediate.
+pub(crate) fn ldexp(x: f64, k: i32) -> f64 {
+    let mut x = x;
+    let mut k = k;
+    // Each step multiplies by at most 2^1000 (a normal double); at most four steps for any i32
+    // that matters (beyond +-2200 the result is 0 or infinite anyway).
+    let k_clamped = k.clamp(-2200, 2200);
+    k = k_clamped;
+    while k > 1000 {
+        x *= f64::from_bits(((1000 + 1023) as u64) << 52);
+        k -= 1000;
+    }
+    while k < -1000 {
+        x *= f64::from_bits(((-1000i32 + 1023) as u64) << 52);
+        k += 1000;
+    }
+    x * f64::from_bits(((k + 1023) as u64) << 52)
 }

@@ -51,6 +51,232 @@ pub fn roots(p: &Poly) -> Result<Vec<Complex64>, LtiError> {
     Ok(out)
 }
 
+/// A disc $|s - c| \le r$ that holds exactly `count` roots of a polynomial and of every
+/// polynomial whose coefficients differ from its own by a relative rounding error, see
+/// [`root_discs`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RootDisc {
+    /// The centre $c$.
+    pub center: Complex64,
+    /// The radius $r$.
+    pub radius: f64,
+    /// The number of roots inside (with multiplicity).
+    pub count: usize,
+    /// Indices of the computed roots assigned to this disc.
+    pub members: Vec<usize>,
+}
+
+/// Inclusion discs for the computed `roots` of `p`: discs that each hold exactly `count` roots of
+/// $p$ and of every polynomial whose coefficients differ from those of $p$ by at most
+/// $\delta = (4n + 5)\,\varepsilon$ relative to each (the rounding of the coefficients plus that
+/// of this computation), and the flag `complete`: the discs are pairwise disjoint and their counts
+/// add up to the degree, so that every root lies in one of them.
+///
+/// A root that the data determines well gets a disc of radius a few $\varepsilon|z|$; a
+/// multiple root or a tight cluster of $m$ roots one of radius about
+/// $(\delta S/|p^{(m)}/m!|)^{1/m}$ about the cluster's centroid, with $S$ the size of the terms of
+/// $p$ there ($(s+1)^{20}$ expanded: about 0.5); exact zero roots (vanishing low-order
+/// coefficients, which a relative perturbation keeps) one disc of radius 0.
+///
+/// # Method
+/// Pellet's theorem (Marden, *Geometry of Polynomials*, 1966, Theorem 28.1): if the Taylor
+/// coefficients $a_k$ of $p$ at $c$ satisfy $|a_m| r^m > \sum_{k \ne m} |a_k| r^k$, then $p$ has
+/// exactly $m$ roots in $|s - c| < r$. Applied with $|a_k|$ enlarged (and $|a_m|$ reduced) by
+/// $\delta$ times the Taylor coefficients of $\sum_j |c_j| x^j$ at $|c|$, which bound the
+/// perturbation's, the conclusion holds for every perturbed polynomial. The smallest $m$ for which
+/// some $r$ works gives the smallest such disc (the Pellet discs for increasing $m$ are nested);
+/// for fixed $m$ the admissible $r$ form an interval (Descartes' rule of signs), found by
+/// bisection in $\log r$. A disc holding several computed roots is recentred on their centroid
+/// (the test is sharp only about a cluster's centre) while that shrinks it; overlapping discs are
+/// merged. Each centre is first moved to unit size by an exact power-of-two change of variable.
+pub fn root_discs(p: &Poly, roots: &[Complex64]) -> (Vec<RootDisc>, bool) {
+    let c = p.coeffs();
+    let Some(n) = p.degree() else {
+        return (Vec::new(), roots.is_empty());
+    };
+    let l = c.iter().take_while(|v| **v == 0.0).count();
+    let delta = (4.0 * n as f64 + 5.0) * f64::EPSILON;
+    let mut discs: Vec<RootDisc> = Vec::new();
+    let mut assigned = vec![false; roots.len()];
+    let zero_members: Vec<usize> = (0..roots.len()).filter(|&i| roots[i] == Complex64::new(0.0, 0.0)).take(l).collect();
+    if l > 0 {
+        for &i in &zero_members {
+            assigned[i] = true;
+        }
+        discs.push(RootDisc { center: Complex64::new(0.0, 0.0), radius: 0.0, count: l, members: zero_members });
+    }
+    let centroid = |m: &[usize]| m.iter().map(|&j| roots[j]).sum::<Complex64>() / m.len() as f64;
+    for i in 0..roots.len() {
+        if assigned[i] {
+            continue;
+        }
+        let z = roots[i];
+        if !(z.re.is_finite() && z.im.is_finite()) {
+            assigned[i] = true;
+            discs.push(RootDisc { center: z, radius: f64::INFINITY, count: 0, members: vec![i] });
+            continue;
+        }
+        let (mut center, (mut count, mut radius)) = (z, pellet_radius(p, z, delta, z.norm()));
+        if count > 1 {
+            for _ in 0..8 {
+                let inside: Vec<usize> =
+                    (0..roots.len()).filter(|&j| !assigned[j] && (roots[j] - center).norm() <= radius).collect();
+                if inside.is_empty() {
+                    break;
+                }
+                let cc = centroid(&inside);
+                let (m2, r2) = pellet_radius(p, cc, delta, z.norm());
+                if r2 < radius && m2 > 0 {
+                    (center, count, radius) = (cc, m2, r2);
+                } else {
+                    break;
+                }
+            }
+        }
+        let mut members: Vec<usize> =
+            (0..roots.len()).filter(|&j| !assigned[j] && (roots[j] - center).norm() <= radius).collect();
+        if !members.contains(&i) {
+            members.push(i);
+        }
+        for &j in &members {
+            assigned[j] = true;
+        }
+        discs.push(RootDisc { center, radius, count, members });
+    }
+    // Merge overlapping discs (each merge removes one; bounded by their number).
+    let bound = discs.len();
+    for _ in 0..bound {
+        let mut pair = None;
+        'outer: for a in 0..discs.len() {
+            for b in a + 1..discs.len() {
+                if (discs[a].center - discs[b].center).norm() <= discs[a].radius + discs[b].radius {
+                    pair = Some((a, b));
+                    break 'outer;
+                }
+            }
+        }
+        let Some((a, b)) = pair else { break };
+        let db = discs.swap_remove(b);
+        let da = discs.swap_remove(a);
+        let mut members = da.members;
+        members.extend(db.members);
+        let cc = centroid(&members);
+        let size = members.iter().map(|&j| roots[j].norm()).fold(0.0, f64::max);
+        let (count, radius) = pellet_radius(p, cc, delta, size);
+        discs.push(RootDisc { center: cc, radius, count, members });
+    }
+    let disjoint = (0..discs.len()).all(|a| {
+        (a + 1..discs.len()).all(|b| (discs[a].center - discs[b].center).norm() > discs[a].radius + discs[b].radius)
+    });
+    let total: usize = discs.iter().map(|d| d.count).sum();
+    (discs, disjoint && total == n)
+}
+
+/// For each computed root $z_i$ of `p`, a radius $r_i$ such that $|s - z_i| \le r_i$ contains a
+/// root of $p$ and of every polynomial within a relative rounding error of it: the radius of
+/// its [disc](root_discs) plus its distance from the disc's centre (0 for exact zero roots).
+pub fn error_bounds(p: &Poly, roots: &[Complex64]) -> Vec<f64> {
+    let (discs, _) = root_discs(p, roots);
+    let mut out = vec![f64::INFINITY; roots.len()];
+    for d in &discs {
+        for &i in &d.members {
+            out[i] = d.radius + (roots[i] - d.center).norm();
+        }
+    }
+    out
+}
+
+/// $(m, r)$: the smallest Pellet disc about `z` for `q` and perturbation `delta`, see
+/// [`root_discs`]; `size` (the magnitude of the roots concerned) sets the unit when $z = 0$.
+fn pellet_radius(q: &Poly, z: Complex64, delta: f64, size: f64) -> (usize, f64) {
+    let unit_size = if z.norm() > 0.0 { z.norm() } else { size };
+    if !(unit_size > 0.0 && unit_size.is_finite()) || q.degree().unwrap_or(0) == 0 {
+        return (0, f64::INFINITY);
+    }
+    // Non-dimensional: sigma = s / 2^e with |z / 2^e| in [1, 2) (or the size in [1, 2)).
+    let e = crate::poly::exponent(unit_size);
+    let (qs, _) = q.rescaled(e);
+    let unit = crate::poly::ldexp(1.0, -e);
+    let zs = z * unit;
+    let Some(m) = qs.degree() else {
+        return (0, f64::INFINITY);
+    };
+    let cs = qs.coeffs();
+    // Taylor coefficients at zs (complex) and of the magnitudes at |zs|.
+    let mut a: Vec<Complex64> = cs.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+    let mut s: Vec<f64> = cs.iter().map(|v| v.abs()).collect();
+    let za = zs.norm();
+    for i in 0..m {
+        for j in (i..m).rev() {
+            let next = a[j + 1];
+            a[j] += zs * next;
+            s[j] += za * s[j + 1];
+        }
+    }
+    // Fujiwara's bound on the roots' magnitudes: 2 max |c_{m-k}/c_m|^(1/k).
+    let lead = cs[m].abs();
+    let fuj = (1..=m).map(|k| (cs[m - k].abs() / lead).powf(1.0 / k as f64)).fold(0.0, f64::max);
+    let t_hi = (2.0 * (za + 2.0 * fuj)).ln();
+    let t_lo = (1e-20 * za.max(crate::poly::ldexp(unit_size, -e))).ln();
+    let lb: Vec<f64> = (0..=m).map(|k| (a[k].norm() + delta * s[k]).ln()).collect();
+    for mm in 1..=m {
+        let am = a[mm].norm() - delta * s[mm];
+        if !(am > 0.0) {
+            continue;
+        }
+        let la = am.ln();
+        // F(t) = ln sum_{k != mm} B_k e^{kt} - (ln A + mm t); the disc exists where F < 0.
+        let f = |t: f64| -> f64 {
+            let big = (0..=m).filter(|&k| k != mm).map(|k| lb[k] + k as f64 * t).fold(f64::NEG_INFINITY, f64::max);
+            if big == f64::NEG_INFINITY {
+                return f64::NEG_INFINITY;
+            }
+            let sum: f64 = (0..=m).filter(|&k| k != mm).map(|k| (lb[k] + k as f64 * t - big).exp()).sum();
+            big + sum.ln() - (la + mm as f64 * t)
+        };
+        // Sign of F'(t): sum (k - mm) B_k e^{kt}.
+        let df = |t: f64| -> f64 {
+            let big = (0..=m).filter(|&k| k != mm).map(|k| lb[k] + k as f64 * t).fold(f64::NEG_INFINITY, f64::max);
+            (0..=m).filter(|&k| k != mm).map(|k| (k as f64 - mm as f64) * (lb[k] + k as f64 * t - big).exp()).sum()
+        };
+        let t_star = if df(t_lo) >= 0.0 {
+            t_lo
+        } else if df(t_hi) <= 0.0 {
+            t_hi
+        } else {
+            let (mut lo, mut hi) = (t_lo, t_hi);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if df(mid) < 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            hi
+        };
+        if !(f(t_star) < 0.0) {
+            continue;
+        }
+        let t = if f(t_lo) < 0.0 {
+            t_lo
+        } else {
+            let (mut lo, mut hi) = (t_lo, t_star);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if f(mid) < 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            hi
+        };
+        return (mm, crate::poly::ldexp(t.exp(), e));
+    }
+    (m, crate::poly::ldexp(2.0 * (za + 2.0 * fuj), e))
+}
+
 fn companion_eigenvalues(q: &Poly) -> Result<Vec<Complex64>, LtiError> {
     let c = q.coeffs();
     let n = c.len() - 1;

@@ -104,7 +104,8 @@ type CircleTest = (bool, bool, (f64, Option<f64>));
 
 /// Whether the circle criterion proves $[k_1, k_2]$ (both finite), with the margin.
 fn circle_test(g: &Tf, pt: &Parts, k1: f64, k2: f64) -> Result<CircleTest, SectorError> {
-    let hurwitz_g = hurwitz(g.den())?;
+    // The plant's own test: its given poles when it is in factored form.
+    let hurwitz_g = g.is_hurwitz()?;
     if k1 > 0.0 {
         // Outside the disc on [-1/k1, -1/k2] and P encirclements: the closed loop with gain k1 is
         // Hurwitz exactly when the encirclement count is right (the plot avoids the disc).
@@ -243,7 +244,8 @@ pub fn popov(g: &Tf, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
     }
     let (k1, k2) = (s.k1, s.k2);
     let den = if k1 != 0.0 { g.characteristic(k1) } else { g.den().clone() };
-    let gt = Tf::from_polys(g.num().clone(), den)?;
+    // k1 = 0: the plant itself (its given poles when it is in factored form).
+    let gt = if k1 != 0.0 { Tf::from_polys(g.num().clone(), den)? } else { g.clone() };
     let poles = gt.poles()?;
     let tol = lure_lti::tf::AXIS_TOLERANCE;
     let at_origin = poles.iter().filter(|p| p.norm() <= 1e-9).count();
