@@ -398,8 +398,9 @@ fn characteristic_frequency_is_the_geometric_mean() {
 }
 
 /// Random stable plants of order at most 8 (poles and zeros with magnitudes in [0.05, 20], some
-/// zeros in the right half-plane) with their time scaled by $a$: $G_a(s) = G(s/a)$ has zeros
-/// $a z_i$, poles $a p_i$ and gain $k a^{n-m}$. Its crossings must be those of $G$ times $a$ and
+/// zeros in the right half-plane, and half of them with a dead time $T \in [0.01, 2]$) with
+/// their time scaled by $a$: $G_a(s) = G(s/a)$ has zeros $a z_i$, poles $a p_i$, gain
+/// $k a^{n-m}$ and dead time $T/a$. Its crossings must be those of $G$ times $a$ and
 /// the values of $G$ there unchanged, in both forms.
 fn plant_strategy() -> impl Strategy<Value = (Vec<Complex64>, Vec<Complex64>, f64)> {
     // (magnitude, angle from the negative real axis, conjugate pair?, right half-plane?)
@@ -433,21 +434,25 @@ fn plant_strategy() -> impl Strategy<Value = (Vec<Complex64>, Vec<Complex64>, f6
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, .. ProptestConfig::default() })]
     #[test]
-    fn time_scaling_maps_crossings((zeros, poles, k) in plant_strategy(), e in -6i32..=7) {
+    fn time_scaling_maps_crossings(
+        (zeros, poles, k) in plant_strategy(),
+        e in -6i32..=7,
+        delay in prop_oneof![Just(0.0), 0.01..2.0f64],
+    ) {
         let a = 10f64.powi(e);
-        let g = Tf::from_zpk(&zeros, &poles, k).unwrap();
+        let g = Tf::from_zpk(&zeros, &poles, k).unwrap().with_delay(delay).unwrap();
         prop_assert!(g.is_hurwitz().unwrap());
         let n = poles.len() as i32;
         let gap = n - zeros.len() as i32;
         let za: Vec<Complex64> = zeros.iter().map(|z| z * a).collect();
         let pa: Vec<Complex64> = poles.iter().map(|p| p * a).collect();
-        let ga = Tf::from_zpk(&za, &pa, k * a.powi(gap)).unwrap();
+        let ga = Tf::from_zpk(&za, &pa, k * a.powi(gap)).unwrap().with_delay(delay / a).unwrap();
         let wmax = 100.0 * g.frequency_scale().unwrap();
         let base = g.real_axis_crossings(wmax).unwrap();
         let scaled = ga.real_axis_crossings(wmax * a).unwrap();
         // The same plant by coefficients: a^n N(s/a) / (a^n D(s/a)), coefficient i times a^(n-i).
         let stretch = |c: &[f64]| c.iter().enumerate().map(|(i, v)| v * a.powi(n - i as i32)).rev().collect::<Vec<f64>>();
-        let gc = Tf::new(&stretch(g.num().coeffs()), &stretch(g.den().coeffs())).unwrap();
+        let gc = Tf::new(&stretch(g.num().coeffs()), &stretch(g.den().coeffs())).unwrap().with_delay(delay / a).unwrap();
         let by_coefficients = gc.real_axis_crossings(wmax * a).unwrap();
         let inner = |c: &lure_lti::Crossings, w: f64| {
             // Away from the window's end (a crossing at the edge may fall either side).
