@@ -245,7 +245,7 @@ fn figure_example4() -> Result<String> {
 fn figure_pendulum() -> Result<String> {
     let sys = lure_phaseplane::ExprSystem::parse("x2", "-x2 - 10*sin(x1)")?;
     let w = lure_phaseplane::Window::new([-7.0, 7.0], [-6.0, 6.0])?;
-    let opts = lure_phaseplane::PortraitOptions { trajectories: 36, duration: 8.0, cycles: false };
+    let opts = lure_phaseplane::PortraitOptions { trajectories: 36, duration: Some(8.0), cycles: false };
     let p = lure_phaseplane::portrait(&sys, &w, &opts)?;
     Ok(lure_plot::phase_portrait(&p).to_svg())
 }

@@ -3,9 +3,69 @@
 use crate::fail::{Failure, Outcome};
 use crate::input::read_system;
 use crate::json::{complex, num, obj, print};
-use lure_phaseplane::{portrait, PortraitOptions};
+use lure_lti::Complex64;
+use lure_phaseplane::{portrait, Equilibrium, Kind, Nature, PortraitOptions, Window};
 use serde_json::Value;
 use std::path::Path;
+
+/// `v` with 10 significant digits (fixed notation between 1e-4 and 1e7), negative zero as 0.
+fn sig(v: f64) -> String {
+    let v = v + 0.0;
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-4..1e7).contains(&a) {
+        let d = (9 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.d$}");
+        if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+            "0".into()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.9e}")
+    }
+}
+
+/// A coordinate to 10 significant digits of the window's side `side`.
+fn coord(v: f64, side: f64) -> String {
+    let d = (9 - side.log10().floor() as i32).clamp(0, 30) as usize;
+    let v = if v.abs() < 0.5 * 10f64.powi(-(d as i32)) { 0.0 } else { v + 0.0 };
+    format!("{v:.d$}")
+}
+
+fn point(x: [f64; 2], w: &Window) -> String {
+    let l = w.sides();
+    format!("({}, {})", coord(x[0], l[0]), coord(x[1], l[1]))
+}
+
+fn eigen(z: Complex64) -> String {
+    if z.im == 0.0 {
+        sig(z.re)
+    } else if z.im > 0.0 {
+        format!("{} + {}j", sig(z.re), sig(z.im))
+    } else {
+        format!("{} - {}j", sig(z.re), sig(-z.im))
+    }
+}
+
+fn pair(a: f64, b: f64, what: &str) -> Outcome<Value> {
+    Ok(Value::Array(vec![num(a, what)?, num(b, what)?]))
+}
+
+fn eig_list(l: &[Complex64; 2]) -> Outcome<Value> {
+    Ok(Value::Array(vec![complex(l[0], "an eigenvalue")?, complex(l[1], "an eigenvalue")?]))
+}
+
+/// What the linearisation says at an equilibrium: `decides`, `inconclusive`, `not_applicable`.
+fn linearisation(e: &Equilibrium) -> &'static str {
+    match (&e.nature, e.kind.is_hyperbolic()) {
+        (Nature::Smooth, true) => "decides",
+        (Nature::Smooth, false) => "inconclusive",
+        _ => "not_applicable",
+    }
+}
 
 /// Runs `lure portrait`.
 pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize) -> Outcome<()> {
@@ -21,37 +81,66 @@ pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize)
     if let Some(path) = plot {
         crate::plot::write(path, &lure_plot::phase_portrait(&p).to_svg())?;
     }
+    let switching: Vec<String> = sf.system.switching_functions().iter().map(|f| f.to_string()).collect();
+    let w = sf.window;
     if as_json {
         let eq = p
             .equilibria
             .points
             .iter()
             .map(|e| {
-                Ok(obj(vec![
-                    ("x", Value::Array(vec![num(e.x[0], "an equilibrium")?, num(e.x[1], "an equilibrium")?])),
+                let mut pairs = vec![
+                    ("x", pair(e.x[0], e.x[1], "an equilibrium")?),
                     (
                         "eigenvalues",
-                        Value::Array(vec![
-                            complex(e.eigenvalues[0], "an eigenvalue")?,
-                            complex(e.eigenvalues[1], "an eigenvalue")?,
-                        ]),
+                        if e.nature == Nature::Smooth { eig_list(&e.eigenvalues)? } else { Value::Array(vec![]) },
                     ),
                     ("kind", Value::from(e.kind.name())),
                     ("residual", num(e.residual, "a residual")?),
-                ]))
+                    ("nature", Value::from(e.nature.name())),
+                    ("linearisation", Value::from(linearisation(e))),
+                    ("filippov", Value::Bool(matches!(e.nature, Nature::Filippov { .. }))),
+                ];
+                match &e.nature {
+                    Nature::Smooth => {
+                        pairs.push((
+                            "eigenvalue_tolerance",
+                            pair(e.eigenvalue_tolerance[0], e.eigenvalue_tolerance[1], "a tolerance")?,
+                        ));
+                        pairs.push(("zero_tolerance", pair(e.zero_tolerance[0], e.zero_tolerance[1], "a tolerance")?));
+                    }
+                    Nature::Nonsmooth { one_sided } => {
+                        pairs.push((
+                            "one_sided_eigenvalues",
+                            Value::Array(one_sided.iter().map(eig_list).collect::<Outcome<Vec<_>>>()?),
+                        ));
+                    }
+                    Nature::Filippov { switching: k, sliding } => {
+                        pairs.push((
+                            "switching",
+                            Value::Array(
+                                k.iter().map(|&i| Value::from(switching.get(i).cloned().unwrap_or_default())).collect(),
+                            ),
+                        ));
+                        pairs.push(("sliding", Value::from(sliding.name())));
+                    }
+                }
+                Ok(obj(pairs))
             })
             .collect::<Outcome<Vec<_>>>()?;
-        let curves = p
-            .equilibria
-            .curves
-            .iter()
-            .map(|c| {
-                c.iter()
-                    .map(|q| Ok(Value::Array(vec![num(q[0], "a curve point")?, num(q[1], "a curve point")?])))
-                    .collect::<Outcome<Vec<_>>>()
-                    .map(Value::Array)
-            })
-            .collect::<Outcome<Vec<_>>>()?;
+        let polyline = |c: &Vec<[f64; 2]>| -> Outcome<Value> {
+            c.iter().map(|q| pair(q[0], q[1], "a curve point")).collect::<Outcome<Vec<_>>>().map(Value::Array)
+        };
+        let mut curves = Vec::new();
+        let mut natures = Vec::new();
+        for c in &p.equilibria.curves {
+            curves.push(polyline(c)?);
+            natures.push(Value::from("smooth"));
+        }
+        for c in &p.equilibria.filippov_curves {
+            curves.push(polyline(c)?);
+            natures.push(Value::from("filippov"));
+        }
         let cycles = p
             .limit_cycles
             .iter()
@@ -59,62 +148,170 @@ pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize)
                 Ok(obj(vec![
                     ("period", num(c.period, "a period")?),
                     ("stable", Value::Bool(c.stable)),
-                    (
-                        "amplitude",
-                        Value::Array(vec![num(c.amplitude[0], "an amplitude")?, num(c.amplitude[1], "an amplitude")?]),
-                    ),
+                    ("amplitude", pair(c.amplitude[0], c.amplitude[1], "an amplitude")?),
                     ("multiplier", num(c.multiplier, "a multiplier")?),
+                    ("log_multiplier", num(c.log_multiplier, "a multiplier")?),
+                    ("log_multiplier_error", num(c.log_multiplier_error, "a multiplier error")?),
+                ]))
+            })
+            .collect::<Outcome<Vec<_>>>()?;
+        let families = p
+            .families
+            .iter()
+            .map(|f| {
+                Ok(obj(vec![
+                    (
+                        "centre",
+                        match f.centre {
+                            Some(c) => pair(c[0], c[1], "a centre")?,
+                            None => Value::Null,
+                        },
+                    ),
+                    ("period_range", pair(f.period_range[0], f.period_range[1], "a period")?),
+                    (
+                        "amplitude_range",
+                        Value::Array(vec![
+                            pair(f.amplitude_range[0][0], f.amplitude_range[0][1], "an amplitude")?,
+                            pair(f.amplitude_range[1][0], f.amplitude_range[1][1], "an amplitude")?,
+                        ]),
+                    ),
+                    ("orbits", Value::from(f.orbits.len())),
+                    (
+                        "encloses",
+                        Value::Array(
+                            f.encloses.iter().map(|q| pair(q[0], q[1], "an equilibrium")).collect::<Outcome<_>>()?,
+                        ),
+                    ),
+                ]))
+            })
+            .collect::<Outcome<Vec<_>>>()?;
+        let unverified = p
+            .unverified_orbits
+            .iter()
+            .map(|u| {
+                Ok(obj(vec![
+                    ("period", num(u.period, "a period")?),
+                    ("amplitude", pair(u.amplitude[0], u.amplitude[1], "an amplitude")?),
+                    ("log_multiplier", num(u.log_multiplier[0], "a multiplier")?),
+                    ("log_multiplier_error", num(u.log_multiplier[1], "a multiplier error")?),
+                    ("reason", Value::from(u.reason)),
                 ]))
             })
             .collect::<Outcome<Vec<_>>>()?;
         print(&obj(vec![
             ("equilibria", Value::Array(eq)),
             ("equilibrium_curves", Value::Array(curves)),
+            ("equilibrium_curve_natures", Value::Array(natures)),
             ("limit_cycles", Value::Array(cycles)),
+            ("closed_orbit_families", Value::Array(families)),
+            ("unverified_orbits", Value::Array(unverified)),
+            ("field_vanishes", Value::Bool(p.equilibria.field_vanishes)),
+            ("time_scale", num(p.time_scale, "the time scale")?),
         ]));
         return Ok(());
     }
-    let w = sf.window;
     println!(
         "Phase portrait of x1' = {}, x2' = {} on [{}, {}] x [{}, {}]",
         sf.x1, sf.x2, w.x1[0], w.x1[1], w.x2[0], w.x2[1]
     );
-    if p.equilibria.points.is_empty() && p.equilibria.curves.is_empty() {
+    let eqs = &p.equilibria;
+    if eqs.field_vanishes {
+        println!("  the field vanishes on the whole window: every point is an equilibrium");
+    } else if eqs.points.is_empty() && eqs.curves.is_empty() && eqs.filippov_curves.is_empty() {
         println!("  no equilibrium in the window");
     }
-    for e in &p.equilibria.points {
-        let note = match e.kind {
-            lure_phaseplane::Kind::Centre => " (linearisation inconclusive)",
-            lure_phaseplane::Kind::Degenerate => " (zero eigenvalue: linearisation inconclusive)",
-            _ => "",
-        };
-        println!(
-            "  equilibrium ({:.9}, {:.9}): {}{note}, eigenvalues {}, {}",
-            e.x[0],
-            e.x[1],
-            e.kind.name().replace('_', " "),
-            crate::cmd_plant::fmt_complex(e.eigenvalues[0]),
-            crate::cmd_plant::fmt_complex(e.eigenvalues[1])
-        );
+    for e in &eqs.points {
+        let around = p.families.iter().any(|f| f.centre == Some(e.x));
+        let family = if around { "; surrounded by a family of closed orbits" } else { "" };
+        match &e.nature {
+            Nature::Smooth => {
+                let note = match e.kind {
+                    Kind::Centre => format!(" (linearisation inconclusive{family})"),
+                    Kind::Degenerate => format!(
+                        " (zero eigenvalue to within {}: linearisation inconclusive{family})",
+                        sig(e.zero_tolerance[0].max(e.zero_tolerance[1]))
+                    ),
+                    _ => String::new(),
+                };
+                println!(
+                    "  equilibrium {}: {}{note}, eigenvalues {}, {}",
+                    point(e.x, &w),
+                    e.kind.name().replace('_', " "),
+                    eigen(e.eigenvalues[0]),
+                    eigen(e.eigenvalues[1])
+                );
+            }
+            Nature::Nonsmooth { one_sided } => {
+                let sides: Vec<String> =
+                    one_sided.iter().map(|l| format!("{}, {}", eigen(l[0]), eigen(l[1]))).collect();
+                println!(
+                    "  equilibrium {}: degenerate (on a kink: the field is not differentiable there, linearisation does not apply{family}), one-sided eigenvalues {}",
+                    point(e.x, &w),
+                    sides.join(" | ")
+                );
+            }
+            Nature::Filippov { switching: k, sliding } => {
+                let curves: Vec<String> =
+                    k.iter().map(|&i| format!("{} = 0", switching.get(i).cloned().unwrap_or_default())).collect();
+                let how = match sliding {
+                    lure_phaseplane::Sliding::Attracting => "a pseudo-equilibrium of attracting sliding motion",
+                    lure_phaseplane::Sliding::Repelling => "a pseudo-equilibrium of repelling sliding motion",
+                    lure_phaseplane::Sliding::Tangent => "both one-sided fields tangent to the curve and opposite",
+                    lure_phaseplane::Sliding::Boundary => "a one-sided field vanishes there",
+                    lure_phaseplane::Sliding::Intersection => "switching curves meet there",
+                };
+                println!(
+                    "  equilibrium {}: Filippov equilibrium on {} ({how}); the field is discontinuous there, linearisation does not apply{family}",
+                    point(e.x, &w),
+                    curves.join(" and ")
+                );
+            }
+        }
     }
-    for c in &p.equilibria.curves {
-        println!(
-            "  a curve of equilibria through {} points from ({:.4}, {:.4}) to ({:.4}, {:.4})",
-            c.len(),
-            c[0][0],
-            c[0][1],
-            c[c.len() - 1][0],
-            c[c.len() - 1][1]
-        );
+    for (c, what) in eqs
+        .curves
+        .iter()
+        .map(|c| (c, "a curve of equilibria"))
+        .chain(eqs.filippov_curves.iter().map(|c| (c, "a curve of Filippov equilibria (on a switching curve)")))
+    {
+        println!("  {what} through {} points from {} to {}", c.len(), point(c[0], &w), point(c[c.len() - 1], &w));
     }
     for c in &p.limit_cycles {
+        let l = w.sides();
         println!(
-            "  limit cycle: period {:.9} s, {} (Floquet multiplier {:.6}), half-ranges x1 {:.6}, x2 {:.6}",
-            c.period,
+            "  limit cycle: period {} s, {} (Floquet multiplier {}), half-ranges x1 {}, x2 {}",
+            sig(c.period),
             if c.stable { "stable" } else { "unstable" },
-            c.multiplier,
-            c.amplitude[0],
-            c.amplitude[1]
+            sig(c.multiplier),
+            coord(c.amplitude[0], l[0]),
+            coord(c.amplitude[1], l[1])
+        );
+    }
+    for f in &p.families {
+        let l = w.sides();
+        let around = match f.centre {
+            Some(c) => format!("around {}", point(c, &w)),
+            None => format!("around {} equilibria", f.encloses.len()),
+        };
+        println!(
+            "  closed orbits {around}: a family (a continuum of closed orbits, Floquet multiplier 1: not limit cycles), {} verified, periods {} to {} s, half-ranges x1 {} to {}, x2 {} to {}",
+            f.orbits.len(),
+            sig(f.period_range[0]),
+            sig(f.period_range[1]),
+            coord(f.amplitude_range[0][0], l[0]),
+            coord(f.amplitude_range[1][0], l[0]),
+            coord(f.amplitude_range[0][1], l[1]),
+            coord(f.amplitude_range[1][1], l[1])
+        );
+    }
+    for u in &p.unverified_orbits {
+        let l = w.sides();
+        println!(
+            "  closed orbit with period {} s, half-ranges x1 {}, x2 {}: no verdict ({})",
+            sig(u.period),
+            coord(u.amplitude[0], l[0]),
+            coord(u.amplitude[1], l[1]),
+            u.reason
         );
     }
     println!("  {} trajectories, {} separatrix branches", p.trajectories.len(), p.separatrices.len());

@@ -99,3 +99,7 @@ snap!(design_autotune, "design", "autotune", "examples/design-autotune.toml");
 snap!(design_compensate, "design", "compensate", "examples/design-compensate.toml");
 snap!(portrait_bang_bang, "portrait", "examples/bang-bang-double-integrator.toml", "--trajectories", "4");
 snap!(portrait_pendulum_linearised, "portrait", "examples/pendulum-feedback-linearised.toml", "--trajectories", "4");
+snap!(portrait_pendulum_undamped, "portrait", "examples/pendulum-undamped.toml", "--trajectories", "4");
+snap!(portrait_example2_sliding, "portrait", "examples/example2-sliding.toml", "--trajectories", "4");
+snap!(portrait_example2_no_rate_feedback, "portrait", "examples/example2-no-rate-feedback.toml", "--trajectories", "4");
+snap!(portrait_vdp_reversed, "portrait", "examples/vdp-reversed.toml", "--trajectories", "4");

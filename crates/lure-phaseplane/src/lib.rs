@@ -3,11 +3,11 @@
 //! | item | what |
 //! |---|---|
 //! | [`ExprSystem`] | $\dot x_1 = f_1(x_1, x_2, t)$, $\dot x_2 = f_2(x_1, x_2, t)$ from expressions, exact Jacobian |
-//! | [`equilibria()`] | all $x^*$ with $f(x^*) = 0$ in a window, classified from the eigenvalues of $\partial f/\partial x$ |
+//! | [`equilibria()`] | all $x^*$ with $f(x^*) = 0$ in a window (and Filippov equilibria of discontinuous fields), each once, classified from the eigenvalues of $\partial f/\partial x$ only where they decide |
 //! | [`trajectory()`] | forward/backward integration with Filippov sliding on `sgn` switching curves |
-//! | [`limit_cycles()`] | isolated closed orbits with period and Floquet multiplier |
+//! | [`closed_orbits()`] | isolated closed orbits (limit cycles, falsified before they are reported) and families of closed orbits around centres, with periods and Floquet multipliers |
 //! | [`nullclines()`] | the curves $f_1 = 0$, $f_2 = 0$ (and isoclines $f_2 = m f_1$) |
-//! | [`portrait()`] | all of the above for one window, trajectories in parallel |
+//! | [`portrait()`] | all of the above for one window, trajectories in parallel, horizons from the field's [`time_scale()`] |
 //!
 //! ```
 //! use lure_phaseplane::{equilibria, ExprSystem, Window, Kind};
@@ -29,10 +29,10 @@ pub mod portrait;
 pub mod system;
 pub mod trajectory;
 
-pub use cycles::{limit_cycles, LimitCycle};
-pub use equilibria::{classify, equilibria, Equilibria, Equilibrium, Kind};
+pub use cycles::{closed_orbits, limit_cycles, ClosedOrbits, LimitCycle, OrbitFamily, UnverifiedOrbit};
+pub use equilibria::{classify, equilibria, Equilibria, Equilibrium, Kind, Nature, Sliding};
 pub use error::PhaseError;
 pub use nullclines::{isocline, nullclines, vector_field};
-pub use portrait::{portrait, Portrait, PortraitOptions};
+pub use portrait::{portrait, time_scale, Portrait, PortraitOptions};
 pub use system::{ClosureSystem, ExprSystem, Field, Window};
 pub use trajectory::{trajectory, End, Trajectory, TrajectoryOptions};

@@ -38,6 +38,30 @@ pub trait Field: Sync {
         self.f(t, x)
     }
 
+    /// The Jacobian of the one-sided field [`Field::f_signed`] (central differences of it by
+    /// default; each side is smooth up to the kinks of `abs`, `sat`, ...).
+    fn jacobian_signed(&self, t: f64, x: [f64; 2], signs: &[f64]) -> [[f64; 2]; 2] {
+        let mut j = [[0.0; 2]; 2];
+        for k in 0..2 {
+            let h = f64::EPSILON.cbrt() * (1.0 + x[k].abs());
+            let mut xp = x;
+            let mut xm = x;
+            xp[k] += h;
+            xm[k] -= h;
+            let (fp, fm) = (self.f_signed(t, xp, signs), self.f_signed(t, xm, signs));
+            for i in 0..2 {
+                j[i][k] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        j
+    }
+
+    /// The kink functions $k_j(x)$: the field is continuous but not differentiable where one
+    /// vanishes (arguments of `abs` and `sqrt`, $a \mp 1$ of `sat(a)`, ...). None by default.
+    fn kinks(&self, _x: [f64; 2]) -> Vec<f64> {
+        Vec::new()
+    }
+
     /// $\nabla s_k(x)$ (by central differences by default).
     fn switching_gradient(&self, k: usize, x: [f64; 2]) -> [f64; 2] {
         let mut g = [0.0; 2];
@@ -60,17 +84,60 @@ pub trait Field: Sync {
 
 /// A system from two expressions in `x1`, `x2` (and `t`), with its exact Jacobian by symbolic
 /// differentiation.
+///
+/// The switching functions are the distinct arguments of the `sgn` calls of both right-hand
+/// sides (an argument that occurs twice is one switching curve, with one sign).
 #[derive(Debug, Clone)]
 pub struct ExprSystem {
     f: [Function; 2],
     jac: [[Function; 2]; 2],
     switching: Vec<Function>,
     grad: Vec<[Function; 2]>,
+    /// For each right-hand side, the switching function of each of its `sgn` calls.
+    sgn_map: [Vec<usize>; 2],
+    /// For each Jacobian entry, the switching function of each of its `sgn` calls (`None` when
+    /// some argument is not one of the switching functions: the one-sided Jacobian is then
+    /// taken by differences).
+    jac_map: Option<[[Vec<usize>; 2]; 2]>,
+    kinks: Vec<Function>,
     autonomous: bool,
 }
 
 /// Variable names of system expressions.
 pub const VARS: [&str; 3] = ["x1", "x2", "t"];
+
+/// Index of `e` in `list`, appending it when absent.
+fn intern(list: &mut Vec<Function>, keys: &mut Vec<lure_expr::Expr>, e: Function) -> usize {
+    let key = e.expr().clone().simplify();
+    if let Some(i) = keys.iter().position(|k| *k == key) {
+        return i;
+    }
+    keys.push(key);
+    list.push(e);
+    list.len() - 1
+}
+
+/// Evaluates `f` with the signs of its `sgn` calls taken from `signs` through `map`; a
+/// switching function beyond `signs` takes the sign of its value.
+fn eval_mapped(f: &Function, v: &[f64; 3], map: &[usize], signs: &[f64], switching: &[Function]) -> f64 {
+    if map.is_empty() {
+        return f.eval(v);
+    }
+    let sign = |k: usize| match signs.get(k) {
+        Some(s) => *s,
+        None => switching.get(k).map_or(f64::NAN, |s| lure_expr::Func::Sgn.apply(s.eval(v))),
+    };
+    let mut buf = [0.0f64; 16];
+    if map.len() <= buf.len() {
+        for (b, &k) in buf.iter_mut().zip(map) {
+            *b = sign(k);
+        }
+        f.eval_with_signs(v, &buf[..map.len()])
+    } else {
+        let s: Vec<f64> = map.iter().map(|&k| sign(k)).collect();
+        f.eval_with_signs(v, &s)
+    }
+}
 
 impl ExprSystem {
     /// Parses $\dot x_1$ and $\dot x_2$.
@@ -81,16 +148,63 @@ impl ExprSystem {
         let f1 = Function::parse(x1, &VARS).map_err(|e| PhaseError::Expr { field: "system.x1", source: e })?;
         let f2 = Function::parse(x2, &VARS).map_err(|e| PhaseError::Expr { field: "system.x2", source: e })?;
         let jac = [[f1.derivative(0), f1.derivative(1)], [f2.derivative(0), f2.derivative(1)]];
-        let mut switching = f1.switching_functions();
-        switching.extend(f2.switching_functions());
+        let mut switching = Vec::new();
+        let mut keys = Vec::new();
+        let mut sgn_map: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+        for (i, f) in [&f1, &f2].into_iter().enumerate() {
+            for s in f.switching_functions() {
+                let k = intern(&mut switching, &mut keys, s);
+                sgn_map[i].push(k);
+            }
+        }
+        let mut jac_map: [[Vec<usize>; 2]; 2] = Default::default();
+        let mut complete = true;
+        for i in 0..2 {
+            for k in 0..2 {
+                for s in jac[i][k].switching_functions() {
+                    let key = s.expr().clone().simplify();
+                    match keys.iter().position(|q| *q == key) {
+                        Some(m) => jac_map[i][k].push(m),
+                        None => complete = false,
+                    }
+                }
+            }
+        }
         let grad = switching.iter().map(|s| [s.derivative(0), s.derivative(1)]).collect();
+        let mut kinks = Vec::new();
+        let mut kkeys = Vec::new();
+        for f in [&f1, &f2] {
+            for k in f.kink_functions() {
+                intern(&mut kinks, &mut kkeys, k);
+            }
+        }
         let autonomous = !f1.uses(2) && !f2.uses(2);
-        Ok(ExprSystem { f: [f1, f2], jac, switching, grad, autonomous })
+        Ok(ExprSystem {
+            f: [f1, f2],
+            jac,
+            switching,
+            grad,
+            sgn_map,
+            jac_map: complete.then_some(jac_map),
+            kinks,
+            autonomous,
+        })
     }
 
     /// The two right-hand sides.
     pub fn functions(&self) -> &[Function; 2] {
         &self.f
+    }
+
+    /// The distinct switching functions (arguments of `sgn`), in the order of
+    /// [`Field::switching`].
+    pub fn switching_functions(&self) -> &[Function] {
+        &self.switching
+    }
+
+    /// The distinct kink functions, in the order of [`Field::kinks`].
+    pub fn kink_functions(&self) -> &[Function] {
+        &self.kinks
     }
 }
 
@@ -112,9 +226,37 @@ impl Field for ExprSystem {
 
     fn f_signed(&self, t: f64, x: [f64; 2], signs: &[f64]) -> [f64; 2] {
         let v = [x[0], x[1], t];
-        let n1 = self.f[0].switching_functions().len();
-        let (s1, s2) = signs.split_at(n1.min(signs.len()));
-        [self.f[0].eval_with_signs(&v, s1), self.f[1].eval_with_signs(&v, s2)]
+        [
+            eval_mapped(&self.f[0], &v, &self.sgn_map[0], signs, &self.switching),
+            eval_mapped(&self.f[1], &v, &self.sgn_map[1], signs, &self.switching),
+        ]
+    }
+
+    fn jacobian_signed(&self, t: f64, x: [f64; 2], signs: &[f64]) -> [[f64; 2]; 2] {
+        let Some(map) = &self.jac_map else {
+            // The default: differences of the one-sided field.
+            let mut j = [[0.0; 2]; 2];
+            for k in 0..2 {
+                let h = f64::EPSILON.cbrt() * (1.0 + x[k].abs());
+                let mut xp = x;
+                let mut xm = x;
+                xp[k] += h;
+                xm[k] -= h;
+                let (fp, fm) = (self.f_signed(t, xp, signs), self.f_signed(t, xm, signs));
+                for i in 0..2 {
+                    j[i][k] = (fp[i] - fm[i]) / (2.0 * h);
+                }
+            }
+            return j;
+        };
+        let v = [x[0], x[1], t];
+        let e = |i: usize, k: usize| eval_mapped(&self.jac[i][k], &v, &map[i][k], signs, &self.switching);
+        [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
+    }
+
+    fn kinks(&self, x: [f64; 2]) -> Vec<f64> {
+        let v = [x[0], x[1], 0.0];
+        self.kinks.iter().map(|s| s.eval(&v)).collect()
     }
 
     fn switching_gradient(&self, k: usize, x: [f64; 2]) -> [f64; 2] {
@@ -170,6 +312,42 @@ impl Window {
         let t1 = 1e-12 * (self.x1[1] - self.x1[0]);
         let t2 = 1e-12 * (self.x2[1] - self.x2[0]);
         x[0] >= self.x1[0] - t1 && x[0] <= self.x1[1] + t1 && x[1] >= self.x2[0] - t2 && x[1] <= self.x2[1] + t2
+    }
+
+    /// The side lengths $(x_{1,\max} - x_{1,\min}, x_{2,\max} - x_{2,\min})$.
+    pub fn sides(&self) -> [f64; 2] {
+        [self.x1[1] - self.x1[0], self.x2[1] - self.x2[0]]
+    }
+
+    /// The centre.
+    pub fn centre(&self) -> [f64; 2] {
+        [0.5 * (self.x1[0] + self.x1[1]), 0.5 * (self.x2[0] + self.x2[1])]
+    }
+
+    /// Window coordinates $u_i = (x_i - c_i)/\ell_i$ (centre $c$, sides $\ell$): the window is
+    /// $[-\tfrac12, \tfrac12]^2$ in them, whatever its scale or aspect ratio.
+    pub fn to_unit(&self, x: [f64; 2]) -> [f64; 2] {
+        let (c, l) = (self.centre(), self.sides());
+        [(x[0] - c[0]) / l[0], (x[1] - c[1]) / l[1]]
+    }
+
+    /// The inverse of [`Window::to_unit`].
+    pub fn from_unit(&self, u: [f64; 2]) -> [f64; 2] {
+        let (c, l) = (self.centre(), self.sides());
+        [c[0] + l[0] * u[0], c[1] + l[1] * u[1]]
+    }
+
+    /// A vector (a difference of points) in window coordinates.
+    pub fn vec_to_unit(&self, v: [f64; 2]) -> [f64; 2] {
+        let l = self.sides();
+        [v[0] / l[0], v[1] / l[1]]
+    }
+
+    /// The distance of two points in window coordinates (1 is the side of the window): the
+    /// scale-aware distance every merge and proximity test uses.
+    pub fn unit_dist(&self, p: [f64; 2], q: [f64; 2]) -> f64 {
+        let l = self.sides();
+        ((p[0] - q[0]) / l[0]).hypot((p[1] - q[1]) / l[1])
     }
 
     /// The diagonal length.

@@ -290,12 +290,13 @@ pub fn trajectory(
             }
             Stop::Event { index, .. } => {
                 switches += 1;
-                // Zeno: 200 switches within a vanishing time window.
+                // Zeno: 200 switches within a vanishing time window (relative to the time and the
+                // horizon, so that a field's time scale does not matter).
                 recent.push_back(t);
                 if recent.len() > 200 {
                     recent.pop_front();
                     let span = (recent[recent.len() - 1] - recent[0]).abs();
-                    if span <= 1e-9 * (1.0 + t.abs()) {
+                    if span <= 1e-9 * (t.abs() + opts.duration.abs()) {
                         tr.end = End::Zeno;
                         break;
                     }

@@ -73,7 +73,7 @@ fn van_der_pol_limit_cycle() {
     let win = w([-4.0, 4.0], [-4.0, 4.0]);
     let eq = equilibria(&sys, &win).unwrap();
     assert_eq!(eq.points[0].kind, Kind::UnstableFocus);
-    let cycles = limit_cycles(&sys, &win, eq.field_scale, &[eq.points[0].x]).unwrap();
+    let cycles = limit_cycles(&sys, &win, &eq, time_scale(&sys, &win, &eq)).unwrap();
     assert_eq!(cycles.len(), 1, "{:?}", cycles.iter().map(|c| c.period).collect::<Vec<_>>());
     let c = &cycles[0];
     assert!(c.stable && c.multiplier.abs() < 1.0);
@@ -81,7 +81,8 @@ fn van_der_pol_limit_cycle() {
     assert!((c.amplitude[0] - 2.008_619_860_874_843).abs() < 1e-4, "{}", c.amplitude[0]);
     // Reversed time: the same orbit, unstable.
     let rev = ExprSystem::parse("-x2", "-((1 - x1^2)*x2 - x1)").unwrap();
-    let cycles = limit_cycles(&rev, &win, eq.field_scale, &[[0.0, 0.0]]).unwrap();
+    let eq_rev = equilibria(&rev, &win).unwrap();
+    let cycles = limit_cycles(&rev, &win, &eq_rev, time_scale(&rev, &win, &eq_rev)).unwrap();
     assert_eq!(cycles.len(), 1);
     assert!(!cycles[0].stable && (cycles[0].period - 6.663_286_859_323_13).abs() < 1e-7);
 }
@@ -117,7 +118,7 @@ fn example2_sliding_on_the_switching_line() {
 fn trajectories_are_identical_for_any_thread_count() {
     let sys = ExprSystem::parse("x2", "-x2 - 10*sin(x1)").unwrap();
     let win = w([-7.0, 7.0], [-6.0, 6.0]);
-    let opts = PortraitOptions { trajectories: 16, duration: 5.0, cycles: false };
+    let opts = PortraitOptions { trajectories: 16, duration: Some(5.0), cycles: false };
     let a = portrait(&sys, &win, &opts).unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let b = pool.install(|| portrait(&sys, &win, &opts).unwrap());
@@ -189,8 +190,11 @@ fn no_limit_cycle_on_a_spiral_with_unbounded_switching_frequency() {
     // a 7e-9-wide "cycle" with multiplier -0.001, impossible for a planar return map.)
     let sys = ExprSystem::parse("x2", "-x2 - 10*sgn(x1)").unwrap();
     let win = w([-7.0, 7.0], [-6.0, 6.0]);
-    for scale in [10.0, 60.0] {
-        let lc = limit_cycles(&sys, &win, scale, &[]).unwrap();
+    let eq = equilibria(&sys, &win).unwrap();
+    let t = time_scale(&sys, &win, &eq);
+    // Transients of 60 T and, longer, of 360 T.
+    for scale in [1.0, 6.0] {
+        let lc = limit_cycles(&sys, &win, &eq, scale * t).unwrap();
         assert!(lc.is_empty(), "{:?}", lc.iter().map(|c| (c.period, c.multiplier)).collect::<Vec<_>>());
     }
 }

@@ -4,7 +4,7 @@ use crate::svg::{Figure, Item, Shape, Style};
 use lure_descfn::Prediction;
 use lure_lti::{NyquistOptions, Tf};
 use lure_nonlinearities::Element;
-use lure_phaseplane::{Kind, Portrait};
+use lure_phaseplane::{Kind, Nature, Portrait};
 use lure_sim::Trace;
 use num_complex::Complex64;
 
@@ -203,6 +203,24 @@ pub fn phase_portrait(p: &Portrait) -> Figure {
             }),
         });
     }
+    // Families of closed orbits: every third verified orbit (and the outermost), thin and
+    // dashed, so that a continuum is not drawn like isolated limit cycles.
+    for (i, fam) in p.families.iter().enumerate() {
+        let n = fam.orbits.len();
+        for (k, o) in fam.orbits.iter().enumerate().filter(|(k, _)| k % 3 == 0 || *k + 1 == n) {
+            let mut pts: Vec<(f64, f64)> = o.iter().map(|x| (x[0], x[1])).collect();
+            if let Some(first) = pts.first().copied() {
+                pts.push(first);
+            }
+            f.items.push(Item::Line {
+                points: pts,
+                style: Style { colour: PURPLE, width: 1.2, dash: Some("2 2") },
+                label: (i == 0 && k == 0).then(|| {
+                    format!("closed orbits (a family), T = {:.4} … {:.4} s", fam.period_range[0], fam.period_range[1])
+                }),
+            });
+        }
+    }
     for e in &p.equilibria.points {
         let (shape, colour) = match e.kind {
             Kind::StableNode | Kind::StableFocus => (Shape::Disc, GREEN),
@@ -211,18 +229,24 @@ pub fn phase_portrait(p: &Portrait) -> Figure {
             Kind::Centre => (Shape::Triangle, BLUE),
             Kind::Degenerate => (Shape::Square, GREY),
         };
-        f.items.push(Item::Marker {
-            at: (e.x[0], e.x[1]),
-            shape,
-            colour,
-            label: Some(e.kind.name().replace('_', " ")),
-        });
+        let label = match e.nature {
+            Nature::Filippov { .. } => "Filippov equilibrium".to_string(),
+            _ => e.kind.name().replace('_', " "),
+        };
+        f.items.push(Item::Marker { at: (e.x[0], e.x[1]), shape, colour, label: Some(label) });
     }
     for c in &p.equilibria.curves {
         f.items.push(Item::Line {
             points: c.iter().map(|x| (x[0], x[1])).collect(),
             style: style(GREEN, 3.0),
             label: Some("equilibria".into()),
+        });
+    }
+    for c in &p.equilibria.filippov_curves {
+        f.items.push(Item::Line {
+            points: c.iter().map(|x| (x[0], x[1])).collect(),
+            style: style(GREY, 3.0),
+            label: Some("Filippov equilibria".into()),
         });
     }
     f

@@ -78,7 +78,7 @@ fn portrait_pendulum() {
     let p = lure_phaseplane::portrait(
         &sys,
         &w,
-        &lure_phaseplane::PortraitOptions { trajectories: 4, duration: 5.0, cycles: false },
+        &lure_phaseplane::PortraitOptions { trajectories: 4, duration: Some(5.0), cycles: false },
     )
     .unwrap();
     // Trajectory and nullcline point counts depend on step sizes; keep markers and counts of kinds.
