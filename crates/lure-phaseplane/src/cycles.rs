@@ -410,6 +410,22 @@ fn decided(log_mu: f64, err: f64, abs_div: f64) -> bool {
     log_mu.abs() > (100.0 * err).max(1e-7 * abs_div).max(1e-12)
 }
 
+/// The distance (window coordinates) from `p` to the closed polyline `orbit`.
+fn polyline_distance(w: &Window, orbit: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let pu = w.to_unit(p);
+    let n = orbit.len();
+    let mut best = f64::INFINITY;
+    for k in 0..n {
+        let a = w.to_unit(orbit[k]);
+        let b = w.to_unit(orbit[(k + 1) % n]);
+        let ab = [b[0] - a[0], b[1] - a[1]];
+        let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+        let t = if l2 == 0.0 { 0.0 } else { (((pu[0] - a[0]) * ab[0] + (pu[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0) };
+        best = best.min(norm([pu[0] - a[0] - t * ab[0], pu[1] - a[1] - t * ab[1]]));
+    }
+    best
+}
+
 /// The winding number of the closed polyline around `p` is nonzero.
 pub fn encloses(orbit: &[[f64; 2]], p: [f64; 2]) -> bool {
     let n = orbit.len();
@@ -738,7 +754,7 @@ pub fn closed_orbits(
             candidates.push((dir, e));
         }
     }
-    let near = |orbit: &[[f64; 2]], p: [f64; 2]| orbit.iter().any(|q| w.unit_dist(*q, p) < 1e-3);
+    let near = |orbit: &[[f64; 2]], p: [f64; 2]| polyline_distance(w, orbit, p) < 1e-3;
     // First returns of candidates that led to no closed orbit: a later candidate on one of them
     // (the transients of a slow spiral end on nearly the same loop) would only repeat the search.
     let mut tried: Vec<(f64, Vec<[f64; 2]>)> = Vec::new();
@@ -758,7 +774,23 @@ pub fn closed_orbits(
         }
         let n = [f[0] / fl, f[1] / fl];
         let sec = Section { p: w.to_unit(p), n, d: [-n[1], n[0]], ray: false };
-        let found = eng.secant(&sec, 0.0, dir).and_then(|zs| verdict(&eng, &sec, zs, dir));
+        let Some(zs) = eng.secant(&sec, 0.0, dir) else {
+            if let Ret::Hit(h) = eng.ret(&sec, 0.0, dir, 1e-9, true) {
+                tried.push((dir, h.orbit));
+            }
+            continue;
+        };
+        // A slowly attracting orbit: the transients end away from it, and their secant
+        // iterations converge to an orbit already classified.
+        let xs = w.from_unit([sec.p[0] + zs * sec.d[0], sec.p[1] + zs * sec.d[1]]);
+        let known = |o: &[[f64; 2]]| polyline_distance(w, o, xs) < 1e-6;
+        if out.limit_cycles.iter().any(|c| known(&c.orbit))
+            || out.unverified.iter().any(|c| known(&c.orbit))
+            || out.families.iter().any(|f| f.orbits.iter().any(|o| known(o)))
+        {
+            continue;
+        }
+        let found = verdict(&eng, &sec, zs, dir);
         match found {
             Some(Verdict::Cycle(c)) => out.limit_cycles.push(c),
             Some(Verdict::Member { period, amplitude, orbit }) => {

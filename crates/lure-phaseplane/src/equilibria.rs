@@ -288,6 +288,15 @@ fn newton_step(w: &Window, j: [[f64; 2]; 2], f: [f64; 2]) -> [f64; 2] {
     [du[0] * l[0], du[1] * l[1]]
 }
 
+/// The plain Newton step $-J^{-1}f$ whenever $\det J \ne 0$ (`None` otherwise): near a
+/// degenerate isolated root the Jacobian looks singular to [`newton_step`]'s test, and its
+/// least-squares direction stalls where the full step still converges.
+fn full_step(j: [[f64; 2]; 2], f: [f64; 2]) -> Option<[f64; 2]> {
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    let d = [-(j[1][1] * f[0] - j[0][1] * f[1]) / det, -(-j[1][0] * f[0] + j[0][0] * f[1]) / det];
+    (det != 0.0 && d[0].is_finite() && d[1].is_finite()).then_some(d)
+}
+
 /// Solves the $2\times2$ system $Jd = -f$, by the pseudo-inverse when $J$ is (nearly) singular.
 fn newton_step_unit(j: [[f64; 2]; 2], f: [f64; 2]) -> [f64; 2] {
     let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
@@ -310,19 +319,23 @@ fn newton_step_unit(j: [[f64; 2]; 2], f: [f64; 2]) -> [f64; 2] {
 /// converged iterate reaches; at a multiple root Newton converges only linearly, and these
 /// steps bring the point into the root's blob as far as rounding allows.
 fn polish(sys: &dyn Field, w: &Window, mut x: [f64; 2], mut fx: [f64; 2]) -> [f64; 2] {
-    for _ in 0..100 {
-        let d = newton_step(w, sys.jacobian(0.0, x), fx);
-        // Below the window's resolution a step only walks into subnormal numbers.
-        if !(norm(w.vec_to_unit(d)) > 1e-17) {
-            break;
+    'steps: for _ in 0..100 {
+        let j = sys.jacobian(0.0, x);
+        let steps = [Some(newton_step(w, j, fx)), full_step(j, fx)];
+        for d in steps.into_iter().flatten() {
+            // Below the window's resolution a step only walks into subnormal numbers.
+            if !(norm(w.vec_to_unit(d)) > 1e-17) {
+                continue;
+            }
+            let xn = [x[0] + d[0], x[1] + d[1]];
+            let fn_ = sys.f(0.0, xn);
+            if norm(fn_) < norm(fx) {
+                x = xn;
+                fx = fn_;
+                continue 'steps;
+            }
         }
-        let xn = [x[0] + d[0], x[1] + d[1]];
-        let fn_ = sys.f(0.0, xn);
-        if !(norm(fn_) < norm(fx)) {
-            break;
-        }
-        x = xn;
-        fx = fn_;
+        break;
     }
     // A coordinate below 1e-15 of the window's side is 0 at the window's resolution: taken as
     // 0 when that is at least as good a root.
@@ -351,19 +364,27 @@ fn newton(sys: &dyn Field, w: &Window, mut x: [f64; 2], tol: f64) -> Option<[f64
         if r <= tol {
             return Some(polish(sys, w, x, fx));
         }
-        let d = newton_step(w, sys.jacobian(0.0, x), fx);
-        let mut lam = 1.0;
+        let j = sys.jacobian(0.0, x);
         let mut moved = false;
-        for _ in 0..30 {
-            let xn = [x[0] + lam * d[0], x[1] + lam * d[1]];
-            let fn_ = sys.f(0.0, xn);
-            if norm(fn_) < r {
-                x = xn;
-                fx = fn_;
-                moved = true;
-                break;
+        // The (least-squares where singular) Newton direction, damped; failing that, the full
+        // step: a direction that does not reduce |f| by a tenth is tried with the other too.
+        'dirs: for d in [Some(newton_step(w, j, fx)), full_step(j, fx)].into_iter().flatten() {
+            let mut lam = 1.0;
+            for _ in 0..30 {
+                let xn = [x[0] + lam * d[0], x[1] + lam * d[1]];
+                let fn_ = sys.f(0.0, xn);
+                if norm(fn_) < r {
+                    let good = norm(fn_) < 0.9 * r;
+                    x = xn;
+                    fx = fn_;
+                    moved = true;
+                    if good {
+                        break 'dirs;
+                    }
+                    break;
+                }
+                lam *= 0.5;
             }
-            lam *= 0.5;
         }
         if !moved {
             return (r <= tol).then_some(x);
@@ -787,7 +808,15 @@ pub fn equilibria(sys: &dyn Field, w: &Window) -> Result<Equilibria, PhaseError>
     if scale == 0.0 {
         return Ok(Equilibria { field_scale: 0.0, tolerance: 0.0, field_vanishes: true, ..Default::default() });
     }
-    let starts = w.grid(40);
+    let mut starts = w.grid(40);
+    // Starts on the kinks too: an equilibrium on a kink (the origin of x2' = ... - |x2|) can
+    // have a Newton basin narrower than the grid's spacing.
+    let nk = sys.kinks(w.centre()).len().min(16);
+    for j in 0..nk {
+        for seg in contour(&|x| sys.kinks(x)[j], w, 81) {
+            starts.push(seg[0]);
+        }
+    }
     let found: Vec<[f64; 2]> =
         starts.par_iter().filter_map(|&p| newton(sys, w, p, tau * 1e-3).or_else(|| newton(sys, w, p, tau))).collect();
     let mut pts: Vec<[f64; 2]> = Vec::new();
@@ -817,13 +846,19 @@ pub fn equilibria(sys: &dyn Field, w: &Window) -> Result<Equilibria, PhaseError>
     }
     fil.retain(|(p, ..)| !fil_curves.iter().any(|c| near_polyline(w, *p, c, 1e-6)));
     // Separate points on curves of equilibria.
+    let speed = w.grid(40).iter().map(|q| norm(w.vec_to_unit(sys.f(0.0, *q)))).fold(0.0, f64::max);
     let mut curves: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut isolated = Vec::new();
+    // A point in the same near-zero set as a curve belongs to it (for a very degenerate root
+    // the set where |f| is at rounding level is itself a short arc).
+    let on_curve = |p: [f64; 2], c: &[[f64; 2]]| {
+        near_polyline(w, p, c, 1e-4) || c.iter().any(|q| w.unit_dist(p, *q) <= 0.01 && same_blob(sys, p, *q, tau))
+    };
     for p in smooth {
-        if curves.iter().any(|c| near_polyline(w, p, c, 1e-4)) {
+        if curves.iter().any(|c| on_curve(p, c)) {
             continue;
         }
-        if let Some(c) = trace_curve(sys, p, w, tau) {
+        if let Some(c) = trace_curve(sys, p, w, tau, speed) {
             curves.push(c);
         } else {
             isolated.push(p);
@@ -831,7 +866,7 @@ pub fn equilibria(sys: &dyn Field, w: &Window) -> Result<Equilibria, PhaseError>
     }
     // Clusters of near-roots: one equilibrium each, represented by the least residual.
     let mut reps: Vec<[f64; 2]> = Vec::new();
-    let mut order = isolated;
+    let mut order: Vec<[f64; 2]> = isolated.into_iter().filter(|p| !curves.iter().any(|c| on_curve(*p, c))).collect();
     order.sort_by(|a, b| norm(sys.f(0.0, *a)).total_cmp(&norm(sys.f(0.0, *b))));
     for p in order {
         if !reps.iter().any(|q| w.unit_dist(p, *q) <= 1e-9 || (w.unit_dist(p, *q) <= 0.1 && same_blob(sys, p, *q, tau)))
@@ -902,35 +937,48 @@ fn near_polyline(w: &Window, p: [f64; 2], c: &[[f64; 2]], tol: f64) -> bool {
 
 /// If `p` lies on a curve of equilibria (singular Jacobian whose null direction stays on
 /// $f = 0$), traces it both ways to the window's edge (steps of $2\cdot10^{-3}$ in window
-/// coordinates, at most 2000 points each way).
-fn trace_curve(sys: &dyn Field, p: [f64; 2], w: &Window, tol: f64) -> Option<Vec<[f64; 2]>> {
-    let j = sys.jacobian(0.0, p);
+/// coordinates, at most 2000 points each way). Every point must be polished to
+/// $10^{-3}\tau$: on a true curve $f$ vanishes to rounding, while the near-zero blob of a
+/// degenerate isolated root (residuals about $\tau$) only looks like a short curve.
+fn trace_curve(sys: &dyn Field, p: [f64; 2], w: &Window, tol: f64, speed: f64) -> Option<Vec<[f64; 2]>> {
     let l = w.sides();
-    let ju = [[j[0][0], j[0][1] * l[1] / l[0]], [j[1][0] * l[0] / l[1], j[1][1]]];
+    let unit_j = |x: [f64; 2]| {
+        let j = sys.jacobian(0.0, x);
+        [[j[0][0], j[0][1] * l[1] / l[0]], [j[1][0] * l[0] / l[1], j[1][1]]]
+    };
+    let ju = unit_j(p);
     let scale = max_abs(&ju);
     let det = ju[0][0] * ju[1][1] - ju[0][1] * ju[1][0];
     if det.abs() > 1e-8 * scale * scale.max(1e-300) && scale > 0.0 {
         return None;
     }
-    let null = |j: [[f64; 2]; 2]| -> [f64; 2] {
-        let a = [j[0][0], j[0][1]];
-        let b = [j[1][0], j[1][1]];
+    let tight = 1e-3 * tol;
+    if !(norm(sys.f(0.0, p)) <= tight) {
+        return None;
+    }
+    // A Jacobian that changes the field by less than 1e-9 of its scale across the window is
+    // zero: every direction is a null direction.
+    let rank0 = |ju: &[[f64; 2]; 2]| max_abs(ju) <= 1e-9 * speed;
+    // The null direction in window coordinates, mapped back to x.
+    let null = |ju: [[f64; 2]; 2]| -> [f64; 2] {
+        let a = [ju[0][0], ju[0][1]];
+        let b = [ju[1][0], ju[1][1]];
         let r = if norm(a) >= norm(b) { a } else { b };
-        if norm(r) == 0.0 {
-            return [1.0, 0.0];
-        }
         let n = norm(r);
-        [-r[1] / n, r[0] / n]
+        let u = if n == 0.0 { [1.0, 0.0] } else { [-r[1] / n, r[0] / n] };
+        [u[0] * l[0], u[1] * l[1]]
     };
     let hu = 2e-3;
     let step = |v: [f64; 2]| hu / norm(w.vec_to_unit(v)).max(f64::MIN_POSITIVE);
-    let v = null(j);
-    let h = step(v);
-    let probe = [p[0] + h * v[0], p[1] + h * v[1]];
-    let corrected = newton(sys, w, probe, tol)?;
-    if w.unit_dist(corrected, probe) > 0.1 * hu {
-        return None;
-    }
+    let candidates = if rank0(&ju) { vec![[l[0], 0.0], [0.0, l[1]]] } else { vec![null(ju)] };
+    let on_curve = |guess: [f64; 2]| -> Option<[f64; 2]> {
+        let xn = newton(sys, w, guess, tol)?;
+        (norm(sys.f(0.0, xn)) <= tight && w.unit_dist(xn, guess) <= 0.1 * hu).then_some(xn)
+    };
+    let v = candidates.into_iter().find(|v| {
+        let h = step(*v);
+        on_curve([p[0] + h * v[0], p[1] + h * v[1]]).is_some()
+    })?;
     let mut both = Vec::new();
     for sgn in [1.0, -1.0] {
         let mut pts = Vec::new();
@@ -939,19 +987,36 @@ fn trace_curve(sys: &dyn Field, p: [f64; 2], w: &Window, tol: f64) -> Option<Vec
         for _ in 0..2000 {
             let h = step(dir);
             let guess = [x[0] + h * dir[0], x[1] + h * dir[1]];
-            let Some(xn) = newton(sys, w, guess, tol) else { break };
+            let Some(xn) = on_curve(guess) else { break };
             if !w.contains(xn) || w.unit_dist(xn, x) < 0.1 * hu {
                 break;
             }
-            let nd = null(sys.jacobian(0.0, xn));
-            dir = if nd[0] * dir[0] + nd[1] * dir[1] >= 0.0 { nd } else { [-nd[0], -nd[1]] };
+            let jn = unit_j(xn);
+            if !rank0(&jn) {
+                let nd = null(jn);
+                dir = if dot2(nd, w.vec_to_unit(dir), l) >= 0.0 { nd } else { [-nd[0], -nd[1]] };
+            }
             pts.push(xn);
             x = xn;
+            // A closed curve of equilibria: back at the start.
+            if pts.len() > 10 && w.unit_dist(xn, p) < 0.5 * hu {
+                break;
+            }
         }
+        let closed = pts.len() > 10 && pts.last().is_some_and(|q| w.unit_dist(*q, p) < 0.5 * hu);
         both.push(pts);
+        if closed {
+            both.push(Vec::new());
+            break;
+        }
     }
     let mut curve: Vec<[f64; 2]> = both[1].iter().rev().copied().collect();
     curve.push(p);
     curve.extend(both[0].iter().copied());
     Some(curve)
+}
+
+/// The dot product of `a` (x coordinates) with `bu` (window coordinates), in window coordinates.
+fn dot2(a: [f64; 2], bu: [f64; 2], l: [f64; 2]) -> f64 {
+    a[0] / l[0] * bu[0] + a[1] / l[1] * bu[1]
 }

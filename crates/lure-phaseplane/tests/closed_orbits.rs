@@ -258,3 +258,46 @@ fn weakly_nonlinear_van_der_pol_cycle_is_isolated() {
     assert!(rel(c.amplitude[0], 2.000_001_041_647_72) < 1e-7, "{}", c.amplitude[0]);
     assert!(rel(c.multiplier, 0.939_100_629_856_2) < 1e-8, "{}", c.multiplier);
 }
+
+#[test]
+fn rayleigh_oscillator_with_coulomb_friction() {
+    // x'' = -x - 0.05 sgn(x') + x'(1 - x'^2): a stiction segment |x1| <= 0.05 on x2 = 0 (Filippov
+    // equilibria), an unstable cycle just around it and a stable one further out; both cross
+    // x2 = 0, where n.f jumps by 0.1, so their multipliers include saltation factors
+    // (-x1 - 0.05)/(-x1 + 0.05) != 1. Reference: SciPy 1.17.1 DOP853 (rtol 1e-13) branch by
+    // branch with events on x2 = 0, Brent on the return map to x2 = 0 (x1 > 0), multiplier by a
+    // central difference of that map: unstable x1 = 0.069629982309181, T = 7.2455448437431,
+    // mu = 36.195821; stable x1 = 1.2007536444394, T = 6.585517428244, mu = 0.001773762959.
+    let sys = ExprSystem::parse("x2", "-x1 - 0.05*sgn(x2) + x2*(1 - x2^2)").unwrap();
+    let win = w([-4.0, 4.0], [-4.0, 4.0]);
+    let (eq, co) = orbits(&sys, &win);
+    assert!(eq.points.is_empty());
+    assert_eq!(eq.filippov_curves.len(), 1);
+    let xs: Vec<f64> = eq.filippov_curves[0].iter().map(|p| p[0]).collect();
+    let (lo, hi) =
+        (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    assert!((lo + 0.05).abs() < 1e-7 && (hi - 0.05).abs() < 1e-7, "[{lo}, {hi}]");
+    assert!(co.families.is_empty() && co.unverified.is_empty());
+    assert_eq!(co.limit_cycles.len(), 2, "{:?}", co.limit_cycles.iter().map(|c| c.period).collect::<Vec<_>>());
+    let (u, s) = (&co.limit_cycles[0], &co.limit_cycles[1]);
+    assert!(!u.stable && s.stable);
+    assert!(rel(u.amplitude[0], 0.069_629_982_309_181) < 1e-7 && rel(u.period, 7.245_544_843_743_1) < 1e-9);
+    assert!(rel(u.multiplier, 36.195_821) < 1e-6, "{}", u.multiplier);
+    assert!(rel(s.amplitude[0], 1.200_753_644_439_4) < 1e-8 && rel(s.period, 6.585_517_428_244) < 1e-9);
+    assert!(rel(s.multiplier, 0.001_773_762_959) < 1e-6, "{}", s.multiplier);
+}
+
+#[test]
+fn slowly_attracting_cycle_is_reported_once() {
+    // x'' = 0.05 x' - 0.015 x'^3 - 4x - 0.2 sgn x: multiplier 0.861 per turn, so the search
+    // transients end away from the cycle and all converge to it (it was listed 16 times).
+    // SciPy (DOP853, rtol 1e-13, branch by branch, Brent on the return map to x1 = 0): x2 =
+    // 2.1283890639168 there, period 3.0478131084909, multiplier 0.861231769.
+    let sys = ExprSystem::parse("x2", "0.05*x2 - 0.015*x2^3 - 4*x1 - 0.2*sgn(x1)").unwrap();
+    let (_, co) = orbits(&sys, &w([-6.0, 6.0], [-6.0, 6.0]));
+    assert_eq!(co.limit_cycles.len(), 1, "{:?}", co.limit_cycles.iter().map(|c| c.period).collect::<Vec<_>>());
+    let c = &co.limit_cycles[0];
+    assert!(c.stable && co.unverified.is_empty() && co.families.is_empty());
+    assert!(rel(c.period, 3.047_813_108_490_9) < 1e-9 && rel(c.multiplier, 0.861_231_769) < 1e-7);
+    assert!(rel(c.amplitude[1], 2.128_389_063_916_8) < 1e-8, "{:?}", c.amplitude);
+}

@@ -177,3 +177,43 @@ fn coulomb_friction_stiction_segment() {
     // The ends to the residual tolerance (a side's field is |x1 -+ 1| <= 1e-9 max|f| there).
     assert!((lo + 1.0).abs() < 1e-7 && (hi - 1.0).abs() < 1e-7, "[{lo}, {hi}]");
 }
+
+#[test]
+fn equilibria_on_kinks_and_curves_with_a_zero_jacobian() {
+    // x1' = -0.5 sin x1, x2' = 0.5 x2^2 + 0.5 sin x1 - 0.1|x2|: at x1 = k pi, x2 = 0 or |x2| = 0.2.
+    // The three on the kink x2 = 0 have Newton basins (|x2| < 0.1) narrower than the grid's
+    // cells; found from starts on the kink, and without a linearisation. (Found by a random
+    // sweep; the grid alone listed only the six at x2 = +-0.2.)
+    let sys = ExprSystem::parse("-0.5*sin(x1)", "0.5*x2^2 + 0.5*sin(x1) - 0.1*abs(x2)").unwrap();
+    let win = w([-5.0, 5.0], [-5.0, 5.0]);
+    let eq = equilibria(&sys, &win).unwrap();
+    assert_eq!(eq.points.len(), 9, "{:?}", eq.points.iter().map(|e| e.x).collect::<Vec<_>>());
+    assert_each_once(&eq, &win, 1e-3);
+    for e in &eq.points {
+        let k = (e.x[0] / std::f64::consts::PI).round();
+        assert!((e.x[0] - k * std::f64::consts::PI).abs() < 1e-12);
+        if e.x[1].abs() < 1e-12 {
+            assert!(matches!(e.nature, Nature::Nonsmooth { .. }) && e.kind == Kind::Degenerate);
+        } else {
+            assert!((e.x[1].abs() - 0.2).abs() < 1e-12 && e.kind.is_hyperbolic());
+        }
+    }
+    // x1' = 0.1 x1^3, x2' = 0.1 x1^3 - x1^2 x2: the whole line x1 = 0 is equilibria and the
+    // Jacobian vanishes on it (every direction is a null direction; before: dozens of
+    // "saddles" within 1e-4 of the origin).
+    let sys = ExprSystem::parse("0.1*x1^3", "0.1*x1^3 - x1^2*x2").unwrap();
+    let eq = equilibria(&sys, &win).unwrap();
+    assert!(eq.points.is_empty(), "{:?}", eq.points.iter().map(|e| e.x).collect::<Vec<_>>());
+    assert_eq!(eq.curves.len(), 1);
+    assert!(eq.curves[0].iter().all(|p| p[0].abs() < 1e-12));
+    // A closed curve of equilibria (the unit circle of x1' = x1^2 + x2^2 - 1, x2' = 0) is traced
+    // once around.
+    let sys = ExprSystem::parse("x1^2 + x2^2 - 1", "0").unwrap();
+    let eq = equilibria(&sys, &w([-2.0, 2.0], [-2.0, 2.0])).unwrap();
+    assert!(eq.points.is_empty());
+    assert_eq!(eq.curves.len(), 1);
+    let c = &eq.curves[0];
+    assert!(c.iter().all(|p| (p[0].hypot(p[1]) - 1.0).abs() < 1e-12));
+    let length: f64 = c.windows(2).map(|s| (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1])).sum();
+    assert!((length - std::f64::consts::TAU).abs() < 0.05, "{length}");
+}
