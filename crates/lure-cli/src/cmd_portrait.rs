@@ -67,12 +67,18 @@ fn linearisation(e: &Equilibrium) -> &'static str {
     }
 }
 
+/// Largest `--trajectories`: every trajectory is kept (about 40 KB each) for the figure; at
+/// this number a portrait takes about 2 s and 200 MB.
+pub const MAX_TRAJECTORIES: usize = 4000;
+
 /// Runs `lure portrait`.
 pub fn run(file: &Path, as_json: bool, plot: Option<&Path>, trajectories: usize) -> Outcome<()> {
-    let sf = read_system(file)?;
-    if trajectories > 100_000 {
-        return Err(Failure::input(format!("--trajectories must be at most 100000 (got {trajectories})")));
+    if trajectories > MAX_TRAJECTORIES {
+        return Err(Failure::input(format!(
+            "--trajectories must be at most {MAX_TRAJECTORIES} (got {trajectories}): each trajectory is kept for the figure"
+        )));
     }
+    let sf = read_system(file)?;
     let opts = PortraitOptions { trajectories, ..Default::default() };
     let p = portrait(&sf.system, &sf.window, &opts).map_err(|e| match e {
         lure_phaseplane::PhaseError::NotFinite { .. } => Failure::input(e.to_string()),

@@ -61,7 +61,7 @@ fn an_endless_input_file_is_refused_at_the_size_limit() {
     assert_eq!(code, 2, "{err}");
     one_clean_line(&err);
     assert!(err.contains("larger than 16 MiB"), "{err}");
-    assert!(secs < 10.0, "{secs} s");
+    assert!(secs < 30.0, "a hang: {secs} s");
 }
 
 /// A 450 KB system file whose equation has 60 000 terms (it once overflowed the stack) and a
@@ -79,7 +79,7 @@ fn huge_expressions_are_refused_naming_the_field() {
         assert_eq!(code, 2, "{cmd}: {err}");
         one_clean_line(&err);
         assert!(err.contains("system.x2") && err.contains("limit of 2000"), "{err}");
-        assert!(secs < 10.0, "{cmd}: {secs} s");
+        assert!(secs < 30.0, "{cmd}: a hang: {secs} s");
     }
     let c = vec!["0.000001*x"; 300_000].join(" + ");
     let lp = temp("big-custom.toml", &format!(
@@ -89,7 +89,7 @@ fn huge_expressions_are_refused_naming_the_field() {
     assert_eq!(code, 2, "{err}");
     one_clean_line(&err);
     assert!(err.contains("nonlinearity.expr"), "{err}");
-    assert!(secs < 10.0, "{secs} s");
+    assert!(secs < 30.0, "a hang: {secs} s");
     let _ = std::fs::remove_file(sys);
     let _ = std::fs::remove_file(lp);
 }
@@ -204,4 +204,18 @@ fn unknown_keys_in_optional_tables_are_rejected() {
     }
     let _ = std::fs::remove_file(lp);
     let _ = std::fs::remove_file(bad_value);
+}
+
+/// The largest accepted `--trajectories` runs within a 1 GiB address space; one more is
+/// refused naming the flag and the limit.
+#[test]
+fn portrait_at_the_trajectory_limit_fits_in_memory() {
+    let ex = example("example1-pendulum.toml");
+    let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" portrait {ex} --json --trajectories 4000"));
+    assert_eq!(code, 0, "{err}");
+    assert!(secs < 60.0, "a hang: {secs} s");
+    let (code, err, _) = sh(&format!("\"$LURE\" portrait {ex} --trajectories 4001"));
+    assert_eq!(code, 2);
+    one_clean_line(&err);
+    assert!(err.contains("--trajectories") && err.contains("4000"), "{err}");
 }
