@@ -39,7 +39,7 @@ pub fn numbers(v: &Value, field: &str) -> Outcome<Vec<f64>> {
     a.iter().enumerate().map(|(i, x)| number(x, &format!("{field}[{i}]"))).collect()
 }
 
-fn roots_list(v: &Value, field: &str) -> Outcome<Vec<Complex64>> {
+pub fn roots_list(v: &Value, field: &str) -> Outcome<Vec<Complex64>> {
     let Value::Array(a) = v else {
         return Err(Failure::input(format!("{field} must be an array")));
     };

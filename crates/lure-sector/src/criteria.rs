@@ -1,8 +1,63 @@
-//! The circle and Popov criteria and the Hurwitz sector.
+//! The circle and Popov criteria, each checked against the constant gains before it is reported.
+//!
+//! # The circle criterion by loop transformation
+//! For the sector $[k_1, k_2]$ write $G_t = G/(1 + k_1G) = N/D_k$, $D_k = D + k_1N$. The loop is
+//! absolutely stable when $Z = (1 + k_2G)/(1 + k_1G)$ is strictly positive real (Khalil,
+//! *Nonlinear Systems*, 3rd ed., Thm. 7.1 and its proof; Lemma 6.1 for SPR), i.e. when
+//! 1. $D_k$ is Hurwitz (the constant gain $k_1$ stabilises), and
+//! 2. $\operatorname{Re} Z(j\omega) > 0$ for all $\omega \in [0, \infty]$, which, since
+//!    $Z = 1 + (k_2 - k_1)G_t$, is $1 + (k_2 - k_1)\operatorname{Re}G_t(j\omega) > 0$.
+//!
+//! With $\mu = \inf_\omega \operatorname{Re}G_t(j\omega)$ the criterion proves $[k_1, k_2]$ exactly
+//! when $D_k$ is Hurwitz and $k_2 < k_1 - 1/\mu$ (every $k_2$ when $\mu \ge 0$): `max_k2` is in
+//! closed form. This is the familiar graphical statement in every case at once —
+//! $\operatorname{Re}[(1 + k_2G)\overline{(1 + k_1G)}] = 1 + (k_1 + k_2)\operatorname{Re}G + k_1k_2|G|^2$, so
+//! condition 2 says: for $0 < k_1 < k_2$ (and $k_1 < k_2 < 0$) $G(j\omega)$ stays outside the disc
+//! $D(k_1, k_2)$ on the diameter $[-1/k_1, -1/k_2]$, and condition 1 is then the Nyquist count
+//! ($P$ counter-clockwise encirclements of the disc, $P$ the open right-half-plane poles of
+//! $G$); for $k_1 = 0$, $\operatorname{Re}G > -1/k_2$ with $G$ Hurwitz; for $k_1 < 0 < k_2$,
+//! $G(j\omega)$ strictly *inside* the disc on $[-1/k_2, -1/k_1]$, which with condition 1 forces $G$
+//! Hurwitz (a plot inside a bounded disc that avoids $-1/k_1$ cannot encircle it). The
+//! condition is decided exactly: $\operatorname{Re}G_t = \operatorname{Re}[N\overline{D_k}]/|D_k|^2$ is a
+//! rational function of $\omega$ whose infimum [`crate::inf_on_half_line`] takes from the real
+//! roots of its derivative's numerator and its limits.
+//!
+//! # The Popov criterion
+//! For $[k_1, k_2]$ after the same transformation ($f \to f - k_1x$, sector $[0, k]$,
+//! $k = k_2 - k_1$): $G_t$ Hurwitz, or one simple pole at the origin with the rest Hurwitz and
+//! $\lim_{s\to0}sG_t(s) > 0$ (then $q > 0$ and the sector is $(0, k]$), and some $q \ge 0$ with
+//! $\operatorname{Re}[(1 + j\omega q)G_t(j\omega)] + 1/k > 0$ for all $\omega$ (Popov 1961; Khalil
+//! Thm. 7.3). $m(q) = \inf_\omega \operatorname{Re}[(1 + j\omega q)G_t]$ is an infimum of affine
+//! functions of $q$, hence concave; it is maximised by golden-section search in $\log(1 + q)$,
+//! each $m(q)$ exact.
+//!
+//! # Scale
+//! Everything is computed on the plant in its own time unit ([`crate::scale`]); gains are
+//! invariant, frequencies and $q$ are mapped back.
+//!
+//! # The falsifier
+//! A verdict is reported only after it survives a check independent of the frequency-domain
+//! computation that produced it:
+//! - the infimum is compared with $\operatorname{Re}G_t(j\omega)$ (or the Popov function) evaluated
+//!   directly at 2000 logarithmically spaced frequencies and at the reported minimiser — a
+//!   sample below it means the polynomial computation went wrong;
+//! - every gain range the criterion claims ($[k_1, k_2]$ when proved, $[k_1, \texttt{max\_k2})$
+//!   always) must lie in one interval of stabilising constant gains ([`crate::gains`]), and
+//!   about seventy gains sampled across it (its ends, linearly and logarithmically spaced
+//!   interior points) must each give a closed loop certified Hurwitz ([`crate::stability`]) —
+//!   the necessary condition every absolute-stability proof implies.
+//!
+//! When a check fails the verdict is withheld: `proved` is false, `max_k2` is 0, and
+//! `falsified_by` holds the offending gain. When the plant's expanded polynomials lose more
+//! than eight digits on the imaginary axis (e.g. $(s+1)^{110}$), the criteria are not computed
+//! and the note says so.
 
+use crate::gains::{stabilising_gains, HurwitzSector};
+use crate::plant::SectorPlant;
 use crate::rational::inf_on_half_line;
+use crate::stability::{poly_test, Stability};
 use crate::SectorError;
-use lure_lti::{Poly, Tf};
+use lure_lti::{Complex64, Poly, Tf};
 
 /// A sector $[k_1, k_2]$ ($k_2 = \infty$ allowed).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,247 +90,439 @@ impl SectorBounds {
 /// The verdict of the circle criterion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CircleVerdict {
-    /// Whether the criterion's hypotheses hold (e.g. $G$ Hurwitz for $k_1 \le 0$).
+    /// Whether the criterion's hypothesis holds: $G/(1 + k_1G)$ Hurwitz (for $k_1 = 0$: $G$
+    /// Hurwitz; for $k_1 > 0$: the Nyquist plot encircles $-1/k_1$ $P$ times).
     pub applicable: bool,
-    /// Whether it proves the sector as given.
+    /// Whether it proves the sector as given (and the proof survived the falsifier).
     pub proved: bool,
-    /// $\sup k_2$ it proves for this $k_1$ (`f64::INFINITY`: unbounded; 0: nothing).
+    /// $\sup k_2$ it proves for this $k_1$ (`f64::INFINITY`: unbounded; 0: nothing, or withheld).
     pub max_k2: f64,
-    /// The closest approach: the frequency (None: a limit at $0$ or $\infty$) and the margin of
-    /// the inequality there (positive when it holds).
+    /// The closest approach: the frequency in rad/s (None: a limit at $0$ or $\infty$) and the
+    /// margin $1 + (k_2 - k_1)\operatorname{Re}G_t$ there (for $k_2 = \infty$: $\operatorname{Re}G_t$).
     pub closest: Option<(Option<f64>, f64)>,
-    /// Why it is not applicable, or remarks.
+    /// Why it is not applicable or not decided, or remarks.
     pub note: String,
+    /// False when the test could not be carried out in double precision (then nothing is
+    /// claimed: `proved` false, `max_k2` 0).
+    pub decided: bool,
+    /// A constant gain in the claimed range that is not certified stabilising: the
+    /// computation's claim was refuted and withheld.
+    pub falsified_by: Option<f64>,
 }
 
 /// The verdict of the Popov criterion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PopovVerdict {
-    /// Whether the hypotheses hold ($G$ Hurwitz, or one simple pole at the origin with
-    /// $\lim_{s\to0}sG(s) > 0$, after the loop transformation for $k_1 \ne 0$).
+    /// Whether the hypotheses hold ($G_t = G/(1 + k_1G)$ Hurwitz, or one simple pole at the
+    /// origin with the rest Hurwitz and $\lim_{s\to0}sG_t(s) > 0$).
     pub applicable: bool,
-    /// Whether it proves the sector as given.
+    /// Whether it proves the sector as given (and the proof survived the falsifier).
     pub proved: bool,
-    /// A multiplier $q$ that proves the given sector.
+    /// A multiplier $q$ (seconds) that proves the given sector.
     pub q: Option<f64>,
-    /// $\sup k_2$ it proves for this $k_1$ (original coordinates; `f64::INFINITY`: unbounded).
+    /// $\sup k_2$ it proves for this $k_1$ (original coordinates; `f64::INFINITY`: unbounded;
+    /// 0: nothing, or withheld).
     pub max_k2: f64,
-    /// The multiplier that attains `max_k2` (or the best found).
+    /// The multiplier that attains `max_k2` (or the best found), seconds.
     pub q_best: f64,
     /// Remarks.
     pub note: String,
+    /// False when the test could not be carried out in double precision.
+    pub decided: bool,
+    /// A constant gain in the claimed range that is not certified stabilising.
+    pub falsified_by: Option<f64>,
+}
+
+/// Everything `lure sector` reports for one plant and sector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectorReport {
+    /// The circle criterion.
+    pub circle: CircleVerdict,
+    /// The Popov criterion.
+    pub popov: PopovVerdict,
+    /// The stabilising constant gains and the Hurwitz sector.
+    pub hurwitz: HurwitzSector,
 }
 
 struct Parts {
     p: Poly,
     q: Poly,
     m: Poly,
-    nr: Poly,
-    ni: Poly,
-    dr: Poly,
-    di: Poly,
 }
 
+/// $N(j\omega)\overline{D(j\omega)} = P + jQ$ and $M = |D(j\omega)|^2$.
 fn parts(num: &Poly, den: &Poly) -> Parts {
     let (nr, ni) = num.split_imaginary_axis();
     let (dr, di) = den.split_imaginary_axis();
     let p = nr.mul(&dr).add(&ni.mul(&di));
     let q = ni.mul(&dr).sub(&nr.mul(&di));
     let m = dr.mul(&dr).add(&di.mul(&di));
-    Parts { p, q, m, nr, ni, dr, di }
+    Parts { p, q, m }
 }
 
-fn hurwitz(p: &Poly) -> Result<bool, SectorError> {
-    let tol = lure_lti::tf::AXIS_TOLERANCE;
-    Ok(p.roots()?.iter().all(|z| z.re < -tol * (1.0 + z.norm())))
-}
+/// The largest number of digits the polynomial computations may lose.
+const MAX_DIGITS_LOST: f64 = 8.0;
 
-/// $\inf_\omega$ of $|G - c|^2 - r^2$ scaled by $|D|^2$, i.e. of $(|N - cD|^2 - r^2M)/M$.
-fn disc_margin(pt: &Parts, c: f64, r: f64) -> Result<(f64, Option<f64>), SectorError> {
-    let a = pt.nr.sub(&pt.dr.scale(c));
-    let b = pt.ni.sub(&pt.di.scale(c));
-    let num = a.mul(&a).add(&b.mul(&b)).sub(&pt.m.scale(r * r));
-    let inf = inf_on_half_line(&num, &pt.m)?;
-    Ok((inf.value, inf.at))
-}
-
-/// (applicable, proved, (margin, frequency of the closest approach)).
-type CircleTest = (bool, bool, (f64, Option<f64>));
-
-/// Whether the circle criterion proves $[k_1, k_2]$ (both finite), with the margin.
-fn circle_test(g: &Tf, pt: &Parts, k1: f64, k2: f64) -> Result<CircleTest, SectorError> {
-    let hurwitz_g = hurwitz(g.den())?;
-    if k1 > 0.0 {
-        // Outside the disc on [-1/k1, -1/k2] and P encirclements: the closed loop with gain k1 is
-        // Hurwitz exactly when the encirclement count is right (the plot avoids the disc).
-        let c = -0.5 * (1.0 / k1 + 1.0 / k2);
-        let r = 0.5 * (1.0 / k1 - 1.0 / k2);
-        let (m, at) = disc_margin(pt, c, r)?;
-        let enc = hurwitz(&g.characteristic(k1))?;
-        Ok((true, m > 0.0 && enc, (m, at)))
-    } else if k1 == 0.0 {
-        if !hurwitz_g {
-            return Ok((false, false, (f64::NAN, None)));
+/// Frequencies (rescaled) for the direct-evaluation checks.
+fn check_grid(extra: Option<f64>) -> Vec<f64> {
+    let mut w: Vec<f64> = (0..=2000).map(|i| 10f64.powf(-6.0 + 12.0 * i as f64 / 2000.0)).collect();
+    if let Some(a) = extra {
+        for d in [-1e-3, -1e-6, 0.0, 1e-6, 1e-3] {
+            w.push(a * (1.0 + d));
         }
-        // Re G > -1/k2  <=>  (P + M/k2)/M > 0.
-        let inf = inf_on_half_line(&pt.p.add(&pt.m.scale(1.0 / k2)), &pt.m)?;
-        Ok((true, inf.value > 0.0, (inf.value, inf.at)))
-    } else if k2 > 0.0 {
-        if !hurwitz_g {
-            return Ok((false, false, (f64::NAN, None)));
-        }
-        // Inside the disc on [-1/k2, -1/k1].
-        let c = -0.5 * (1.0 / k1 + 1.0 / k2);
-        let r = 0.5 * (1.0 / k2 - 1.0 / k1);
-        let (m, at) = disc_margin(pt, c, r)?;
-        Ok((true, -m > 0.0 && m.is_finite(), (-m, at)))
-    } else {
-        // k1 < k2 <= 0: -G with [-k2, -k1].
-        let neg = Tf::from_polys(g.num().scale(-1.0), g.den().clone())?;
-        let pn = parts(neg.num(), neg.den());
-        if k2 == 0.0 {
-            return circle_test(&neg, &pn, 0.0, -k1);
-        }
-        circle_test(&neg, &pn, -k2, -k1)
     }
+    w
 }
 
-/// The largest $k_2$ a monotone test proves for fixed $k_1$, by bisection on $s = \arctan k_2$
-/// (80 halvings); `f64::INFINITY` when it proves $k_2 = 10^{15}$ (beyond that, unbounded), 0 when
-/// it proves nothing above $k_1$.
-fn sup_k2(k1: f64, test: &dyn Fn(f64) -> Result<bool, SectorError>) -> Result<f64, SectorError> {
-    let big = 1e15_f64.max(1e6 * k1.abs());
-    if test(big)? {
-        return Ok(f64::INFINITY);
-    }
-    let (mut lo, mut hi) = (k1.atan(), big.atan());
-    let lo_k = k1 + 1e-12 * (1.0 + k1.abs());
-    if !test(lo_k)? {
-        return Ok(0.0);
-    }
-    lo = lo.max(lo_k.atan());
-    for _ in 0..80 {
-        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs()) {
-            break;
+/// Compares an infimum with direct evaluation; `Some((w, value))` when a sample lies below it
+/// by more than $10^{-8}$ of the size of the terms (`f` returns the real part of a complex
+/// number and that number's magnitude, the scale of its rounding error).
+fn refute_infimum(f: &dyn Fn(f64) -> (f64, f64), inf: f64, at: Option<f64>) -> Option<(f64, f64)> {
+    check_grid(at).into_iter().find_map(|w| {
+        let (v, size) = f(w);
+        (v.is_finite() && size.is_finite() && v < inf - 1e-8 * (size + inf.abs()) - 1e-300).then_some((w, v))
+    })
+}
+
+/// The Hurwitz test of $G_t$'s denominator with an exact pole at the origin removed.
+fn rest_stability(p: &SectorPlant, dk: &Poly, k1: f64) -> Stability {
+    if k1 == 0.0 {
+        if let Some(f) = p.factored() {
+            let mut rest = f.poles().to_vec();
+            if let Some(i) = rest.iter().position(|z| *z == Complex64::new(0.0, 0.0)) {
+                rest.remove(i);
+            }
+            return if rest.iter().all(|z| z.re < 0.0) { Stability::Hurwitz } else { Stability::NotHurwitz };
         }
-        let mid = 0.5 * (lo + hi);
-        if test(mid.tan())? {
-            lo = mid;
+    }
+    let c = dk.coeffs()[1..].to_vec();
+    let n = p.scaled().num();
+    let d = p.scaled().den();
+    let a: Vec<f64> = (1..dk.coeffs().len())
+        .map(|j| d.coeffs().get(j).map_or(0.0, |v| v.abs()) + (k1 * n.coeffs().get(j).copied().unwrap_or(0.0)).abs())
+        .collect();
+    poly_test(&c, &a)
+}
+
+fn withheld_note(k: f64, why: &str) -> String {
+    format!("criterion claims proof but sampled gain κ={k:.9e} {why}: verdict withheld")
+}
+
+/// Samples the gain range from `lo` to `hi` (ends excluded when open; `hi` may be infinite)
+/// and returns the first gain that is not certified stabilising, with the reason.
+fn refute_range(
+    p: &SectorPlant,
+    h: &HurwitzSector,
+    lo: f64,
+    hi: f64,
+    lo_open: bool,
+    hi_open: bool,
+) -> Option<(f64, String)> {
+    // One interval of stabilising gains must hold the whole range.
+    let inside = h.stabilising.iter().find(|i| {
+        let low = if lo_open { lo >= i.k1 } else { lo > i.k1 };
+        let high = if hi.is_infinite() {
+            i.k2 == f64::INFINITY
+        } else if hi_open {
+            hi <= i.k2
         } else {
-            hi = mid;
+            hi < i.k2
+        };
+        low && high
+    });
+    if inside.is_none() {
+        let bad = h
+            .stabilising
+            .iter()
+            .find(|i| (if lo_open { lo >= i.k1 } else { lo > i.k1 }) && lo < i.k2)
+            .map_or(lo, |i| i.k2);
+        let why = if h.resolved {
+            "is a boundary of the stabilising gains (a closed-loop root on the imaginary axis)"
+        } else {
+            "is not in a resolved interval of stabilising gains"
+        };
+        return Some((bad, why.to_string()));
+    }
+    let top = if hi.is_finite() { hi } else { lo.abs().max(1.0) * 1e12 };
+    let a = if lo_open { lo + 1e-9 * (top - lo) } else { lo };
+    let b = if hi_open && hi.is_finite() { hi - 1e-9 * (hi - lo) } else { top };
+    let mut ks = vec![a, b];
+    ks.extend((1..32).map(|i| a + (b - a) * i as f64 / 32.0));
+    let mut logs = |x: f64, y: f64| {
+        // 16 points geometrically spaced from x to y (same sign, |x| < |y|).
+        let r = y / x;
+        ks.extend((0..16).map(|i| x * r.powf(i as f64 / 15.0)));
+    };
+    if a < 0.0 && b > 0.0 {
+        logs(-1e-6 * a.abs(), a);
+        logs(1e-6 * b, b);
+    } else if a > 0.0 {
+        logs(a, b);
+    } else if a == 0.0 && b > 0.0 {
+        logs(1e-6 * b, b);
+    } else if b < 0.0 {
+        logs(b, a);
+    } else if b == 0.0 && a < 0.0 {
+        logs(1e-6 * a, a);
+    }
+    for k in ks {
+        if !k.is_finite() {
+            continue;
+        }
+        match p.closed_loop(k) {
+            Stability::Hurwitz => {}
+            Stability::NotHurwitz => return Some((k, "is not stabilising".into())),
+            Stability::Undecided => {
+                return Some((k, "cannot be certified stabilising in double precision".into()));
+            }
         }
     }
-    Ok(lo.tan())
+    None
 }
 
-/// The circle criterion for the sector $[k_1, k_2]$.
-///
-/// # Errors
-/// An invalid sector; root-finding failures.
-pub fn circle(g: &Tf, s: SectorBounds) -> Result<CircleVerdict, SectorError> {
-    if !g.is_rational() {
+/// Checks a claimed `max_k2` against the stabilising interval holding `k1`; clamps a value
+/// that exceeds its end by rounding only.
+fn check_max(p: &SectorPlant, h: &HurwitzSector, k1: f64, k1_open: bool, max_k2: f64) -> Result<f64, (f64, String)> {
+    let Some(iv) = h.stabilising.iter().find(|i| (if k1_open { k1 >= i.k1 } else { k1 > i.k1 }) && k1 < i.k2) else {
+        return Err((k1, "is not in a resolved interval of stabilising gains".into()));
+    };
+    let mut m = max_k2;
+    if m > iv.k2 {
+        if iv.k2.is_finite() && m.is_finite() && m - iv.k2 <= 1e-9 * (iv.k2 - k1).abs().max(iv.k2.abs()) {
+            m = iv.k2;
+        } else {
+            return Err((
+                iv.k2,
+                "is a boundary of the stabilising gains (a closed-loop root on the imaginary axis)".into(),
+            ));
+        }
+    }
+    match refute_range(p, h, k1, m, k1_open, true) {
+        Some(bad) => Err(bad),
+        None => Ok(m),
+    }
+}
+
+fn circle_raw(p: &SectorPlant, s: SectorBounds) -> Result<CircleVerdict, SectorError> {
+    let base = CircleVerdict {
+        applicable: false,
+        proved: false,
+        max_k2: 0.0,
+        closest: None,
+        note: String::new(),
+        decided: true,
+        falsified_by: None,
+    };
+    if !p.is_rational() {
         return Ok(CircleVerdict {
-            applicable: false,
-            proved: false,
-            max_k2: 0.0,
-            closest: None,
             note: "not applicable to a plant with dead time (decided exactly only for rational G)".into(),
+            ..base
         });
     }
-    let pt = parts(g.num(), g.den());
     let (k1, k2) = (s.k1, s.k2);
-    if k1 == k2 {
-        // The disc collapses to the point -1/k: the Nyquist criterion for 1 + kG.
-        let ok = hurwitz(&g.characteristic(k1))?;
-        let max = sup_k2(k1, &|k: f64| Ok(circle_test(g, &pt, k1, k)?.1))?;
+    match p.closed_loop(k1) {
+        Stability::Hurwitz => {}
+        Stability::NotHurwitz => {
+            let note = if k1 == 0.0 {
+                "G is not Hurwitz, which the circle criterion needs for k1 = 0".to_string()
+            } else {
+                format!("1 + k1 G is not Hurwitz: the constant gain k1 = {k1} does not stabilise (the Nyquist plot does not encircle -1/k1 P times), and every sector containing it fails")
+            };
+            return Ok(CircleVerdict { note, ..base });
+        }
+        Stability::Undecided => {
+            return Ok(CircleVerdict {
+                decided: false,
+                note: "whether 1 + k1 G is Hurwitz is not decidable in double precision (a root within rounding of the imaginary axis)".into(),
+                ..base
+            });
+        }
+    }
+    let applicable = CircleVerdict { applicable: true, ..base };
+    let (lost, at) = p.digits_lost(k1);
+    if lost > MAX_DIGITS_LOST {
         return Ok(CircleVerdict {
-            applicable: true,
-            proved: ok,
-            max_k2: max,
-            closest: None,
-            note: "k1 = k2: the disc is the point -1/k and the criterion is the Nyquist criterion".into(),
+            decided: false,
+            note: format!(
+                "beyond double precision: the plant's expanded polynomials lose about {lost:.0} of 16 digits near w = {:.3e} rad/s; the circle test is not computed",
+                at * p.frequency_scale()
+            ),
+            ..applicable
         });
     }
-    let test = |k: f64| -> Result<bool, SectorError> { Ok(circle_test(g, &pt, k1, k)?.1) };
-    let probe = if k2.is_finite() { k2 } else { 1e15_f64.max(1e6 * k1.abs()) };
-    let (applicable, proved_finite, closest) = circle_test(g, &pt, k1, probe)?;
-    if !applicable {
+    let g = p.scaled();
+    let dk = g.den().add(&g.num().scale(k1));
+    let pt = parts(g.num(), &dk);
+    let inf = inf_on_half_line(&pt.p, &pt.m)?;
+    let mu = inf.value;
+    let gt = |w: f64| {
+        let v = p.eval(w);
+        let z = v / (v * k1 + 1.0);
+        (z.re, z.norm())
+    };
+    if let Some((w, v)) = refute_infimum(&gt, mu, inf.at) {
         return Ok(CircleVerdict {
-            applicable: false,
-            proved: false,
-            max_k2: 0.0,
-            closest: None,
-            note: "G is not Hurwitz, which the circle criterion needs for k1 <= 0".into(),
+            decided: false,
+            note: format!(
+                "the exact infimum of Re G/(1 + k1 G) ({mu:.6e}) is contradicted by its value {v:.6e} at w = {:.6e} rad/s: the polynomial computation lost precision; not decided",
+                w * p.frequency_scale()
+            ),
+            ..applicable
         });
     }
-    let max_k2 = sup_k2(k1, &test)?;
-    let proved = if k2.is_finite() { proved_finite } else { max_k2 == f64::INFINITY };
-    Ok(CircleVerdict { applicable: true, proved, max_k2, closest: Some((closest.1, closest.0)), note: String::new() })
+    let max_k2 = if mu >= 0.0 { f64::INFINITY } else { k1 - 1.0 / mu };
+    let (proved, margin) = if k1 == k2 {
+        (true, 1.0)
+    } else if k2.is_infinite() {
+        (mu >= 0.0, mu)
+    } else {
+        let m = 1.0 + (k2 - k1) * mu;
+        (m > 1e-12, m)
+    };
+    let note = if k1 == k2 {
+        "k1 = k2: the disc is the point -1/k and the criterion is the Nyquist criterion".to_string()
+    } else {
+        String::new()
+    };
+    Ok(CircleVerdict {
+        proved,
+        max_k2,
+        closest: Some((inf.at.map(|w| w * p.frequency_scale()), margin)),
+        note,
+        ..applicable
+    })
 }
 
-/// $m(q) = \inf_{\omega>0}\operatorname{Re}[(1 + j\omega q)G(j\omega)] = \inf (P - q\omega Q)/M$.
-fn popov_inf(pt: &Parts, q: f64) -> Result<f64, SectorError> {
+/// The circle verdict after the falsifier.
+fn circle_checked(p: &SectorPlant, s: SectorBounds, h: &HurwitzSector) -> Result<CircleVerdict, SectorError> {
+    Ok(falsify_circle(p, s, h, circle_raw(p, s)?))
+}
+
+/// The falsifier applied to a circle verdict (see the module notes).
+fn falsify_circle(p: &SectorPlant, s: SectorBounds, h: &HurwitzSector, mut c: CircleVerdict) -> CircleVerdict {
+    if !(c.applicable && c.decided) {
+        return c;
+    }
+    let claim = if c.proved { refute_range(p, h, s.k1, s.k2, false, false) } else { None };
+    let claim = claim.or_else(|| match check_max(p, h, s.k1, false, c.max_k2) {
+        Ok(m) => {
+            c.max_k2 = m;
+            None
+        }
+        Err(bad) => Some(bad),
+    });
+    if let Some((k, why)) = claim {
+        c.note = withheld_note(k, &why);
+        c.proved = false;
+        c.max_k2 = 0.0;
+        c.falsified_by = Some(k);
+    }
+    c
+}
+
+/// $m(q) = \inf_{\omega>0}\operatorname{Re}[(1 + j\omega q)G_t(j\omega)] = \inf (P - q\omega Q)/M$.
+fn popov_inf(pt: &Parts, q: f64) -> Result<(f64, Option<f64>), SectorError> {
     let w = Poly::from_ascending(vec![0.0, 1.0]);
     let num = pt.p.sub(&w.mul(&pt.q).scale(q));
-    Ok(inf_on_half_line(&num, &pt.m)?.value)
+    let r = inf_on_half_line(&num, &pt.m)?;
+    Ok((r.value, r.at))
 }
 
-/// The Popov criterion for the sector $[k_1, k_2]$ (after the loop transformation
-/// $G \to G/(1 + k_1G)$, $f \to f - k_1x$ when $k_1 \ne 0$).
-///
-/// The best multiplier maximises the concave function $m(q)$ (an infimum of affine functions of
-/// $q$) by golden-section search in $\log(1 + q)$ after bracketing on $q = 0, 10^{-3}, \dots, 10^6$;
-/// each $m(q)$ is exact.
-///
-/// # Errors
-/// An invalid sector; root-finding failures.
-pub fn popov(g: &Tf, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
-    let na = |note: &str| PopovVerdict {
+fn popov_raw(p: &SectorPlant, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
+    let base = PopovVerdict {
         applicable: false,
         proved: false,
         q: None,
         max_k2: 0.0,
         q_best: 0.0,
-        note: note.into(),
+        note: String::new(),
+        decided: true,
+        falsified_by: None,
     };
-    if !g.is_rational() {
+    let na = |note: &str| PopovVerdict { note: note.into(), ..base.clone() };
+    if !p.is_rational() {
         return Ok(na("not applicable to a plant with dead time (decided exactly only for rational G)"));
     }
     let (k1, k2) = (s.k1, s.k2);
-    let den = if k1 != 0.0 { g.characteristic(k1) } else { g.den().clone() };
-    let gt = Tf::from_polys(g.num().clone(), den)?;
-    let poles = gt.poles()?;
-    let tol = lure_lti::tf::AXIS_TOLERANCE;
-    let at_origin = poles.iter().filter(|p| p.norm() <= 1e-9).count();
-    let others_stable = poles.iter().filter(|p| p.norm() > 1e-9).all(|p| p.re < -tol * (1.0 + p.norm()));
+    let g = p.scaled();
+    let dk = g.den().add(&g.num().scale(k1));
+    let at_origin = dk.coeffs().iter().take_while(|c| **c == 0.0).count();
     let mut note = String::new();
-    let need_q_positive = match (at_origin, others_stable) {
-        (0, true) => false,
-        (1, true) => {
-            // lim s->0 s G(s) = N(0) / (D/s)(0) > 0.
-            let d = gt.den().coeffs();
-            let lim = gt.num().coeffs().first().copied().unwrap_or(0.0) / d.get(1).copied().unwrap_or(f64::NAN);
+    let need_q_positive = match at_origin {
+        0 => match p.closed_loop(k1) {
+            Stability::Hurwitz => false,
+            Stability::NotHurwitz => {
+                return Ok(na(if k1 != 0.0 {
+                    "G/(1 + k1 G) is not Hurwitz"
+                } else {
+                    "G is not Hurwitz (and not a simple integrator with a Hurwitz rest)"
+                }))
+            }
+            Stability::Undecided => {
+                return Ok(PopovVerdict {
+                    decided: false,
+                    note: "whether G/(1 + k1 G) is Hurwitz is not decidable in double precision".into(),
+                    ..base
+                })
+            }
+        },
+        1 => {
+            match rest_stability(p, &dk, k1) {
+                Stability::Hurwitz => {}
+                Stability::NotHurwitz => {
+                    return Ok(na("G/(1 + k1 G) has a pole at the origin and its other poles are not all in the open left half-plane"))
+                }
+                Stability::Undecided => {
+                    return Ok(PopovVerdict {
+                        decided: false,
+                        note: "whether the poles of G/(1 + k1 G) other than the origin are in the open left half-plane is not decidable in double precision".into(),
+                        ..base
+                    })
+                }
+            }
+            // lim s->0 s Gt(s) = N(0) / (Dk/s)(0) > 0.
+            let lim = g.num().eval(0.0) / dk.coeffs().get(1).copied().unwrap_or(f64::NAN);
             if !(lim > 0.0) {
                 return Ok(na("G has a pole at the origin but lim sG(s) <= 0"));
             }
             note = "G has a simple pole at the origin: q > 0 and sector (0, k] (global stability also needs the integral of f to diverge)".into();
             true
         }
-        _ => {
-            return Ok(na(if k1 != 0.0 {
-                "G/(1 + k1 G) is not Hurwitz"
-            } else {
-                "G is not Hurwitz (and not a simple integrator with a Hurwitz rest)"
-            }))
-        }
+        _ => return Ok(na("G/(1 + k1 G) has more than one pole at the origin")),
     };
-    let pt = parts(gt.num(), gt.den());
-    // Maximise m(q) over q >= 0 (q > 0 with an integrator).
+    let applicable = PopovVerdict { applicable: true, note: note.clone(), ..base.clone() };
+    let (lost, at) = p.digits_lost(k1);
+    if lost > MAX_DIGITS_LOST {
+        return Ok(PopovVerdict {
+            decided: false,
+            note: format!(
+                "beyond double precision: the plant's expanded polynomials lose about {lost:.0} of 16 digits near w = {:.3e} rad/s; the Popov test is not computed",
+                at * p.frequency_scale()
+            ),
+            ..applicable
+        });
+    }
+    let pt = parts(g.num(), &dk);
+    // Popov's theorem is for a strictly proper G (y = Cx, Khalil Thm. 7.3): with a direct
+    // feedthrough only q = 0, the circle criterion's test, is used.
+    let biproper = g.num().degree() == g.den().degree();
+    if biproper && need_q_positive {
+        return Ok(na(
+            "G is biproper and has a pole at the origin: Popov's theorem (strictly proper G) does not apply",
+        ));
+    }
+    // Maximise m(q) over q >= 0 (q > 0 with an integrator), q in the plant's time unit.
     let mut grid: Vec<f64> = if need_q_positive { vec![] } else { vec![0.0] };
-    grid.extend((-6..=12).map(|j| 10f64.powf(j as f64 * 0.5)));
+    if !biproper {
+        grid.extend((-12..=12).map(|j| 10f64.powf(j as f64 * 0.5)));
+    } else {
+        note = "G is biproper (direct feedthrough): Popov's theorem is for strictly proper G, so only q = 0 is used"
+            .into();
+    }
+    let applicable = PopovVerdict { note: note.clone(), ..applicable };
     let mut vals = Vec::new();
     for &q in &grid {
-        vals.push(popov_inf(&pt, q)?);
+        vals.push(popov_inf(&pt, q)?.0);
     }
     let (mut ib, mut mb) = (0, f64::NEG_INFINITY);
     for (i, v) in vals.iter().enumerate() {
@@ -285,25 +532,25 @@ pub fn popov(g: &Tf, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
         }
     }
     let mut q_best = grid[ib];
-    if mb < 0.0 {
+    if mb < 0.0 && !biproper {
         let lo = if ib > 0 { grid[ib - 1] } else { grid[0] };
         let hi = if ib + 1 < grid.len() { grid[ib + 1] } else { grid[ib] * 10.0 };
         let (mut a, mut b) = ((1.0 + lo).ln(), (1.0 + hi).ln());
         let r = 0.5 * (5f64.sqrt() - 1.0);
-        for _ in 0..100 {
-            if b - a <= 1e-13 * (1.0 + b.abs()) {
+        for _ in 0..200 {
+            if b - a <= 1e-15 * (1.0 + b.abs()) {
                 break;
             }
             let c = b - r * (b - a);
             let d = a + r * (b - a);
-            let (fc, fd) = (popov_inf(&pt, c.exp() - 1.0)?, popov_inf(&pt, d.exp() - 1.0)?);
+            let (fc, fd) = (popov_inf(&pt, c.exp_m1())?.0, popov_inf(&pt, d.exp_m1())?.0);
             if fc > mb {
                 mb = fc;
-                q_best = c.exp() - 1.0;
+                q_best = c.exp_m1();
             }
             if fd > mb {
                 mb = fd;
-                q_best = d.exp() - 1.0;
+                q_best = d.exp_m1();
             }
             if fc > fd {
                 b = d;
@@ -312,58 +559,118 @@ pub fn popov(g: &Tf, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
             }
         }
     }
+    let (m_check, at_check) = popov_inf(&pt, q_best)?;
+    let popov_fn = |w: f64| {
+        let v = p.eval(w);
+        let gt = v / (v * k1 + 1.0);
+        let z = Complex64::new(1.0, w * q_best) * gt;
+        (z.re, gt.norm() * (1.0 + w * q_best))
+    };
+    if let Some((w, v)) = refute_infimum(&popov_fn, m_check.min(mb), at_check) {
+        return Ok(PopovVerdict {
+            decided: false,
+            note: format!(
+                "the exact infimum of the Popov function ({mb:.6e}) is contradicted by its value {v:.6e} at w = {:.6e} rad/s: the polynomial computation lost precision; not decided",
+                w * p.frequency_scale()
+            ),
+            ..applicable
+        });
+    }
+    let scale = p.frequency_scale();
     let max_k = if mb >= 0.0 { f64::INFINITY } else { -1.0 / mb };
     let max_k2 = if max_k.is_infinite() { f64::INFINITY } else { k1 + max_k };
     let k = k2 - k1;
     let (proved, q) = if k2.is_infinite() {
-        (max_k.is_infinite(), max_k.is_infinite().then_some(q_best))
+        (max_k.is_infinite(), max_k.is_infinite().then_some(q_best / scale))
     } else if k <= 0.0 {
         (false, None)
     } else {
-        let ok = mb > -1.0 / k;
-        (ok, ok.then_some(q_best))
+        let ok = 1.0 / k + mb > 1e-12 / k;
+        (ok, ok.then_some(q_best / scale))
     };
-    Ok(PopovVerdict { applicable: true, proved, q, max_k2, q_best, note })
+    Ok(PopovVerdict { proved, q, max_k2, q_best: q_best / scale, ..applicable })
 }
 
-/// The Hurwitz (Aizerman) sector: $\sup\{k > 0 : D + \kappa N \text{ Hurwitz for all } \kappa \in (0, k)\}$;
-/// `f64::INFINITY` when unbounded, 0 when even small gains are unstable.
+/// The Popov verdict after the falsifier.
+fn popov_checked(p: &SectorPlant, s: SectorBounds, h: &HurwitzSector) -> Result<PopovVerdict, SectorError> {
+    Ok(falsify_popov(p, s, h, popov_raw(p, s)?))
+}
+
+/// The falsifier applied to a Popov verdict (see the module notes).
+fn falsify_popov(p: &SectorPlant, s: SectorBounds, h: &HurwitzSector, mut v: PopovVerdict) -> PopovVerdict {
+    if !(v.applicable && v.decided) {
+        return v;
+    }
+    // With a pole of G/(1 + k1 G) at the origin the sector is (k1, k2]: k1 itself is excluded.
+    let g = p.scaled();
+    let open = g.den().add(&g.num().scale(s.k1)).coeffs().first().is_none_or(|c| *c == 0.0);
+    let claim = if v.proved { refute_range(p, h, s.k1, s.k2, open, false) } else { None };
+    let claim = claim.or_else(|| match check_max(p, h, s.k1, open, v.max_k2) {
+        Ok(m) => {
+            v.max_k2 = m;
+            None
+        }
+        Err(bad) => Some(bad),
+    });
+    if let Some((k, why)) = claim {
+        v.note = withheld_note(k, &why);
+        v.proved = false;
+        v.max_k2 = 0.0;
+        v.q = None;
+        v.falsified_by = Some(k);
+    }
+    v
+}
+
+/// The circle criterion, the Popov criterion and the stabilising gains of a prepared plant,
+/// every verdict checked by the falsifier (see the module notes).
 ///
-/// The gains where a closed-loop root crosses the imaginary axis are $\kappa = -1/G(j\omega)$ at
-/// the phase crossovers and $\kappa = -1/G(0)$; stability is tested between consecutive ones.
+/// # Errors
+/// Root-finding failures; the crossing isolation's work budget.
+pub fn analyse(p: &SectorPlant, s: SectorBounds) -> Result<SectorReport, SectorError> {
+    let hurwitz = stabilising_gains(p)?;
+    let circle = circle_checked(p, s, &hurwitz)?;
+    let popov = popov_checked(p, s, &hurwitz)?;
+    Ok(SectorReport { circle, popov, hurwitz })
+}
+
+/// The circle criterion for the sector $[k_1, k_2]$ (checked by the falsifier).
+///
+/// # Errors
+/// Root-finding failures.
+pub fn circle(g: &Tf, s: SectorBounds) -> Result<CircleVerdict, SectorError> {
+    let p = SectorPlant::from_tf(g)?;
+    let h = stabilising_gains(&p)?;
+    circle_checked(&p, s, &h)
+}
+
+/// The Popov criterion for the sector $[k_1, k_2]$ (after the loop transformation
+/// $G \to G/(1 + k_1G)$, $f \to f - k_1x$ when $k_1 \ne 0$; checked by the falsifier).
+///
+/// # Errors
+/// Root-finding failures.
+pub fn popov(g: &Tf, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
+    let p = SectorPlant::from_tf(g)?;
+    let h = stabilising_gains(&p)?;
+    popov_checked(&p, s, &h)
+}
+
+/// The Hurwitz (Aizerman) sector's upper end:
+/// $\sup\{k > 0 : D + \kappa N \text{ Hurwitz for all } \kappa \in (0, k)\}$; `f64::INFINITY` when
+/// unbounded, 0 when even small gains are unstable. See [`hurwitz_interval`] for both ends.
 ///
 /// # Errors
 /// Root-finding failures.
 pub fn hurwitz_sector(g: &Tf) -> Result<f64, SectorError> {
-    let wmax = g.default_max_frequency()?;
-    let mut cands: Vec<f64> =
-        g.phase_crossovers(wmax)?.iter().map(|c| -1.0 / c.g.re).filter(|k| *k > 0.0 && k.is_finite()).collect();
-    if g.is_rational() {
-        let n0 = g.num().eval(0.0);
-        let d0 = g.den().eval(0.0);
-        if n0 != 0.0 && -d0 / n0 > 0.0 {
-            cands.push(-d0 / n0);
-        }
-    }
-    cands.sort_by(f64::total_cmp);
-    cands.dedup_by(|b, a| (*b - *a).abs() <= 1e-12 * a.abs());
-    if !g.is_rational() {
-        // Stable plant with dead time: the Nyquist plot first reaches -1/k at the smallest
-        // candidate.
-        let stable = g.rhp_poles()? == 0 && g.imaginary_axis_poles()?.is_empty();
-        return Ok(if !stable { 0.0 } else { cands.first().copied().unwrap_or(f64::INFINITY) });
-    }
-    let small = cands.first().map_or(1e-9, |k| k * 1e-9);
-    if !hurwitz(&g.characteristic(small))? {
-        return Ok(0.0);
-    }
-    for (i, &k) in cands.iter().enumerate() {
-        let next = cands.get(i + 1).copied().unwrap_or(k * 2.0 + 1.0);
-        if !hurwitz(&g.characteristic(0.5 * (k + next)))? {
-            return Ok(k);
-        }
-    }
-    Ok(f64::INFINITY)
+    Ok(hurwitz_interval(g)?.k)
+}
+
+/// The stabilising constant gains of $G$ and its Hurwitz sector (see [`crate::gains`]).
+///
+/// # Errors
+/// Root-finding failures.
+pub fn hurwitz_interval(g: &Tf) -> Result<HurwitzSector, SectorError> {
+    stabilising_gains(&SectorPlant::from_tf(g)?)
 }
 
 /// A point of the Popov plot: $(\operatorname{Re}G(j\omega), \omega\operatorname{Im}G(j\omega))$.
@@ -395,4 +702,71 @@ pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Result<(Vec<PopovPoint>, PopovLine)
         .collect();
     let slope = if q > 0.0 { 1.0 / q } else { f64::INFINITY };
     Ok((pts, ((-1.0 / k, 0.0), slope)))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn p3() -> SectorPlant {
+        // 24/((s+1)(s+2)(s+3)): stabilising constant gains (-0.25, 2.5) (Routh).
+        let poles: Vec<Complex64> = [-1.0, -2.0, -3.0].iter().map(|r| Complex64::new(*r, 0.0)).collect();
+        SectorPlant::from_zpk(&[], &poles, 24.0).unwrap()
+    }
+
+    /// The claims the circle criterion made before the disc condition was corrected
+    /// ("[-0.2, 100] proved, every k2") are refuted and withheld.
+    #[test]
+    fn a_false_circle_claim_is_withheld() {
+        let p = p3();
+        let s = SectorBounds::new(-0.2, 100.0).unwrap();
+        let h = stabilising_gains(&p).unwrap();
+        let wrong = CircleVerdict {
+            applicable: true,
+            proved: true,
+            max_k2: f64::INFINITY,
+            closest: None,
+            note: String::new(),
+            decided: true,
+            falsified_by: None,
+        };
+        let c = falsify_circle(&p, s, &h, wrong.clone());
+        assert!(!c.proved && c.max_k2 == 0.0, "{c:?}");
+        // The boundary gain 2.5 (roots +-j sqrt 11) lies in the claimed sector.
+        assert!((c.falsified_by.unwrap() - 2.5).abs() < 1e-9, "{c:?}");
+        assert!(c.note.contains("verdict withheld"));
+        // A max_k2 beyond the Hurwitz end alone is refuted too.
+        let c = falsify_circle(
+            &p,
+            SectorBounds::new(-0.2, 0.5).unwrap(),
+            &h,
+            CircleVerdict { proved: false, max_k2: 3.0, ..wrong.clone() },
+        );
+        assert_eq!(c.falsified_by, Some(2.5));
+        // [-1, 1]: -1 is below the Hurwitz end -0.25.
+        let c = falsify_circle(&p, SectorBounds::new(-1.0, 1.0).unwrap(), &h, CircleVerdict { max_k2: 1.5, ..wrong });
+        assert!(!c.proved && c.falsified_by.is_some(), "{c:?}");
+    }
+
+    #[test]
+    fn a_false_popov_claim_is_withheld() {
+        let p = p3();
+        let h = stabilising_gains(&p).unwrap();
+        let wrong = PopovVerdict {
+            applicable: true,
+            proved: true,
+            q: Some(1.0),
+            max_k2: 2.6,
+            q_best: 1.0,
+            note: String::new(),
+            decided: true,
+            falsified_by: None,
+        };
+        let v = falsify_popov(&p, SectorBounds::new(0.0, 2.55).unwrap(), &h, wrong.clone());
+        assert!(!v.proved && v.q.is_none() && v.falsified_by.is_some(), "{v:?}");
+        // A correct claim survives: max_k2 = 2.5 is the Hurwitz end.
+        let ok = falsify_popov(&p, SectorBounds::new(0.0, 2.4).unwrap(), &h, PopovVerdict { max_k2: 2.5, ..wrong });
+        assert!(ok.proved && ok.falsified_by.is_none(), "{ok:?}");
+    }
 }
