@@ -214,8 +214,13 @@ pub fn run(file: &Path, sector: Option<&str>, as_json: bool, plot: Option<&Path>
                 fmt_end(i.k2)
             )
         }
-        (Some(i), _) => println!(
+        (Some(i), Some(false)) => println!(
             "    every constant gain in ({}, {}) stabilises; G is not Hurwitz, so 0 itself does not",
+            fmt_end(i.k1),
+            fmt_end(i.k2)
+        ),
+        (Some(i), None) => println!(
+            "    every constant gain in ({}, {}) stabilises; whether 0 itself does (G Hurwitz) is not decidable in double precision",
             fmt_end(i.k1),
             fmt_end(i.k2)
         ),

@@ -358,11 +358,8 @@ mod tests {
         for n in [3usize, 7, 20, 110] {
             let f = Factored::new(&[], &vec![Complex64::new(-1.0, 0.0); n], 1.0).unwrap();
             let c = f.real_axis_crossings().unwrap();
-            let want: Vec<f64> = (1..)
-                .map(|k| k as f64 * PI / n as f64)
-                .take_while(|t| *t < FRAC_PI_2 - 1e-12)
-                .map(f64::tan)
-                .collect();
+            let want: Vec<f64> =
+                (1..).map(|k| k as f64 * PI / n as f64).take_while(|t| *t < FRAC_PI_2 - 1e-12).map(f64::tan).collect();
             assert_eq!(c.frequencies.len(), want.len(), "n = {n}: {:?}", c.frequencies);
             for (a, b) in c.frequencies.iter().zip(&want) {
                 assert!((a / b - 1.0).abs() < 1e-12, "n = {n}: {a} vs {b}");

@@ -65,21 +65,11 @@ pub struct HurwitzSector {
     pub note: String,
 }
 
-impl HurwitzSector {
-    /// The stabilising interval holding `[k1, k2]` (open at `k1` when `open_k1`), if any.
-    pub fn containing(&self, k1: f64, k2: f64, open_k1: bool) -> Option<GainInterval> {
-        self.stabilising.iter().copied().find(|i| {
-            let low = if open_k1 { k1 >= i.k1 } else { k1 > i.k1 };
-            low && (k2 < i.k2 || (k2 == f64::INFINITY && i.k2 == f64::INFINITY))
-        })
-    }
-}
-
-/// The boundary candidates of a plant given by polynomials (rescaled).
 /// Boundary candidate gains, and a range of gains that are all boundaries (when $G(j\omega)$ is
 /// real at every frequency).
 type Candidates = (Vec<f64>, Option<(f64, f64)>);
 
+/// The boundary candidates of a plant given by polynomials (rescaled).
 fn poly_candidates(num: &Poly, den: &Poly) -> Result<Candidates, SectorError> {
     let (nr, ni) = num.split_imaginary_axis();
     let (dr, di) = den.split_imaginary_axis();

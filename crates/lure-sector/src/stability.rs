@@ -110,6 +110,14 @@ fn circle_start(n: usize, centre: f64, radius: f64) -> Vec<Complex64> {
         .collect()
 }
 
+/// The Gerschgorin disc of row $i$ of $\operatorname{diag}(z) - W\mathbf 1^T$: centre $z_i - W_i$,
+/// radius $(n-1)|W_i|$, enlarged for an error up to `e` in $W_i$ and for the rounding of its
+/// computation.
+fn carstensen(z: Complex64, w: Complex64, e: f64, n: usize) -> (Complex64, f64) {
+    let slack = 8.0 * n as f64 * EPS * (w.norm() + e);
+    (z - w, (n as f64 - 1.0) * w.norm() + n as f64 * e + slack)
+}
+
 /// Connected components of overlapping discs (a representative index per disc).
 fn components(discs: &[(Complex64, f64)]) -> Vec<usize> {
     let n = discs.len();
@@ -159,7 +167,7 @@ fn decide(discs: &[(Complex64, f64)]) -> Stability {
 /// approximations of a multiple root lands at an arbitrary arrangement of size
 /// $\simarepsilon^{1/m}$ whose Weierstrass discs can be needlessly large; since the inclusion
 /// holds for any distinct points, each cluster is also tried as $m$ points equally spaced on a
-/// circle about its centroid (radii from $10^{-12}$ to $10^{-1}$ of its size), keeping the
+/// circle about its centroid (radii from $10^{-12}$ to $10^{1/2}$ times its distance from 0), keeping the
 /// arrangement that pushes the cluster's discs furthest from the imaginary axis.
 /// Inclusion discs `(centre, radius)` of the roots from their approximations.
 type Discs<'a> = &'a dyn Fn(&[Complex64]) -> Vec<(Complex64, f64)>;
@@ -197,7 +205,7 @@ fn certify(mut z: Vec<Complex64>, discs_of: Discs) -> Stability {
             }
         };
         let mut best = (score(&z), z.clone());
-        for j in 0..45 {
+        for j in 0..=50 {
             let rho = size * 10f64.powf(-12.0 + j as f64 / 4.0);
             let mut trial = z.clone();
             for (k, i) in members.iter().enumerate() {
@@ -295,8 +303,15 @@ pub(crate) fn poly_test(c: &[f64], a: &[f64]) -> Stability {
                         ln_den += (zi - z[j]).norm().ln();
                     }
                 }
-                let w = ((fz.norm() + err).ln() - ln_den).exp();
-                (zi, deg as f64 * w * (1.0 + 8.0 * deg as f64 * EPS))
+                let mut arg = fz.arg() - if lead < 0.0 { std::f64::consts::PI } else { 0.0 };
+                for j in 0..deg {
+                    if j != i {
+                        arg -= (zi - z[j]).arg();
+                    }
+                }
+                let w = Complex64::from_polar((fz.norm().ln() - ln_den).exp(), arg);
+                let e = (err.ln() - ln_den).exp();
+                carstensen(zi, w, e, deg)
             })
             .collect()
     };
@@ -340,32 +355,74 @@ pub(crate) fn factored_closed_loop(f: &Factored, kappa: f64) -> Stability {
         let ratio = sp + h * (sz - sp) / (h + 1.0);
         ratio.inv()
     };
+    // Starting points: for a gain small against the spread of the poles, next to the poles
+    // (where the closed-loop roots are); otherwise on a circle enclosing the poles and the root
+    // locus' reach. If the first start does not certify, the other is tried.
     let centre = poles.iter().map(|p| p.re).sum::<f64>() / n as f64;
     let spread = poles.iter().chain(zeros.iter()).map(|c| (c - centre).norm()).fold(0.0, f64::max);
     let reach = if m < n { kg.abs().powf(1.0 / (n - m) as f64) } else { (kg / lead).abs() * (spread + 1.0) };
-    let mut z = circle_start(n, centre, 2.0 * (spread + reach) + 1e-300);
-    aberth(&mut z, &newton);
+    let near_poles = || -> Vec<Complex64> {
+        poles
+            .iter()
+            .enumerate()
+            .map(|(k, p)| p + Complex64::from_polar(1e-3 * (p.norm() + reach) + 1e-300, 0.7 + 2.1 * k as f64))
+            .collect()
+    };
+    let on_circle = || circle_start(n, centre, 2.0 * (spread + reach) + 1e-300);
+    let starts: [Vec<Complex64>; 2] =
+        if reach < 0.1 * spread { [near_poles(), on_circle()] } else { [on_circle(), near_poles()] };
+    // W_i = (D(z_i) + kappa N(z_i)) / (lead prod_{j != i}(z_i - z_j)), each product in
+    // logarithms (magnitude and angle), so that neither overflows nor a root that rounded onto
+    // a pole (D(z_i) = 0) spoils the sum.
+    let ln_g = (kg.abs()).ln();
+    let arg_g = if kg < 0.0 { std::f64::consts::PI } else { 0.0 };
     let discs_of = |z: &[Complex64]| -> Vec<(Complex64, f64)> {
         (0..n)
             .map(|i| {
                 let zi = z[i];
-                // T = prod_k (z_i - p_k) / prod_{j != i} (z_i - z_j), paired to stay in range.
-                let mut t = Complex64::new(1.0, 0.0);
-                let mut others = (0..n).filter(|j| *j != i);
-                for p in poles {
-                    t *= match others.next() {
-                        Some(j) => (zi - p) / (zi - z[j]),
-                        None => zi - p,
-                    };
+                let (mut ln_den, mut arg_den) = (lead.abs().ln(), if lead < 0.0 { std::f64::consts::PI } else { 0.0 });
+                for j in 0..n {
+                    if j != i {
+                        let d = zi - z[j];
+                        ln_den += d.norm().ln();
+                        arg_den += d.arg();
+                    }
                 }
-                let h = f.eval(zi) * kappa;
-                let w = (t * (h + 1.0)).norm() / lead.abs();
-                let err = 2.0 * gamma * t.norm() * (1.0 + h.norm()) / lead.abs();
-                (zi, n as f64 * (w + err) * (1.0 + 8.0 * n as f64 * EPS))
+                let (mut ln_d, mut arg_d) = (0.0, 0.0);
+                for p in poles {
+                    let d = zi - p;
+                    ln_d += d.norm().ln();
+                    arg_d += d.arg();
+                }
+                let (mut ln_n, mut arg_n) = (ln_g, arg_g);
+                for w in zeros {
+                    let d = zi - w;
+                    ln_n += d.norm().ln();
+                    arg_n += d.arg();
+                }
+                let top = ln_d.max(ln_n);
+                if !top.is_finite() {
+                    return (zi, f64::INFINITY);
+                }
+                let sum =
+                    Complex64::from_polar((ln_d - top).exp(), arg_d) + Complex64::from_polar((ln_n - top).exp(), arg_n);
+                let scale = (top - ln_den).exp();
+                let w = Complex64::from_polar(1.0, -arg_den) * sum * scale;
+                let err = gamma * ((ln_d - top).exp() + (ln_n - top).exp()) * scale;
+                carstensen(zi, w, err, n)
             })
             .collect()
     };
-    certify(z, &discs_of)
+    let mut verdict = Stability::Undecided;
+    for mut z in starts {
+        separate(&mut z);
+        aberth(&mut z, &newton);
+        verdict = certify(z, &discs_of);
+        if verdict != Stability::Undecided {
+            break;
+        }
+    }
+    verdict
 }
 
 #[cfg(test)]

@@ -507,3 +507,51 @@ fn routh_helper_is_right() {
     assert!(routh_hurwitz(&[1.0, 2.0, 1.0]));
     assert!(!routh_hurwitz(&[1.0, -1.0, 1.0]));
 }
+
+#[test]
+fn poles_over_eight_decades() {
+    // 30 real poles -a_i, a_i = 10^(-4 + 8i/29), gain prod a_i (G(0) = 1). The phase
+    // -sum atan(w/a_i) decreases strictly from 0, so the first negative real crossing is the
+    // unique w* with phase -pi (bisection here), and the Hurwitz sector's upper end is
+    // 1/|G(jw*)|, |G| = prod a_i/sqrt(a_i^2 + w^2); its lower end is -1/G(0) = -1 (|G| decreases,
+    // so every other positive real value is smaller).
+    for scale in [1.0, 1e-3, 1e3] {
+        let a: Vec<f64> = (0..30).map(|i| scale * 10f64.powf(-4.0 + 8.0 * i as f64 / 29.0)).collect();
+        let phase = |w: f64| -> f64 { -a.iter().map(|ai| (w / ai).atan()).sum::<f64>() };
+        let (mut lo, mut hi) = (1e-12 * scale, 1e12 * scale);
+        for _ in 0..200 {
+            let m = (lo * hi).sqrt();
+            if phase(m) > -std::f64::consts::PI {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        let w = (lo * hi).sqrt();
+        let mag: f64 = a.iter().map(|ai| ai / (ai * ai + w * w).sqrt()).product();
+        let want = 1.0 / mag;
+        let poles: Vec<Complex64> = a.iter().map(|ai| Complex64::new(-ai, 0.0)).collect();
+        let gain: f64 = a.iter().product();
+        let p = SectorPlant::from_zpk(&[], &poles, gain).unwrap();
+        let r = analyse(&p, SectorBounds::new(0.0, 1.0).unwrap()).unwrap();
+        let i = r.hurwitz.interval.unwrap();
+        assert!(rel(i.k2, want) < 1e-9 && rel(i.k1, -1.0) < 1e-9, "scale {scale}: {i:?} vs {want}");
+        assert!(r.popov.max_k2 <= i.k2 && r.circle.max_k2 <= i.k2);
+        assert!(r.circle.proved && r.circle.falsified_by.is_none(), "scale {scale}: {:?}", r.circle);
+    }
+}
+
+#[test]
+fn biproper_plant_with_a_right_half_plane_zero() {
+    // G = (1 - 2s)/(s + 3): D + kN = (1 - 2k)s + 3 + k is Hurwitz for -3 < k < 1/2 (its degree
+    // drops at k = 1/2 = -1/G(inf)). Popov's theorem is for strictly proper plants, so only
+    // q = 0 may be used: neither criterion proves [0, 1], and both stop at 1/2.
+    let (num, den) = ([-2.0, 1.0], [1.0, 3.0]);
+    let r = report_tf(&num, &den, 0.0, 1.0);
+    let i = r.hurwitz.interval.unwrap();
+    assert!(rel(i.k1, -3.0) < 1e-12 && rel(i.k2, 0.5) < 1e-12, "{i:?}");
+    assert!(!r.circle.proved && !r.popov.proved, "{:?} {:?}", r.circle, r.popov);
+    // Re G(jw) = (3 - 2w^2)/(9 + w^2): its infimum -2 is the limit at infinity: circle max k2 = 1/2.
+    assert!(rel(r.circle.max_k2, 0.5) < 1e-12 && r.popov.max_k2 <= 0.5);
+    assert!(!routh_hurwitz(&closed_loop(&num, &den, 1.0)));
+}

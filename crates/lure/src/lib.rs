@@ -176,14 +176,16 @@ impl Loop {
                 }
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let (circle, popov) = match self.element.sector() {
+        // One prepared plant and one stabilising-gain computation serve both criteria (each
+        // verdict checked against it) and the Hurwitz sector.
+        let plant = lure_sector::SectorPlant::from_tf(&self.plant)?;
+        let (circle, popov, hurwitz_k) = match self.element.sector() {
             Some(s) => {
-                let b = lure_sector::SectorBounds::new(s.k1, s.k2)?;
-                (Some(lure_sector::circle(&self.plant, b)?), Some(lure_sector::popov(&self.plant, b)?))
+                let r = lure_sector::analyse(&plant, lure_sector::SectorBounds::new(s.k1, s.k2)?)?;
+                (Some(r.circle), Some(r.popov), r.hurwitz.k)
             }
-            None => (None, None),
+            None => (None, None, lure_sector::stabilising_gains(&plant)?.k),
         };
-        let hurwitz_k = lure_sector::hurwitz_sector(&self.plant)?;
         Ok(LoopReport { prediction, exact, circle, popov, hurwitz_k })
     }
 }
