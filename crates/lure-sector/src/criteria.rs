@@ -231,15 +231,11 @@ fn refute_range(
         low && high
     });
     if inside.is_none() {
-        let bad = h
-            .stabilising
-            .iter()
-            .find(|i| (if lo_open { lo >= i.k1 } else { lo > i.k1 }) && lo < i.k2)
-            .map_or(lo, |i| i.k2);
-        let why = if h.resolved {
-            "is a boundary of the stabilising gains (a closed-loop root on the imaginary axis)"
-        } else {
-            "is not in a resolved interval of stabilising gains"
+        let holder = h.stabilising.iter().find(|i| (if lo_open { lo >= i.k1 } else { lo > i.k1 }) && lo < i.k2);
+        let (bad, why) = match (holder, h.resolved) {
+            (Some(i), _) => (i.k2, "is a boundary of the stabilising gains (a closed-loop root on the imaginary axis)"),
+            (None, true) => (lo, "is not stabilising"),
+            (None, false) => (lo, "is not in a resolved interval of stabilising gains"),
         };
         return Some((bad, why.to_string()));
     }
@@ -485,7 +481,11 @@ fn popov_raw(p: &SectorPlant, s: SectorBounds) -> Result<PopovVerdict, SectorErr
             if !(lim > 0.0) {
                 return Ok(na("G has a pole at the origin but lim sG(s) <= 0"));
             }
-            note = "G has a simple pole at the origin: q > 0 and sector (0, k] (global stability also needs the integral of f to diverge)".into();
+            note = if k1 == 0.0 {
+                "G has a simple pole at the origin: q > 0 and sector (0, k] (global stability also needs the integral of f to diverge)".into()
+            } else {
+                format!("G/(1 + k1 G) has a simple pole at the origin: q > 0 and sector ({k1}, k2] (global stability also needs the integral of f - k1 x to diverge)")
+            };
             true
         }
         _ => return Ok(na("G/(1 + k1 G) has more than one pole at the origin")),

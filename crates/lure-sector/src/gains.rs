@@ -7,9 +7,10 @@
 //! Nyquist plot, or $\omega = 0$), and the degree drops at $\kappa = -1/G(\infty)$ for a biproper
 //! plant. Between consecutive such gains (the candidates, with $0$ always added) the number of
 //! closed-loop roots in the right half-plane is constant (the roots move continuously and cannot
-//! cross the axis), so one certified Hurwitz test ([`crate::stability`]) decides each gap. Three
-//! points are tested per gap; if they disagree a boundary was missed by the crossing
-//! computation, and it is located by bisection on the test itself and inserted. The candidates
+//! cross the axis), so one certified Hurwitz test ([`crate::stability`]) decides each gap. For
+//! crossings from polynomial roots three points are tested per gap; if they disagree a boundary
+//! was missed by the crossing computation, and it is located by bisection on the test itself
+//! and inserted (the phase isolation of a factored plant is rigorous: one point per gap). The candidates
 //! themselves are tested too: a candidate that is certified stabilising is interior (e.g. $0$
 //! for a Hurwitz $G$) and joins its neighbours.
 //!
@@ -171,8 +172,10 @@ pub fn stabilising_gains(p: &SectorPlant) -> Result<HurwitzSector, SectorError> 
     let mut cands = vec![0.0];
     let mut forced: Option<(f64, f64)> = None;
     let mut resolved_below = f64::INFINITY;
+    let mut rigorous = false;
     match p.factored() {
         Some(f) if !f.looks_real_on_axis() => {
+            rigorous = true;
             let c = f.real_axis_crossings()?;
             resolved_below = c.resolved_below;
             for w in c.frequencies {
@@ -205,7 +208,7 @@ pub fn stabilising_gains(p: &SectorPlant) -> Result<HurwitzSector, SectorError> 
             }
         }
     }
-    if let Some((lo, hi)) = forced {
+    if let Some((lo, hi)) = forced.filter(|(lo, hi)| lo < hi) {
         cands.extend([lo, hi].iter().filter(|v| v.is_finite()));
         notes.push("G(jw) is real at every frequency: every gain between the extremes of -1/G(jw) puts a root on the imaginary axis".into());
     }
@@ -228,12 +231,15 @@ pub fn stabilising_gains(p: &SectorPlant) -> Result<HurwitzSector, SectorError> 
             let lo = if i == 0 { f64::NEG_INFINITY } else { cands[i - 1] };
             let hi = cands.get(i).copied().unwrap_or(f64::INFINITY);
             let beyond = resolved_below.is_finite() && (lo >= resolved_below || hi <= -resolved_below);
-            let inside_forced = forced.is_some_and(|(a, b)| lo >= a && hi <= b);
+            let inside_forced = forced.is_some_and(|(a, b)| a < b && lo >= a && hi <= b);
             if inside_forced {
                 gap.push(Stability::NotHurwitz);
                 continue;
             }
             let pts = gap_points(lo, hi);
+            // The phase isolation of a factored plant is rigorous: one test point per gap; the
+            // polynomial crossings get three, to catch a root the eigenvalues lost.
+            let pts = if rigorous { &pts[1..2] } else { &pts[..] };
             let st: Vec<(f64, Stability)> = pts.iter().map(|k| (*k, p.closed_loop(*k))).collect();
             let good = st.iter().find(|s| s.1 == Stability::Hurwitz);
             let bad = st.iter().find(|s| s.1 == Stability::NotHurwitz);

@@ -110,6 +110,49 @@ fn circle_start(n: usize, centre: f64, radius: f64) -> Vec<Complex64> {
         .collect()
 }
 
+/// A complex number $m\cdot2^e$: a product of many factors with neither overflow nor
+/// logarithms (the mantissa is renormalised by its binary exponent when it leaves
+/// $[2^{-300}, 2^{300}]$).
+#[derive(Debug, Clone, Copy)]
+struct Big {
+    m: Complex64,
+    e: i64,
+}
+
+impl Big {
+    fn new(m: Complex64) -> Self {
+        let mut b = Big { m, e: 0 };
+        b.renormalise();
+        b
+    }
+
+    fn renormalise(&mut self) {
+        let a = self.m.re.abs().max(self.m.im.abs());
+        if a == 0.0 || !a.is_finite() || (a < 2f64.powi(300) && a > 2f64.powi(-300)) {
+            return;
+        }
+        // The binary exponent of a (normal here, being below 2^-300 only by at most a
+        // factor's range).
+        let k = ((a.to_bits() >> 52) & 0x7ff) as i64 - 1023;
+        self.m = Complex64::new(crate::scale::ldexp(self.m.re, -k), crate::scale::ldexp(self.m.im, -k));
+        self.e += k;
+    }
+
+    fn mul(&mut self, z: Complex64) {
+        self.m *= z;
+        self.renormalise();
+    }
+
+    fn is_zero(&self) -> bool {
+        self.m.re == 0.0 && self.m.im == 0.0
+    }
+
+    /// The mantissa rescaled to the exponent `e` (as an ordinary complex number).
+    fn at(&self, e: i64) -> Complex64 {
+        Complex64::new(crate::scale::ldexp(self.m.re, self.e - e), crate::scale::ldexp(self.m.im, self.e - e))
+    }
+}
+
 /// The Gerschgorin disc of row $i$ of $\operatorname{diag}(z) - W\mathbf 1^T$: centre $z_i - W_i$,
 /// radius $(n-1)|W_i|$, enlarged for an error up to `e` in $W_i$ and for the rounding of its
 /// computation.
@@ -333,27 +376,47 @@ pub(crate) fn factored_closed_loop(f: &Factored, kappa: f64) -> Stability {
             Stability::Undecided
         };
     }
-    if n == 0 {
-        return Stability::Hurwitz;
-    }
     let kg = kappa * f.gain();
     let gamma = (8 * n + 16) as f64 * EPS;
     let lead = if m < n { 1.0 } else { 1.0 + kg };
     if m == n && lead.abs() <= gamma * (1.0 + kg.abs()) {
         return Stability::Undecided;
     }
+    if n == 0 {
+        return Stability::Hurwitz; // a nonzero constant: no roots
+    }
     let exact_origin = poles.iter().any(|p| *p == Complex64::new(0.0, 0.0));
     let zero_origin = zeros.iter().any(|z| *z == Complex64::new(0.0, 0.0));
     if exact_origin && zero_origin {
         return Stability::NotHurwitz;
     }
-    // h = kappa G(s); f'/f = sum 1/(s - p) + h (sum 1/(s - z) - sum 1/(s - p)) / (1 + h).
+    // D(s) and kappa N(s) as products of their factors.
+    let parts = |s: Complex64| -> (Big, Big) {
+        let mut d = Big::new(Complex64::new(1.0, 0.0));
+        for p in poles {
+            d.mul(s - p);
+        }
+        let mut v = Big::new(Complex64::new(kg, 0.0));
+        for w in zeros {
+            v.mul(s - w);
+        }
+        (d, v)
+    };
+    // f/f' with f'/f = (D sum 1/(s - p) + kappa N sum 1/(s - z)) / (D + kappa N), both terms
+    // scaled alike (no cancellation of the two 1/(s - p) sums at a cancelled pole).
     let newton = |s: Complex64| -> Complex64 {
-        let h = f.eval(s) * kappa;
+        let (d, v) = parts(s);
+        let top = if d.is_zero() {
+            v.e
+        } else if v.is_zero() {
+            d.e
+        } else {
+            d.e.max(v.e)
+        };
+        let (u, v) = (d.at(top), v.at(top));
         let sp: Complex64 = poles.iter().map(|p| (s - p).inv()).sum();
         let sz: Complex64 = zeros.iter().map(|z| (s - z).inv()).sum();
-        let ratio = sp + h * (sz - sp) / (h + 1.0);
-        ratio.inv()
+        (u + v) / (u * sp + v * sz)
     };
     // Starting points: for a gain small against the spread of the poles, next to the poles
     // (where the closed-loop roots are); otherwise on a circle enclosing the poles and the root
@@ -371,44 +434,38 @@ pub(crate) fn factored_closed_loop(f: &Factored, kappa: f64) -> Stability {
     let on_circle = || circle_start(n, centre, 2.0 * (spread + reach) + 1e-300);
     let starts: [Vec<Complex64>; 2] =
         if reach < 0.1 * spread { [near_poles(), on_circle()] } else { [on_circle(), near_poles()] };
-    // W_i = (D(z_i) + kappa N(z_i)) / (lead prod_{j != i}(z_i - z_j)), each product in
-    // logarithms (magnitude and angle), so that neither overflows nor a root that rounded onto
-    // a pole (D(z_i) = 0) spoils the sum.
-    let ln_g = (kg.abs()).ln();
-    let arg_g = if kg < 0.0 { std::f64::consts::PI } else { 0.0 };
+    // W_i = (D(z_i) + kappa N(z_i)) / (lead prod_{j != i}(z_i - z_j)), every product kept as
+    // mantissa and exponent, so that neither overflows nor a root that rounded onto a pole
+    // (D(z_i) = 0) spoils the sum.
     let discs_of = |z: &[Complex64]| -> Vec<(Complex64, f64)> {
         (0..n)
             .map(|i| {
                 let zi = z[i];
-                let (mut ln_den, mut arg_den) = (lead.abs().ln(), if lead < 0.0 { std::f64::consts::PI } else { 0.0 });
+                let mut den = Big::new(Complex64::new(lead, 0.0));
                 for j in 0..n {
                     if j != i {
-                        let d = zi - z[j];
-                        ln_den += d.norm().ln();
-                        arg_den += d.arg();
+                        den.mul(zi - z[j]);
                     }
                 }
-                let (mut ln_d, mut arg_d) = (0.0, 0.0);
-                for p in poles {
-                    let d = zi - p;
-                    ln_d += d.norm().ln();
-                    arg_d += d.arg();
+                let (d, v) = parts(zi);
+                if d.is_zero() && v.is_zero() {
+                    return (zi, 0.0); // a common root of D and N: an exact root of D + kappa N
                 }
-                let (mut ln_n, mut arg_n) = (ln_g, arg_g);
-                for w in zeros {
-                    let d = zi - w;
-                    ln_n += d.norm().ln();
-                    arg_n += d.arg();
-                }
-                let top = ln_d.max(ln_n);
-                if !top.is_finite() {
+                if den.is_zero() {
                     return (zi, f64::INFINITY);
                 }
-                let sum =
-                    Complex64::from_polar((ln_d - top).exp(), arg_d) + Complex64::from_polar((ln_n - top).exp(), arg_n);
-                let scale = (top - ln_den).exp();
-                let w = Complex64::from_polar(1.0, -arg_den) * sum * scale;
-                let err = gamma * ((ln_d - top).exp() + (ln_n - top).exp()) * scale;
+                let top = if d.is_zero() {
+                    v.e
+                } else if v.is_zero() {
+                    d.e
+                } else {
+                    d.e.max(v.e)
+                };
+                let (u, v) = (d.at(top), v.at(top));
+                let back = |x: f64| crate::scale::ldexp(x, top - den.e);
+                let q = (u + v) / den.m;
+                let w = Complex64::new(back(q.re), back(q.im));
+                let err = back(gamma * (u.norm() + v.norm()) / den.m.norm());
                 carstensen(zi, w, err, n)
             })
             .collect()
@@ -417,8 +474,11 @@ pub(crate) fn factored_closed_loop(f: &Factored, kappa: f64) -> Stability {
     for mut z in starts {
         separate(&mut z);
         aberth(&mut z, &newton);
+        // Tight discs that still straddle the axis: a root really is within rounding of it,
+        // and another start would only find it again.
+        let tight = discs_of(&z).iter().all(|(c, r)| *r <= 1e-8 * (c.norm() + reach + spread));
         verdict = certify(z, &discs_of);
-        if verdict != Stability::Undecided {
+        if verdict != Stability::Undecided || tight {
             break;
         }
     }
@@ -475,5 +535,22 @@ mod tests {
         assert_eq!(factored_closed_loop(&f, kc * 1.001), Stability::NotHurwitz);
         assert_eq!(factored_closed_loop(&f, -0.999), Stability::Hurwitz);
         assert_eq!(factored_closed_loop(&f, -1.001), Stability::NotHurwitz);
+    }
+
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn cancelled_poles() {
+        // (s + 1)/((s + 1)(s + 2)): D + kN = (s + 1)(s + 2 + k), the root -1 stays for every k;
+        // with (s - 1) cancelled instead, the root +1 stays.
+        let c = |r: f64| Complex64::new(r, 0.0);
+        let f = Factored::new(&[c(-1.0)], &[c(-1.0), c(-2.0)], 1.0).unwrap();
+        for k in [1.0, 1e6, 1e12, -1.5] {
+            assert_eq!(factored_closed_loop(&f, k), Stability::Hurwitz, "k = {k}");
+        }
+        assert_eq!(factored_closed_loop(&f, -2.5), Stability::NotHurwitz);
+        let u = Factored::new(&[c(1.0)], &[c(1.0), c(-2.0)], 1.0).unwrap();
+        for k in [0.5, 10.0, 1e9] {
+            assert_eq!(factored_closed_loop(&u, k), Stability::NotHurwitz, "k = {k}");
+        }
     }
 }
