@@ -175,13 +175,24 @@ fn check_grid(extra: Option<f64>) -> Vec<f64> {
 }
 
 /// Compares an infimum with direct evaluation; `Some((w, value))` when a sample lies below it
-/// by more than $10^{-8}$ of the size of the terms (`f` returns the real part of a complex
-/// number and that number's magnitude, the scale of its rounding error).
+/// by more than $10^{-8}$ of the size of the terms there plus $10^{-12}$ of their largest size
+/// on the grid (`f` returns the real part of a complex number and that number's magnitude, the
+/// scale of its rounding error; near a zero of $G$ on the axis both are tiny, but the polynomial
+/// computation's error is relative to the function's overall size).
 fn refute_infimum(f: &dyn Fn(f64) -> (f64, f64), inf: f64, at: Option<f64>) -> Option<(f64, f64)> {
-    check_grid(at).into_iter().find_map(|w| {
-        let (v, size) = f(w);
-        (v.is_finite() && size.is_finite() && v < inf - 1e-8 * (size + inf.abs()) - 1e-300).then_some((w, v))
-    })
+    let samples: Vec<(f64, f64, f64)> = check_grid(at)
+        .into_iter()
+        .map(|w| {
+            let (v, size) = f(w);
+            (w, v, size)
+        })
+        .filter(|(_, v, size)| v.is_finite() && size.is_finite())
+        .collect();
+    let overall = samples.iter().map(|s| s.2).fold(inf.abs(), f64::max);
+    samples
+        .into_iter()
+        .find(|(_, v, size)| *v < inf - 1e-8 * (size + inf.abs()) - 1e-12 * overall - 1e-300)
+        .map(|(w, v, _)| (w, v))
 }
 
 /// The Hurwitz test of $G_t$'s denominator with an exact pole at the origin removed.
@@ -239,7 +250,7 @@ fn refute_range(
         };
         return Some((bad, why.to_string()));
     }
-    let top = if hi.is_finite() { hi } else { lo.abs().max(1.0) * 1e12 };
+    let top = if hi.is_finite() { hi } else { lo.abs().max(1.0) * 1e8 };
     let a = if lo_open { lo + 1e-9 * (top - lo) } else { lo };
     let b = if hi_open && hi.is_finite() { hi - 1e-9 * (hi - lo) } else { top };
     let mut ks = vec![a, b];
@@ -424,6 +435,35 @@ fn popov_inf(pt: &Parts, q: f64) -> Result<(f64, Option<f64>), SectorError> {
     Ok((r.value, r.at))
 }
 
+/// $\lim_{q\to\infty} m(q)$ for $Y = -\omega\operatorname{Im}G_t \ge 0$: the least
+/// $\operatorname{Re}G_t$ over the zeros of $Y$ — the real-axis crossings of $G_t$ ($Q = 0$,
+/// $Q(\omega) = \omega\,Q_2(\omega^2)$, exactly from the roots of $Q_2$) and $0^+$ or $\infty$ where
+/// $Y$ tends to 0.
+fn popov_limit(pt: &Parts, y: &Poly) -> Result<f64, SectorError> {
+    let (r0, r_inf) = crate::rational::limits(&pt.p, &pt.m);
+    let (y0, y_inf) = crate::rational::limits(y, &pt.m);
+    let mut m = f64::INFINITY;
+    if y0 == 0.0 {
+        m = m.min(r0);
+    }
+    if y_inf == 0.0 {
+        m = m.min(r_inf);
+    }
+    let q2 = Poly::from_ascending(pt.q.coeffs().iter().skip(1).step_by(2).copied().collect());
+    if q2.degree().unwrap_or(0) > 0 {
+        for x in q2.roots()? {
+            if x.re > 0.0 && x.im.abs() <= 1e-6 * x.norm() {
+                let w = x.re.sqrt();
+                let v = pt.p.eval(w) / pt.m.eval(w);
+                if v.is_finite() {
+                    m = m.min(v);
+                }
+            }
+        }
+    }
+    Ok(m)
+}
+
 fn popov_raw(p: &SectorPlant, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
     let base = PopovVerdict {
         applicable: false,
@@ -531,10 +571,22 @@ fn popov_raw(p: &SectorPlant, s: SectorBounds) -> Result<PopovVerdict, SectorErr
             ib = i;
         }
     }
+    // Still rising at the top of the grid: extend it (bounded, to q = 1e15).
+    while !biproper && ib + 1 == grid.len() && grid[ib] < 1e15 {
+        let q = grid[ib] * 10f64.sqrt();
+        let v = popov_inf(&pt, q)?.0;
+        grid.push(q);
+        if v > mb {
+            mb = v;
+            ib += 1;
+        } else {
+            break;
+        }
+    }
     let mut q_best = grid[ib];
-    if mb < 0.0 && !biproper {
+    if mb < 0.0 && !biproper && ib + 1 < grid.len() {
         let lo = if ib > 0 { grid[ib - 1] } else { grid[0] };
-        let hi = if ib + 1 < grid.len() { grid[ib + 1] } else { grid[ib] * 10.0 };
+        let hi = grid[ib + 1];
         let (mut a, mut b) = ((1.0 + lo).ln(), (1.0 + hi).ln());
         let r = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..200 {
@@ -559,6 +611,22 @@ fn popov_raw(p: &SectorPlant, s: SectorBounds) -> Result<PopovVerdict, SectorErr
             }
         }
     }
+    // When Y = -w Im G_t >= 0 everywhere, every affine piece of m(q) rises with q: m is
+    // nondecreasing and its supremum is the limit as q -> infinity, exactly
+    // min Re G_t over the points where Y vanishes (the real-axis crossings of G_t, and 0 or
+    // infinity where Y tends to 0): away from them qY dominates.
+    let mut limit = None;
+    if !biproper {
+        let w = Poly::from_ascending(vec![0.0, 1.0]);
+        let y = w.mul(&pt.q).scale(-1.0);
+        // (Y identically 0: m(q) = m(0) for every q, nothing to add.)
+        if !y.is_zero() && inf_on_half_line(&y, &pt.m)?.value >= 0.0 {
+            let m_inf = popov_limit(&pt, &y)?;
+            if m_inf > mb {
+                limit = Some(m_inf);
+            }
+        }
+    }
     let (m_check, at_check) = popov_inf(&pt, q_best)?;
     let popov_fn = |w: f64| {
         let v = p.eval(w);
@@ -577,17 +645,42 @@ fn popov_raw(p: &SectorPlant, s: SectorBounds) -> Result<PopovVerdict, SectorErr
         });
     }
     let scale = p.frequency_scale();
-    let max_k = if mb >= 0.0 { f64::INFINITY } else { -1.0 / mb };
+    let sup_m = limit.unwrap_or(mb);
+    let max_k = if sup_m >= 0.0 { f64::INFINITY } else { -1.0 / sup_m };
     let max_k2 = if max_k.is_infinite() { f64::INFINITY } else { k1 + max_k };
     let k = k2 - k1;
     let (proved, q) = if k2.is_infinite() {
-        (max_k.is_infinite(), max_k.is_infinite().then_some(q_best / scale))
+        (max_k.is_infinite(), (mb >= 0.0).then_some(q_best / scale))
     } else if k <= 0.0 {
         (false, None)
+    } else if 1.0 / k + mb > 1e-12 / k {
+        (true, Some(q_best / scale))
+    } else if limit.is_some_and(|l| 1.0 / k + l > 1e-12 / k) {
+        // The limit clears 1/k: a finite q does too (m rises to it); find one by doubling.
+        let mut q = q_best.max(1.0);
+        let mut found = None;
+        for _ in 0..400 {
+            q *= 2.0;
+            if !q.is_finite() {
+                break;
+            }
+            if 1.0 / k + popov_inf(&pt, q)?.0 > 1e-12 / k {
+                found = Some(q);
+                break;
+            }
+        }
+        (found.is_some(), found.map(|q| q / scale))
     } else {
-        let ok = 1.0 / k + mb > 1e-12 / k;
-        (ok, ok.then_some(q_best / scale))
+        (false, None)
     };
+    let mut note = applicable.note.clone();
+    if limit.is_some() {
+        if !note.is_empty() {
+            note.push_str("; ");
+        }
+        note.push_str("the supremum is approached as q -> inf (Y = w Im G(jw) <= 0 everywhere) and not attained");
+    }
+    let applicable = PopovVerdict { note, ..applicable };
     Ok(PopovVerdict { proved, q, max_k2, q_best: q_best / scale, ..applicable })
 }
 

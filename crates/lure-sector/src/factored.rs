@@ -31,7 +31,11 @@
 //! tail's total variation $\le 2A/\Omega$ is used instead, and crossings it cannot exclude are
 //! reported as unresolved beyond the gain $1/\sup_{\text{tail}}|G|$.
 //!
-//! Every loop has an explicit bound (a budget of $2\cdot10^5$ intervals).
+//! Every loop has an explicit bound (a budget of $2\cdot10^4$ intervals per window between
+//! singular frequencies). The first-order enclosure cannot separate the phase from a level it
+//! approaches to higher order over a whole range (at $\omega \to 0$ or $\infty$ when $\varphi'$'s
+//! leading term cancels); a window that exhausts its budget is reported as incomplete, and the
+//! caller then adds the crossings of the expanded polynomial.
 
 use crate::scale::scale_roots;
 use crate::SectorError;
@@ -53,9 +57,11 @@ pub(crate) struct PhaseCrossings {
     pub frequencies: Vec<f64>,
     /// Gains $|\kappa|$ beyond which crossings were not resolved (`INFINITY`: all resolved).
     pub resolved_below: f64,
+    /// Whether a window ran out of its work budget (crossings there may be missing).
+    pub incomplete: bool,
 }
 
-const BUDGET: usize = 200_000;
+const BUDGET: usize = 20_000;
 
 impl Factored {
     /// A factored plant. Complex zeros and poles must come with their conjugates.
@@ -241,15 +247,16 @@ impl Factored {
         singular.sort_by(f64::total_cmp);
         singular.dedup();
         let last = singular.last().copied().unwrap_or(0.0);
-        let omega = if monotone_tail { (2.0 * r_max).max(24.0 * r_max * a_sum / s_sum.abs()) } else { 1e8 * r_max }
+        let omega = if monotone_tail { (2.0 * r_max).max(24.0 * r_max * a_sum / s_sum.abs()) } else { 1e3 * r_max }
             .max(2.0 * last)
             .max(1e-300);
         let mut edges = vec![0.0];
         edges.extend(singular.iter().copied());
         edges.push(omega);
         let mut out = Vec::new();
-        let mut budget = BUDGET;
+        let mut incomplete = false;
         for win in edges.windows(2) {
+            let mut budget = BUDGET;
             let (u0, v0) = (win[0], win[1]);
             if !(v0 > u0) {
                 continue;
@@ -258,9 +265,8 @@ impl Factored {
             let mut stack = vec![(u0, v0)];
             while let Some((u, v)) = stack.pop() {
                 if budget == 0 {
-                    return Err(SectorError::Undecided(
-                        "the real-axis crossings of the Nyquist plot exceed the work budget".into(),
-                    ));
+                    incomplete = true;
+                    break;
                 }
                 budget -= 1;
                 let (fu, fv) = (self.phase(u, mid), self.phase(v, mid));
@@ -334,7 +340,7 @@ impl Factored {
         out.retain(|w| *w > floor && w.is_finite());
         out.sort_by(f64::total_cmp);
         out.dedup_by(|b, a| (*b - *a).abs() <= 1e-12 * a.abs());
-        Ok(PhaseCrossings { frequencies: out, resolved_below })
+        Ok(PhaseCrossings { frequencies: out, resolved_below, incomplete })
     }
 
     /// Whether $\operatorname{Im}G(j\omega)$ vanishes at a few unrelated frequencies (to rounding):

@@ -108,7 +108,8 @@ fn poly_candidates(num: &Poly, den: &Poly) -> Result<Candidates, SectorError> {
             }
             let w = x.sqrt();
             let nv = n_at(w);
-            if nv.norm() > 0.0 {
+            // |N(jw)| at rounding level: a zero on the axis, where G = 0 (no finite boundary gain).
+            if nv.norm() > 1e-12 * num.abs_scale(w) {
                 let k = -(d_at(w) / nv).re;
                 if k.is_finite() {
                     out.push(k);
@@ -119,13 +120,21 @@ fn poly_candidates(num: &Poly, den: &Poly) -> Result<Candidates, SectorError> {
     Ok((out, None))
 }
 
-/// Test points inside the gap `(lo, hi)`.
+/// Test points inside the gap `(lo, hi)`: linear for a narrow gap, geometric for a wide one
+/// (anchored at `min(|hi|, 1)/1000` when it starts at 0, so that a gap reaching a huge gain —
+/// whose closed-loop roots sit near the zeros — is also tested at moderate gains).
 fn gap_points(lo: f64, hi: f64) -> [f64; 3] {
+    let geometric = |a: f64, b: f64| -> [f64; 3] {
+        let r = b / a;
+        [a * r.powf(0.25), a * r.sqrt(), a * r.powf(0.75)]
+    };
     match (lo.is_finite(), hi.is_finite()) {
         (true, true) => {
-            if lo * hi > 0.0 && hi / lo > 10.0 {
-                let r = hi / lo;
-                [lo * r.powf(0.25), lo * r.sqrt(), lo * r.powf(0.75)]
+            if lo >= 0.0 && (lo == 0.0 || hi / lo > 10.0) {
+                geometric(if lo > 0.0 { lo } else { 1e-3 * hi.min(1.0) }, hi)
+            } else if hi <= 0.0 && (hi == 0.0 || lo / hi > 10.0) {
+                let [a, b, c] = geometric(if hi < 0.0 { -hi } else { 1e-3 * (-lo).min(1.0) }, -lo);
+                [-a, -b, -c]
             } else {
                 [lo + 0.25 * (hi - lo), lo + 0.5 * (hi - lo), lo + 0.75 * (hi - lo)]
             }
@@ -173,15 +182,30 @@ pub fn stabilising_gains(p: &SectorPlant) -> Result<HurwitzSector, SectorError> 
     let mut forced: Option<(f64, f64)> = None;
     let mut resolved_below = f64::INFINITY;
     let mut rigorous = false;
+    let mut resolved = true;
     match p.factored() {
         Some(f) if !f.looks_real_on_axis() => {
             rigorous = true;
             let c = f.real_axis_crossings()?;
             resolved_below = c.resolved_below;
+            if c.incomplete || resolved_below.is_finite() {
+                // The phase isolation left a region open: add the expanded polynomial's
+                // crossings if it keeps its digits (then three test points per gap).
+                if p.digits_lost(0.0).0 <= 8.0 {
+                    cands.extend(poly_candidates(g.num(), g.den())?.0);
+                    resolved_below = f64::INFINITY;
+                    rigorous = false;
+                } else {
+                    resolved = false;
+                    notes.push("the real-axis crossings of the Nyquist plot are not resolved everywhere (the phase approaches a multiple of pi to high order) and the expanded polynomial is beyond double precision".into());
+                }
+            }
             for w in c.frequencies {
                 let v = f.eval(Complex64::new(0.0, w));
                 let k = -(v.inv()).re;
-                if k.is_finite() && v.norm() > 0.0 {
+                // A crossing at a zero on the axis (G = 0 there) gives no finite boundary gain.
+                let at_zero = f.zeros().iter().any(|z| z.re == 0.0 && (z.im - w).abs() <= 1e-12 * w);
+                if k.is_finite() && v.norm() > 0.0 && !at_zero {
                     cands.push(k);
                 }
             }
@@ -216,7 +240,6 @@ pub fn stabilising_gains(p: &SectorPlant) -> Result<HurwitzSector, SectorError> 
         cands.extend([resolved_below, -resolved_below]);
         notes.push(format!("crossings of the Nyquist plot near the origin are not resolved: gains with |k| > {resolved_below:.6e} are undecided"));
     }
-    let mut resolved = true;
     let mut inserted = 0;
     let (cands, point, gap) = loop {
         cands.retain(|k| k.is_finite());
@@ -266,6 +289,9 @@ pub fn stabilising_gains(p: &SectorPlant) -> Result<HurwitzSector, SectorError> 
             None => break (cands, point, gap),
         }
     };
+    if std::env::var("LURE_DBG").is_ok() {
+        eprintln!("cands {cands:?}\npoint {point:?}\ngap {gap:?}");
+    }
     if inserted > 0 {
         notes.push(format!("{inserted} boundary gain(s) missed by the crossing computation were located by bisection on the closed-loop test"));
     }

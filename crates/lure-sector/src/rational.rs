@@ -18,7 +18,7 @@ fn lowest(p: &Poly) -> Option<(usize, f64)> {
 }
 
 /// $\lim_{\omega\to0^+} a/b$ and $\lim_{\omega\to\infty} a/b$.
-fn limits(a: &Poly, b: &Poly) -> (f64, f64) {
+pub(crate) fn limits(a: &Poly, b: &Poly) -> (f64, f64) {
     let at0 = match (lowest(a), lowest(b)) {
         (None, _) => 0.0,
         (Some(_), None) => f64::NAN,

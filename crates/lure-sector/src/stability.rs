@@ -206,63 +206,97 @@ fn decide(discs: &[(Complex64, f64)]) -> Stability {
     }
 }
 
-/// The verdict from approximations `z` and the inclusion `discs_of`. A cluster of
-/// approximations of a multiple root lands at an arbitrary arrangement of size
-/// $\simarepsilon^{1/m}$ whose Weierstrass discs can be needlessly large; since the inclusion
-/// holds for any distinct points, each cluster is also tried as $m$ points equally spaced on a
-/// circle about its centroid (radii from $10^{-12}$ to $10^{1/2}$ times its distance from 0), keeping the
-/// arrangement that pushes the cluster's discs furthest from the imaginary axis.
+/// Groups of approximations: connected components of "nearer than $10^{-3}$ of their size"
+/// (the shape of a cluster around a multiple or nearly multiple root).
+fn proximity_groups(z: &[Complex64]) -> Vec<usize> {
+    let n = z.len();
+    let near = |i: usize, j: usize| (z[i] - z[j]).norm() <= 1e-3 * 0.5 * (z[i].norm() + z[j].norm()) + 1e-300;
+    let mut g: Vec<usize> = (0..n).collect();
+    // n is the plant's order: the quadratic passes are cheap.
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for i in 0..n {
+            for j in (i + 1)..n {
+                if near(i, j) && g[i] != g[j] {
+                    let (a, b) = (g[i].min(g[j]), g[i].max(g[j]));
+                    for v in g.iter_mut() {
+                        if *v == b {
+                            *v = a;
+                        }
+                    }
+                    changed = true;
+                }
+            }
+        }
+    }
+    g
+}
+
 /// Inclusion discs `(centre, radius)` of the roots from their approximations.
 type Discs<'a> = &'a dyn Fn(&[Complex64]) -> Vec<(Complex64, f64)>;
 
+/// The verdict from approximations `z` and the inclusion `discs_of`. A cluster of
+/// approximations of a multiple root lands at an arbitrary arrangement whose Weierstrass discs
+/// can be needlessly large (the iteration may even bring two of them far closer together than
+/// the $\sim\varepsilon^{1/m}$ at which the rounding noise of $f$ balances); since the inclusion
+/// holds for any distinct points, each cluster — first the groups of nearby approximations,
+/// then the components of overlapping discs — is also tried as $m$ points equally spaced on a
+/// circle about its centroid (radii from $10^{-12}$ to $10^{1/2}$ times its distance from 0),
+/// keeping the arrangement that pushes the cluster's discs furthest from the imaginary axis.
 fn certify(mut z: Vec<Complex64>, discs_of: Discs) -> Stability {
-    let discs = discs_of(&z);
-    let first = decide(&discs);
+    let first = decide(&discs_of(&z));
     if first != Stability::Undecided || z.len() < 2 {
         return first;
     }
-    let comp = components(&discs);
-    let mut reps: Vec<usize> = comp.clone();
-    reps.sort_unstable();
-    reps.dedup();
-    for r in reps {
-        let members: Vec<usize> = (0..z.len()).filter(|i| comp[*i] == r).collect();
-        let m = members.len();
-        if m < 2 {
-            continue;
+    for pass in 0..2 {
+        let groups = if pass == 0 { proximity_groups(&z) } else { components(&discs_of(&z)) };
+        let mut reps: Vec<usize> = groups.clone();
+        reps.sort_unstable();
+        reps.dedup();
+        for r in reps {
+            let members: Vec<usize> = (0..z.len()).filter(|i| groups[*i] == r).collect();
+            let m = members.len();
+            if m < 2 {
+                continue;
+            }
+            let centre = members.iter().map(|i| z[*i]).sum::<Complex64>() / m as f64;
+            let size = centre.norm() + 1e-300;
+            let score = |zz: &[Complex64]| -> f64 {
+                let d = discs_of(zz);
+                // Signed distance of the cluster's union from the axis: negative is decided
+                // (wholly left, or wholly right), positive measures the straddle.
+                let right = members.iter().map(|i| d[*i].0.re + d[*i].1).fold(f64::NEG_INFINITY, f64::max);
+                let left = members.iter().map(|i| d[*i].0.re - d[*i].1).fold(f64::INFINITY, f64::min);
+                if right < 0.0 {
+                    right
+                } else if left > 0.0 {
+                    -left
+                } else {
+                    right.min(-left).abs()
+                }
+            };
+            let mut best = (score(&z), z.clone());
+            for j in 0..=50 {
+                let rho = size * 10f64.powf(-12.0 + j as f64 / 4.0);
+                let mut trial = z.clone();
+                for (k, i) in members.iter().enumerate() {
+                    let t = 2.0 * std::f64::consts::PI * k as f64 / m as f64 + 0.3;
+                    trial[*i] = centre + Complex64::from_polar(rho, t);
+                }
+                let sc = score(&trial);
+                if sc < best.0 {
+                    best = (sc, trial);
+                }
+            }
+            z = best.1;
         }
-        let centre = members.iter().map(|i| z[*i]).sum::<Complex64>() / m as f64;
-        let size = centre.norm() + 1e-300;
-        let score = |zz: &[Complex64]| -> f64 {
-            let d = discs_of(zz);
-            // Distance of the cluster's union from the axis, signed: negative is good (LHP),
-            // positive with the whole union in the RHP is good too.
-            let right = members.iter().map(|i| d[*i].0.re + d[*i].1).fold(f64::NEG_INFINITY, f64::max);
-            let left = members.iter().map(|i| d[*i].0.re - d[*i].1).fold(f64::INFINITY, f64::min);
-            if right < 0.0 {
-                right
-            } else if left > 0.0 {
-                -left
-            } else {
-                right.min(-left).abs()
-            }
-        };
-        let mut best = (score(&z), z.clone());
-        for j in 0..=50 {
-            let rho = size * 10f64.powf(-12.0 + j as f64 / 4.0);
-            let mut trial = z.clone();
-            for (k, i) in members.iter().enumerate() {
-                let t = 2.0 * std::f64::consts::PI * k as f64 / m as f64 + 0.3;
-                trial[*i] = centre + Complex64::from_polar(rho, t);
-            }
-            let sc = score(&trial);
-            if sc < best.0 {
-                best = (sc, trial);
-            }
+        let verdict = decide(&discs_of(&z));
+        if verdict != Stability::Undecided {
+            return verdict;
         }
-        z = best.1;
     }
-    decide(&discs_of(&z))
+    Stability::Undecided
 }
 
 /// The certified test for $D + \kappa N$ given by coefficients.
@@ -552,5 +586,29 @@ mod tests {
         for k in [0.5, 10.0, 1e9] {
             assert_eq!(factored_closed_loop(&u, k), Stability::NotHurwitz, "k = {k}");
         }
+    }
+
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn a_doubly_cancelled_pole_from_coefficients() {
+        // (s + 2.375)^2 in both N and D (a double root of D + kN for every k) next to a simple
+        // root 0.4 % away: the iteration packs the double root's two approximations far closer
+        // than the noise of f allows, and only the regrouped cluster certifies. All roots are
+        // in the left half-plane (those of D + kN other than -2.375 move continuously from the
+        // poles; at k = 1.41 numpy.roots gives max Re = -0.113).
+        let c = Complex64::new;
+        let zeros =
+            [c(-2.625, 0.0), c(-0.625, 0.625), c(-0.625, -0.625), c(-2.375, 0.0), c(0.625, 0.0), c(-2.375, 0.0)];
+        let poles = [
+            c(-2.0, 0.0),
+            c(-2.375, 0.0),
+            c(-2.375, 0.0),
+            c(-0.125, 1.375),
+            c(-0.125, -1.375),
+            c(-1.625, 0.0),
+            c(-2.125, 0.0),
+        ];
+        let tf = lure_lti::Tf::from_zpk(&zeros, &poles, -0.12094561981359586).unwrap();
+        assert_eq!(poly_closed_loop(tf.den(), tf.num(), 1.413714464007185), Stability::Hurwitz);
     }
 }
