@@ -29,7 +29,12 @@
 //! $\operatorname{Re}[(1 + j\omega q)G_t(j\omega)] + 1/k > 0$ for all $\omega$ (Popov 1961; Khalil
 //! Thm. 7.3). $m(q) = \inf_\omega \operatorname{Re}[(1 + j\omega q)G_t]$ is an infimum of affine
 //! functions of $q$, hence concave; it is maximised by golden-section search in $\log(1 + q)$,
-//! each $m(q)$ exact.
+//! each $m(q)$ exact. When every slope $Y(\omega) = -\omega\operatorname{Im}G_t(j\omega)$ is $\ge 0$
+//! (decided exactly), $m$ is nondecreasing and its supremum is its limit as $q \to \infty$:
+//! $\min\operatorname{Re}G_t$ over the zeros of $Y$ (the real-axis crossings of $G_t$, and $0^+$ or
+//! $\infty$ where $Y \to 0$) — the bound is then not attained, every smaller $k_2$ is proved by a
+//! finite $q$ (found by doubling). The theorem is for strictly proper plants ($y = Cx$); for a
+//! biproper $G$ only $q = 0$ (the circle criterion's test) is used.
 //!
 //! # Scale
 //! Everything is computed on the plant in its own time unit ([`crate::scale`]); gains are
@@ -43,9 +48,11 @@
 //!   sample below it means the polynomial computation went wrong;
 //! - every gain range the criterion claims ($[k_1, k_2]$ when proved, $[k_1, \texttt{max\_k2})$
 //!   always) must lie in one interval of stabilising constant gains ([`crate::gains`]), and
-//!   about seventy gains sampled across it (its ends, linearly and logarithmically spaced
-//!   interior points) must each give a closed loop certified Hurwitz ([`crate::stability`]) —
-//!   the necessary condition every absolute-stability proof implies.
+//!   about seventy gains sampled across it (its ends, 31 linearly and 16 or 32 logarithmically
+//!   spaced interior points; up to $10^8\max(1, |k_1|)$ for an unbounded range) must each give a
+//!   closed loop certified Hurwitz ([`crate::stability`]) — the necessary condition every
+//!   absolute-stability proof implies. A `max_k2` above the interval's end by no more than
+//!   $10^{-9}$ relative (rounding) is reported as the end itself.
 //!
 //! When a check fails the verdict is withheld: `proved` is false, `max_k2` is 0, and
 //! `falsified_by` holds the offending gain. When the plant's expanded polynomials lose more
@@ -158,6 +165,15 @@ fn parts(num: &Poly, den: &Poly) -> Parts {
     let q = ni.mul(&dr).sub(&nr.mul(&di));
     let m = dr.mul(&dr).add(&di.mul(&di));
     Parts { p, q, m }
+}
+
+/// "about N of the 16 digits", or "every digit".
+fn digits(lost: f64) -> String {
+    if lost >= 15.5 {
+        "every one of the 16 digits".into()
+    } else {
+        format!("about {lost:.0} of the 16 digits")
+    }
 }
 
 /// The largest number of digits the polynomial computations may lose.
@@ -351,7 +367,8 @@ fn circle_raw(p: &SectorPlant, s: SectorBounds) -> Result<CircleVerdict, SectorE
         return Ok(CircleVerdict {
             decided: false,
             note: format!(
-                "beyond double precision: the plant's expanded polynomials lose about {lost:.0} of 16 digits near w = {:.3e} rad/s; the circle test is not computed",
+                "beyond double precision: the plant's expanded polynomials lose {} near w = {:.3e} rad/s; the circle test is not computed",
+                digits(lost),
                 at * p.frequency_scale()
             ),
             ..applicable
@@ -536,7 +553,8 @@ fn popov_raw(p: &SectorPlant, s: SectorBounds) -> Result<PopovVerdict, SectorErr
         return Ok(PopovVerdict {
             decided: false,
             note: format!(
-                "beyond double precision: the plant's expanded polynomials lose about {lost:.0} of 16 digits near w = {:.3e} rad/s; the Popov test is not computed",
+                "beyond double precision: the plant's expanded polynomials lose {} near w = {:.3e} rad/s; the Popov test is not computed",
+                digits(lost),
                 at * p.frequency_scale()
             ),
             ..applicable

@@ -364,7 +364,8 @@ fn unstable_second_order_closed_form() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Slotine & Li, Applied Nonlinear Control, §5.? style: G = (s+3)/((s+2)(s+5)).
+// A positive-real plant in the manner of Slotine & Li's (Applied Nonlinear Control, ch. 5)
+// absolute-stability examples: G = (s+3)/((s+2)(s+5)).
 
 #[test]
 fn positive_real_plant_with_negative_k1() {
