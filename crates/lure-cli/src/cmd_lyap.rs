@@ -2,7 +2,8 @@
 
 use crate::fail::{Failure, Outcome};
 use crate::json::{num, obj, print};
-use lure_lyapunov::{definiteness, solve_continuous, LyapunovError};
+use lure_lyapunov::certify::not_hurwitz_certificate;
+use lure_lyapunov::{definiteness, solve_continuous_certified, LyapunovError};
 use nalgebra::DMatrix;
 use serde_json::Value;
 
@@ -54,6 +55,17 @@ fn matrix_json(p: &DMatrix<f64>) -> Outcome<Value> {
         .map(Value::Array)
 }
 
+/// A number with 9 decimals, in exponent form outside $[10^{-3}, 10^7)$ so that no scale is
+/// printed as 0 or as a run of digits.
+pub fn fmt9(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || (1e-3..1e7).contains(&a) {
+        format!("{x:.9}")
+    } else {
+        format!("{x:.9e}")
+    }
+}
+
 /// Runs `lure lyap`.
 pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
     let a = parse_rows(a, "--a")?;
@@ -70,21 +82,38 @@ pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
             q.ncols()
         )));
     }
-    match solve_continuous(&a, &q) {
-        Ok(s) => {
+    match solve_continuous_certified(&a, &q) {
+        Ok(cs) => {
+            let s = &cs.solution;
+            let c = &cs.certificate;
             let d = definiteness(&s.p).map_err(|e| Failure::internal(e.to_string()))?;
-            let stable = s.a_stable && d.positive_definite;
-            let note = if stable {
-                "P is positive definite: A is Hurwitz and V = x'Px is a Lyapunov function".to_string()
-            } else if !s.a_stable {
-                "A is not Hurwitz (an eigenvalue has real part >= 0): P is not a Lyapunov function".to_string()
-            } else {
-                "P is not positive definite: A is not asymptotically stable".to_string()
+            let stable = c.hurwitz == Some(true);
+            let pd = c.positive_definite == Some(true);
+            let note = match (c.hurwitz, c.positive_definite) {
+                (Some(true), Some(true)) => {
+                    "P is positive definite: A is Hurwitz and V = x'Px is a Lyapunov function".to_string()
+                }
+                (Some(true), Some(false)) => {
+                    "A is Hurwitz, but P is not positive definite (Q is not): V = x'Px is not a strict Lyapunov function"
+                        .to_string()
+                }
+                (Some(true), None) => {
+                    "A is Hurwitz; whether P is positive definite is undecided within its error bound".to_string()
+                }
+                (Some(false), _) => {
+                    "A is not Hurwitz (an eigenvalue has real part >= 0): P is not a Lyapunov function".to_string()
+                }
+                (None, _) => "undecided: the computed P could not be certified, so neither its definiteness nor whether A is Hurwitz is decided".to_string(),
+            };
+            let (error_bound, bound_certified) = match c.error_bound {
+                Some(e) => (e, true),
+                None => (s.error_bound, false),
             };
             if as_json {
                 print(&obj(vec![
                     ("p", matrix_json(&s.p)?),
-                    ("positive_definite", Value::Bool(d.positive_definite)),
+                    ("positive_definite", Value::Bool(pd)),
+                    ("definiteness_decided", Value::Bool(c.positive_definite.is_some())),
                     (
                         "leading_minors",
                         Value::Array(
@@ -93,10 +122,13 @@ pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
                     ),
                     ("residual", num(s.residual, "the residual")?),
                     ("sep", num(s.sep, "sep")?),
-                    ("error_bound", num(s.error_bound, "the error bound")?),
+                    ("error_bound", num(error_bound, "the error bound")?),
+                    ("error_bound_certified", Value::Bool(bound_certified)),
                     ("asymptotically_stable", Value::Bool(stable)),
+                    ("stability_decided", Value::Bool(c.hurwitz.is_some())),
                     ("min_eigenvalue", num(d.min_eigenvalue, "an eigenvalue of P")?),
                     ("max_eigenvalue", num(d.max_eigenvalue, "an eigenvalue of P")?),
+                    ("certificate", Value::from(c.method.as_str())),
                     ("note", Value::from(note)),
                 ]));
             } else {
@@ -105,33 +137,52 @@ pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
                 for i in 0..s.p.nrows() {
                     println!(
                         "    [{}]",
-                        (0..s.p.ncols()).map(|j| format!("{:>14.9}", s.p[(i, j)])).collect::<Vec<_>>().join(" ")
+                        (0..s.p.ncols()).map(|j| format!("{:>14}", fmt9(s.p[(i, j)]))).collect::<Vec<_>>().join(" ")
                     );
                 }
                 println!(
                     "  leading principal minors: {}",
-                    d.leading_minors.iter().map(|m| format!("{m:.9}")).collect::<Vec<_>>().join(", ")
+                    d.leading_minors.iter().map(|m| fmt9(*m)).collect::<Vec<_>>().join(", ")
                 );
-                println!("  positive definite (Cholesky): {}", d.positive_definite);
+                println!(
+                    "  positive definite: {}",
+                    match c.positive_definite {
+                        Some(v) => format!("{v} (proved)"),
+                        None => "undecided".to_string(),
+                    }
+                );
                 println!("  eigenvalues of P in [{:.6e}, {:.6e}]", d.min_eigenvalue, d.max_eigenvalue);
                 println!(
-                    "  normalised residual {:.3e}, sep estimate {:.3e}, error bound {:.3e}",
-                    s.residual, s.sep, s.error_bound
+                    "  normalised residual {:.3e}, sep estimate {:.3e}, error bound {:.3e} ({})",
+                    s.residual,
+                    s.sep,
+                    error_bound,
+                    if bound_certified { "rigorous" } else { "first-order estimate" }
                 );
+                println!("  certificate: {}", c.method);
                 println!("  {note}");
             }
             Ok(())
         }
-        Err(LyapunovError::Singular { lambda_i, lambda_j, relation, .. }) => {
-            let note = format!("no unique solution: eigenvalues {lambda_i} and {lambda_j} of A satisfy {relation}; A is not asymptotically stable");
+        Err(LyapunovError::Singular { lambda_i, lambda_j, relation, distance }) => {
+            let proof = not_hurwitz_certificate(&a);
+            let note = format!(
+                "no unique solution: eigenvalues {lambda_i} and {lambda_j} of A satisfy {relation} to within their accuracy (|distance| = {distance:.3e}); {}",
+                match &proof {
+                    Some(why) => format!("{why}, so A is not asymptotically stable"),
+                    None => "whether A is Hurwitz is not decided".to_string(),
+                }
+            );
             if as_json {
                 print(&obj(vec![
                     ("p", Value::Null),
                     ("positive_definite", Value::Bool(false)),
+                    ("definiteness_decided", Value::Bool(false)),
                     ("leading_minors", Value::Array(vec![])),
                     ("residual", Value::Null),
                     ("sep", num(0.0, "sep")?),
                     ("asymptotically_stable", Value::Bool(false)),
+                    ("stability_decided", Value::Bool(proof.is_some())),
                     ("note", Value::from(note)),
                 ]));
             } else {

@@ -1,10 +1,11 @@
 //! `lure vdot` and `lure roa`.
 
+use crate::cmd_lyap::fmt9;
 use crate::fail::{Failure, Outcome};
 use crate::input::read_system;
 use crate::json::{num, obj, print};
 use lure_expr::Function;
-use lure_lyapunov::{check_negative, roa, vdot, LyapunovError};
+use lure_lyapunov::{check_negative, roa, vdot, vdot_exact, LyapunovError};
 use serde_json::Value;
 use std::path::Path;
 
@@ -13,10 +14,11 @@ pub fn run_vdot(file: &Path, v: &str, as_json: bool) -> Outcome<()> {
     let sf = read_system(file)?;
     let vf = Function::parse(v, &["x1", "x2", "t"]).map_err(|e| Failure::input(format!("--v: {e}")))?;
     let fs = sf.system.functions();
-    let vd = vdot(&vf, [&fs[0], &fs[1]]);
+    let shown = vdot(&vf, [&fs[0], &fs[1]]);
+    let vd = vdot_exact(&vf, [&fs[0], &fs[1]]);
     let w = sf.window;
     let s = check_negative(&vd, w.x1, w.x2).map_err(|e| Failure::input(e.to_string()))?;
-    if !s.max_vdot.is_finite() && s.counterexample.is_none() {
+    if !s.max_vdot.is_finite() && s.counterexample.is_none() && !s.certified {
         return Err(Failure::input("dV/dt is not finite on the window"));
     }
     if as_json {
@@ -25,26 +27,36 @@ pub fn run_vdot(file: &Path, v: &str, as_json: bool) -> Outcome<()> {
             None => Value::Null,
         };
         print(&obj(vec![
-            ("vdot", Value::from(vd.to_string())),
+            ("vdot", Value::from(shown.to_string())),
             ("negative_definite", Value::Bool(s.negative_definite)),
             ("counterexample", ce),
-            ("method", Value::from("sampling (201x201 grid) plus local maximisation: evidence, not proof")),
+            ("certified", Value::Bool(s.certified)),
+            ("method", Value::from(s.method.as_str())),
         ]));
         return Ok(());
     }
     println!("dV/dt for V = {v} along x1' = {}, x2' = {}:", sf.x1, sf.x2);
-    println!("  dV/dt = {vd}");
-    match s.counterexample {
-        None => println!(
-            "  negative at every sampled point x != 0 of the window (max {:.3e}); sampling is evidence, not a proof",
-            s.max_vdot
-        ),
-        Some(p) => println!(
-            "  not negative definite: dV/dt({:.9}, {:.9}) = {:.6e} >= 0",
-            p[0],
-            p[1],
+    println!("  dV/dt = {shown}");
+    match (s.negative_definite, s.counterexample) {
+        (true, _) => println!("  negative at every x != 0 of the window: {}", s.method),
+        (false, Some(p)) => println!(
+            "  not negative definite: dV/dt({}, {}) = {:.6e} >= 0 (the sign proved by interval evaluation)",
+            fmt9(p[0]),
+            fmt9(p[1]),
             vd.eval(&[p[0], p[1], 0.0])
         ),
+        (false, None) => {
+            println!("  {}", s.method);
+            match s.uncertain_point {
+                Some(p) => println!(
+                    "  (in floating point dV/dt({}, {}) = {:.6e} >= 0, but its sign there is not certain)",
+                    fmt9(p[0]),
+                    fmt9(p[1]),
+                    vd.eval(&[p[0], p[1], 0.0])
+                ),
+                None => println!("  (every sample had dV/dt < 0, max {:.3e}: evidence, not a proof)", s.max_vdot),
+            }
+        }
     }
     Ok(())
 }
@@ -103,12 +115,15 @@ pub fn run_roa(file: &Path, as_json: bool) -> Outcome<()> {
     }
     println!("Region of attraction of the origin of x1' = {}, x2' = {}", sf.x1, sf.x2);
     println!(
-        "  V = x'Px with P = [[{:.9}, {:.9}], [{:.9}, {:.9}]]",
-        est.p[0][0], est.p[0][1], est.p[1][0], est.p[1][1]
+        "  V = x'Px with P = [[{}, {}], [{}, {}]]",
+        fmt9(est.p[0][0]),
+        fmt9(est.p[0][1]),
+        fmt9(est.p[1][0]),
+        fmt9(est.p[1][1])
     );
     println!(
-        "  {{V <= {:.9}}} is inside the window and inside {{dV/dt < 0}} (limited by {})",
-        est.c,
+        "  {{V <= {}}} is inside the window and inside {{dV/dt < 0}} (limited by {})",
+        fmt9(est.c),
         est.limited_by.name()
     );
     println!("  {}", if est.certified { "certified by interval arithmetic" } else { "not certified (sampled only)" });

@@ -1,8 +1,12 @@
 //! The Lyapunov equations $A^TP + PA = -Q$ and $A^TPA - P = -Q$.
 //!
 //! # Method
+//! $A$ is first balanced by a diagonal similarity $B = D^{-1}AD$ with powers of two (the
+//! scaling loop of LAPACK's `xGEBAL`, Parlett & Reinsch, *Balancing a matrix for calculation
+//! of eigenvalues and eigenvectors*, Numer. Math. 13, 1969): the equation becomes
+//! $B^TP_DB + \dots = -DQD$ with $P_D = DPD$, and $P = D^{-1}P_DD^{-1}$, all exact. Then
 //! Bartels & Stewart (*Solution of the matrix equation AX + XB = C*, CACM 15, 1972): reduce
-//! $A = UTU^T$ to real Schur form (quasi-upper-triangular $T$ with $1\times1$ and $2\times2$
+//! $B = UTU^T$ to real Schur form (quasi-upper-triangular $T$ with $1\times1$ and $2\times2$
 //! blocks: a blocked Hessenberg reduction and the multishift QR algorithm with aggressive early
 //! deflation, every loop bounded), transform $C = U^TQU$, and solve
 //! $T^TX + XT = -C$ for $X = U^TPU$. The continuous equation is solved recursively (halving
@@ -16,8 +20,16 @@
 //! same way with $T_{ii}^TX_{ij}T_{jj} - X_{ij}$. The cost is $O(n^3)$.
 //!
 //! The equation has a unique solution iff $\lambda_i + \lambda_j \ne 0$ for all eigenvalues of
-//! $A$ (discrete: $\lambda_i\lambda_j \ne 1$); the closest pair is checked before solving and
-//! reported as [`LyapunovError::Singular`].
+//! $A$ (discrete: $\lambda_i\lambda_j \ne 1$). The closest pair is compared, before solving,
+//! with the accuracy of the computed eigenvalues themselves: $\delta_i = \eta$ plus the
+//! rounding of a $2\times2$ block's eigenvalue formula, where $\eta$ estimates the backward error
+//! of the Schur form, $2nu\|B\|_F$ ($u$ the unit roundoff), and is $0$ when the Schur form is
+//! exact (a triangular or diagonal $B$, for which $U$ is a signed permutation and $T$ holds $B$'s
+//! entries). A pair with $|\lambda_i + \lambda_j| \le \delta_i + \delta_j$ is reported as
+//! [`LyapunovError::Singular`]; the decision is relative to the eigenvalues' own accuracy, so
+//! $A = \operatorname{diag}(-10^{-13}, -1)$ has its unique solution
+//! $P = \operatorname{diag}(5\cdot10^{12}, 1/2)$. (The estimate leaves out the eigenvalue
+//! condition numbers; [`crate::certify`] proves what is claimed about $P$ separately.)
 
 use crate::error::LyapunovError;
 use nalgebra::{DMatrix, DVector};
@@ -43,13 +55,15 @@ pub struct LyapunovSolution {
     /// Estimate of $\operatorname{sep}(A^T, -A) = \min_{\|X\|_F=1}\|A^TX + XA\|_F$: the smaller of
     /// $\min|\lambda_i + \lambda_j|$ and $\|Q\|_F/\|P\|_F$ (both upper bounds of sep).
     pub sep: f64,
-    /// First-order bound on the absolute error of $P$ in the Frobenius norm,
-    /// $\|R\|_F/\operatorname{sep}$ with $R$ the unnormalised residual.
+    /// First-order estimate of the absolute error of $P$ in the Frobenius norm,
+    /// $\|R\|_F/\operatorname{sep}$ with $R$ the unnormalised residual (not a bound: `sep` is
+    /// estimated from above; [`crate::certify`] gives a rigorous bound).
     pub error_bound: f64,
     /// Eigenvalues of $A$.
     pub eigenvalues: Vec<Complex64>,
-    /// Whether every eigenvalue is strictly inside the stability region (left half-plane, or
-    /// unit disc for the discrete equation).
+    /// Whether every computed eigenvalue is strictly inside the stability region (left
+    /// half-plane, or unit disc for the discrete equation). Floating-point evidence only; see
+    /// [`crate::certify`] for a proof.
     pub a_stable: bool,
 }
 
@@ -89,8 +103,8 @@ pub fn check_symmetric(field: &'static str, m: &DMatrix<f64>) -> Result<(), Lyap
 ///
 /// # Errors
 /// Shape, finiteness and symmetry errors naming `a` or `q`; [`LyapunovError::Singular`] when
-/// $\lambda_i + \lambda_j \approx 0$; [`LyapunovError::NotConverged`] if the Schur iteration hits
-/// its bound.
+/// $\lambda_i + \lambda_j = 0$ to within the eigenvalues' accuracy;
+/// [`LyapunovError::NotConverged`] if the Schur iteration hits its bound.
 pub fn solve_continuous(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<LyapunovSolution, LyapunovError> {
     solve(a, q, Kind::Continuous)
 }
@@ -98,7 +112,7 @@ pub fn solve_continuous(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<LyapunovSo
 /// Solves $A^TPA - P = -Q$.
 ///
 /// # Errors
-/// As [`solve_continuous`], with the condition $\lambda_i\lambda_j \approx 1$.
+/// As [`solve_continuous`], with the condition $\lambda_i\lambda_j = 1$.
 pub fn solve_discrete(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<LyapunovSolution, LyapunovError> {
     solve(a, q, Kind::Discrete)
 }
@@ -111,16 +125,96 @@ fn fmt_c(z: Complex64) -> String {
     }
 }
 
-/// Solves the equation of the given kind.
-///
-/// # Errors
-/// See [`solve_continuous`].
-pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovSolution, LyapunovError> {
+/// Largest power-of-two exponent the balancing uses (so that $DQD$ and $D^{-1}P_DD^{-1}$ stay
+/// far from overflow and underflow).
+const MAX_BALANCE_EXPONENT: i32 = 400;
+
+/// The diagonal of $D$ (powers of two) for which $D^{-1}AD$ has rows and columns of comparable
+/// norms, off the diagonal: the scaling loop of LAPACK's `xGEBAL` (job `'S'`), with the
+/// convergence factor 0.95, at most 100 passes.
+pub fn balance(a: &DMatrix<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut m = a.clone();
+    let mut e = vec![0i32; n];
+    for _ in 0..100 {
+        let mut changed = false;
+        for i in 0..n {
+            let c = (0..n).filter(|&k| k != i).map(|k| m[(k, i)] * m[(k, i)]).sum::<f64>().sqrt();
+            let r = (0..n).filter(|&k| k != i).map(|k| m[(i, k)] * m[(i, k)]).sum::<f64>().sqrt();
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
+                continue;
+            }
+            let s = c + r;
+            let (mut c2, mut r2, mut k) = (c, r, 0i32);
+            while c2 < r2 / 2.0 && e[i] + k < MAX_BALANCE_EXPONENT {
+                c2 *= 2.0;
+                r2 /= 2.0;
+                k += 1;
+            }
+            while c2 / 2.0 >= r2 && e[i] + k > -MAX_BALANCE_EXPONENT {
+                c2 /= 2.0;
+                r2 *= 2.0;
+                k -= 1;
+            }
+            if k == 0 || c2 + r2 >= 0.95 * s {
+                continue;
+            }
+            // Column i times f = 2^k, row i times 1/f.
+            let f = 2f64.powi(k);
+            for j in 0..n {
+                m[(j, i)] *= f;
+                m[(i, j)] /= f;
+            }
+            e[i] += k;
+            changed = true;
+        }
+        if !changed {
+            break;
+        }
+    }
+    e.iter().map(|&k| 2f64.powi(k)).collect()
+}
+
+/// A balanced Schur factorisation, reusable for several right-hand sides.
+#[derive(Debug, Clone)]
+pub(crate) struct Prepared {
+    /// $D$ (powers of two).
+    pub d: Vec<f64>,
+    /// $B = D^{-1}AD$.
+    pub b: DMatrix<f64>,
+    /// Schur vectors of $B$ and their transpose.
+    pub u: DMatrix<f64>,
+    pub ut: DMatrix<f64>,
+    /// Schur form of $B$.
+    pub t: DMatrix<f64>,
+    /// Eigenvalues (of $A$ and $B$).
+    pub eig: Vec<Complex64>,
+    /// The equation.
+    pub kind: Kind,
+}
+
+/// Whether every column of `u` has one entry $\pm1$ and zeros elsewhere.
+fn signed_permutation(u: &DMatrix<f64>) -> bool {
+    u.column_iter()
+        .all(|c| c.iter().filter(|v| **v != 0.0).count() == 1 && c.iter().all(|v| *v == 0.0 || v.abs() == 1.0))
+}
+
+/// Checks, balances, factorises and tests uniqueness.
+pub(crate) fn prepare(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<Prepared, LyapunovError> {
     check_matrix("a", a, None)?;
     let n = a.nrows();
     check_matrix("q", q, Some(n))?;
     check_symmetric("q", q)?;
-    let lure_lti::schur::RealSchur { u, t } = lure_lti::schur::RealSchur::new(a).map_err(|e| match e {
+    let mut d = balance(a);
+    let mut b = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
+    // The similarity must be exact (no underflow of scaled entries); otherwise do without.
+    let exact = (0..n).all(|i| (0..n).all(|j| b[(i, j)] * d[i] / d[j] == a[(i, j)]))
+        && (0..n).all(|i| (0..n).all(|j| q[(i, j)] == 0.0 || ((q[(i, j)] * d[i]) * d[j]).is_normal()));
+    if !exact {
+        d = vec![1.0; n];
+        b = a.clone();
+    }
+    let lure_lti::schur::RealSchur { u, t } = lure_lti::schur::RealSchur::new(&b).map_err(|e| match e {
         lure_lti::LtiError::SchurNotConverged { order } => {
             LyapunovError::NotConverged { what: "the real Schur iteration", iterations: 30 * order.max(10) }
         }
@@ -128,48 +222,96 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
         other => LyapunovError::Invalid { field: "a", reason: other.to_string() },
     })?;
     let eig = lure_lti::schur::eigenvalues(&t);
-    let anorm = a.norm();
-    // Uniqueness: closest pair to the singular relation.
-    let mut worst = (f64::INFINITY, 0, 0);
+    // Accuracy of the computed eigenvalues: the backward error of the Schur form (zero when the
+    // form is exact), plus the rounding of the 2x2 blocks' formula.
+    let ut = u.transpose();
+    let exact_form = signed_permutation(&u) && (&u * &t * &ut) == b;
+    let eta = if exact_form { 0.0 } else { 2.0 * n as f64 * f64::EPSILON * b.norm() };
+    let delta: Vec<f64> =
+        eig.iter().map(|z| eta + if z.im != 0.0 { 4.0 * f64::EPSILON * z.norm() } else { 0.0 }).collect();
+    let mut worst: Option<(f64, f64, usize, usize)> = None;
     for i in 0..n {
         for j in i..n {
-            let d = match kind {
-                Kind::Continuous => (eig[i] + eig[j]).norm(),
-                Kind::Discrete => (eig[i] * eig[j] - 1.0).norm(),
+            let (dist, tol) = match kind {
+                Kind::Continuous => ((eig[i] + eig[j]).norm(), delta[i] + delta[j]),
+                Kind::Discrete => {
+                    let pr = eig[i] * eig[j];
+                    (
+                        (pr - 1.0).norm(),
+                        delta[i] * eig[j].norm()
+                            + delta[j] * eig[i].norm()
+                            + delta[i] * delta[j]
+                            + 2.0 * f64::EPSILON * pr.norm(),
+                    )
+                }
             };
-            if d < worst.0 {
-                worst = (d, i, j);
+            if dist <= tol && worst.is_none_or(|w| dist - tol < w.0 - w.1) {
+                worst = Some((dist, tol, i, j));
             }
         }
     }
-    let scale = match kind {
-        Kind::Continuous => anorm.max(f64::MIN_POSITIVE),
-        Kind::Discrete => 1.0 + anorm * anorm,
-    };
-    if worst.0 <= 1e3 * (n as f64) * f64::EPSILON * scale {
+    if let Some((dist, _, i, j)) = worst {
         return Err(LyapunovError::Singular {
-            lambda_i: fmt_c(eig[worst.1]),
-            lambda_j: fmt_c(eig[worst.2]),
+            lambda_i: fmt_c(eig[i]),
+            lambda_j: fmt_c(eig[j]),
             relation: if kind == Kind::Continuous { "l_i + l_j = 0" } else { "l_i l_j = 1" },
-            distance: worst.0,
+            distance: dist,
         });
     }
-    // Explicit transposes: nalgebra's transposed products are column dot products, its plain
-    // product is the blocked kernel.
-    let ut = u.transpose();
-    let c = &ut * (q * &u);
-    let x = match kind {
-        Kind::Continuous => {
-            let mut x = -c;
-            lyapunov_recursive(&t, (0, n), &mut x.as_view_mut())?;
-            x
-        }
-        Kind::Discrete => solve_quasi_triangular(&t, &c, kind)?,
-    };
-    let mut p = &u * x * &ut;
-    // Symmetrise (the exact solution is symmetric).
-    let pt = p.transpose();
-    p = (&p + pt) * 0.5;
+    Ok(Prepared { d, b, u, ut, t, eig, kind })
+}
+
+impl Prepared {
+    /// $DMD$ for a matrix in the original coordinates.
+    pub fn to_balanced_coords(&self, m: &DMatrix<f64>) -> DMatrix<f64> {
+        let d = &self.d;
+        DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| (m[(i, j)] * d[i]) * d[j])
+    }
+
+    /// $D^{-1}MD^{-1}$ for a matrix in the balanced coordinates.
+    pub fn to_original(&self, m: &DMatrix<f64>) -> DMatrix<f64> {
+        let d = &self.d;
+        DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| (m[(i, j)] / d[i]) / d[j])
+    }
+
+    /// Solves $B^TX + XB = -C$ (or $B^TXB - X = -C$) for a symmetric `c` in the balanced
+    /// coordinates; the result is symmetrised.
+    pub fn solve_balanced(&self, c: &DMatrix<f64>) -> Result<DMatrix<f64>, LyapunovError> {
+        let n = self.t.nrows();
+        // Explicit transposes: nalgebra's transposed products are column dot products, its plain
+        // product is the blocked kernel.
+        let ct = &self.ut * (c * &self.u);
+        let x = match self.kind {
+            Kind::Continuous => {
+                let mut x = -ct;
+                lyapunov_recursive(&self.t, (0, n), &mut x.as_view_mut())?;
+                x
+            }
+            Kind::Discrete => solve_quasi_triangular(&self.t, &ct, self.kind)?,
+        };
+        let p = &self.u * x * &self.ut;
+        // Symmetrise (the exact solution is symmetric).
+        let pt = p.transpose();
+        Ok((&p + pt) * 0.5)
+    }
+}
+
+/// Solves the equation of the given kind.
+///
+/// # Errors
+/// See [`solve_continuous`].
+pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovSolution, LyapunovError> {
+    let prep = prepare(a, q, kind)?;
+    let pz = prep.solve_balanced(&prep.to_balanced_coords(q))?;
+    let p = prep.to_original(&pz);
+    Ok(measure(a, q, p, &prep))
+}
+
+/// The residual, sep estimate and error estimate of `p` as a solution.
+pub(crate) fn measure(a: &DMatrix<f64>, q: &DMatrix<f64>, p: DMatrix<f64>, prep: &Prepared) -> LyapunovSolution {
+    let kind = prep.kind;
+    let n = a.nrows();
+    let eig = prep.eig.clone();
     let r = match kind {
         // A^T P = (P A)^T for the symmetric P.
         Kind::Continuous => {
@@ -178,19 +320,29 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
         }
         Kind::Discrete => a.transpose() * &p * a - &p + q,
     };
+    let anorm = a.norm();
     let pn = p.norm();
     let qn = q.norm();
     let residual = match kind {
         Kind::Continuous => r.norm() / (2.0 * anorm * pn + qn),
         Kind::Discrete => r.norm() / (anorm * anorm * pn + pn + qn),
     };
-    let sep = worst.0.min(if pn > 0.0 { qn / pn } else { f64::INFINITY });
+    let mut closest = f64::INFINITY;
+    for i in 0..n {
+        for j in i..n {
+            closest = closest.min(match kind {
+                Kind::Continuous => (eig[i] + eig[j]).norm(),
+                Kind::Discrete => (eig[i] * eig[j] - 1.0).norm(),
+            });
+        }
+    }
+    let sep = closest.min(if pn > 0.0 { qn / pn } else { f64::INFINITY });
     let error_bound = r.norm() / sep;
     let a_stable = match kind {
         Kind::Continuous => eig.iter().all(|z| z.re < 0.0),
         Kind::Discrete => eig.iter().all(|z| z.norm() < 1.0),
     };
-    Ok(LyapunovSolution { p, residual, sep, error_bound, eigenvalues: eig, a_stable })
+    LyapunovSolution { p, residual, sep, error_bound, eigenvalues: eig, a_stable }
 }
 
 /// Block boundaries of a quasi-upper-triangular matrix: start index and size of each block.

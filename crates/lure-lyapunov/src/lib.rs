@@ -4,8 +4,9 @@
 //! |---|---|
 //! | [`solve_continuous`] | $A^TP + PA = -Q$ (Bartels–Stewart on the real Schur form) |
 //! | [`solve_discrete`] | $A^TPA - P = -Q$ |
-//! | [`definiteness`] | Cholesky $P = LL^T$; Sylvester's minors $\det P_{1:k,1:k} > 0$ |
-//! | [`vdot()`] | $\dot V = \nabla V\cdot f$ and its sign on a region (sampled) |
+//! | [`solve_continuous_certified`] | the same, with proved verdicts: $A$ Hurwitz, the exact $P \succ 0$, a rigorous error bound |
+//! | [`definiteness`] | interval $LDL^T$ (proved $P \succ 0$ or not, else undecided); Sylvester's minors $\det P_{1:k,1:k}$ |
+//! | [`vdot()`] | $\dot V = \nabla V\cdot f$ and its sign on a region: certified counterexamples, interval proofs |
 //! | [`krasovskii()`] | $V = f^TPf$: $J^TP + PJ \prec 0$ on a region, proved by interval arithmetic |
 //! | [`roa()`] | the largest $c$ with $\{V \le c\} \subset \{\dot V < 0\}\cup\{0\}$, proved by interval arithmetic |
 
@@ -22,19 +23,23 @@
 //! # Ok::<(), lure_lyapunov::LyapunovError>(())
 //! ```
 
+pub mod certify;
 pub mod definite;
 pub mod equation;
 pub mod error;
 pub mod krasovskii;
+pub mod prover;
+pub mod rigor;
 pub mod roa;
 pub mod vdot;
 
-pub use definite::{definiteness, Definiteness};
+pub use certify::{solve_continuous_certified, Certificate, CertifiedSolution};
+pub use definite::{certify_pd, definiteness, Definiteness};
 pub use equation::{solve, solve_continuous, solve_discrete, Kind, LyapunovSolution};
 pub use error::LyapunovError;
 pub use krasovskii::{krasovskii, KrasovskiiVerdict};
 pub use roa::{roa, LimitedBy, RoaEstimate};
-pub use vdot::{check_negative, vdot, SignCheck};
+pub use vdot::{check_negative, vdot, vdot_exact, SignCheck};
 
 /// nalgebra, as used by the Lyapunov solvers (matrices in and out).
 pub use nalgebra as nalgebra_reexport;

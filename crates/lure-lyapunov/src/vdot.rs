@@ -1,18 +1,31 @@
 //! $\dot V = \nabla V\cdot f$ along a planar system, and its sign on a region.
 //!
-//! The derivative is formed symbolically. Its sign is checked by sampling a $201\times201$
-//! grid of the region and then climbing from the largest samples with a bounded gradient
-//! ascent on $\dot V$ — which can find a counterexample but cannot prove there is none: the
-//! verdict `negative_definite = true` from sampling is evidence, not proof
-//! ([`crate::roa()`] gives certified answers by interval arithmetic).
+//! [`vdot()`] forms the derivative symbolically and simplifies it (for display and fast
+//! evaluation); [`vdot_exact`] forms the same derivative without inexact constant folding, for
+//! the certified checks. [`check_negative`] decides the sign of a given $\dot V$ on a box minus
+//! the origin:
+//!
+//! 1. a $201\times201$ grid of the box is sampled and the largest samples are climbed by a
+//!    bounded gradient ascent; every point where the floating-point $\dot V$ is $\ge 0$ is a
+//!    *candidate*, and is reported as a counterexample only when $\dot V \ge 0$ there is
+//!    **proved** by interval evaluation with outward rounding ([`crate::rigor`]) — a value such
+//!    as $\mathrm{fl}(\dot V) = 0$ produced by cancellation is not a counterexample;
+//! 2. otherwise $\dot V < 0$ on the box minus the origin is attempted as a **proof** by interval
+//!    branch and bound ([`crate::prover`]), which may also find a certified counterexample.
+//!
+//! `negative_definite` is true only when proved; a run that neither proves nor refutes is
+//! reported as undecided (`certified = false`).
 
 use crate::error::LyapunovError;
+use crate::prover::{Outcome, Prover};
+use crate::rigor;
 use lure_expr::{Expr, Function};
 
 /// The variables of planar systems.
 pub const VARS: [&str; 3] = ["x1", "x2", "t"];
 
-/// $\dot V = \partial_1 V f_1 + \partial_2 V f_2$, simplified.
+/// $\dot V = \partial_1 V f_1 + \partial_2 V f_2$, simplified (constants folded in floating point:
+/// for display and evaluation).
 pub fn vdot(v: &Function, f: [&Function; 2]) -> Function {
     let e = Expr::Add(
         Box::new(Expr::Mul(Box::new(v.derivative(0).expr().clone()), Box::new(f[0].expr().clone()))),
@@ -22,19 +35,40 @@ pub fn vdot(v: &Function, f: [&Function; 2]) -> Function {
     Function::from_expr(e, &VARS)
 }
 
-/// The verdict of a sampled sign check.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SignCheck {
-    /// No point with $\dot V \ge 0$, $x \ne 0$ was found.
-    pub negative_definite: bool,
-    /// A point $x \ne 0$ with $\dot V(x) \ge 0$, if one was found.
-    pub counterexample: Option<[f64; 2]>,
-    /// The largest $\dot V$ found away from the origin.
-    pub max_vdot: f64,
+/// $\dot V$ as a tree that denotes exactly $\nabla V\cdot f$ for the given trees (constants folded
+/// only when exact), for [`check_negative`] and proofs.
+pub fn vdot_exact(v: &Function, f: [&Function; 2]) -> Function {
+    Function::from_expr(rigor::vdot_exact(v.expr(), [f[0].expr(), f[1].expr()]), &VARS)
 }
 
-/// Checks the sign of `vd` on the box `x1 × x2`, away from a ball of radius $10^{-6}$ times the
-/// box's size around the origin.
+/// The verdict of a sign check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignCheck {
+    /// $\dot V < 0$ on the box minus the origin, **proved** (false when refuted or undecided).
+    pub negative_definite: bool,
+    /// A point $x \ne 0$ of the box where $\dot V(x) \ge 0$ is proved, if one was found.
+    pub counterexample: Option<[f64; 2]>,
+    /// Whether the verdict is proved either way (a proof, or a certified counterexample).
+    pub certified: bool,
+    /// A point where the floating-point $\dot V$ was $\ge 0$ but its sign could not be
+    /// certified (reported only when there is no verdict).
+    pub uncertain_point: Option<[f64; 2]>,
+    /// The largest floating-point $\dot V$ found by sampling away from the origin.
+    pub max_vdot: f64,
+    /// Boxes examined by the branch and bound (0 if it was not needed).
+    pub boxes: usize,
+    /// How the verdict was reached.
+    pub method: String,
+}
+
+/// Most candidate points certified before the proof is attempted.
+const MAX_CANDIDATES: usize = 2000;
+/// Box bound of the proof.
+const MAX_BOXES: usize = 400_000;
+
+/// Checks the sign of `vd` (variables $x_1, x_2, t$; proofs cover all $t \ge 0$, samples are
+/// taken at $t = 0$) on the box `x1 × x2` minus the origin. The samples avoid a ball of radius
+/// $10^{-6}$ times the box's size around the origin; the proof does not.
 ///
 /// # Errors
 /// [`LyapunovError::Invalid`] for an empty or inverted box.
@@ -45,6 +79,7 @@ pub fn check_negative(vd: &Function, x1: [f64; 2], x2: [f64; 2]) -> Result<SignC
             reason: "must be finite [min, max] ranges with min < max".into(),
         });
     }
+    let prover = Prover::new(vd.expr());
     let size = (x1[1] - x1[0]).hypot(x2[1] - x2[0]);
     let r0 = 1e-6 * size;
     let n = 201;
@@ -63,12 +98,15 @@ pub fn check_negative(vd: &Function, x1: [f64; 2], x2: [f64; 2]) -> Result<SignC
         }
     }
     samples.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let max_vdot = samples.first().map(|s| s.0).unwrap_or(f64::NEG_INFINITY);
+    // Candidates: the samples with fl(dV/dt) >= 0, then the end points of the ascents.
+    let mut candidates: Vec<[f64; 2]> =
+        samples.iter().take_while(|s| s.0 >= 0.0).take(MAX_CANDIDATES).map(|s| s.1).collect();
     let g = [vd.derivative(0), vd.derivative(1)];
-    let mut best = samples.first().copied().unwrap_or((f64::NEG_INFINITY, [0.0, 0.0]));
+    let mut best = max_vdot;
     for &(v0, p0) in samples.iter().take(20) {
         if v0 >= 0.0 {
-            best = (v0, p0);
-            break;
+            continue;
         }
         // Bounded gradient ascent with step halving, inside the box and away from 0.
         let (mut v, mut p) = (v0, p0);
@@ -92,13 +130,61 @@ pub fn check_negative(vd: &Function, x1: [f64; 2], x2: [f64; 2]) -> Result<SignC
                 break;
             }
         }
-        if v > best.0 {
-            best = (v, p);
-        }
-        if best.0 >= 0.0 {
-            break;
+        best = best.max(v);
+        if v >= 0.0 {
+            candidates.push(p);
         }
     }
-    let negative = best.0 < 0.0;
-    Ok(SignCheck { negative_definite: negative, counterexample: (!negative).then_some(best.1), max_vdot: best.0 })
+    let max_vdot = best;
+    let uncertain = candidates.first().copied();
+    if let Some(&p) = candidates.iter().find(|p| (p[0] != 0.0 || p[1] != 0.0) && prover.certify_nonnegative(**p)) {
+        return Ok(SignCheck {
+            negative_definite: false,
+            counterexample: Some(p),
+            certified: true,
+            uncertain_point: None,
+            max_vdot,
+            boxes: 0,
+            method: "sampling (201x201 grid) plus local maximisation found the point; dV/dt >= 0 there proved by interval evaluation".into(),
+        });
+    }
+    // The proof over the box minus the origin.
+    let smax = [x1[0], x1[1], x2[0], x2[1]].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let keep = |_s: lure_expr::Interval, _u: [lure_expr::Interval; 2], x: [lure_expr::Interval; 2]| {
+        !(x[0].lo > x1[1] || x[0].hi < x1[0] || x[1].lo > x2[1] || x[1].hi < x2[0])
+    };
+    let inside = |p: [f64; 2]| p[0] >= x1[0] && p[0] <= x1[1] && p[1] >= x2[0] && p[1] <= x2[1];
+    let (outcome, boxes) = prover.run(smax, keep, inside, MAX_BOXES);
+    Ok(match outcome {
+        Outcome::Proved => SignCheck {
+            negative_definite: true,
+            counterexample: None,
+            certified: true,
+            uncertain_point: None,
+            max_vdot,
+            boxes,
+            method: format!("dV/dt < 0 on the window minus the origin proved by interval branch and bound over {boxes} boxes"),
+        },
+        Outcome::Counterexample(p) => SignCheck {
+            negative_definite: false,
+            counterexample: Some(p),
+            certified: true,
+            uncertain_point: None,
+            max_vdot,
+            boxes,
+            method: format!("interval branch and bound ({boxes} boxes) found the point; dV/dt >= 0 there proved by interval evaluation"),
+        },
+        Outcome::Undecided { .. } => SignCheck {
+            negative_definite: false,
+            counterexample: None,
+            certified: false,
+            uncertain_point: uncertain,
+            max_vdot,
+            boxes,
+            method: format!(
+                "undecided: no certified counterexample found (sampling, local maximisation) and no proof (interval branch and bound, {boxes} boxes{})",
+                if prover.handles_origin() { "" } else { "; the sign near the origin cannot be decided for this dV/dt" }
+            ),
+        },
+    })
 }
