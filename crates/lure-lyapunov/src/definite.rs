@@ -41,6 +41,8 @@ pub struct Definiteness {
 /// # Errors
 /// [`LyapunovError::NotConverged`] if the bounded symmetric eigenvalue iteration fails.
 pub fn definiteness(p: &DMatrix<f64>) -> Result<Definiteness, LyapunovError> {
+    crate::equation::check_matrix("p", p, None)?;
+    crate::equation::check_symmetric("p", p)?;
     let n = p.nrows();
     let verdict = certify_pd(p);
     let leading_minors = (1..=n).map(|k| p.view((0, 0), (k, k)).into_owned().lu().determinant()).collect();
@@ -68,6 +70,9 @@ pub fn definiteness(p: &DMatrix<f64>) -> Result<Definiteness, LyapunovError> {
 /// `Some(false)` disproved (a leading minor $\le 0$, or a vector $x$ with $x^TPx \le 0$
 /// evaluated rigorously), `None` undecided.
 pub fn certify_pd(p: &DMatrix<f64>) -> Option<bool> {
+    if p.nrows() == 0 || p.nrows() != p.ncols() {
+        return None;
+    }
     let m: Vec<Vec<Interval>> = (0..p.nrows()).map(|i| (0..p.ncols()).map(|j| pt(p[(i, j)])).collect()).collect();
     match interval_pd(&m) {
         Some(v) => Some(v),
@@ -81,6 +86,9 @@ pub fn certify_pd(p: &DMatrix<f64>) -> Option<bool> {
 /// corresponding leading minor is $\le 0$); `None`: undecided. NaN entries give `None`.
 pub fn interval_pd(m: &[Vec<Interval>]) -> Option<bool> {
     let n = m.len();
+    if n == 0 || m.iter().any(|row| row.len() != n) {
+        return None;
+    }
     let mut s: Vec<Vec<Interval>> = (0..n)
         .map(|i| {
             (0..n)
@@ -137,9 +145,12 @@ fn nonpositive_direction(p: &DMatrix<f64>) -> bool {
     quadratic_form(p, &x).hi <= 0.0
 }
 
-/// An enclosure of $x^TPx$.
+/// An enclosure of $x^TPx$ (the whole line when the shapes do not match).
 pub fn quadratic_form(p: &DMatrix<f64>, x: &[f64]) -> Interval {
     let n = p.nrows();
+    if p.ncols() != n || x.len() != n {
+        return Interval::entire();
+    }
     let mut acc = pt(0.0);
     for i in 0..n {
         let y = dot_enclosure((0..n).map(|j| (p[(i, j)], x[j])));
@@ -152,7 +163,7 @@ pub fn quadratic_form(p: &DMatrix<f64>, x: &[f64]) -> Interval {
 /// orders up to 128; `None` above that or without convergence.
 pub fn jacobi_eigenvalues(p: &DMatrix<f64>) -> Option<Vec<f64>> {
     let n = p.nrows();
-    if n > 128 || p.iter().any(|v| !v.is_finite()) {
+    if n > 128 || p.ncols() != n || p.iter().any(|v| !v.is_finite()) {
         return None;
     }
     let mut a = p.clone();

@@ -174,3 +174,29 @@ fn recursive_solver_with_complex_pairs_at_the_splits() {
         }
     }
 }
+
+/// Empty, mis-shaped, non-finite and unsymmetric matrices are typed errors naming `p`, never a
+/// panic; the lower-level checks answer "undecided".
+#[test]
+fn definiteness_rejects_bad_shapes() {
+    use lure_lyapunov::definite::{certify_pd, definiteness, quadratic_form};
+    use lure_lyapunov::LyapunovError;
+    use nalgebra::DMatrix;
+    let empty = DMatrix::<f64>::zeros(0, 0);
+    assert!(matches!(definiteness(&empty), Err(LyapunovError::Empty { field: "p" })));
+    let wide = DMatrix::<f64>::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    assert!(matches!(definiteness(&wide), Err(LyapunovError::Shape { field: "p", .. })));
+    let nan = DMatrix::<f64>::from_row_slice(2, 2, &[1.0, f64::NAN, f64::NAN, 1.0]);
+    assert!(matches!(definiteness(&nan), Err(LyapunovError::NonFinite { field: "p", .. })));
+    let unsym = DMatrix::<f64>::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 1.0]);
+    assert!(matches!(definiteness(&unsym), Err(LyapunovError::NotSymmetric { field: "p", .. })));
+    assert_eq!(certify_pd(&empty), None);
+    assert_eq!(certify_pd(&wide), None);
+    let q = quadratic_form(&DMatrix::identity(2, 2), &[1.0, 2.0, 3.0]);
+    assert!(q.lo == f64::NEG_INFINITY && q.hi == f64::INFINITY);
+    // A good one still works: diag(2, 3) has minors 2 and 6 (closed form).
+    let d = definiteness(&DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 3.0])).expect("valid");
+    assert!(d.positive_definite && d.decided);
+    assert_eq!(d.leading_minors.len(), 2);
+    assert!((d.leading_minors[1] - 6.0).abs() < 1e-12);
+}
