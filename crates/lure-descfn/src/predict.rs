@@ -120,12 +120,18 @@ pub fn predict_with(g: &Tf, e: &Element, opts: &PredictOptions) -> Result<Predic
     Ok(Prediction { limit_cycles, critical_gain, sector: e.sector(), warnings })
 }
 
-/// The characteristic length of an element's amplitude axis.
+/// The characteristic length of an element's amplitude axis: its threshold or largest
+/// breakpoint; for an element without either whose describing function falls like $1/A$ (the
+/// ideal relay, Coulomb friction), its output level, which sets the amplitude of a cycle
+/// ($A = 4M|G|/\pi$ for the relay).
 fn length_scale(e: &Element) -> f64 {
     let t = e.threshold();
     let b = e.breakpoints(f64::MAX).into_iter().filter(|x| *x > 0.0).fold(0.0, f64::max);
     match e {
         Element::Quantizer { step } => *step,
+        Element::Relay { output, .. } | Element::Coulomb { force: output, .. } if t.max(b) == 0.0 && *output > 0.0 => {
+            *output
+        }
         _ => {
             let l = t.max(b);
             if l > 0.0 {
@@ -165,9 +171,12 @@ fn amplitude_grid(e: &Element, points: usize) -> Vec<f64> {
 /// tolerance would be below the spacing of doubles for amplitudes above 10, so every
 /// iteration would run, each a describing-function evaluation (a numeric one costs up to tens
 /// of ms). A NaN (a numeric describing function that did not converge) ends the search at once
-/// with no root.
+/// with no root. Only the bracket's width is tested against that tolerance: the residual
+/// $N(A) - N^*$ has the units of the describing function, and a root is accepted on it only
+/// when it is exactly zero (with the amplitude's tolerance on the residual, amplitudes of
+/// $10^{12}$ stopped with relative errors of $10^{-3}$).
 fn brent(f: impl Fn(f64) -> f64, a: f64, b: f64) -> Option<f64> {
-    let mut conv = roots::SimpleConvergency { eps: 4.0 * f64::EPSILON * a.abs().max(b.abs()), max_iter: 200 };
+    let mut conv = BracketConvergency { eps: 4.0 * f64::EPSILON * a.abs().max(b.abs()), max_iter: 200 };
     let failed = std::cell::Cell::new(false);
     let g = |x: f64| {
         let v = f(x);
@@ -185,6 +194,26 @@ fn brent(f: impl Fn(f64) -> f64, a: f64, b: f64) -> Option<f64> {
     }
 }
 
+/// Brent's stopping rule on the bracket width alone (see [`brent`]).
+struct BracketConvergency {
+    eps: f64,
+    max_iter: usize,
+}
+
+impl roots::Convergency<f64> for BracketConvergency {
+    fn is_root_found(&mut self, y: f64) -> bool {
+        y == 0.0
+    }
+
+    fn is_converged(&mut self, x1: f64, x2: f64) -> bool {
+        (x1 - x2).abs() <= self.eps
+    }
+
+    fn is_iteration_limit_reached(&mut self, iter: usize) -> bool {
+        iter >= self.max_iter
+    }
+}
+
 type Cycles = Vec<(f64, f64)>;
 
 fn real_n(e: &Element, crossings: &[Crossing]) -> Result<(Cycles, Option<f64>), DfError> {
@@ -196,6 +225,22 @@ fn real_n(e: &Element, crossings: &[Crossing]) -> Result<(Cycles, Option<f64>), 
             continue;
         }
         let target = -1.0 / c.g.re;
+        // N(A) = 4F/(pi A) + c (the ideal relay: F = M, c = 0; Coulomb friction) is strictly
+        // decreasing from infinity to c: the solution is in closed form, at any ratio of the
+        // output level to the plant's gain (a grid about the element's scale would miss it).
+        let hyperbolic = match *e {
+            Element::Relay { output, deadzone, hysteresis } if deadzone == 0.0 && hysteresis == 0.0 => {
+                Some((output, 0.0))
+            }
+            Element::Coulomb { force, viscous } if force > 0.0 => Some((force, viscous)),
+            _ => None,
+        };
+        if let Some((force, viscous)) = hyperbolic {
+            if target > viscous {
+                cycles.push((4.0 * force / (std::f64::consts::PI * (target - viscous)), c.frequency));
+            }
+            continue;
+        }
         let h = |a: f64| n_of(e, a).re - target;
         for i in 0..grid.len() {
             let hi = nvals[i] - target;
