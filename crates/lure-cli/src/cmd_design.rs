@@ -11,9 +11,32 @@ use lure_design::DesignError;
 use lure_expr::Function;
 use lure_plot::{lines, Series};
 use lure_sim::switched::Actuator;
+use lure_sim::{SimError, Tail};
 use serde_json::Value;
 use std::path::Path;
 use toml::Table;
+
+/// `x` with `decimals` decimals when its magnitude is between 1e-3 and 1e9 (or it is 0), else
+/// in scientific notation with six significant digits: reports read the same at every scale.
+pub(crate) fn sig(x: f64, decimals: usize) -> String {
+    let a = x.abs();
+    if x == 0.0 || (1e-3..1e9).contains(&a) {
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.5e}")
+    }
+}
+
+/// A table entry: `decimals` decimals while that leaves at least two significant digits (and
+/// below 1e6), else scientific notation with four.
+fn fx(x: f64, decimals: usize) -> String {
+    let lo = 10f64.powi(1 - decimals as i32);
+    if x == 0.0 || (lo..1e6).contains(&x.abs()) {
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
 
 fn design_failure(context: &str, e: DesignError) -> Failure {
     match e {
@@ -127,15 +150,20 @@ pub fn sliding(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let dref: Option<&dyn Fn(f64) -> f64> = dfun.as_ref().map(|f| f as &dyn Fn(f64) -> f64);
     let r = match sm.simulate(&SlidingOptions { x0: x0.clone(), t_end, dt: None, disturbance: dref }) {
         Ok(r) => r,
-        Err(DesignError::Sim(lure_sim::SimError::Zeno { time, .. })) => {
-            let note = "the switches accumulate (Zeno behaviour): with this actuator the loop from u to s has relative degree two, so the relay's switching frequency grows without bound instead of settling into chattering; add a boundary layer or model the actuator more completely";
-            if as_json {
-                print(&obj(vec![("zeno", obj(vec![("time", num(time, "Zeno time")?)])), ("note", Value::from(note))]));
-            } else {
-                println!("Sliding-mode control of {} ({})", plant_text(&g), sm.surface.description);
-                println!("  switches accumulate near t = {time:.9}: {note}");
-            }
-            return Ok(());
+        Err(DesignError::Sim(SimError::Zeno { time, count, .. })) => {
+            let head = format!(
+                "the switching instants accumulate near t = {} (the intervals between the last {count} switches shrink geometrically): Zeno behaviour",
+                sig(time, 9)
+            );
+            return sliding_stopped(&sm, &g, as_json, &head, "zeno", vec![("time", num(time, "Zeno time")?)]);
+        }
+        Err(DesignError::Sim(SimError::TooManySwitches { max_switches, time })) => {
+            let head = format!(
+                "switch budget exhausted: the relay switched more than {max_switches} times before t = {} (of {t_end} s)",
+                sig(time, 9)
+            );
+            let fields = vec![("max_switches", Value::from(max_switches)), ("time", num(time, "budget time")?)];
+            return sliding_stopped(&sm, &g, as_json, &head, "switch_budget", fields);
         }
         Err(e) => return Err(fail(e)),
     };
@@ -197,17 +225,20 @@ pub fn sliding(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
             ("eta", opt_num(r.eta, "eta")?),
             ("sliding_start", opt_num(r.sliding_start, "sliding start")?),
             ("sliding_deviation", opt_num(r.sliding_deviation, "sliding deviation")?),
+            ("sliding_deviation_abs", opt_num(r.sliding_deviation_abs, "sliding deviation")?),
+            ("deviation_scale", opt_num(r.deviation_scale, "deviation scale")?),
             ("equivalent_control_margin", opt_num(r.equivalent_control_margin, "margin")?),
             ("max_s_after_reaching", opt_num(r.max_s_after_reaching, "max s")?),
             ("layer_output_bound", opt_num(r.layer_output_bound, "layer bound")?),
             ("chattering", ch),
+            ("stays_in_stable_layer", r.stays_in_stable_layer.map_or(Value::Null, Value::Bool)),
             ("switches", Value::from(r.trace.switch_times.len())),
             ("final_abs_y", num(r.final_abs_y, "final y")?),
         ]));
         return Ok(());
     }
     println!("Sliding-mode control of {} ({})", plant_text(&g), sm.surface.description);
-    let tcs: Vec<String> = r.time_constants.iter().map(|t| format!("{t:.6}")).collect();
+    let tcs: Vec<String> = r.time_constants.iter().map(|t| sig(*t, 6)).collect();
     println!(
         "  motion on s = 0: time constants {} s (independent of the plant and of matched disturbances)",
         tcs.join(", ")
@@ -228,51 +259,121 @@ pub fn sliding(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
             ),
         }
     );
-    println!("  x(0) = {x0:?}, s(0) = {:.6}", r.s0);
+    println!("  x(0) = {x0:?}, s(0) = {}", sig(r.s0, 6));
     match (r.reaching_time, &r.reaching_point) {
         (Some(t), Some(p)) => {
             let what = if phi.is_some() { "enters the layer |s| <= phi" } else { "reaches s = 0" };
-            println!("  reaching: {what} at t = {t:.9}, x = {p:.9?}");
+            println!("  reaching: {what} at t = {}, x = {}", sig(t, 9), vec_text(p, 9));
             if let Some(eta) = r.eta {
                 if eta > 0.0 {
                     println!(
-                        "  reaching condition s s' <= -eta |s| holds along the reaching phase with eta = {eta:.6} (bound |s0|/eta = {:.6} s)",
-                        r.s0.abs() / eta
+                        "  reaching condition s s' <= -eta |s| holds along the reaching phase with eta = {} (bound |s0|/eta = {} s)",
+                        sig(eta, 6),
+                        sig(r.s0.abs() / eta, 6)
                     );
                 } else {
-                    println!("  reaching condition s s' <= -eta |s| fails somewhere on the reaching phase (min -s' sgn s = {eta:.6})");
+                    println!(
+                        "  reaching condition s s' <= -eta |s| fails somewhere on the reaching phase (min -s' sgn s = {})",
+                        sig(eta, 6)
+                    );
                 }
             }
         }
         _ => println!("  the state does not reach the surface within {t_end} s"),
     }
-    match (r.sliding_start, r.sliding_deviation) {
-        (Some(ts), Some(dev)) => println!(
-            "  sliding from t = {ts:.9}; largest deviation from the surface dynamics {dev:.3e} (relative); equivalent-control margin {:.6}",
-            r.equivalent_control_margin.unwrap_or(f64::NAN)
-        ),
+    match (r.sliding_start, r.sliding_deviation_abs) {
+        (Some(ts), Some(abs)) => {
+            let rel = match (r.sliding_deviation, r.deviation_scale) {
+                (Some(d), Some(sc)) => format!("{d:.3e} relative to the largest state size up to then, {}", sig(sc, 6)),
+                _ => "the motion is at rest throughout".to_string(),
+            };
+            let margin = r
+                .equivalent_control_margin
+                .map_or(String::new(), |m| format!("; equivalent-control margin {}", sig(m, 6)));
+            println!(
+                "  sliding from t = {}; largest deviation from the surface dynamics {abs:.3e} ({rel}){margin}",
+                sig(ts, 9)
+            );
+        }
         _ if phi.is_none() => println!("  no ideal sliding motion"),
         _ => {}
     }
     if let (Some(ms), Some(phi)) = (r.max_s_after_reaching, phi) {
-        println!("  after reaching: max |s| = {ms:.6} (layer phi = {phi})");
+        println!("  after reaching: max |s| = {} (layer phi = {phi})", sig(ms, 6));
         if let Some(b) = r.layer_output_bound {
-            println!("  so |y| is bounded by phi*||h||_1 = {b:.6} once inside the layer");
+            println!("  so |y| is bounded by phi*||h||_1 = {} once inside the layer", sig(b, 6));
         }
     }
-    match &r.chattering {
-        Some(c) => {
+    match (&r.chattering, r.last_quarter) {
+        (Some(c), _) => {
             println!(
-                "  chattering: |s| amplitude {:.6}, |y| amplitude {:.6}, frequency {:.6} rad/s",
-                c.amplitude_s, c.amplitude_y, c.frequency
+                "  chattering: |s| amplitude {}, |y| amplitude {}, frequency {} rad/s",
+                sig(c.amplitude_s, 6),
+                sig(c.amplitude_y, 6),
+                sig(c.frequency, 6)
             );
             if let Some((a, w)) = c.predicted {
-                println!("  describing-function prediction: |s| amplitude {a:.6}, frequency {w:.6} rad/s");
+                println!("  describing-function prediction: |s| amplitude {}, frequency {} rad/s", sig(a, 6), sig(w, 6));
             }
         }
-        None => println!("  no chattering over the last quarter of the run"),
+        (None, tail) if r.stays_in_stable_layer == Some(true) => println!(
+            "  no chattering: after reaching, |s| <= phi to the end, where the loop is linear with its poles in the left half-plane{}",
+            match tail {
+                Tail::Constant { .. } | Tail::Monotone { .. } => String::new(),
+                Tail::Short { amplitude } | Tail::Oscillating { oscillation: lure_sim::Oscillation { amplitude, .. }, .. } =>
+                    format!(
+                        " (what s still does there, half peak-to-peak {} over the last quarter, is {})",
+                        sig(amplitude, 6),
+                        if dist.is_some() { "the response to the disturbance" } else { "a decaying transient" }
+                    ),
+            }
+        ),
+        (None, Tail::Oscillating { first, last, oscillation }) if !r.ends_sliding => println!(
+            "  s oscillates over the last quarter but not steadily: half peak-to-peak {} in its first period, {} in its last, frequency {} rad/s",
+            sig(first, 6),
+            sig(last, 6),
+            sig(oscillation.frequency, 6)
+        ),
+        (None, Tail::Short { amplitude }) if !r.ends_sliding => println!(
+            "  s still varies over the last quarter (half peak-to-peak {}) but completes fewer than two periods there: lengthen t_end to judge the chattering",
+            sig(amplitude, 6)
+        ),
+        _ => println!("  no chattering over the last quarter of the run"),
     }
     println!("  {} switches; |y({t_end})| = {:.3e}", r.trace.switch_times.len(), r.final_abs_y);
+    Ok(())
+}
+
+/// A vector with each entry as [`sig`] writes it.
+fn vec_text(v: &[f64], decimals: usize) -> String {
+    format!("[{}]", v.iter().map(|x| sig(*x, decimals)).collect::<Vec<_>>().join(", "))
+}
+
+/// The report of a sliding-mode run the simulation had to stop (switches accumulating, or the
+/// switch budget spent): what happened, and why the relay cannot settle, from checked facts.
+fn sliding_stopped(
+    sm: &SlidingMode,
+    g: &lure_lti::Tf,
+    as_json: bool,
+    head: &str,
+    key: &str,
+    fields: Vec<(&str, Value)>,
+) -> Outcome<()> {
+    let fail = |e| design_failure("sliding", e);
+    let sl = sm.switching_loop().map_err(fail)?;
+    let predicted = sm.predicted_chattering().map_err(fail)?;
+    let why = if sl.is_rational() && sl.relative_degree() == 2 && predicted.is_none() {
+        "the loop from u to s has relative degree two and the describing function predicts no chattering cycle, so the relay's switching frequency keeps rising as the oscillation shrinks; add a boundary layer or model the actuator more completely"
+    } else {
+        "the relay does not settle into a chattering cycle the run can follow"
+    };
+    let note = format!("{head}; {why}");
+    if as_json {
+        print(&obj(vec![(key, obj(fields)), ("note", Value::from(note))]));
+    } else {
+        println!("Sliding-mode control of {} ({})", plant_text(g), sm.surface.description);
+        println!("  {note}");
+    }
     Ok(())
 }
 
@@ -410,22 +511,22 @@ pub fn antiwindup(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()
     );
     for r in &runs {
         let m = &r.metrics;
-        let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
+        let f = |x: Option<f64>| x.map_or("-".to_string(), |v| fx(v, 3));
         let label = match r.rule {
             lure_design::antiwindup::AntiWindup::BackCalculation { tracking_time } => {
-                format!("back-calc Tt={tracking_time:.3}")
+                format!("back-calc Tt={}", fx(tracking_time, 3))
             }
             other => other.name().to_string(),
         };
         println!(
-            "  {:<18} {:>9.2}% {:>10.3} {:>10} {:>10} {:>10.4} {:>12.4}",
+            "  {:<18} {:>9}% {:>10} {:>10} {:>10} {:>10} {:>12}",
             label,
-            m.overshoot_percent,
-            m.peak_time,
+            fx(m.overshoot_percent, 2),
+            fx(m.peak_time, 3),
             f(m.rise_time),
             f(m.settling_time),
-            m.iae,
-            m.max_integral
+            fx(m.iae, 4),
+            fx(m.max_integral, 4)
         );
     }
     Ok(())
@@ -541,17 +642,19 @@ pub fn autotune_cmd(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<
             g.delay()
         );
     }
-    println!("  measured oscillation of y: amplitude a = {:.9}, period T = {:.9} s", r.amplitude, r.period);
+    println!("  measured oscillation of y: amplitude a = {}, period T = {} s", sig(r.amplitude, 9), sig(r.period, 9));
     println!(
-        "  estimate (describing function of the relay): Ku = 4h/(pi sqrt(a^2 - eps^2)) = {:.6}, Tu = {:.6} s (wu = {:.6} rad/s)",
-        r.estimate.gain, r.estimate.period, r.estimate.frequency
+        "  estimate (describing function of the relay): Ku = 4h/(pi sqrt(a^2 - eps^2)) = {}, Tu = {} s (wu = {} rad/s)",
+        sig(r.estimate.gain, 6),
+        sig(r.estimate.period, 6),
+        sig(r.estimate.frequency, 6)
     );
     match r.exact {
         Some(u) => println!(
-            "  exact (phase crossover of G): Ku = {:.6}, Tu = {:.6} s (wu = {:.6} rad/s); estimate error {:+.2}% in Ku, {:+.2}% in Tu",
-            u.gain,
-            u.period,
-            u.frequency,
+            "  exact (phase crossover of G): Ku = {}, Tu = {} s (wu = {} rad/s); estimate error {:+.2}% in Ku, {:+.2}% in Tu",
+            sig(u.gain, 6),
+            sig(u.period, 6),
+            sig(u.frequency, 6),
             100.0 * r.gain_error.unwrap_or(0.0),
             100.0 * r.period_error.unwrap_or(0.0)
         ),
@@ -562,13 +665,13 @@ pub fn autotune_cmd(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<
         "rule", "Kp", "Ti", "Td", "PM (deg)", "GM"
     );
     for (k, t) in r.tunings.iter().enumerate() {
-        let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
+        let f = |x: Option<f64>| x.map_or("-".to_string(), |v| fx(v, 4));
         let m = r.margins.get(k);
-        let pm = m.and_then(|m| m.phase_margin).map_or("-".to_string(), |v| format!("{v:.1}"));
-        let gm = m.and_then(|m| m.gain_margin).map_or("-".to_string(), |v| format!("{v:.2}"));
+        let pm = m.and_then(|m| m.phase_margin).map_or("-".to_string(), |v| fx(v, 1));
+        let gm = m.and_then(|m| m.gain_margin).map_or("-".to_string(), |v| fx(v, 2));
         let exact =
-            r.exact_tunings.get(k).map_or(String::new(), |e| format!("   ({:.4}, {}, {})", e.kp, f(e.ti), f(e.td)));
-        println!("  {:<22} {:>9.4} {:>9} {:>9} {:>9} {:>7}{exact}", t.rule, t.kp, f(t.ti), f(t.td), pm, gm);
+            r.exact_tunings.get(k).map_or(String::new(), |e| format!("   ({}, {}, {})", fx(e.kp, 4), f(e.ti), f(e.td)));
+        println!("  {:<22} {:>9} {:>9} {:>9} {:>9} {:>7}{exact}", t.rule, fx(t.kp, 4), f(t.ti), f(t.td), pm, gm);
     }
     Ok(())
 }
@@ -598,6 +701,7 @@ fn candidate_json(c: &Option<Candidate>) -> Outcome<Value> {
                 Some(v) => obj(vec![
                     ("final_amplitude", num(v.final_amplitude, "final amplitude")?),
                     ("hunting_stops", Value::Bool(v.hunting_stops)),
+                    ("decaying", Value::Bool(v.decaying)),
                 ]),
             },
         ),
@@ -654,6 +758,7 @@ pub fn compensate_cmd(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcom
                     Some(v) => obj(vec![
                         ("final_amplitude", num(v.final_amplitude, "final amplitude")?),
                         ("hunting_stops", Value::Bool(v.hunting_stops)),
+                        ("decaying", Value::Bool(v.decaying)),
                     ]),
                 },
             ),
@@ -669,36 +774,45 @@ pub fn compensate_cmd(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcom
         c.before.limit_cycles.iter().filter(|l| l.stable).max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
     {
         println!(
-            "  predicted hunting: A = {:.6}, w = {:.6} rad/s; critical gain {}",
-            l.amplitude,
-            l.frequency,
-            c.before.critical_gain.map_or("none".into(), |k| format!("{k:.6}"))
+            "  predicted hunting: A = {}, w = {} rad/s; critical gain {}",
+            sig(l.amplitude, 6),
+            sig(l.frequency, 6),
+            c.before.critical_gain.map_or("none".into(), |k| sig(k, 6))
         );
     }
     if let Some(v) = c.before_verification {
         println!(
-            "  simulated without compensation: oscillation amplitude {:.6} at the end of the run",
-            v.final_amplitude
+            "  simulated without compensation: oscillation amplitude {} at the end of the run",
+            sig(v.final_amplitude, 6)
         );
     }
+    let a0 = c.before.limit_cycles.iter().filter(|l| l.stable).fold(0.0f64, |m, l| m.max(l.amplitude));
     for (name, cand) in [("gain reduction", &c.gain), ("lag", &c.lag), ("lead", &c.lead)] {
         match cand {
             None => println!("  {name}: none in the family meets the margin"),
             Some(cd) => {
                 let ver = match cd.verification {
+                    Some(v) if v.hunting_stops && v.final_amplitude <= 1e-9 * a0 => {
+                        "simulation: hunting stops (final amplitude below 1e-9 of the start, the simulation's resolution)"
+                            .to_string()
+                    }
                     Some(v) if v.hunting_stops => {
                         format!("simulation: hunting stops (final amplitude {:.3e})", v.final_amplitude)
                     }
+                    Some(v) if v.decaying => format!(
+                        "simulation: the hunting decays but is still at amplitude {} (above 1 % of the start) after 80 periods",
+                        sig(v.final_amplitude, 6)
+                    ),
                     Some(v) => format!(
-                        "simulation: STILL HUNTS (final amplitude {:.6}) despite the describing function",
-                        v.final_amplitude
+                        "simulation: STILL HUNTS (final amplitude {}) despite the describing function",
+                        sig(v.final_amplitude, 6)
                     ),
                     None => "not verified by simulation".into(),
                 };
                 println!(
                     "  {name}: {}; critical gain of C G {}; {}",
                     cd.compensator.describe(),
-                    cd.critical_gain.map_or("none (never meets the locus)".into(), |k| format!("{k:.6}")),
+                    cd.critical_gain.map_or("none (never meets the locus)".into(), |k| sig(k, 6)),
                     ver
                 );
             }

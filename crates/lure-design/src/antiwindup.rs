@@ -16,12 +16,13 @@
 //! The saturation's kinks and the clamping switch are events of the integrator, so each
 //! branch is integrated smoothly. Dead time between the actuator and the plant is handled by
 //! the method of steps: the plant reads $u(t - L)$ from the stored dense output, segments are at
-//! most $L$ long, and each mode change at $t_c$ starts a segment at $t_c + L$. A sliding motion of the clamping rule on $v = u_{max}$
+//! most $L$ long, and the start (the input leaving rest) and each mode change at $t_c$ start a segment at $t_c + L$. A sliding motion of the clamping rule on $v = u_{max}$
 //! (integration stops above, restarts below) is resolved by Filippov's convex combination.
 
 use crate::error::{non_negative, positive, DesignError};
 use lure_lti::Tf;
 use lure_sim::dopri::{eval_steps, integrate, Crossing, Options, Step, Stop};
+use lure_sim::switched::companion_balance;
 
 /// PI(D) parameters (parallel ideal form with a filtered derivative).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,7 +98,8 @@ pub struct StepMetrics {
     pub settling_time: Option<f64>,
     /// $\int_0^T |e|\,dt$ (trapezoidal on the samples).
     pub iae: f64,
-    /// Fraction of the run with the actuator saturated.
+    /// Fraction of the run with the actuator saturated: $v$ at or beyond a limit (to $10^{-9}$ of
+    /// the actuator's range) at two consecutive samples.
     pub saturated_fraction: f64,
     /// Largest $|I|$: how far the integral wound up.
     pub max_integral: f64,
@@ -175,7 +177,14 @@ impl Experiment {
         }
         // The rational part; dead time sits between the actuator and the plant.
         let rational = Tf::from_polys(self.plant.num().clone(), self.plant.den().clone())?;
-        let ss = rational.to_state_space()?;
+        let mut ss = rational.to_state_space()?;
+        // Balanced coordinates (the canonical states are successive derivatives; see
+        // lure_sim::switched::companion_balance), so that one absolute tolerance suits them all.
+        let bal = companion_balance(&ss.a, rational.frequency_scale()?);
+        let nb = ss.order();
+        ss.a = nalgebra::DMatrix::from_fn(nb, nb, |i, j| ss.a[(i, j)] * bal[j] / bal[i]);
+        ss.b = nalgebra::DVector::from_fn(nb, |i, _| ss.b[i] / bal[i]);
+        ss.c = nalgebra::RowDVector::from_fn(nb, |_, j| ss.c[j] * bal[j]);
         let delay = self.plant.delay();
         let n = ss.order();
         let Pid { kp, ti, td, n: nf } = self.pid;
@@ -207,7 +216,23 @@ impl Experiment {
         let mut region = region_of(v_of(&z));
         let mut sliding = false;
         let dt = self.t_end / 2000.0;
-        let opts = Options { max_step: dt * 10.0, ..Options::default() };
+        // Tolerances relative to the experiment's own sizes: the step (for y and the filter),
+        // the step seen through the output map (for the plant's states), the actuator's range
+        // (for the integral).
+        let (umin_abs, umax_abs) = (umin.abs(), umax.abs());
+        let cmax = ss.c.amax();
+        let size = [r.abs(), if cmax > 0.0 { r.abs() / cmax } else { r.abs() }, umin_abs.max(umax_abs)]
+            .into_iter()
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        let size = if size.is_finite() { size } else { 1.0 };
+        let defaults = Options::default();
+        let opts = Options {
+            max_step: dt * 10.0,
+            atol: defaults.atol * size,
+            divergence_bound: defaults.divergence_bound * size,
+            ..defaults
+        };
         let mut t = 0.0;
         let mut out = StepResponse {
             rule,
@@ -233,6 +258,11 @@ impl Experiment {
         // segment at t_c + L (a kink of the delayed input). Before t = 0 the loop is at rest, u = 0.
         let mut history: Vec<Step> = Vec::new();
         let mut kinks: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+        if delay > 0.0 {
+            // The actuator's output jumps from rest (u = 0 before t = 0) to sat(v(0)) at t = 0:
+            // the plant sees that jump at t = L.
+            kinks.push_back(delay);
+        }
         let sat_in = |reg: i8, v: f64| match reg {
             1 => umax,
             -1 => umin,
@@ -267,7 +297,9 @@ impl Experiment {
                     return sat(v_of(z));
                 }
                 let mut b = hbuf.borrow_mut();
-                if tt - delay < 0.0 || !eval_steps(hist, tt - delay, false, &mut b) {
+                // Before the first input arrives the plant sees the rest value, on the whole
+                // segment (its end included: the input jumps there).
+                if mid < 0.0 || !eval_steps(hist, (tt - delay).max(0.0), false, &mut b) {
                     return 0.0;
                 }
                 sat_in(reg_del, v_of(&b))
@@ -351,9 +383,33 @@ impl Experiment {
             history.append(&mut new_steps);
             t = o.t;
             z = o.x;
+            // The plant's input now: the actuator output, or with dead time its value L ago.
+            let plant_input_now = |u: f64| {
+                let mut b = vec![0.0; nz];
+                if delay == 0.0 {
+                    u
+                } else if t - delay >= 0.0 && eval_steps(&history, t - delay, false, &mut b) {
+                    v_of(&b).clamp(umin, umax)
+                } else {
+                    0.0
+                }
+            };
             match o.stop {
                 Stop::End if t >= self.t_end => break,
-                Stop::End => {}
+                Stop::End => {
+                    // A segment boundary (dead time): the delayed input may jump or bend here, and
+                    // with it the Filippov weight of a sliding motion on the limit; when it has
+                    // left [0, 1] the mode is decided afresh below, as after an event.
+                    let leave = sliding && {
+                        let u = if region > 0 { umax } else { umin };
+                        let need = -dv_without_integral(&ss, &z, plant_input_now(u), &self.pid, n);
+                        let full = kp / ti * (r - y_of(&z));
+                        !(need >= full.min(0.0) && need <= full.max(0.0))
+                    };
+                    if !leave {
+                        continue;
+                    }
+                }
                 Stop::Event { .. } => {
                     switches += 1;
                     if delay > 0.0 {
@@ -367,53 +423,46 @@ impl Experiment {
                             "more than 100000 controller mode changes before t = {t}"
                         )));
                     }
-                    // Decide the new mode from the rates just after the event.
-                    let v = v_of(&z);
-                    let tol = 1e-12 * (umax - umin).abs().max(v.abs());
-                    let near_max = (v - umax).abs() <= tol;
-                    let near_min = (v - umin).abs() <= tol;
-                    sliding = false;
-                    if near_max || near_min {
-                        let lim = if near_max { 1i8 } else { -1 };
-                        // dv/dt in the saturated (with clamping frozen or not) and the
-                        // unsaturated branch.
-                        let e = r - y_of(&z);
-                        let u = if near_max { umax } else { umin };
-                        // The plant's input now: the actuator output, or with dead time its
-                        // value L ago.
-                        let mut b = vec![0.0; nz];
-                        let up = if delay == 0.0 {
-                            u
-                        } else if t - delay >= 0.0 && eval_steps(&history, t - delay, false, &mut b) {
-                            v_of(&b).clamp(umin, umax)
-                        } else {
-                            0.0
-                        };
-                        let dv0 = dv_without_integral(&ss, &z, up, &self.pid, n);
-                        let di_inside = match rule {
-                            AntiWindup::None => kp / ti * e,
-                            AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
-                            AntiWindup::Clamping => kp / ti * e,
-                        };
-                        let di_outside = match rule {
-                            AntiWindup::Clamping if e * f64::from(lim) > 0.0 => 0.0,
-                            _ => di_inside,
-                        };
-                        let out_rate = (dv0 + di_outside) * f64::from(lim);
-                        let in_rate = (dv0 + di_inside) * f64::from(lim);
-                        if out_rate > 0.0 {
-                            region = lim;
-                        } else if in_rate < 0.0 {
-                            region = 0;
-                        } else {
-                            // Attracted from both sides: slide on the limit (clamping only).
-                            region = lim;
-                            sliding = matches!(rule, AntiWindup::Clamping);
-                        }
-                    } else {
-                        region = region_of(v);
-                    }
                 }
+            }
+            // Decide the new mode from the rates just after the event (or the boundary).
+            let v = v_of(&z);
+            let tol = 1e-12 * (umax - umin).abs().max(v.abs());
+            let near_max = (v - umax).abs() <= tol;
+            let near_min = (v - umin).abs() <= tol;
+            sliding = false;
+            if near_max || near_min {
+                let lim = if near_max { 1i8 } else { -1 };
+                // dv/dt in the saturated (with clamping frozen or not) and the
+                // unsaturated branch.
+                let e = r - y_of(&z);
+                let u = if near_max { umax } else { umin };
+                // The plant's input now: the actuator output, or with dead time its
+                // value L ago.
+                let up = plant_input_now(u);
+                let dv0 = dv_without_integral(&ss, &z, up, &self.pid, n);
+                let di_inside = match rule {
+                    AntiWindup::None => kp / ti * e,
+                    AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
+                    AntiWindup::Clamping => kp / ti * e,
+                };
+                let di_outside = match rule {
+                    AntiWindup::Clamping if e * f64::from(lim) > 0.0 => 0.0,
+                    _ => di_inside,
+                };
+                let out_rate = (dv0 + di_outside) * f64::from(lim);
+                let in_rate = (dv0 + di_inside) * f64::from(lim);
+                if out_rate > 0.0 {
+                    region = lim;
+                } else if in_rate < 0.0 {
+                    region = 0;
+                } else {
+                    // Attracted from both sides: slide on the limit (clamping only).
+                    region = lim;
+                    sliding = matches!(rule, AntiWindup::Clamping);
+                }
+            } else {
+                region = region_of(v);
             }
         }
         out.metrics = metrics(&out, r, umin, umax);
@@ -470,7 +519,10 @@ fn metrics(r: &StepResponse, step: f64, umin: f64, umax: f64) -> StepMetrics {
     for i in 1..r.t.len() {
         let h = r.t[i] - r.t[i - 1];
         iae += 0.5 * h * ((step - r.y[i]).abs() + (step - r.y[i - 1]).abs());
-        let s = |k: usize| r.v[k] > umax || r.v[k] < umin;
+        // At a limit counts (a clamped integrator can hold v on it, to rounding), to 1e-9 of
+        // the actuator's range.
+        let tol = 1e-9 * (umax - umin);
+        let s = |k: usize| r.v[k] >= umax - tol || r.v[k] <= umin + tol;
         if s(i) && s(i - 1) {
             sat_time += h;
         }

@@ -232,6 +232,19 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
     let (lp, n) = SwitchedLoop::relay_feedback(g, h, eps)?;
     let mut opts = SwitchedOptions::new(t_end);
     opts.dt = t_end / 200_000.0;
+    if let Some(u) = exact {
+        // The relay switches about twice per ultimate period: decline a run that would spend
+        // the switch budget before its end rather than simulate until it does.
+        let expected = 2.0 * t_end / u.period;
+        if expected > opts.max_switches as f64 {
+            return Err(DesignError::Unsupported(format!(
+                "relay.t_end = {t_end} s holds about {expected:.3e} relay switches (two per ultimate period Tu = {:.6e} s), more than the simulation's switch budget of {}: give t_end at most {:.3e} s (40 periods, the default, are enough)",
+                u.period,
+                opts.max_switches,
+                0.5 * opts.max_switches as f64 * u.period
+            )));
+        }
+    }
     let trace = lp.simulate(&vec![0.0; n], &opts)?;
     let (amplitude, period) = trace.steady_oscillation(0.75 * t_end).ok_or_else(|| {
         DesignError::NoOscillation(format!(
@@ -247,8 +260,9 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
     };
     let gain = 4.0 * h / (std::f64::consts::PI * kin);
     let estimate = Ultimate { gain, frequency: 2.0 * std::f64::consts::PI / period, period };
-    let relay = Element::relay(h, 0.0, eps).map_err(|e| DesignError::Unsupported(e.to_string()))?;
-    let predicted = lure_descfn::predict(g, &relay)?
+    let (gn, k) = crate::normalised(g)?;
+    let relay = Element::relay(h * k, 0.0, eps).map_err(|e| DesignError::Unsupported(e.to_string()))?;
+    let predicted = lure_descfn::predict(&gn, &relay)?
         .limit_cycles
         .iter()
         .filter(|c| c.stable)

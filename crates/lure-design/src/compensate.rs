@@ -58,15 +58,18 @@ impl Compensator {
         })
     }
 
-    /// A readable form.
+    /// A readable form (six decimals, or six significant digits for numbers below $10^{-3}$
+    /// or above $10^9$).
     pub fn describe(&self) -> String {
+        let f =
+            |x: f64| if x == 0.0 || (1e-3..1e9).contains(&x.abs()) { format!("{x:.6}") } else { format!("{x:.5e}") };
         match *self {
-            Compensator::Gain(k) => format!("gain {k:.6} ({:.2} dB)", 20.0 * k.log10()),
+            Compensator::Gain(k) => format!("gain {} ({:.2} dB)", f(k), 20.0 * k.log10()),
             Compensator::Lag { wz, wp } => {
-                format!("lag (1 + s/{wz:.6})/(1 + s/{wp:.6}), high-frequency gain {:.6}", wp / wz)
+                format!("lag (1 + s/{})/(1 + s/{}), high-frequency gain {}", f(wz), f(wp), f(wp / wz))
             }
             Compensator::Lead { wz, wp } => {
-                format!("lead (1 + s/{wz:.6})/(1 + s/{wp:.6}), ratio {:.3}", wp / wz)
+                format!("lead (1 + s/{})/(1 + s/{}), ratio {:.3}", f(wz), f(wp), wp / wz)
             }
         }
     }
@@ -79,6 +82,9 @@ pub struct Verification {
     pub final_amplitude: f64,
     /// Whether the hunting stopped (amplitude below 1 % of the starting one).
     pub hunting_stops: bool,
+    /// Whether the oscillation is still shrinking at the end: its half peak-to-peak over the
+    /// last quarter of the run is below 90 % of that over the third quarter.
+    pub decaying: bool,
 }
 
 /// A compensator with what it achieves.
@@ -126,7 +132,9 @@ fn critical(g: &Tf, e: &Element) -> Result<(Option<f64>, usize), DesignError> {
     Ok((p.critical_gain, p.limit_cycles.len()))
 }
 
-/// Simulates the loop from $y(0) = A_0$ and measures the remaining oscillation.
+/// Simulates the loop from $y(0) = A_0$ over 80 periods of the predicted cycle and measures
+/// the remaining oscillation (tolerances relative to the loop's scale, [`lure_sim::error_scale`],
+/// so the verdict is the same at any amplitude).
 fn verify(g: &Tf, e: &Element, a0: f64, w: f64) -> Result<Option<Verification>, DesignError> {
     let t_end = 80.0 * 2.0 * std::f64::consts::PI / w;
     let opts = SimOptions { t_end, y0: a0, dt: Some(t_end / 8000.0), ..Default::default() };
@@ -136,10 +144,25 @@ fn verify(g: &Tf, e: &Element, a0: f64, w: f64) -> Result<Option<Verification>, 
         Err(lure_sim::SimError::Plant(_)) => return Ok(None),
         Err(err) => return Err(err.into()),
     };
-    let i0 = tr.t.iter().position(|t| *t >= 0.75 * t_end).unwrap_or(0);
-    let (lo, hi) = tr.e[i0..].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(*v), a.1.max(*v)));
-    let final_amplitude = 0.5 * (hi - lo);
-    Ok(Some(Verification { final_amplitude, hunting_stops: final_amplitude < 0.01 * a0 }))
+    let half_range = |from: f64, to: f64| {
+        let (lo, hi) =
+            tr.t.iter()
+                .zip(&tr.e)
+                .filter(|(t, _)| **t >= from && **t <= to)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, (_, v)| (a.0.min(*v), a.1.max(*v)));
+        if hi >= lo {
+            0.5 * (hi - lo)
+        } else {
+            0.0
+        }
+    };
+    let final_amplitude = half_range(0.75 * t_end, t_end);
+    let before = half_range(0.5 * t_end, 0.75 * t_end);
+    Ok(Some(Verification {
+        final_amplitude,
+        hunting_stops: final_amplitude < 0.01 * a0,
+        decaying: final_amplitude < 0.9 * before,
+    }))
 }
 
 fn candidate(g: &Tf, e: &Element, c: Compensator, margin: f64, a0: f64, w: f64) -> Result<Candidate, DesignError> {

@@ -46,3 +46,21 @@ pub mod optimal;
 pub mod sliding;
 
 pub use error::DesignError;
+
+/// $G/k$ and $k$, with $k$ a power of two near the size of $|G(j\omega)|$ about the plant's
+/// frequency scale ([`lure_sim::switched::median_gain`]; 1 when that is undefined).
+///
+/// The describing-function equation $1 + N(A)G(j\omega) = 0$ is unchanged when $G$ is divided
+/// by $k$ and the element's output multiplied by $k$; the frequency-domain searches are made on
+/// the normalised plant, so that their answers do not depend on the units of its gain.
+pub(crate) fn normalised(g: &lure_lti::Tf) -> Result<(lure_lti::Tf, f64), DesignError> {
+    let rho = g.frequency_scale()?;
+    let k = if rho > 0.0 && rho.is_finite() {
+        lure_sim::switched::median_gain(rho, |w| g.freq(w).norm()).filter(|k| *k > 0.0 && k.is_finite())
+    } else {
+        None
+    };
+    let k = k.map_or(1.0, |k| 2f64.powi(k.log2().round().clamp(-1000.0, 1000.0) as i32));
+    let n = lure_lti::Tf::from_polys(g.num().scale(1.0 / k), g.den().clone())?;
+    Ok((if g.delay() > 0.0 { n.with_delay(g.delay())? } else { n }, k))
+}

@@ -29,6 +29,12 @@ use lure_nonlinearities::Element;
 use lure_sim::switched::{Actuator, Law, SwitchedLoop, SwitchedOptions, SwitchedTrace};
 use nalgebra::{DMatrix, DVector};
 
+/// The largest number of relay switches [`SlidingMode::simulate`] follows before it gives up
+/// with [`lure_sim::SimError::TooManySwitches`]: fifty per sample of the default trace, far more
+/// than a chattering the trace can show (a relay whose switching frequency keeps growing, as it
+/// does around a loop of relative degree two, reaches it quickly).
+pub const SWITCH_BUDGET: usize = 200_000;
+
 /// A sliding surface $s = \sum_i c_i y^{(i)}$.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Surface {
@@ -211,16 +217,33 @@ pub struct SlidingReport {
     /// Time constants of the motion on the surface.
     pub time_constants: Vec<f64>,
     /// Largest deviation of $y$ during the first sliding interval from the surface dynamics
-    /// $c(d/dt)y = 0$ started at the sliding point, relative to $\max|y|$ there.
+    /// $c(d/dt)y = 0$ started at the sliding point, relative to
+    /// [`SlidingReport::deviation_scale`] (`None` when that scale is 0: a motion at rest
+    /// throughout, whose absolute deviation is then the measure).
     pub sliding_deviation: Option<f64>,
+    /// The same deviation, absolute (in the units of $y$).
+    pub sliding_deviation_abs: Option<f64>,
+    /// The scale the relative deviation is taken against: the largest
+    /// $\|(y, \dots, y^{(n-2)})\|_\infty$ (for a first-order plant $|y|$) from $t = 0$ to the end
+    /// of the first sliding interval. It does not vanish when the motion comes to rest on the
+    /// surface, as the state at the sliding point may.
+    pub deviation_scale: Option<f64>,
     /// $\min(M - |u_{eq}|)$ over the sliding intervals (positive: the gain suffices).
     pub equivalent_control_margin: Option<f64>,
     /// Largest $|s|$ after the reaching time.
     pub max_s_after_reaching: Option<f64>,
     /// With a boundary layer: the bound $\varphi\,\|h\|_1$ on $|y|$ once inside the layer.
     pub layer_output_bound: Option<f64>,
-    /// The steady chattering, when the run ends oscillating.
+    /// The steady chattering, when the run ends oscillating steadily.
     pub chattering: Option<Chattering>,
+    /// What $s$ does over the last quarter of the run (the chattering when steady).
+    pub last_quarter: lure_sim::Tail,
+    /// Whether the run ends in an ideal sliding motion.
+    pub ends_sliding: bool,
+    /// With a boundary layer: whether $|s| \le \varphi$ holds from the reaching time to the end
+    /// and the loop inside the layer is stable ([`SlidingMode::layer_loop_is_stable`]), so that
+    /// the run cannot end chattering. `None` without a boundary layer.
+    pub stays_in_stable_layer: Option<bool>,
     /// $|y|$ at the end time.
     pub final_abs_y: f64,
 }
@@ -324,6 +347,21 @@ impl SlidingMode {
         Ok(if self.actuator.delay > 0.0 { g.with_delay(self.actuator.delay)? } else { g })
     }
 
+    /// With a boundary layer: whether the loop inside the layer, $u = -(M/\varphi)s$ closed around
+    /// [`SlidingMode::switching_loop`] (actuator lags included), is linear with every pole in
+    /// the open left half-plane (the roots of $D + (M/\varphi)N$). A motion that stays inside
+    /// the layer then cannot chatter: what remains of it is the response to the disturbance.
+    /// `None` without a boundary layer.
+    ///
+    /// # Errors
+    /// Failure of the root finder.
+    pub fn layer_loop_is_stable(&self) -> Result<Option<bool>, DesignError> {
+        let Some(phi) = self.boundary_layer else { return Ok(None) };
+        let g = self.switching_loop()?;
+        let cp = g.den().add(&g.num().scale(self.amplitude / phi));
+        Ok(Some(cp.roots()?.iter().all(|r| r.re < 0.0)))
+    }
+
     /// The describing-function prediction of the chattering (amplitude of $s$, frequency):
     /// the stable limit cycle of the relay (or saturation, with a boundary layer) closed
     /// around [`SlidingMode::switching_loop`]. `None` when none is predicted.
@@ -335,9 +373,11 @@ impl SlidingMode {
         if g.relative_degree() < 2 && g.is_rational() {
             return Ok(None);
         }
+        // On the normalised loop (the element's output carries the plant's gain).
+        let (g, k) = crate::normalised(&g)?;
         let e = match self.boundary_layer {
-            None => Element::relay(self.amplitude, 0.0, 0.0),
-            Some(phi) => Element::saturation(self.amplitude / phi, phi),
+            None => Element::relay(self.amplitude * k, 0.0, 0.0),
+            Some(phi) => Element::saturation(self.amplitude * k / phi, phi),
         }
         .map_err(|e| DesignError::Unsupported(e.to_string()))?;
         let p = lure_descfn::predict(&g, &e)?;
@@ -374,6 +414,7 @@ impl SlidingMode {
             disturbance: opts.disturbance,
         };
         let mut so = SwitchedOptions::new(opts.t_end);
+        so.max_switches = SWITCH_BUDGET;
         if let Some(dt) = opts.dt {
             so.dt = positive("dt", dt)?;
         }
@@ -410,7 +451,10 @@ impl SlidingMode {
         });
         let sliding_start = trace.sliding.first().map(|s| s.0);
         let time_constants = self.surface.time_constants()?;
-        let sliding_deviation = trace.sliding.first().and_then(|&(ts, te)| self.sliding_deviation(&trace, ts, te));
+        let deviation = trace.sliding.first().and_then(|&(ts, te)| self.sliding_deviation(&trace, ts, te));
+        let sliding_deviation_abs = deviation.map(|d| d.0);
+        let deviation_scale = deviation.map(|d| d.1);
+        let sliding_deviation = deviation.and_then(|(d, sc)| (sc > 0.0).then(|| d / sc));
         let mut margin: Option<f64> = None;
         for &(ts, te) in &trace.sliding {
             for (i, t) in trace.t.iter().enumerate() {
@@ -422,7 +466,8 @@ impl SlidingMode {
         }
         let max_s_after_reaching = reach_idx.map(|i| trace.sigma[i..].iter().fold(0.0f64, |m, s| m.max(s.abs())));
         let layer_output_bound = self.boundary_layer.and_then(|phi| self.surface.output_bound_gain().map(|g| g * phi));
-        let chattering = {
+        let ends_sliding = trace.sliding.last().is_some_and(|s| s.1 >= opts.t_end);
+        let (chattering, last_quarter) = {
             let lt = lure_sim::Trace {
                 t: trace.t.clone(),
                 e: trace.sigma.clone(),
@@ -430,8 +475,8 @@ impl SlidingMode {
                 y: trace.x.iter().map(|x| x[0]).collect(),
                 ..Default::default()
             };
-            let ends_sliding = trace.sliding.last().is_some_and(|s| s.1 >= opts.t_end);
-            match (ends_sliding, lt.oscillation(0.25)) {
+            let tail = lt.tail(0.25);
+            let chattering = match (ends_sliding, tail.steady()) {
                 (false, Some(o)) => {
                     let i0 = trace.t.iter().position(|t| *t >= 0.75 * opts.t_end).unwrap_or(0);
                     let ys = &lt.y[i0..];
@@ -445,7 +490,13 @@ impl SlidingMode {
                     })
                 }
                 _ => None,
-            }
+            };
+            (chattering, tail)
+        };
+        let stays_in_stable_layer = match (self.layer_loop_is_stable()?, max_s_after_reaching) {
+            (None, _) => None,
+            (Some(stable), Some(ms)) => Some(stable && ms <= phi * (1.0 + 1e-9)),
+            (Some(_), None) => Some(false),
         };
         let final_abs_y = trace.x.last().map_or(0.0, |x| x[0].abs());
         Ok(SlidingReport {
@@ -457,28 +508,40 @@ impl SlidingMode {
             sliding_start,
             time_constants,
             sliding_deviation,
+            sliding_deviation_abs,
+            deviation_scale,
             equivalent_control_margin: margin,
             max_s_after_reaching,
             layer_output_bound,
             chattering,
+            last_quarter,
+            ends_sliding,
+            stays_in_stable_layer,
             final_abs_y,
         })
     }
 
-    /// Compares the simulated $y$ on $[t_s, t_e]$ with the surface dynamics started at $t_s$.
-    fn sliding_deviation(&self, tr: &SwitchedTrace, ts: f64, te: f64) -> Option<f64> {
+    /// Compares the simulated $y$ on $[t_s, t_e]$ with the surface dynamics started at $t_s$:
+    /// the largest absolute deviation, and the scale to relate it to (the largest size of the
+    /// reduced state $(y, \dots, y^{(n-2)})$ from $t = 0$ to $t_e$; $|y|$ for $n = 1$).
+    fn sliding_deviation(&self, tr: &SwitchedTrace, ts: f64, te: f64) -> Option<(f64, f64)> {
         let n = self.plant.order();
         let i0 = tr.t.iter().position(|t| *t >= ts)?;
+        let m = (n - 1).max(1);
+        let scale =
+            tr.t.iter()
+                .zip(&tr.x)
+                .take_while(|(t, _)| **t <= te)
+                .fold(0.0f64, |acc, (_, x)| x[..m].iter().fold(acc, |a, v| a.max(v.abs())));
         if n == 1 {
             let worst =
                 tr.t.iter()
                     .zip(&tr.x)
                     .filter(|(t, _)| **t >= ts && **t <= te)
                     .fold(0.0f64, |m, (_, x)| m.max(x[0].abs()));
-            return Some(worst);
+            return Some((worst, scale));
         }
         // Reduced dynamics of (y, ..., y^(n-2)): companion matrix of c(p)/c_{n-1}.
-        let m = n - 1;
         let c = &self.surface.coeffs;
         let mut ar = DMatrix::zeros(m, m);
         for i in 0..m - 1 {
@@ -488,7 +551,6 @@ impl SlidingMode {
             ar[(m - 1, j)] = -c[j] / c[m];
         }
         let z0 = DVector::from_iterator(m, tr.x[i0][..m].iter().copied());
-        let scale = z0.amax().max(f64::MIN_POSITIVE);
         let mut worst = 0.0f64;
         for (t, x) in tr.t.iter().zip(&tr.x).skip(i0) {
             if *t > te {
@@ -497,6 +559,6 @@ impl SlidingMode {
             let z = (&ar * (*t - tr.t[i0])).exp() * &z0;
             worst = worst.max((z[0] - x[0]).abs());
         }
-        Some(worst / scale)
+        Some((worst, scale))
     }
 }

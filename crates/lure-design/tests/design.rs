@@ -154,16 +154,48 @@ fn actuator_delay_chattering_measured_and_predicted() {
 }
 
 /// One fast actuator pole on a surface of relative degree one leaves a loop of relative
-/// degree two: the relay's switching frequency grows without bound (no finite chattering
-/// cycle, the describing function predicts none) and the simulator reports the accumulation
-/// as Zeno behaviour instead of running on.
+/// degree two: no finite chattering cycle (the describing function predicts none), and the
+/// relay's switching frequency keeps rising as the oscillation shrinks. The switches do not
+/// accumulate in finite time, though: an independent event-exact computation (mpmath, 60
+/// digits, matrix exponentials of the piecewise-linear flow and bisection on s) gives
+/// intervals shrinking like 1/k (t_10 = 0.9521700344338778, t_50 = 1.042726541552687,
+/// t_100 = 1.083180734172625, t_150 = 1.107047801729568: the time grows like log k), so the sum of
+/// the intervals diverges. lure follows those switches one by one (each within a thousandth of
+/// its own interval: the dense output the events are located on drifts by a few 1e-8 over a
+/// hundred switches), reports no Zeno behaviour, and stops at its switch budget, saying so.
 #[test]
-fn single_fast_pole_gives_accumulating_switches_reported_as_zeno() {
+fn single_fast_pole_switches_faster_and_faster_without_zeno() {
     let act = Actuator { lag: 0.02, lag_order: 1, ..Actuator::default() };
     let sm = SlidingMode::new(&double_integrator(), Surface::rate(2, 1.0).unwrap(), 1.0, None, act).unwrap();
     assert!(sm.predicted_chattering().unwrap().is_none());
+    let r = sm.simulate(&opts(vec![1.0, 0.0], 1.11)).unwrap();
+    let sw = &r.trace.switch_times;
+    for (k, want) in [
+        (0, 0.7320508075688773),
+        (1, 0.8650160182477028),
+        (2, 0.8732858917339855),
+        (10, 0.9521700344338778),
+        (50, 1.042726541552687),
+        (100, 1.083180734172625),
+        (101, 1.084056649019389),
+        (150, 1.107047801729568),
+        (151, 1.1076315911108),
+    ] {
+        let interval = sw[k + 1] - sw[k];
+        assert!((sw[k] - want).abs() < 1e-3 * interval, "switch {k}: {} vs {want} (interval {interval})", sw[k]);
+    }
+    // Full periods halve when k doubles (1/k), they do not fall geometrically.
+    let p = |k: usize| sw[k + 2] - sw[k];
+    assert!((p(100) / p(50) - 0.5).abs() < 0.02, "{}", p(100) / p(50));
     let r = sm.simulate(&opts(vec![1.0, 0.0], 10.0));
-    assert!(matches!(r, Err(DesignError::Sim(lure_sim::SimError::Zeno { .. }))), "{r:?}");
+    assert!(
+        matches!(
+            r,
+            Err(DesignError::Sim(lure_sim::SimError::TooManySwitches { max_switches, time }))
+                if max_switches == lure_design::sliding::SWITCH_BUDGET && time < 10.0
+        ),
+        "{r:?}"
+    );
 }
 
 /// Two fast poles (relative degree three from u to s): a finite chattering cycle, predicted by

@@ -311,7 +311,13 @@ fn first_element_event(
 /// applied input has a kink or a jump at that instant), and within a segment the element is
 /// evaluated on the smooth piece of its region ([`Element::branch`]).
 fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<DelayedRun, SimError> {
-    run_delayed_from(g, e, (y0, None), (t_end, dt), f64::INFINITY)
+    // The integrator's absolute tolerance and divergence bound relative to the loop's scale
+    // (crate::error_scale seen through the output map), so that the run does not depend on
+    // the units of the problem.
+    let scale = crate::lure_loop::error_scale(g, e, y0, 0.0);
+    let cmax = strictly_proper_part(g)?.to_state_space().map_or(1.0, |ss| ss.c.amax());
+    let size = if cmax > 0.0 && (scale / cmax).is_finite() { scale / cmax } else { scale };
+    run_delayed_scaled(g, e, (y0, None), (t_end, dt), f64::INFINITY, Some(size))
 }
 
 /// [`run_delayed`] from rest at $y = y_0$ (`start: None`) or from a given past, stopping with
@@ -321,9 +327,23 @@ fn run_delayed(g: &Tf, e: &Element, y0: f64, t_end: f64, dt: f64) -> Result<Dela
 pub(crate) fn run_delayed_from(
     g: &Tf,
     e: &Element,
+    start: (f64, Option<&Start<'_>>),
+    times: (f64, f64),
+    e_bound: f64,
+) -> Result<DelayedRun, SimError> {
+    run_delayed_scaled(g, e, start, times, e_bound, None)
+}
+
+/// [`run_delayed_from`], with the integrator's absolute tolerance and divergence bound relative
+/// to the size of the plant's state when `state_size` is given (the larger of it and the initial
+/// state's size), absolute otherwise.
+fn run_delayed_scaled(
+    g: &Tf,
+    e: &Element,
     (y0, start): (f64, Option<&Start<'_>>),
     (t_end, dt): (f64, f64),
     e_bound: f64,
+    state_size: Option<f64>,
 ) -> Result<DelayedRun, SimError> {
     let tau = g.delay();
     let rational = strictly_proper_part(g)?;
@@ -362,7 +382,14 @@ pub(crate) fn run_delayed_from(
         st.switches.iter().map(|(s, q)| (s + tau, *q)).filter(|(t, _)| *t > 0.0).collect()
     });
     pending.make_contiguous().sort_by(|a, b| a.0.total_cmp(&b.0));
-    let ode = crate::Options { max_step: tau, ..crate::Options::default() };
+    let defaults = crate::Options::default();
+    let unit = state_size.map_or(1.0, |s| if s.max(size) > 0.0 && s.max(size).is_finite() { s.max(size) } else { 1.0 });
+    let ode = crate::Options {
+        max_step: tau,
+        atol: defaults.atol * unit,
+        divergence_bound: defaults.divergence_bound * unit,
+        ..defaults
+    };
     let mut history: Vec<crate::dopri::Step> = Vec::new();
     let mut kinks: std::collections::VecDeque<f64> = start.map_or_else(Default::default, |st| {
         let mut k: Vec<f64> = st.crossings.iter().map(|s| s + tau).filter(|t| *t > 0.0).collect();

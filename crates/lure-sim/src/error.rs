@@ -47,9 +47,21 @@ pub enum SimError {
         /// The bound.
         bound: f64,
     },
-    /// Switches accumulate (Zeno behaviour).
-    #[error("switches accumulate near t = {time} ({count} switches within {window:e} s): Zeno behaviour")]
+    /// Switches accumulate (Zeno behaviour): the intervals between the latest switches
+    /// decrease geometrically, with a limit point before the end time.
+    #[error("switches accumulate near t = {time} (the last {count} switches, over {window:e} s, have intervals shrinking geometrically towards that limit point): Zeno behaviour")]
     Zeno {
+        /// The estimated limit point of the switching instants.
+        time: f64,
+        /// How many switches were tested.
+        count: usize,
+        /// From the first of them to the limit point.
+        window: f64,
+    },
+    /// The switches follow each other at the resolution of the time axis (an accumulation or
+    /// a sliding motion the simulation cannot resolve).
+    #[error("{count} switches within {window:e} s near t = {time}: the time axis cannot resolve them")]
+    SwitchResolution {
         /// Where.
         time: f64,
         /// How many switches.
@@ -57,8 +69,8 @@ pub enum SimError {
         /// In how long a window.
         window: f64,
     },
-    /// The switch budget was exhausted.
-    #[error("more than {max_switches} switches before t = {time}")]
+    /// The switch budget was exhausted before the end time.
+    #[error("switch budget exhausted: more than {max_switches} switches before t = {time}")]
     TooManySwitches {
         /// The budget.
         max_switches: usize,

@@ -23,6 +23,6 @@ pub use delay_relay::{delayed_relay_conditions, delayed_three_level_conditions};
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
 pub use harmonic::{harmonic_balance, run_from_balance, BalancedOrbit};
-pub use lure_loop::{simulate, simulate_from_state, Oscillation, SimOptions, Trace};
+pub use lure_loop::{error_scale, simulate, simulate_from_state, Oscillation, SimOptions, Tail, Trace};
 pub use orbit::{find_orbit, PeriodicOrbit};
 pub use relay::{relay_orbit, RelayOrbit};

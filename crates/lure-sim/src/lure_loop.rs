@@ -7,7 +7,10 @@
 //! When a switching surface $e = b$ attracts from both sides ($\dot e < 0$ above and $\dot e > 0$
 //! below) the state slides on it with Filippov's equivalent control
 //! $u_{eq} = -CAx/(CB)$ (Filippov 1960; Utkin 1977), until $u_{eq}$ leaves the interval between
-//! the two neighbouring outputs. An accumulation of switches is reported as Zeno behaviour.
+//! the two neighbouring outputs. Switches are reported as Zeno behaviour only when they are shown
+//! to accumulate (intervals decreasing geometrically towards a limit point before the end time);
+//! a run that spends its switch budget says so. Tolerances, the divergence bound and the
+//! measures of a trace are relative to the loop's own scale ([`error_scale`]).
 
 use crate::dopri::{integrate, Crossing, Options, Stop};
 use crate::error::SimError;
@@ -26,9 +29,11 @@ pub struct SimOptions {
     pub y0: f64,
     /// Constant reference $r$.
     pub reference: f64,
-    /// Integrator tolerances.
+    /// Integrator tolerances: `rtol` as given; `atol` and `divergence_bound` are relative,
+    /// multiplied by the size of the (balanced) state, the larger of its initial size and the
+    /// loop's amplitude scale seen through the output map.
     pub ode: Options,
-    /// Largest number of switches before giving up.
+    /// Largest number of switches before giving up ([`SimError::TooManySwitches`]).
     pub max_switches: usize,
 }
 
@@ -69,37 +74,123 @@ pub struct Oscillation {
     pub mean: f64,
 }
 
-impl Trace {
-    /// Measures the oscillation of $e$ over the last `fraction` of the run (at least two full
-    /// periods needed; `None` otherwise, e.g. for a response that settles).
-    pub fn oscillation(&self, fraction: f64) -> Option<Oscillation> {
-        let n = self.t.len();
-        if n < 10 {
-            return None;
+/// What $e$ does over the last part of a run ([`Trace::tail`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tail {
+    /// $e$ varies over the window by at most $10^{-9}$ of its largest magnitude over the whole
+    /// run: constant to the integrator's accuracy (settled, or moving too slowly to tell).
+    Constant {
+        /// Half the peak-to-peak of $e$ over the window.
+        spread: f64,
+    },
+    /// $e$ moves monotonically over the window (no extremum between its samples).
+    Monotone {
+        /// $e$ at the start of the window.
+        from: f64,
+        /// $e$ at the end.
+        to: f64,
+    },
+    /// $e$ varies but completes fewer than two full periods (three upward crossings of its
+    /// mid-range) in the window: too short a window to judge an oscillation.
+    Short {
+        /// Half the peak-to-peak of $e$ over the window.
+        amplitude: f64,
+    },
+    /// At least two full periods.
+    Oscillating {
+        /// The oscillation over the window.
+        oscillation: Oscillation,
+        /// Half the peak-to-peak of $e$ over the first full period of the window.
+        first: f64,
+        /// The same over the last full period.
+        last: f64,
+    },
+}
+
+impl Tail {
+    /// Relative change of the half peak-to-peak between the first and the last full period
+    /// below which an oscillation counts as steady.
+    pub const STEADY_TOLERANCE: f64 = 0.01;
+
+    /// The oscillation when it is steady: at least two full periods in the window, whose first
+    /// and last have amplitudes within [`Tail::STEADY_TOLERANCE`] of each other.
+    pub fn steady(&self) -> Option<Oscillation> {
+        match *self {
+            Tail::Oscillating { oscillation, first, last }
+                if (last - first).abs() <= Self::STEADY_TOLERANCE * first.max(last) =>
+            {
+                Some(oscillation)
+            }
+            _ => None,
         }
-        let t_last = self.t[n - 1];
-        let t_start = t_last - fraction * (t_last - self.t[0]);
-        let i0 = self.t.iter().position(|t| *t >= t_start)?;
-        let e = &self.e[i0..];
-        let t = &self.t[i0..];
+    }
+}
+
+impl Trace {
+    /// Classifies the last `fraction` of the run ([`Tail`]). Every threshold is relative to
+    /// the trace itself: "constant" means a spread of $e$ at most $10^{-9}$ of the largest $|e|$
+    /// over the whole run, so the verdict does not depend on the units of the problem.
+    pub fn tail(&self, fraction: f64) -> Tail {
+        let n = self.t.len();
+        let t_last = self.t.last().copied().unwrap_or(0.0);
+        let t_start = t_last - fraction * (t_last - self.t.first().copied().unwrap_or(0.0));
+        let i0 = self.t.iter().position(|t| *t >= t_start).unwrap_or(n);
+        let e = &self.e[i0.min(n)..];
+        let t = &self.t[i0.min(n)..];
+        let scale = self.e.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let (mn, mx) = e.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(*v), a.1.max(*v)));
+        if e.len() < 2 || !(mx > mn) {
+            return Tail::Constant { spread: 0.0 };
+        }
         let mean = 0.5 * (mn + mx);
         let amp = 0.5 * (mx - mn);
-        if !(amp > 1e-9 * (1.0 + mean.abs())) {
-            return None;
+        if amp <= 1e-9 * scale {
+            return Tail::Constant { spread: amp };
+        }
+        let mut turns = 0usize;
+        let mut last_sign = 0.0f64;
+        for w in e.windows(2) {
+            let d = w[1] - w[0];
+            if d != 0.0 {
+                if last_sign != 0.0 && d.signum() != last_sign {
+                    turns += 1;
+                }
+                last_sign = d.signum();
+            }
+        }
+        if turns == 0 {
+            return Tail::Monotone { from: e[0], to: e[e.len() - 1] };
         }
         let mut ups = Vec::new();
         for k in 1..e.len() {
             if e[k - 1] < mean && e[k] >= mean {
                 let s = (mean - e[k - 1]) / (e[k] - e[k - 1]);
-                ups.push(t[k - 1] + s * (t[k] - t[k - 1]));
+                ups.push((k, t[k - 1] + s * (t[k] - t[k - 1])));
             }
         }
         if ups.len() < 3 {
-            return None;
+            return Tail::Short { amplitude: amp };
         }
-        let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
-        Some(Oscillation { amplitude: amp, frequency: 2.0 * std::f64::consts::PI / period, mean })
+        let half_range = |a: usize, b: usize| {
+            let (lo, hi) = e[a..=b].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, v| (m.0.min(*v), m.1.max(*v)));
+            0.5 * (hi - lo)
+        };
+        let first = half_range(ups[0].0 - 1, ups[1].0);
+        let last = half_range(ups[ups.len() - 2].0 - 1, ups[ups.len() - 1].0);
+        let period = (ups[ups.len() - 1].1 - ups[0].1) / (ups.len() - 1) as f64;
+        Tail::Oscillating {
+            oscillation: Oscillation { amplitude: amp, frequency: 2.0 * std::f64::consts::PI / period, mean },
+            first,
+            last,
+        }
+    }
+
+    /// Measures the steady oscillation of $e$ over the last `fraction` of the run: at least two
+    /// full periods whose first and last amplitudes agree to 1 % ([`Tail::steady`]); `None`
+    /// otherwise (a response that settles, drifts, still grows or decays, or a window too
+    /// short — [`Trace::tail`] says which).
+    pub fn oscillation(&self, fraction: f64) -> Option<Oscillation> {
+        self.tail(fraction).steady()
     }
 }
 
@@ -119,6 +210,10 @@ pub(crate) struct Loop<'a> {
     pub(crate) e: &'a Element,
     pub(crate) bps: Vec<f64>,
     pub(crate) r: f64,
+    /// The amplitude scale of $e$ that tolerances on it are relative to.
+    pub(crate) scale: f64,
+    /// The realisation's diagonal scaling: the controllable canonical state is $x = Dz$.
+    pub(crate) d: Vec<f64>,
 }
 
 impl<'a> Loop<'a> {
@@ -131,8 +226,82 @@ impl<'a> Loop<'a> {
         if ss.d != 0.0 {
             return Err(SimError::Plant("the plant is biproper (direct feed-through): the loop u = f(r - y) would be algebraic; use a strictly proper plant".into()));
         }
-        Ok(Loop { bps: if e.has_memory() { Vec::new() } else { e.breakpoints(1e300) }, ss, e, r })
+        let n = ss.order();
+        Ok(Loop {
+            bps: if e.has_memory() { Vec::new() } else { e.breakpoints(1e300) },
+            ss,
+            e,
+            r,
+            scale: 1.0,
+            d: vec![1.0; n],
+        })
     }
+
+    /// The loop in balanced coordinates $z = D^{-1}x$ (see
+    /// [`crate::switched`]'s companion balance: the controllable canonical states are successive
+    /// derivatives, $D = \operatorname{diag}(\rho^i)$ with $\rho$ the plant's frequency scale),
+    /// with tolerances on $e$ relative to [`error_scale`].
+    pub(crate) fn balanced(g: &Tf, e: &'a Element, r: f64, y0: f64) -> Result<Self, SimError> {
+        let mut lp = Loop::new(g, e, r)?;
+        let rho = g.frequency_scale().map_err(|err| SimError::Plant(err.to_string()))?;
+        let d = crate::switched::companion_balance(&lp.ss.a, rho);
+        let n = lp.ss.order();
+        lp.ss.a = DMatrix::from_fn(n, n, |i, j| lp.ss.a[(i, j)] * d[j] / d[i]);
+        lp.ss.b = DVector::from_fn(n, |i, _| lp.ss.b[i] / d[i]);
+        lp.ss.c = nalgebra::RowDVector::from_fn(n, |_, j| lp.ss.c[j] * d[j]);
+        lp.d = d;
+        lp.scale = error_scale(g, e, y0, r);
+        Ok(lp)
+    }
+}
+
+/// The input and output scales of an element: its breakpoint, threshold or half-gap, and the
+/// output there (the relay's level, the saturation's limit, the quantiser's step); 0 for a
+/// homogeneous element (square law, cubic) that has neither. A custom element's input scale is
+/// its largest kink or jump, its output scale the largest finite $|f|$ at $0$ and at $\pm$ that.
+pub fn element_scales(e: &Element) -> (f64, f64) {
+    match e {
+        Element::Saturation { slope, breakpoint } => (*breakpoint, slope * breakpoint),
+        Element::DeadZone { slope, half_width } => (*half_width, slope * half_width),
+        Element::Relay { output, deadzone, hysteresis } => (deadzone + hysteresis, *output),
+        Element::Backlash { slope, gap } => (0.5 * gap, 0.5 * slope * gap),
+        Element::Coulomb { force, .. } => (0.0, *force),
+        Element::Quantizer { step } => (0.5 * step, *step),
+        Element::SquareLaw { .. } | Element::Cubic { .. } => (0.0, 0.0),
+        Element::Custom(c) => {
+            let xin = c.jumps().iter().chain(c.kinks()).fold(0.0f64, |m, v| m.max(v.abs()));
+            let out = [0.0, xin, -xin]
+                .iter()
+                .map(|x| e.characteristic(*x).abs())
+                .filter(|v| v.is_finite())
+                .fold(0.0f64, f64::max);
+            (xin, out)
+        }
+    }
+}
+
+/// The amplitude scale $S$ of the loop's error $e$, the size that the simulator's tolerances,
+/// its divergence bound and the measures of its traces are relative to:
+/// $$S = \max\big(|y_0|,\ |r|,\ s_{in},\ s_{out}\,|G|_\rho\big),$$
+/// with $s_{in}$, $s_{out}$ the element's scales ([`element_scales`]) and $|G|_\rho$ the
+/// median of $|G(j\omega)|$ at five frequencies around the plant's frequency scale $\rho$
+/// (omitted when $\rho = 0$, pure integrators). When all of these vanish, $s_{out}$, or 1.
+/// Scaling the amplitudes of a problem by $b$ ($y_0$, $r$, the element's breakpoints and
+/// levels) scales $S$ by $b$; rescaling time leaves it unchanged.
+pub fn error_scale(g: &Tf, e: &Element, y0: f64, r: f64) -> f64 {
+    let (s_in, s_out) = element_scales(e);
+    let mut s = y0.abs().max(r.abs()).max(s_in);
+    if let Ok(rho) = g.frequency_scale() {
+        if rho > 0.0 && rho.is_finite() {
+            if let Some(gain) = crate::switched::median_gain(rho, |w| g.freq(w).norm()) {
+                s = s.max(s_out * gain);
+            }
+        }
+    }
+    if !(s > 0.0 && s.is_finite()) {
+        s = if s_out > 0.0 && s_out.is_finite() { s_out } else { 1.0 };
+    }
+    s
 }
 
 impl Loop<'_> {
@@ -310,7 +479,7 @@ pub fn simulate(g: &Tf, e: &Element, opts: &SimOptions) -> Result<Trace, SimErro
     if !g.is_rational() {
         return crate::delay::simulate_delayed(g, e, opts);
     }
-    let lp = Loop::new(g, e, opts.reference)?;
+    let lp = Loop::balanced(g, e, opts.reference, opts.y0)?;
     let mut x = initial_state(&lp.ss, opts.y0)?;
     simulate_from(&lp, &mut x, opts, dt)
 }
@@ -322,7 +491,7 @@ pub fn simulate(g: &Tf, e: &Element, opts: &SimOptions) -> Result<Trace, SimErro
 /// [`SimError::Dimension`] when `x0` does not have one entry per state, a non-finite entry,
 /// and everything [`simulate`] reports.
 pub fn simulate_from_state(g: &Tf, e: &Element, x0: &[f64], opts: &SimOptions) -> Result<Trace, SimError> {
-    let lp = Loop::new(g, e, opts.reference)?;
+    let mut lp = Loop::balanced(g, e, opts.reference, 0.0)?;
     if x0.len() != lp.ss.order() {
         return Err(SimError::Dimension { field: "x0", expected: lp.ss.order(), got: x0.len() });
     }
@@ -341,7 +510,8 @@ pub fn simulate_from_state(g: &Tf, e: &Element, x0: &[f64], opts: &SimOptions) -
             value: dt,
         });
     }
-    let mut x = x0.to_vec();
+    let mut x: Vec<f64> = x0.iter().zip(&lp.d).map(|(v, d)| v / d).collect();
+    lp.scale = lp.scale.max((lp.r - lp.err(&x)).abs());
     simulate_from(&lp, &mut x, opts, dt)
 }
 
@@ -365,7 +535,18 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
         tr.u.push(lp.u(mode, x));
         tr.y.push(lp.r - e);
     };
-    let mut recent: Vec<f64> = Vec::new();
+    let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+    // Tolerances relative to the size of the (balanced) state: the largest of its initial size
+    // and the error scale seen through the output map.
+    let cmax = lp.ss.c.amax();
+    let zmax = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut size = if cmax > 0.0 { zmax.max(lp.scale / cmax) } else { zmax };
+    if !(size.is_finite() && size > 0.0) {
+        size = 1.0;
+    }
+    let mut ode = opts.ode;
+    ode.atol = opts.ode.atol * size;
+    ode.divergence_bound = opts.ode.divergence_bound * size;
     sample(&mut tr, lp, &mode, 0.0, x);
     // A small initial-time check for sliding at the start.
     mode = maybe_slide(lp, mode, x);
@@ -379,7 +560,7 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
             t,
             x,
             opts.t_end,
-            &opts.ode,
+            &ode,
             &dirs,
             &mut |_, xx, gv| {
                 for (k, s) in spec.iter().enumerate() {
@@ -412,21 +593,20 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
                 }
                 tr.switches += 1;
                 sample(&mut tr, lp, &mode, t, x);
-                recent.push(t);
-                if recent.len() > 200 {
-                    recent.remove(0);
-                    let span = recent[recent.len() - 1] - recent[0];
-                    if span <= 1e-9 * (1.0 + t.abs()) {
-                        return Err(SimError::Zeno { time: t, count: recent.len(), window: span });
-                    }
+                recent.push_back(t);
+                if recent.len() > crate::switched::ACCUMULATION_WINDOW {
+                    recent.pop_front();
+                }
+                if let Some(err) = crate::switched::accumulation(recent.make_contiguous(), opts.t_end) {
+                    return Err(err);
                 }
                 if tr.switches > opts.max_switches {
-                    return Err(SimError::Zeno { time: t, count: tr.switches, window: t });
+                    return Err(SimError::TooManySwitches { max_switches: opts.max_switches, time: t });
                 }
             }
         }
     }
-    tr.final_state = x.clone();
+    tr.final_state = x.iter().zip(&lp.d).map(|(v, d)| v * d).collect();
     Ok(tr)
 }
 
@@ -476,7 +656,7 @@ pub(crate) fn maybe_slide(lp: &Loop<'_>, mode: Mode, x: &[f64]) -> Mode {
     let Mode::Region(k) = mode else { return mode };
     let e = lp.err(x);
     // On breakpoint j between regions j and j+1?
-    let Some(j) = lp.bps.iter().position(|b| (e - b).abs() <= 1e-12 * (1.0 + b.abs())) else { return mode };
+    let Some(j) = lp.bps.iter().position(|b| (e - b).abs() <= 1e-12 * (lp.scale + b.abs())) else { return mode };
     if lp.cb() == 0.0 {
         return mode;
     }

@@ -107,9 +107,11 @@ pub struct SwitchedOptions {
     pub t_end: f64,
     /// Sampling interval (switching instants are sampled as well).
     pub dt: f64,
-    /// Integrator tolerances.
+    /// Integrator tolerances: `rtol` as given; `atol` and `divergence_bound` are relative,
+    /// multiplied by the size of the (balanced) state, the larger of its initial size and the
+    /// loop's amplitude scale seen through the output map.
     pub ode: Options,
-    /// Largest number of switches before giving up.
+    /// Largest number of switches before giving up ([`SimError::TooManySwitches`]).
     pub max_switches: usize,
 }
 
@@ -348,6 +350,114 @@ impl SwitchedLoop<'_> {
             return Err(SimError::InvalidOption { field: "dt", requirement: "at least t_end / 2e7", value: opts.dt });
         }
         opts.ode.validate()?;
+        // The state is integrated in balanced coordinates x = D z (D diagonal, powers of two,
+        // so the change is exact), with the absolute tolerance and the divergence bound taken
+        // relative to the loop's own amplitude scale.
+        let rho = self.frequency_scale();
+        let d = companion_balance(&self.a, rho);
+        let bal = SwitchedLoop {
+            a: DMatrix::from_fn(n, n, |i, j| self.a[(i, j)] * d[j] / d[i]),
+            b: DVector::from_fn(n, |i, _| self.b[i] / d[i]),
+            k: DVector::from_fn(n, |i, _| self.k[i] * d[i]),
+            offset: self.offset,
+            law: self.law,
+            actuator: self.actuator,
+            disturbance: self.disturbance,
+        };
+        let z0: Vec<f64> = x0.iter().zip(&d).map(|(x, di)| x / di).collect();
+        let s_sigma = self.sigma_scale(x0, rho);
+        let kmax = bal.k.amax();
+        let zmax = z0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut scale = if kmax > 0.0 { zmax.max(s_sigma / kmax) } else { zmax };
+        if self.actuator.states() > 0 {
+            // The actuator's states carry the input, of size M.
+            scale = if scale > 0.0 { scale.min(self.law.amplitude()) } else { self.law.amplitude() };
+        }
+        if !(scale.is_finite() && scale > 0.0) {
+            scale = 1.0;
+        }
+        let mut run_opts = *opts;
+        run_opts.ode.atol = opts.ode.atol * scale;
+        run_opts.ode.divergence_bound = opts.ode.divergence_bound * scale;
+        bal.run(&z0, &d, history, &run_opts)
+    }
+
+    /// The frequency scale of the loop: for a companion-form $A$ the largest modulus of the
+    /// plant's poles (the roots of its characteristic polynomial) and of the roots of $k^T$ read
+    /// as a polynomial in $d/dt$ (the surface's poles, or the plant's zeros); for any other $A$
+    /// its row-sum norm (a bound on the poles' moduli); and the actuator's $1/\tau$ and $1/T_a$.
+    /// 0 when none is defined (pure integrators, no actuator).
+    pub fn frequency_scale(&self) -> f64 {
+        let n = self.n();
+        let mut rho: f64 = 0.0;
+        if is_companion(&self.a) {
+            let mut cp: Vec<f64> = (0..n).map(|j| -self.a[(n - 1, j)]).collect();
+            cp.push(1.0);
+            let kpoly: Vec<f64> = self.k.iter().copied().collect();
+            for p in [cp, kpoly] {
+                if p.len() > 1 && p[1..].iter().any(|c| *c != 0.0) {
+                    if let Ok(r) = lure_lti::Poly::from_ascending(p).roots() {
+                        rho = r.iter().fold(rho, |m, z| m.max(z.norm()));
+                    }
+                }
+            }
+        } else {
+            rho = (0..n).map(|i| (0..n).map(|j| self.a[(i, j)].abs()).sum::<f64>()).fold(0.0, f64::max);
+        }
+        for tc in [self.actuator.delay, self.actuator.lag] {
+            if tc > 0.0 {
+                rho = rho.max(1.0 / tc);
+            }
+        }
+        if rho.is_finite() {
+            rho
+        } else {
+            0.0
+        }
+    }
+
+    /// The amplitude scale of $\sigma$: the largest of $|\sigma(x_0)|$, the offset, the hysteresis
+    /// or layer width, and $M$ times the gain from the input to $\sigma$ near the loop's
+    /// frequency scale `rho` (the median of $|k^T(j\omega I - A)^{-1}b|$ over five frequencies
+    /// around it, so that a pole on the imaginary axis cannot make it infinite).
+    fn sigma_scale(&self, x0: &[f64], rho: f64) -> f64 {
+        let width = match self.law {
+            Law::Relay { hysteresis, .. } => hysteresis,
+            Law::BoundaryLayer { width, .. } => width,
+        };
+        let mut s = self.sigma(x0).abs().max(self.offset.abs()).max(width);
+        if rho > 0.0 {
+            let n = self.n();
+            let gain = median_gain(rho, |w| {
+                let m = DMatrix::<num_complex::Complex64>::from_fn(n, n, |i, j| {
+                    let id = if i == j {
+                        num_complex::Complex64::new(0.0, w)
+                    } else {
+                        num_complex::Complex64::new(0.0, 0.0)
+                    };
+                    id - self.a[(i, j)]
+                });
+                let rhs = DVector::<num_complex::Complex64>::from_fn(n, |i, _| self.b[i].into());
+                m.lu().solve(&rhs).map_or(f64::INFINITY, |x| {
+                    x.iter().zip(self.k.iter()).map(|(xi, ki)| xi * *ki).sum::<num_complex::Complex64>().norm()
+                })
+            });
+            if let Some(g) = gain {
+                s = s.max(self.law.amplitude() * g);
+            }
+        }
+        s
+    }
+
+    /// The simulation proper, in the balanced coordinates (`d`: the scaling back, $x = Dz$).
+    fn run(
+        &self,
+        x0: &[f64],
+        dscale: &[f64],
+        history: Option<RelayHistory<'_>>,
+        opts: &SwitchedOptions,
+    ) -> Result<SwitchedTrace, SimError> {
+        let n = self.n();
         let m = self.law.amplitude();
         let lag = self.actuator.lag;
         let delay = self.actuator.delay;
@@ -399,7 +509,7 @@ impl SwitchedLoop<'_> {
         let mut sliding_since: Option<f64> = if mode == Mode::Sliding { Some(0.0) } else { None };
         let record = |tr: &mut SwitchedTrace, t: f64, z: &[f64], u: f64| {
             tr.t.push(t);
-            tr.x.push(z[..n].to_vec());
+            tr.x.push(z[..n].iter().zip(dscale).map(|(v, di)| v * di).collect());
             tr.sigma.push(self.sigma(z));
             tr.u.push(u);
         };
@@ -552,21 +662,11 @@ impl SwitchedLoop<'_> {
                     }
                 }
                 recent.push_back(t);
-                if recent.len() > 200 {
+                if recent.len() > ACCUMULATION_WINDOW {
                     recent.pop_front();
                 }
-                if recent.len() == 200 {
-                    let window = t - recent[0];
-                    // Accumulating switches: 200 within a negligible window, or 200 whose full
-                    // periods shrink monotonically down to a millionth of the run (a switching
-                    // frequency growing without bound, as a relay closing a loop of relative
-                    // degree two does).
-                    let periods: Vec<f64> = (2..recent.len()).map(|i| recent[i] - recent[i - 2]).collect();
-                    let shrinking = periods.windows(2).all(|p| p[1] <= p[0] * (1.0 + 1e-9))
-                        && periods[periods.len() - 1] < 1e-6 * opts.t_end;
-                    if window <= 1e-9 * (1.0 + t.abs()) || shrinking {
-                        return Err(SimError::Zeno { time: t, count: 200, window });
-                    }
+                if let Some(err) = accumulation(recent.make_contiguous(), opts.t_end) {
+                    return Err(err);
                 }
                 let u = if q > 0 { z[n + q - 1] } else { self.command(mode, applied_level, t, &z) };
                 record(&mut tr, t, &z, u);
@@ -609,5 +709,176 @@ fn region(s: f64, width: f64) -> i8 {
         -1
     } else {
         0
+    }
+}
+
+/// How many of the latest switching instants [`accumulation`] looks at.
+pub(crate) const ACCUMULATION_WINDOW: usize = 64;
+
+/// The largest ratio of consecutive full periods that counts as a geometric decrease.
+const GEOMETRIC_RATIO: f64 = 0.99;
+
+/// Whether the latest switching instants `recent` (ascending, the last
+/// [`ACCUMULATION_WINDOW`] of them) show an accumulation before `t_end`.
+///
+/// With $P_i = t_{i+2} - t_i$ the full periods (two consecutive intervals, so that the
+/// alternating intervals of an asymmetric oscillation compare like with like), the switches
+/// accumulate when every ratio $P_{i+1}/P_i$ over the window is at most $q \le 0.99$: the
+/// intervals then decrease at least geometrically, the remaining ones sum to at most
+/// $P_{last}\,q/(1 - q)$, and the limit point lies before that bound. Zeno behaviour is reported
+/// only when the bound lies before `t_end` (the run cannot pass the limit point), with the
+/// limit point estimated from the mean ratio $\bar q$ as $t_{last} + P_{last}\bar q^2/(1 - \bar q^2)$
+/// (exact for intervals in a geometric progression). A decrease that is not geometric (intervals
+/// shrinking like $1/k$, whose sum diverges: the frequency grows without bound but the
+/// switches do not accumulate in finite time) is not Zeno behaviour; such a run ends at the
+/// switch budget. The window of 64 switches spanning no more than $10^{-12}$ of the time axis
+/// is reported separately: the integrator can no longer resolve the switches.
+pub(crate) fn accumulation(recent: &[f64], t_end: f64) -> Option<SimError> {
+    let n = recent.len();
+    if n < ACCUMULATION_WINDOW {
+        return None;
+    }
+    let t = recent[n - 1];
+    let window = t - recent[0];
+    if window <= 1e-12 * t_end.abs().max(t.abs()) {
+        return Some(SimError::SwitchResolution { time: t, count: n, window });
+    }
+    let periods: Vec<f64> = (2..n).map(|i| recent[i] - recent[i - 2]).collect();
+    let q = periods.windows(2).map(|p| p[1] / p[0]).fold(0.0f64, |a, r| if r.is_nan() { f64::NAN } else { a.max(r) });
+    if !(q <= GEOMETRIC_RATIO) {
+        return None;
+    }
+    let (first, last) = (periods[0], periods[periods.len() - 1]);
+    if !(last > 0.0) {
+        return None;
+    }
+    let bound = t + last * q / (1.0 - q);
+    if bound >= t_end {
+        return None;
+    }
+    let qm = (last / first).powf(1.0 / (periods.len() - 1) as f64);
+    // Intervals d q^k after the last full period P = d_(L-2) + d_(L-1) sum to P q^2/(1 - q^2).
+    let limit = t + last * qm * qm / (1.0 - qm * qm);
+    Some(SimError::Zeno { time: limit, count: n, window: limit - recent[0] })
+}
+
+/// Whether `a` is a companion (phase-variable) matrix: ones on the superdiagonal, zeros
+/// elsewhere above its last row.
+fn is_companion(a: &DMatrix<f64>) -> bool {
+    let n = a.nrows();
+    (0..n.saturating_sub(1)).all(|i| (0..n).all(|j| a[(i, j)] == if j == i + 1 { 1.0 } else { 0.0 }))
+}
+
+/// The diagonal scaling $D = \operatorname{diag}(1, \rho, \rho^2, \dots)$ (each entry rounded to
+/// a power of two) of a companion-form realisation with frequency scale $\rho$: its states are
+/// successive derivatives, of sizes $\rho^i$ times the first, and $z = D^{-1}x$ has components
+/// of one size, so that one absolute tolerance suits all of them. The identity for other
+/// realisations, for $\rho = 0$, and when a power would leave the exponent range.
+pub fn companion_balance(a: &DMatrix<f64>, rho: f64) -> Vec<f64> {
+    let n = a.nrows();
+    let ones = vec![1.0; n];
+    if !(rho.is_finite() && rho > 0.0 && is_companion(a)) {
+        return ones;
+    }
+    let l = rho.log2();
+    let mut d = Vec::with_capacity(n);
+    for i in 0..n {
+        let e = (i as f64 * l).round();
+        if e.abs() > 900.0 {
+            return ones;
+        }
+        d.push(2f64.powi(e as i32));
+    }
+    d
+}
+
+/// The median of the finite values of `gain` at $\rho\,e^{k/2}$, $k = -2, \dots, 2$ (`None`
+/// when none is finite): a size of the frequency response near $\rho$ that a resonance at one
+/// of the points cannot make infinite.
+pub fn median_gain(rho: f64, gain: impl Fn(f64) -> f64) -> Option<f64> {
+    let mut v: Vec<f64> = (-2..=2).map(|k| gain(rho * (0.5 * f64::from(k)).exp())).filter(|g| g.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::panic)]
+    use super::*;
+
+    /// Switching instants t_k = T(1 - q^k): intervals shrinking geometrically towards T.
+    fn geometric(t_limit: f64, q: f64, count: usize) -> Vec<f64> {
+        (1..=count).map(|k| t_limit * (1.0 - q.powi(k as i32))).collect()
+    }
+
+    #[test]
+    fn geometric_switching_is_zeno_with_its_limit_point() {
+        // Limit point T = 2 (sum of the geometric series), q = 0.9 per switch.
+        let t = geometric(2.0, 0.9, 120);
+        let recent = &t[t.len() - ACCUMULATION_WINDOW..];
+        match accumulation(recent, 10.0) {
+            Some(SimError::Zeno { time, count, .. }) => {
+                assert_eq!(count, ACCUMULATION_WINDOW);
+                // The remaining sum from t_120 is 2 * 0.9^120 exactly.
+                assert!((time - 2.0).abs() < 1e-9, "limit point {time}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // A limit point after the end time is no obstacle to the run: not reported.
+        assert!(accumulation(recent, 2.0 - 1e-6).is_none());
+        // Alternating intervals (an asymmetric oscillation) shrinking geometrically: the full
+        // periods compare like with like.
+        let mut t = vec![0.0];
+        let (mut a, mut b) = (0.3, 0.1);
+        for _ in 0..40 {
+            t.push(t[t.len() - 1] + a);
+            t.push(t[t.len() - 1] + b);
+            a *= 0.8;
+            b *= 0.8;
+        }
+        let limit = 0.4 / (1.0 - 0.8);
+        let recent = &t[t.len() - ACCUMULATION_WINDOW..];
+        match accumulation(recent, 10.0) {
+            Some(SimError::Zeno { time, .. }) => assert!((time - limit).abs() < 1e-3 * limit, "{time} vs {limit}"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn shrinking_like_one_over_k_or_steady_is_not_zeno() {
+        // t_k = log k: intervals ~ 1/k, whose sum diverges: no accumulation point.
+        let t: Vec<f64> = (1000..1000 + ACCUMULATION_WINDOW).map(|k| (k as f64).ln()).collect();
+        assert!(accumulation(&t, 1e9).is_none());
+        // A steady oscillation, with rounding noise, over a very long run.
+        let t: Vec<f64> =
+            (0..ACCUMULATION_WINDOW).map(|k| 1e6 + 2.2 * k as f64 * (1.0 + 1e-15 * (k % 3) as f64)).collect();
+        assert!(accumulation(&t, 1e12).is_none());
+        // Intervals that shrink geometrically for a while and then stop shrinking.
+        let mut t = geometric(1.0, 0.9, 40);
+        let last = t[t.len() - 1] - t[t.len() - 2];
+        for k in 1..=40 {
+            t.push(t[39] + last * k as f64);
+        }
+        assert!(accumulation(&t[t.len() - ACCUMULATION_WINDOW..], 10.0).is_none());
+    }
+
+    #[test]
+    fn switches_at_the_resolution_of_the_time_axis_are_reported_as_such() {
+        let t: Vec<f64> = (0..ACCUMULATION_WINDOW).map(|k| 5.0 + 1e-15 * k as f64).collect();
+        assert!(matches!(accumulation(&t, 10.0), Some(SimError::SwitchResolution { count: 64, .. })));
+    }
+
+    #[test]
+    fn companion_balance_uses_powers_of_the_frequency_scale() {
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -8e6, -12e4, -600.0]);
+        // rho = 200 (poles at -200, three times): 2^8 = 256 is the nearest power of two.
+        // rho^2 = 40000: 2^15 = 32768 is the nearest power of two.
+        assert_eq!(companion_balance(&a, 200.0), vec![1.0, 256.0, 32768.0]);
+        let modal = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -2.0]);
+        assert_eq!(companion_balance(&modal, 2.0), vec![1.0, 1.0]);
+        assert_eq!(companion_balance(&a, 0.0), vec![1.0, 1.0, 1.0]);
     }
 }

@@ -118,3 +118,177 @@ fn custom_sgn_switches_at_events_like_the_relay() {
     let (oa, ob) = (a.oscillation(0.3).unwrap(), b.oscillation(0.3).unwrap());
     assert!((oa.amplitude - ob.amplitude).abs() < 1e-9 && (oa.frequency - ob.frequency).abs() < 1e-9);
 }
+
+/// The chapter's Examples 3 and 4 rescaled: time by a (G(s) -> G(as), t_end and dt times a)
+/// and amplitude by b (the element's breakpoint, or the relay's level and hysteresis, and
+/// y(0), times b). Theory: the response is e_ab(t) = b e(t/a), so the steady oscillation's
+/// amplitude is b A and its frequency w/a, the number of switches is unchanged.
+///
+/// The anchor is the exact symmetric limit cycle of each unscaled loop, computed independently
+/// by matrix exponentials of the piecewise-linear flows in mpmath at 40 digits (Newton on the
+/// switching conditions x(T/2) = -x(0); amplitude = the maximum of e on the half period):
+/// Example 3 (unit saturation, 12/(s(s+1)(s+2))): A = 2.5264546885624904,
+/// w = 1.3952431255700941; Example 4 (relay M = 1, h = 0.2, 6/(s(s+1)(s+2))):
+/// A = 1.6911259641770093, w = 1.2164845006343594. The simulated amplitude (half peak-to-peak
+/// of the samples) lies below A by at most the sampling error of a peak, |e''| (dt/2)^2 / 2
+/// <= A w^2 dt^2 / 8 (relative 1e-6 with dt = 0.002); each scaled run must meet the same bound
+/// against b A, and agree with the unscaled run to 1e-8.
+#[test]
+fn examples_3_and_4_transform_under_rescaling_of_time_and_amplitude() {
+    struct Case {
+        name: &'static str,
+        num: f64,
+        element: fn(f64) -> Element,
+        amplitude: f64,
+        omega: f64,
+    }
+    let cases = [
+        Case {
+            name: "Example 3",
+            num: 12.0,
+            element: |b| Element::saturation(1.0, b).unwrap(),
+            amplitude: 2.5264546885624904,
+            omega: 1.3952431255700941,
+        },
+        Case {
+            name: "Example 4",
+            num: 6.0,
+            element: |b| Element::relay(b, 0.0, 0.2 * b).unwrap(),
+            amplitude: 1.6911259641770093,
+            omega: 1.2164845006343594,
+        },
+    ];
+    let dt = 0.002;
+    for c in &cases {
+        let run = |a: f64, b: f64| {
+            let g = Tf::new(&[c.num], &[a * a * a, 3.0 * a * a, 2.0 * a, 0.0]).unwrap();
+            let opts = SimOptions { t_end: 150.0 * a, dt: Some(dt * a), y0: 0.1 * b, ..Default::default() };
+            let tr = simulate(&g, &(c.element)(b), &opts).unwrap_or_else(|e| panic!("{} a = {a} b = {b}: {e}", c.name));
+            let osc = tr.oscillation(0.25).unwrap_or_else(|| panic!("{} a = {a} b = {b}: {:?}", c.name, tr.tail(0.25)));
+            (osc, tr.switches)
+        };
+        let (base, n_base) = run(1.0, 1.0);
+        let sampling = c.omega * c.omega * dt * dt / 8.0;
+        let da = base.amplitude / c.amplitude - 1.0;
+        assert!(da <= 1e-9 && -da <= sampling + 1e-8, "{}: amplitude {} vs {}", c.name, base.amplitude, c.amplitude);
+        assert!(
+            (base.frequency / c.omega - 1.0).abs() < 1e-6,
+            "{}: frequency {} vs {}",
+            c.name,
+            base.frequency,
+            c.omega
+        );
+        for a in [1e-3, 1.0, 1e3] {
+            for b in [1e-9, 1e-4, 1.0, 1e4, 1e12] {
+                let (o, n) = run(a, b);
+                let (amp, w) = (o.amplitude / b, o.frequency * a);
+                let da = amp / c.amplitude - 1.0;
+                assert!(
+                    da <= 1e-9 && -da <= sampling + 1e-8,
+                    "{} a = {a} b = {b}: amplitude/b {amp} vs {}",
+                    c.name,
+                    c.amplitude
+                );
+                assert!((w / c.omega - 1.0).abs() < 1e-6, "{} a = {a} b = {b}: frequency*a {w} vs {}", c.name, c.omega);
+                assert!(
+                    (amp / base.amplitude - 1.0).abs() < 1e-8,
+                    "{} a = {a} b = {b}: {amp} vs {}",
+                    c.name,
+                    base.amplitude
+                );
+                assert!(
+                    (w / base.frequency - 1.0).abs() < 1e-8,
+                    "{} a = {a} b = {b}: {w} vs {}",
+                    c.name,
+                    base.frequency
+                );
+                assert_eq!(n, n_base, "{} a = {a} b = {b}: switch count", c.name);
+            }
+        }
+    }
+}
+
+/// A steady oscillation followed over an enormous horizon spends the switch budget; the
+/// intervals between its switches do not shrink, so it is not Zeno behaviour (the relay loop of
+/// Example 4 has period 5.165 s, the saturation loop of Example 3 mode changes every ~1.1 s).
+#[test]
+fn long_runs_spend_the_switch_budget_and_are_not_called_zeno() {
+    let g3 = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+    let sat = Element::saturation(1.0, 1.0).unwrap();
+    let opts = SimOptions { t_end: 1e12, dt: Some(1e6), max_switches: 1000, ..Default::default() };
+    match simulate(&g3, &sat, &opts) {
+        Err(SimError::TooManySwitches { max_switches: 1000, time }) => assert!(time > 500.0 && time < 2000.0, "{time}"),
+        other => panic!("{other:?}"),
+    }
+    // The relay experiment of lure-design on e^{-s}/(s+1) over 1e7 s (period 2.98 s).
+    let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
+    let (lp, n) = lure_sim::switched::SwitchedLoop::relay_feedback(&g, 1.0, 0.0).unwrap();
+    let mut so = lure_sim::switched::SwitchedOptions::new(1e7);
+    so.max_switches = 1000;
+    match lp.simulate(&vec![0.0; n], &so) {
+        Err(SimError::TooManySwitches { max_switches: 1000, time }) => {
+            // 1000 switches of half-period 1.48988 s (closed form L + T ln(2 - e^{-L/T})).
+            let half = 1.0 + (2.0 - (-1.0f64).exp()).ln();
+            assert!((time / (1000.0 * half) - 1.0).abs() < 0.01, "{time}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Divergence is judged against the loop's own scale, not a fixed bound: Example 3 started at
+/// y(0) = 2e13 is a bounded response (the saturated input drives y back at most 6 t^2), while
+/// x' = x - sat(x) (1/(s - 1) with unit-slope saturation of breakpoint 1e-20) grows like
+/// (x0 - S) e^t from x0 = 5e-20 and is reported divergent once it has grown by the bound's factor
+/// 1e12, at t >= ln(1e12) ~ 27.6.
+#[test]
+fn divergence_is_relative_to_the_loop_scale() {
+    let g3 = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+    let sat = Element::saturation(1.0, 1.0).unwrap();
+    let tr = simulate(&g3, &sat, &SimOptions { y0: 2e13, ..Default::default() }).unwrap();
+    let y_end = *tr.y.last().unwrap();
+    // y'' ... bounded by the saturated input: |y(50) - 2e13| <= 12 * 50^3 / 6 (|u| <= 1 through
+    // 12/s^3 at most).
+    assert!((y_end - 2e13).abs() <= 12.0 * 50f64.powi(3) / 6.0, "{y_end}");
+    let unstable = Tf::new(&[1.0], &[1.0, -1.0]).unwrap();
+    let tiny = Element::saturation(1.0, 1e-20).unwrap();
+    match simulate(&unstable, &tiny, &SimOptions { t_end: 100.0, y0: 5e-20, ..Default::default() }) {
+        Err(SimError::Diverged { time, .. }) => assert!(time > 27.0 && time < 40.0, "{time}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// examples/relay-dead-time.toml, the relay (M = 1) around e^{-s}/(s+1), simulated by the
+/// method of steps, rescaled: e^{-as}/(as + 1), the relay's level and y(0) times b. Closed form of
+/// the oscillation: y tends to +-Kh exponentially and each switch reaches the plant L later, so
+/// |e| peaks at Kh(1 - e^{-L/T}) = 1 - e^{-1} and the period is 2(L + T ln(2 - e^{-L/T})). The
+/// peaks are corners (where the delayed switch arrives), which the samples every dt miss by at
+/// most max|e'| dt/2 <= (1 + 1) dt/2; each scaled run meets that bound against b(1 - e^{-1}) and
+/// agrees with the unscaled run to 1e-8.
+#[test]
+fn relay_with_dead_time_transforms_under_rescaling() {
+    let amp = 1.0 - (-1.0f64).exp();
+    let omega = std::f64::consts::PI / (1.0 + (2.0 - (-1.0f64).exp()).ln());
+    let dt = 2e-3;
+    let run = |a: f64, b: f64| {
+        let g = Tf::new(&[1.0], &[a, 1.0]).unwrap().with_delay(a).unwrap();
+        let opts = SimOptions { t_end: 60.0 * a, dt: Some(dt * a), y0: 0.1 * b, ..Default::default() };
+        let tr = simulate(&g, &Element::relay(b, 0.0, 0.0).unwrap(), &opts).unwrap();
+        tr.oscillation(0.25).unwrap_or_else(|| panic!("a = {a} b = {b}: {:?}", tr.tail(0.25)))
+    };
+    let base = run(1.0, 1.0);
+    for a in [1e-3, 1.0, 1e3] {
+        for b in [1e-9, 1e-4, 1.0, 1e4, 1e12] {
+            let o = run(a, b);
+            let d = o.amplitude / (b * amp) - 1.0;
+            assert!(d <= 1e-9 && -d * amp <= dt, "a = {a} b = {b}: amplitude {} vs {}", o.amplitude, b * amp);
+            assert!((o.frequency * a / omega - 1.0).abs() < 1e-4, "a = {a} b = {b}: {}", o.frequency * a);
+            assert!(
+                (o.amplitude / (b * base.amplitude) - 1.0).abs() < 1e-8,
+                "a = {a} b = {b}: {} vs b {}",
+                o.amplitude,
+                base.amplitude
+            );
+            assert!((o.frequency * a / base.frequency - 1.0).abs() < 1e-8, "a = {a} b = {b}");
+        }
+    }
+}
