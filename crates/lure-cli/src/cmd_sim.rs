@@ -8,22 +8,56 @@ use lure_sim::{simulate, SimError, SimOptions, Tail};
 use serde_json::Value;
 use std::path::Path;
 
-/// Runs `lure simulate`.
-pub fn run(file: &Path, t_end: f64, y0: f64, dt: Option<f64>, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
-    let (g, e) = input::read_loop(file)?;
+/// Most samples a run may hold (t_end/dt, besides one per switching instant): 1 000 000
+/// samples are 32 MB in memory and about 80 MB of JSON.
+pub const MAX_SAMPLES: f64 = 1e6;
+
+/// Most switching instants a run may cross (each is a sample too): about 3 s of work on
+/// the machine of docs/PERFORMANCE.md; beyond it the run stops with "switch budget exhausted".
+pub const MAX_SWITCHES: usize = 100_000;
+
+/// Runs `lure simulate`. Options not given on the command line come from the file's
+/// `[simulation]` table, then from the defaults (t_end 50, y0 0.1, dt t_end/2000).
+pub fn run(
+    file: &Path,
+    t_end: Option<f64>,
+    y0: Option<f64>,
+    dt: Option<f64>,
+    as_json: bool,
+    plot: Option<&Path>,
+) -> Outcome<()> {
+    let doc = input::read_toml(file)?;
+    let (g, e) = input::loop_doc(&doc)?;
+    let defaults = input::simulation_defaults(&doc)?;
     let e = e.ok_or_else(|| Failure::input("missing [nonlinearity] table (lure simulate needs the loop's element)"))?;
+    let (t_end_flag, dt_flag) = (if t_end.is_some() { "--t-end" } else { "simulation.t_end" }, dt.is_some());
+    let t_end = t_end.or(defaults.t_end).unwrap_or(50.0);
+    let y0 = y0.or(defaults.y0).unwrap_or(0.1);
+    let dt_name = if dt_flag { "--dt" } else { "simulation.dt" };
+    let dt = dt.or(defaults.dt);
     if !(t_end.is_finite() && t_end > 0.0) {
-        return Err(Failure::input(format!("--t-end must be a finite number > 0 (got {t_end})")));
+        return Err(Failure::input(format!("{t_end_flag} must be a finite number > 0 (got {t_end})")));
+    }
+    if dt.is_none() && !(t_end / 2000.0).is_normal() {
+        return Err(Failure::input(format!(
+            "{t_end_flag} = {t_end:e} is too small to sample: its default spacing t_end/2000 is not a normal number"
+        )));
+    }
+    if let Some(d) = dt {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(Failure::input(format!("{dt_name} must be a finite number > 0 (got {d})")));
+        }
+        let samples = t_end / d;
+        if samples > MAX_SAMPLES {
+            return Err(Failure::input(format!(
+                "{dt_name}: t_end/dt = {samples:.3e} samples, more than the limit of {MAX_SAMPLES:.0e} (raise {dt_name} or lower the end time)"
+            )));
+        }
     }
     if !y0.is_finite() {
         return Err(Failure::input(format!("--y0 must be finite (got {y0})")));
     }
-    if let Some(d) = dt {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(Failure::input(format!("--dt must be a finite number > 0 (got {d})")));
-        }
-    }
-    let opts = SimOptions { t_end, dt, y0, ..Default::default() };
+    let opts = SimOptions { t_end, dt, y0, max_switches: MAX_SWITCHES, ..Default::default() };
     let tr = simulate(&g, &e, &opts).map_err(|err| match err {
         SimError::InvalidOption { .. } | SimError::Plant(_) => Failure::input(format!("simulate: {err}")),
         other => Failure::internal(format!("simulate: {other}")),

@@ -70,13 +70,13 @@ enum Command {
     Simulate {
         /// Loop file (TOML).
         file: PathBuf,
-        /// End time, s.
-        #[arg(long, default_value_t = 50.0, allow_hyphen_values = true)]
-        t_end: f64,
-        /// Initial plant output y(0) (derivatives 0).
-        #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
-        y0: f64,
-        /// Sampling interval (default t_end/2000).
+        /// End time, s (default: the file's `[simulation] t_end`, else 50).
+        #[arg(long, allow_hyphen_values = true)]
+        t_end: Option<f64>,
+        /// Initial plant output y(0), derivatives 0 (default: `[simulation] y0`, else 0.1).
+        #[arg(long, allow_hyphen_values = true)]
+        y0: Option<f64>,
+        /// Sampling interval (default: `[simulation] dt`, else t_end/2000).
         #[arg(long, allow_hyphen_values = true)]
         dt: Option<f64>,
         /// Print one JSON object instead of the text report.

@@ -219,3 +219,56 @@ fn portrait_at_the_trajectory_limit_fits_in_memory() {
     one_clean_line(&err);
     assert!(err.contains("--trajectories") && err.contains("4000"), "{err}");
 }
+
+/// `simulate`'s size: at most 1e6 samples (t_end/dt) and 100 000 switches; the limits run
+/// under a 1 GiB address space, beyond them the flag is named.
+#[test]
+fn simulate_budgets() {
+    let ex3 = example("example3-saturation.toml");
+    let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" simulate {ex3} --t-end 100 --dt 1e-4 --json"));
+    assert_eq!(code, 0, "{err}");
+    assert!(secs < 60.0, "a hang: {secs} s");
+    let (code, err, _) = sh(&format!("\"$LURE\" simulate {ex3} --t-end 100 --dt 5e-6"));
+    assert_eq!(code, 2);
+    one_clean_line(&err);
+    assert!(err.contains("--dt") && err.contains("limit"), "{err}");
+    // A tiny end time is blamed on --t-end, not on the --dt nobody gave.
+    let (code, err, _) = sh(&format!("\"$LURE\" simulate {ex3} --t-end 5e-324"));
+    assert_eq!(code, 2);
+    assert!(err.contains("--t-end") && !err.contains("--dt"), "{err}");
+    // A relay loop asked for 1e12 s stops at the switch budget, not after minutes.
+    let ex4 = example("example4-relay-hysteresis.toml");
+    let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" simulate {ex4} --t-end 1e12"));
+    assert_eq!(code, 1, "{err}");
+    one_clean_line(&err);
+    assert!(err.contains("switch budget exhausted") && err.contains("100000"), "{err}");
+    assert!(secs < 60.0, "a hang: {secs} s");
+}
+
+/// `[simulation]` gives simulate's defaults; the command line overrides them.
+#[test]
+fn simulation_table_is_honoured() {
+    let lp = temp(
+        "sim-defaults.toml",
+        "[plant]\nnum = [12.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\nkind = \"saturation\"\nbreakpoint = 1.0\n[simulation]\nt_end = 7.0\ny0 = 0.3\ndt = 0.5\n",
+    );
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let out = Command::new(BIN)
+            .args(["simulate", lp.to_str().expect("utf-8"), "--json"])
+            .args(extra)
+            .output()
+            .expect("run");
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).expect("json")
+    };
+    let v = run(&[]);
+    let t = v["t"].as_array().expect("t");
+    assert_eq!(t.last().and_then(|x| x.as_f64()), Some(7.0));
+    assert_eq!(v["y"][0].as_f64(), Some(0.3));
+    // dt = 0.5 from the file: the samples on the grid are multiples of 0.5 (plus switches).
+    assert!(t.iter().filter_map(|x| x.as_f64()).filter(|x| (x / 0.5).fract() == 0.0).count() >= 15);
+    let v = run(&["--t-end", "3", "--y0", "0.2"]);
+    assert_eq!(v["t"].as_array().and_then(|t| t.last()).and_then(|x| x.as_f64()), Some(3.0));
+    assert_eq!(v["y"][0].as_f64(), Some(0.2));
+    let _ = std::fs::remove_file(lp);
+}
