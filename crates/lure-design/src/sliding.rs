@@ -43,16 +43,23 @@ pub struct Surface {
     pub description: String,
 }
 
+/// Highest order of a surface built by [`Surface::rate`] or [`Surface::position`] (the
+/// binomial coefficients of higher orders overflow long before any plant needs them).
+pub const MAX_SURFACE_ORDER: usize = 256;
+
 impl Surface {
     /// $s = (d/dt + \lambda)^{m}y$ with $m = $ `order` $- 1$: for a second-order plant
     /// $s = \dot y + \lambda y$ (Section 29-8), time constant $1/\lambda$.
     ///
     /// # Errors
-    /// $\lambda \le 0$ or non-finite; an order below 1.
+    /// $\lambda \le 0$ or non-finite; an order below 1 or above [`MAX_SURFACE_ORDER`].
     pub fn rate(order: usize, lambda: f64) -> Result<Self, DesignError> {
         positive("lambda", lambda)?;
         if order == 0 {
             return Err(DesignError::InvalidParameter { field: "order", requirement: ">= 1", value: 0.0 });
+        }
+        if order > MAX_SURFACE_ORDER {
+            return Err(DesignError::InvalidParameter { field: "order", requirement: "<= 256", value: order as f64 });
         }
         let mut c = vec![1.0];
         for _ in 1..order {

@@ -80,7 +80,15 @@ impl Tf {
     /// # Errors
     /// As [`Tf::poles`].
     pub fn default_max_frequency(&self) -> Result<f64, LtiError> {
-        Ok((100.0 * self.frequency_scale()?).max(100.0))
+        let w = (100.0 * self.frequency_scale()?).max(100.0);
+        if !w.is_finite() {
+            // Name what overflowed: the plant's own scale, not an option nobody gave.
+            return Err(LtiError::InvalidFrequency {
+                field: "the plant's frequency range (100 x its largest pole, zero or 1/T)",
+                value: w,
+            });
+        }
+        Ok(w)
     }
 
     /// Every $\omega \in (0, \omega_{\max}]$ where $\operatorname{Im} G(j\omega) = 0$.
