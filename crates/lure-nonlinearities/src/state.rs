@@ -58,7 +58,7 @@ impl Element {
     /// [`Element::initial_state`] for a finite `x`.
     ///
     /// # Errors
-    /// [`NlError::InvalidValue`] naming the input when `x` is NaN or infinite.
+    /// [`crate::NlError::InvalidValue`] naming the input when `x` is NaN or infinite.
     pub fn try_initial_state(&self, x: f64) -> Result<State, crate::NlError> {
         if !x.is_finite() {
             return Err(crate::NlError::InvalidValue {
