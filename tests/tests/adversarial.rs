@@ -222,9 +222,10 @@ fn phase_plane_windows_of_extreme_size() {
 /// converges relative to the amplitude; the kinks are now located from the expression (where
 /// the argument of `sat` is ±1), so the quadrature runs between them and the amplitude grid is
 /// refined at them. The whole analysis, with the harmonic balance of the unstable cycle (bias
-/// and all harmonics: the element is not odd), takes a fraction of a second. The amplitudes are regression values; the
-/// balance for elements without odd symmetry is checked against the method of steps in
-/// lure-sim's `harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry`.
+/// and all harmonics: the element is not odd), takes a fraction of a second. The prediction is
+/// checked against mpmath; the exact orbit's amplitude is a regression value (the balance for
+/// elements without odd symmetry is checked against the method of steps in lure-sim's
+/// `harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry`).
 #[test]
 fn custom_element_with_kinks_and_dead_time() {
     within(120, || {
@@ -233,8 +234,23 @@ fn custom_element_with_kinks_and_dead_time() {
         let p = predict(&g, &e).unwrap();
         assert_eq!(p.limit_cycles.len(), 1);
         let lc = &p.limit_cycles[0];
-        assert!(!lc.stable && (lc.amplitude - 2.896517).abs() < 1e-5, "{lc:?}");
-        let o = lure_sim::exact_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n, lc.stable).unwrap().unwrap();
-        assert!(!o.stable && (o.amplitude - 3.162542).abs() < 1e-5, "{o:?}");
+        // The bias balances through G(0) = 6: B + 6 F0(A, B) = 0 with N1(A, B) = -1/G(jw) at
+        // the crossing w = 1.920377747829566 (G = -1.279904244224330). mpmath (25 digits,
+        // quad on the pieces between the kink angles, findroot): A = 3.228767298459595,
+        // B = -0.2977027723018011. (The describing function without the bias said 2.896517.)
+        assert!(!lc.stable && (lc.amplitude - 3.228_767_298_459_595).abs() < 1e-9, "{lc:?}");
+        assert!((lc.bias + 0.297_702_772_301_801_1).abs() < 1e-9, "{lc:?}");
+        let pred = lure_sim::Predicted {
+            amplitude: lc.amplitude,
+            frequency: lc.frequency,
+            n: lc.n,
+            bias: lc.bias,
+            stable: lc.stable,
+        };
+        let o = match lure_sim::continue_prediction(&g, &e, &[pred], 0).unwrap() {
+            lure_sim::Continuation::Paired(o) => o,
+            lure_sim::Continuation::Missing(why) => panic!("{why}"),
+        };
+        assert!(!o.orbit.stable && (o.orbit.amplitude - 3.162542).abs() < 1e-5, "{o:?}");
     });
 }

@@ -50,6 +50,10 @@ enum Command {
         /// analytic (default where a closed form exists) or numeric.
         #[arg(long)]
         method: Option<String>,
+        /// A bias B: the dual-input describing function (mean and fundamental) for the input
+        /// B + A sin(wt) of a memoryless element.
+        #[arg(long, allow_hyphen_values = true)]
+        bias: Option<f64>,
         /// Print one JSON object instead of the text report.
         #[arg(long)]
         json: bool,
@@ -205,7 +209,9 @@ enum DesignMethod {
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Plant { file, max_frequency, json } => cmd_plant::run(&file, max_frequency, json),
-        Command::Df { element, amplitudes, method, json } => cmd_df::df(&element, &amplitudes, method.as_deref(), json),
+        Command::Df { element, amplitudes, method, bias, json } => {
+            cmd_df::df(&element, &amplitudes, method.as_deref(), bias, json)
+        }
         Command::Analyze { file, json, plot } => cmd_df::analyze(&file, json, plot.as_deref()),
         Command::Simulate { file, t_end, y0, dt, json, plot } => {
             cmd_sim::run(&file, t_end, y0, dt, json, plot.as_deref())

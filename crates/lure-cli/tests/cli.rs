@@ -171,6 +171,137 @@ fn analyze_examples() {
     assert_eq!(v["critical_gain"], 0.0);
 }
 
+const CLAMP_LOOP: &str = "[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"custom\"\nexpr=\"0.75*sat((x-0.25)/0.75)+0.25\"\n";
+
+#[test]
+fn analyze_balances_the_bias_of_an_element_that_is_not_odd() {
+    // The clamp to [-0.5, 1] before 12/(s(s+1)(s+2)). mpmath (30 digits, dual-input balance
+    // F0 = 0, N1 = 1/2): A = 1.561590075992816, B = -0.4837322981453162. SciPy (solve_ivp at
+    // rtol 1e-13, shooting): exact A = 1.7881917256119384, mean of e -0.5518650724085935.
+    let f = file(CLAMP_LOOP);
+    let (code, out, _) = lure(&["analyze", f.s(), "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    let lc = &v["limit_cycles"][0];
+    assert!((lc["amplitude"].as_f64().unwrap() - 1.561_590_075_992_816).abs() < 1e-9);
+    assert!((lc["bias"].as_f64().unwrap() + 0.483_732_298_145_316_2).abs() < 1e-9);
+    assert_eq!(lc["harmonics"], serde_json::json!([2, 3, 4, 5]));
+    assert!(lc["harmonic_ratio"].as_f64().unwrap() > 0.2);
+    assert_eq!(lc["bias_loop_stable"], true);
+    let ex = &lc["exact"];
+    let err = ex["errors"]["amplitude"].as_f64().unwrap();
+    assert!((ex["amplitude"].as_f64().unwrap() - 1.788_191_725_611_938_4).abs() <= err && err < 1e-9);
+    assert!((ex["bias"].as_f64().unwrap() + 0.551_865_072_408_593_5).abs() < 1e-9);
+    assert_eq!(v["amplitude_search"]["exhaustive"], false);
+    let (_, text, _) = lure(&["analyze", f.s()]);
+    assert!(text.contains("bias B = -0.48373"), "{text}");
+    assert!(text.contains("n = 2..5"), "{text}");
+}
+
+/// The number after `key` in `text` (up to the next space or comma).
+fn number_after<'a>(text: &'a str, key: &str) -> &'a str {
+    let i = text.find(key).unwrap_or_else(|| panic!("`{key}` not in {text}")) + key.len();
+    text[i..].split([' ', ',', ')']).next().unwrap()
+}
+
+#[test]
+fn analyze_prints_only_the_digits_it_guarantees() {
+    // Saturation before 8/(s^3 + 2 s^2 + 2 s + 1). SciPy (solve_ivp DOP853 at rtol 1e-13,
+    // events at the breakpoints and at de/dt = 0, shooting by fsolve): A = 3.3799086456061866,
+    // w = 1.4067018863043699. Every printed digit is right to one unit in the last place, and
+    // at least ten are printed.
+    let f = file("[plant]\nnum=[8.0]\nden=[1.0,2.0,2.0,1.0]\n[nonlinearity]\nkind=\"saturation\"\nbreakpoint=1.0\n");
+    let (code, text, _) = lure(&["analyze", f.s()]);
+    assert_eq!(code, 0);
+    let line = text.lines().find(|l| l.contains("exact periodic orbit")).unwrap();
+    for (key, truth) in [("A = ", 3.379_908_645_606_186_6), ("w = ", 1.406_701_886_304_369_9)] {
+        let s = number_after(line, key);
+        let decimals = s.split('.').nth(1).unwrap().len();
+        let x: f64 = s.parse().unwrap();
+        assert!(decimals >= 10, "{s}");
+        assert!((x - truth).abs() <= 10f64.powi(-(decimals as i32)), "{s} vs {truth}");
+    }
+}
+
+#[test]
+fn analyze_pairs_each_cycle_with_its_continuation_or_says_why_not() {
+    // A quantiser before 5/(s(s+1)(s+2)): the unstable prediction gets the unstable orbit
+    // (A = 0.56099, SciPy switching conditions), the stable one the stable orbit (A = 0.88717).
+    let f = file("[plant]\nnum=[5.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"quantizer\"\nstep=1.0\n");
+    let (_, out, _) = lure(&["analyze", f.s(), "--json"]);
+    let v = json(&out);
+    let cycles = v["limit_cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 2);
+    assert_eq!((cycles[0]["stable"].clone(), cycles[0]["exact"]["stable"].clone()), (false.into(), false.into()));
+    assert_eq!((cycles[1]["stable"].clone(), cycles[1]["exact"]["stable"].clone()), (true.into(), true.into()));
+    assert!((cycles[0]["exact"]["amplitude"].as_f64().unwrap() - 0.560_985_096_213_893_6).abs() < 1e-9);
+    assert!((cycles[1]["exact"]["amplitude"].as_f64().unwrap() - 0.887_174_552_401_873_8).abs() < 1e-9);
+    assert!(cycles.iter().all(|c| c["exact_missing_reason"].is_null()));
+    // The relay before e^{-s}/(s+1): the higher predictions' nearby orbits are unstable, so
+    // they are not paired; the reason is given.
+    let f = file("[plant]\nnum=[1.0]\nden=[1.0,1.0]\ndelay=1.0\n[nonlinearity]\nkind=\"relay\"\n");
+    let (_, out, _) = lure(&["analyze", f.s(), "--json"]);
+    let v = json(&out);
+    let cycles = v["limit_cycles"].as_array().unwrap();
+    let missing: Vec<_> = cycles.iter().filter(|c| c["exact"].is_null()).collect();
+    assert_eq!(missing.len(), cycles.len() - 1);
+    assert!(missing.iter().all(|c| c["exact_missing_reason"].as_str().unwrap().contains("unstable")));
+}
+
+#[test]
+fn analyze_states_the_hunting_range() {
+    let relay = file("[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"relay\"\n");
+    let (_, out, _) = lure(&["analyze", relay.s(), "--json"]);
+    assert_eq!(json(&out)["hunting_range"], serde_json::json!([{"from": 0.0, "to": null}]));
+    let (_, text, _) = lure(&["analyze", relay.s()]);
+    assert!(text.contains("hunting range: every gain k > 0"), "{text}");
+    let f = file(EX3);
+    let (_, text, _) = lure(&["analyze", f.s()]);
+    assert!(text.contains("hunting range: every gain from k = 0.500000000 up"), "{text}");
+    let f = file("[plant]\nnum=[1.0]\nden=[1.0,1.0]\n[nonlinearity]\nkind=\"saturation\"\nbreakpoint=1.0\n");
+    let (_, text, _) = lure(&["analyze", f.s()]);
+    assert!(text.contains("hunting range: no gain"), "{text}");
+}
+
+#[test]
+fn analyze_at_the_loops_own_scale() {
+    // Relay with hysteresis 1e-6 (mpmath: A = 2.546481210789589, w = 1.4142129733250859) and
+    // Example 3 ten million times faster (w = sqrt 2 1e7, A as Example 3).
+    let f = file("[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"relay\"\nhysteresis=1e-6\n");
+    let (_, out, _) = lure(&["analyze", f.s(), "--json"]);
+    let lc = &json(&out)["limit_cycles"][0];
+    assert!((lc["amplitude"].as_f64().unwrap() - 2.546_481_210_789_589).abs() < 1e-9);
+    assert!((lc["frequency"].as_f64().unwrap() - 1.414_212_973_325_085_9).abs() < 1e-11);
+    let f =
+        file("[plant]\nnum=[1.2e22]\nden=[1.0,3e7,2e14,0.0]\n[nonlinearity]\nkind=\"saturation\"\nbreakpoint=1.0\n");
+    let (_, out, _) = lure(&["analyze", f.s(), "--json"]);
+    let lc = &json(&out)["limit_cycles"][0];
+    assert!((lc["frequency"].as_f64().unwrap() / (2f64.sqrt() * 1e7) - 1.0).abs() < 1e-10);
+    assert!((lc["amplitude"].as_f64().unwrap() - 2.475_414_472_467_084).abs() < 1e-9);
+}
+
+#[test]
+fn df_with_a_bias() {
+    // mpmath quad (30 digits) for the clamp at A = 1.8, B = -0.3: F0 = 0.096262642008935211763,
+    // N1 = 0.48647521554169328157.
+    let (code, out, _) = lure(&[
+        "df",
+        "custom(expr=\"0.75*sat((x-0.25)/0.75)+0.25\")",
+        "--amplitudes",
+        "1.8",
+        "--bias",
+        "-0.3",
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let p = &json(&out)["points"][0];
+    assert!((p["mean"].as_f64().unwrap() - 0.096_262_642_008_935_21).abs() < 1e-12);
+    assert!((p["n"]["re"].as_f64().unwrap() - 0.486_475_215_541_693_3).abs() < 1e-12);
+    let (code, _, err) = lure(&["df", "relay(hysteresis=0.1)", "--amplitudes", "1", "--bias", "0.1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--bias"), "{err}");
+}
+
 #[test]
 fn version_and_help() {
     let (code, out, _) = lure(&["--version"]);

@@ -22,6 +22,9 @@ pub enum DfError {
         /// Its bound.
         iterations: usize,
     },
+    /// A computation that needs a memoryless element (the dual-input describing function).
+    #[error("the dual-input describing function needs a memoryless element (got `{0}` with memory)")]
+    NotMemoryless(&'static str),
     /// The computation produced a non-finite number.
     #[error("{0} produced a non-finite value")]
     NonFinite(&'static str),

@@ -6,7 +6,8 @@
 //! | [`analytic`] | closed forms for every catalogue element |
 //! | [`numeric`] | Gauss–Legendre on pieces split at breakpoints / switching angles |
 //! | [`locus`] | the critical locus $-1/N(A)$ |
-//! | [`predict()`] | all solutions of $1 + N(A)\,G(j\omega) = 0$, Loeb stability, harmonic check, critical gain |
+//! | [`dual_input`] | $F_0(A, B)$ and $N_1(A, B)$, mean and fundamental for the input $B + A\sin\theta$ |
+//! | [`predict()`] | all solutions of $1 + N(A)\,G(j\omega) = 0$ (with a bias for an element that is not odd), Loeb stability, harmonic check, critical gain, hunting range |
 //!
 //! ```
 //! use lure_descfn::predict;
@@ -26,13 +27,19 @@
 //! ```
 
 pub mod analytic;
+pub mod dual;
 pub mod error;
 pub mod numeric;
 pub mod predict;
 pub mod quadrature;
+mod scale;
+pub mod solve;
 
+pub use dual::{dual_input, DualInput};
 pub use error::DfError;
-pub use predict::{predict, predict_with, LimitCycle, PredictOptions, Prediction};
+pub use predict::{
+    predict, predict_with, AmplitudeSearch, GainInterval, Harmonics, LimitCycle, PredictOptions, Prediction,
+};
 
 use lure_nonlinearities::Element;
 use num_complex::Complex64;

@@ -162,3 +162,56 @@ fn dead_zone_loop_has_one_unstable_cycle_and_exact_critical_gain() {
     assert!((p.limit_cycles[0].n.re - 0.6).abs() < 1e-12);
     assert!((p.critical_gain.unwrap() - 0.6).abs() < 1e-12);
 }
+
+#[test]
+fn hunting_ranges_say_which_gains_meet_the_locus() {
+    use lure_descfn::GainInterval;
+    let ex3 = plant(&[12.0], &[1.0, 3.0, 2.0, 0.0]);
+    let every = vec![GainInterval { from: 0.0, to: None }];
+    // Ideal relay and cubic: N takes every value in (0, inf), so every gain does; the critical
+    // gain 0 is the infimum, not a margin.
+    for e in [Element::relay(1.0, 0.0, 0.0).unwrap(), Element::cubic(2.0).unwrap()] {
+        let p = predict(&ex3, &e).unwrap();
+        assert_eq!(p.hunting_range, every, "{e:?}");
+        assert_eq!(p.critical_gain, Some(0.0));
+    }
+    // Saturation: N in (0, 1], so k |G(j sqrt 2)| N = 1 needs k >= 1/2, and every larger gain.
+    let p = predict(&ex3, &Element::saturation(1.0, 1.0).unwrap()).unwrap();
+    assert_eq!(p.hunting_range, vec![GainInterval { from: 0.5, to: None }]);
+    // Problem 7's relay with dead zone: N peaks at 2M/(pi delta), so k >= 7 pi/4.
+    let p = predict(&plant(&[10.0], &[1.0, 7.0, 10.0, 0.0]), &Element::relay(1.0, 0.5, 0.0).unwrap()).unwrap();
+    assert_eq!(p.hunting_range.len(), 1);
+    assert!((p.hunting_range[0].from - 7.0 * PI / 4.0).abs() < 1e-12 && p.hunting_range[0].to.is_none());
+    // No crossing: no gain.
+    let p = predict(&plant(&[1.0], &[1.0, 1.0]), &Element::saturation(1.0, 1.0).unwrap()).unwrap();
+    assert!(p.hunting_range.is_empty() && p.critical_gain.is_none());
+}
+
+#[test]
+fn conditionally_stable_loop_hunting_ranges() {
+    // G = 400 (s+1)^2 / (s^3 (s+10)^2) crosses the negative real axis twice; mpmath (30 digits,
+    // Im G = 0 by findroot from a 4000-point scan): w1 = 1.29843788128357565675589116269 with
+    // G = -4.82649660733892988895736440379, w2 = 7.70156211871642434324410883731 with
+    // G = -0.331503392661070111042635596208.
+    let g = plant(&[400.0, 800.0, 400.0], &[1.0, 20.0, 100.0, 0.0, 0.0, 0.0]);
+    let (g1, g2) = (4.826_496_607_338_93, 0.331_503_392_661_070_1);
+    // Saturation: N in (0, 1] on both crossings; the union starts at the larger |G|: the critical
+    // gain is the lower end of the hunting range, 1/|g1|, not a stability margin.
+    let p = predict(&g, &Element::saturation(1.0, 1.0).unwrap()).unwrap();
+    assert_eq!(p.hunting_range.len(), 1, "{:?}", p.hunting_range);
+    assert!((p.hunting_range[0].from - 1.0 / g1).abs() < 1e-12 && p.hunting_range[0].to.is_none());
+    assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
+    assert!((p.limit_cycles[0].frequency - 1.298_437_881_283_575_7).abs() < 1e-10);
+    // x + 0.5 sat(x): N = 1 + N_sat/2 in (1, 1.5], so each crossing gives k in
+    // [1/(1.5 |g|), 1/|g|): two disjoint intervals, the loop as given (k = 1) between them.
+    let p = predict(&g, &Element::custom("x + 0.5*sat(x)").unwrap()).unwrap();
+    assert_eq!(p.hunting_range.len(), 2, "{:?}", p.hunting_range);
+    let want = [(1.0 / (1.5 * g1), 1.0 / g1), (1.0 / (1.5 * g2), 1.0 / g2)];
+    for (got, (lo, hi)) in p.hunting_range.iter().zip(want) {
+        // The upper ends are N's limit 1 at infinite amplitude, approached at the end of the
+        // searched range (1 + 2/(pi 10^6) there).
+        assert!((got.from - lo).abs() < 1e-12 * lo, "{got:?} vs {lo}");
+        assert!((got.to.unwrap() - hi).abs() < 1e-5 * hi, "{got:?} vs {hi}");
+    }
+    assert!(p.limit_cycles.is_empty() && !p.search.exhaustive);
+}

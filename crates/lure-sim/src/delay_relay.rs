@@ -20,7 +20,7 @@
 
 use crate::delay::{attracts, crossings_per_period, Start};
 use crate::error::SimError;
-use crate::orbit::PeriodicOrbit;
+use crate::orbit::{OrbitErrors, PeriodicOrbit};
 use crate::relay::Mats;
 use crate::switched::positive;
 use lure_lti::Tf;
@@ -115,9 +115,14 @@ impl<'m> SymOrbit<'m> {
     /// section around the largest of 4000 samples) and the amplitude of its first harmonic
     /// (Simpson's rule on each piece, where $e$ is smooth).
     pub(crate) fn measure(&self) -> (f64, f64) {
+        self.measure_at(4000, 2000)
+    }
+
+    /// [`SymOrbit::measure`] with `samples` samples for the amplitude and `ns` Simpson
+    /// intervals per piece for the fundamental.
+    pub(crate) fn measure_at(&self, samples: usize, ns: usize) -> (f64, f64) {
         let tau = self.half;
         let err_at = |t: f64| self.error(t);
-        let samples = 4000usize;
         let (mut kmax, mut emax) = (0usize, 0.0f64);
         for k in 0..=samples {
             let v = err_at(tau * k as f64 / samples as f64).abs();
@@ -146,7 +151,6 @@ impl<'m> SymOrbit<'m> {
             if d <= 0.0 {
                 continue;
             }
-            let ns = 2000usize;
             let h = d / ns as f64;
             let (p, gam) = self.m.flow(h);
             let mut x = self.starts[k].clone();
@@ -174,20 +178,40 @@ impl<'m> SymOrbit<'m> {
 
 impl SymOrbit<'_> {
     /// The orbit as reported: measured, its stability from [`orbit_attracts`], and the
-    /// conditions' final `residual`.
-    fn periodic(&self, g: &Tf, e: &Element, output: f64, residual: f64) -> Result<PeriodicOrbit, SimError> {
+    /// conditions' final `residual`; with the error estimates of its measures (the change from
+    /// halving the measuring resolution, an overestimate, and `half_error`, the half-period's
+    /// uncertainty).
+    fn periodic(
+        &self,
+        g: &Tf,
+        e: &Element,
+        output: f64,
+        residual: f64,
+        half_error: f64,
+    ) -> Result<(PeriodicOrbit, OrbitErrors), SimError> {
         let (amplitude, fundamental) = self.measure();
+        let (a2, f2) = self.measure_at(2000, 1000);
         let stable = orbit_attracts(g, e, self, output)?;
-        Ok(PeriodicOrbit {
-            period: 2.0 * self.half,
-            frequency: std::f64::consts::PI / self.half,
-            amplitude,
-            fundamental_amplitude: fundamental,
-            floquet: Vec::new(),
-            stable,
-            state: self.xs.iter().copied().collect(),
-            residual,
-        })
+        let frequency = std::f64::consts::PI / self.half;
+        let errors = OrbitErrors {
+            amplitude: (amplitude - a2).abs() + 1e-12 * amplitude,
+            fundamental: (fundamental - f2).abs() + 1e-12 * fundamental,
+            frequency: frequency * (half_error / self.half + 1e-13),
+            bias: 1e-12 * amplitude,
+        };
+        Ok((
+            PeriodicOrbit {
+                period: 2.0 * self.half,
+                frequency: std::f64::consts::PI / self.half,
+                amplitude,
+                fundamental_amplitude: fundamental,
+                floquet: Vec::new(),
+                stable,
+                state: self.xs.iter().copied().collect(),
+                residual,
+            },
+            errors,
+        ))
     }
 }
 
@@ -210,6 +234,32 @@ fn rational_mats(g: &Tf) -> Result<Mats, SimError> {
 /// # Errors
 /// An element other than a two-level relay; a plant that is not strictly proper.
 pub fn delayed_relay_conditions(g: &Tf, e: &Element, frequency_guess: f64) -> Result<Option<PeriodicOrbit>, SimError> {
+    Ok(two_level_conditions(g, e, frequency_guess)?.map(|(o, _)| o))
+}
+
+/// The orbit of the exact switching conditions with the dead time ([`delayed_relay_conditions`]
+/// when `amplitude_guess` is `None`, [`delayed_three_level_conditions`] otherwise) with the
+/// error estimates of its measures.
+///
+/// # Errors
+/// As those functions.
+pub(crate) fn conditions_with_errors(
+    g: &Tf,
+    e: &Element,
+    amplitude_guess: Option<f64>,
+    frequency_guess: f64,
+) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, SimError> {
+    match amplitude_guess {
+        None => two_level_conditions(g, e, frequency_guess),
+        Some(a) => three_level(g, e, a, frequency_guess),
+    }
+}
+
+fn two_level_conditions(
+    g: &Tf,
+    e: &Element,
+    frequency_guess: f64,
+) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, SimError> {
     let Element::Relay { output, deadzone, hysteresis } = *e else {
         return Err(SimError::Plant("the delayed relay conditions need a two-level relay".into()));
     };
@@ -264,7 +314,14 @@ pub fn delayed_relay_conditions(g: &Tf, e: &Element, frequency_guess: f64) -> Re
             return Ok(None);
         }
     }
-    Ok(Some(o.periodic(g, e, output, f1.abs())?))
+    // The half-period's uncertainty: the residual over its slope.
+    let hstep = 1e-7 * tau;
+    let slope = match (residual(tau + hstep), residual(tau - hstep)) {
+        (Some(a), Some(b)) => (a - b) / (2.0 * hstep),
+        _ => f64::NAN,
+    };
+    let half_error = if slope.is_finite() && slope != 0.0 { (f1 / slope).abs() } else { 1e-9 * tau };
+    Ok(Some(o.periodic(g, e, output, f1.abs(), half_error)?))
 }
 
 /// The symmetric oscillation of a relay with dead zone $\delta > 0$ (and hysteresis $h$) in a
@@ -287,6 +344,15 @@ pub fn delayed_three_level_conditions(
     amplitude_guess: f64,
     frequency_guess: f64,
 ) -> Result<Option<PeriodicOrbit>, SimError> {
+    Ok(three_level(g, e, amplitude_guess, frequency_guess)?.map(|(o, _)| o))
+}
+
+fn three_level(
+    g: &Tf,
+    e: &Element,
+    amplitude_guess: f64,
+    frequency_guess: f64,
+) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, SimError> {
     let Element::Relay { output, deadzone: d, hysteresis: h } = *e else {
         return Err(SimError::Plant("the three-level conditions need a relay with dead zone".into()));
     };
@@ -328,7 +394,31 @@ pub fn delayed_three_level_conditions(
             return Ok(None);
         }
     }
-    Ok(Some(o.periodic(g, e, output, residual(t).map_or(f64::NAN, |r| r[0].abs().max(r[1].abs())))?))
+    let r = residual(t).unwrap_or([f64::NAN; 2]);
+    // The half-period's uncertainty: one Newton correction, from a finite-difference Jacobian.
+    let mut jac = [[0.0; 2]; 2];
+    let mut ok = true;
+    for k in 0..2 {
+        let hstep = 1e-7 * tau;
+        let mut tp = t;
+        tp[k] += hstep;
+        match residual(tp) {
+            Some(rp) => {
+                jac[0][k] = (rp[0] - r[0]) / hstep;
+                jac[1][k] = (rp[1] - r[1]) / hstep;
+            }
+            None => ok = false,
+        }
+    }
+    let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+    let half_error = if ok && det.is_finite() && det != 0.0 {
+        let d0 = (jac[1][1] * r[0] - jac[0][1] * r[1]) / det;
+        let d1 = (-jac[1][0] * r[0] + jac[0][0] * r[1]) / det;
+        (d0 + d1).abs()
+    } else {
+        1e-9 * tau
+    };
+    Ok(Some(o.periodic(g, e, output, r[0].abs().max(r[1].abs()), half_error)?))
 }
 
 /// Whether a symmetric relay orbit with dead time attracts ([`attracts`]): the loop run by the

@@ -552,12 +552,33 @@ pub fn harmonic_balance(
     amplitude: f64,
     frequency: f64,
 ) -> Result<Option<BalancedOrbit>, SimError> {
+    harmonic_balance_biased(g, el, amplitude, frequency, 0.0)
+}
+
+/// [`harmonic_balance`] from a prediction with bias: $e \approx B + A\sin\omega t$ (the
+/// bias is used by an element without odd symmetry, whose orbits keep every harmonic).
+///
+/// # Errors
+/// As [`harmonic_balance`]; a non-finite bias.
+pub fn harmonic_balance_biased(
+    g: &Tf,
+    el: &Element,
+    amplitude: f64,
+    frequency: f64,
+    bias: f64,
+) -> Result<Option<BalancedOrbit>, SimError> {
     positive("amplitude_guess", amplitude)?;
     positive("frequency_guess", frequency)?;
+    if !bias.is_finite() {
+        return Err(SimError::InvalidOption { field: "bias", requirement: "finite", value: bias });
+    }
     crate::delay::strictly_proper_part(g)?;
-    let (basis, bps) = setup(el, amplitude)?;
+    let (basis, bps) = setup(el, amplitude + bias.abs())?;
     let mut c = vec![Complex64::new(0.0, 0.0); basis.first() + 1];
     c[basis.first()] = Complex64::new(amplitude, 0.0);
+    if basis == Basis::All {
+        c[0] = Complex64::new(2.0 * bias, 0.0);
+    }
     let mut w = frequency;
     let mut last_amp = f64::NAN;
     let mut newton_residual = f64::NAN;
@@ -606,6 +627,86 @@ pub fn harmonic_balance(
     }))
 }
 
+/// A harmonic balance continued from a prediction (16 then 32 harmonics, each from the last),
+/// as a start for shooting: the plant state where $e$ rises through its mean (for backlash: at
+/// its minimum, the shooting's section) and the frequency. `Ok(None)` when Newton's method
+/// finds no balance near the prediction.
+///
+/// # Errors
+/// As [`harmonic_balance_biased`].
+pub(crate) fn balance_state(
+    g: &Tf,
+    el: &Element,
+    amplitude: f64,
+    frequency: f64,
+    bias: f64,
+) -> Result<Option<(Vec<f64>, f64)>, SimError> {
+    positive("amplitude_guess", amplitude)?;
+    positive("frequency_guess", frequency)?;
+    crate::delay::strictly_proper_part(g)?;
+    let (basis, bps) = setup(el, amplitude + bias.abs())?;
+    let mut c = vec![Complex64::new(0.0, 0.0); basis.first() + 1];
+    c[basis.first()] = Complex64::new(amplitude, 0.0);
+    if basis == Basis::All {
+        c[0] = Complex64::new(2.0 * bias, 0.0);
+    }
+    let mut w = frequency;
+    for h in [16usize, 32] {
+        c.resize(h, Complex64::new(0.0, 0.0));
+        let steps = if h == 16 { 40 } else { 10 };
+        let Some((cn, wn, _)) = newton(basis, (g, el, &bps), (c.clone(), w), steps) else { return Ok(None) };
+        (c, w) = (cn, wn);
+    }
+    if (w / frequency - 1.0).abs() > 0.5 {
+        return Ok(None);
+    }
+    // Where to start: the upward crossing of the mean nearest theta = -pi/2 (for backlash, the
+    // minimum), found on a fine grid and bisected.
+    let level = if basis == Basis::All { 0.5 * c[0].re } else { 0.0 };
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let n = 64 * c.len();
+    let theta = if matches!(el, Element::Backlash { .. }) {
+        let (tm, _) = maximum(&c);
+        tm + std::f64::consts::PI
+    } else {
+        let mut best: Option<f64> = None;
+        for i in 0..n {
+            let (t0, t1) = (two_pi * i as f64 / n as f64, two_pi * (i + 1) as f64 / n as f64);
+            let (v0, v1) = (eval(basis, &c, t0).0 - level, eval(basis, &c, t1).0 - level);
+            if v0 < 0.0 && v1 >= 0.0 {
+                let (mut a, mut b) = (t0, t1);
+                for _ in 0..80 {
+                    let m = 0.5 * (a + b);
+                    if eval(basis, &c, m).0 - level < 0.0 {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                let cand = 0.5 * (a + b);
+                let far = |t: f64| {
+                    ((t - 1.5 * std::f64::consts::PI).rem_euclid(two_pi))
+                        .min((1.5 * std::f64::consts::PI - t).rem_euclid(two_pi))
+                };
+                if best.is_none_or(|b| far(cand) < far(b)) {
+                    best = Some(cand);
+                }
+            }
+        }
+        let Some(t) = best else { return Ok(None) };
+        t
+    };
+    // Shift the time origin to theta: E_k -> E_k e^{i k theta}.
+    let shifted: Vec<Complex64> =
+        c.iter().enumerate().map(|(j, cj)| cj * Complex64::from_polar(1.0, basis.k(j) as f64 * theta)).collect();
+    let x = match plant_state(basis, (g, el, &bps), &shifted, w) {
+        Ok(x) => x,
+        Err(SimError::Plant(_)) => return Ok(None),
+        Err(err) => return Err(err),
+    };
+    Ok(x.iter().all(|v| v.is_finite()).then_some((x, w)))
+}
+
 /// The plant state at $\theta = 0$: $x = \operatorname{Re}\sum_k (jk\omega I - A)^{-1}B\,U_k e^{-jk\omega L}$
 /// (the bias: $-A^{-1}BU_0/2$).
 fn plant_state(
@@ -624,6 +725,25 @@ fn plant_state(
     let mut x = vec![0.0; n];
     for (j, uj) in u.iter().enumerate() {
         let kw = basis.k(j) as f64 * w;
+        if basis.k(j) == 0 {
+            // The bias: the steady state A x + B v = 0 with -C x = E_0/2 (bordered, so that an
+            // integrating plant, whose balance has U_0 = 0, is covered); without a bias through
+            // the plant (a zero at s = 0) the plain steady state -A^{-1} B U_0/2.
+            let mut big = DMatrix::<f64>::zeros(n + 1, n + 1);
+            big.view_mut((0, 0), (n, n)).copy_from(&ss.a);
+            for i in 0..n {
+                big[(i, n)] = ss.b[i];
+                big[(n, i)] = ss.c[i];
+            }
+            let mut rhs = DVector::<f64>::zeros(n + 1);
+            rhs[n] = -0.5 * c[0].re;
+            if let Some(sol) = big.lu().solve(&rhs).filter(|v| v.iter().all(|x| x.is_finite())) {
+                for i in 0..n {
+                    x[i] += sol[i];
+                }
+                continue;
+            }
+        }
         let m = DMatrix::<Complex64>::identity(n, n) * Complex64::new(0.0, kw) - &a;
         let weight = if basis.k(j) == 0 { 0.5 } else { 1.0 };
         let rhs = &b * (uj * Complex64::from_polar(weight, -kw * g.delay()));

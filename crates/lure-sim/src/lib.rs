@@ -5,6 +5,7 @@
 //! | [`dopri::integrate`] | Dormand–Prince 5(4), dense output, directional events located by Brent's method |
 //! | [`simulate`] | $\dot x = Ax + Bu,\ e = r - Cx,\ u = f(e)$ with switches only at events, Filippov sliding, Zeno detection |
 //! | [`find_orbit`] | the exact periodic orbit near a describing-function prediction, with its Floquet multipliers |
+//! | [`continue_prediction`] | the exact orbit that continues a predicted cycle (same stability, nearest, isolated), or why there is none |
 //! | [`relay_orbit`] | exact symmetric relay oscillations from matrix exponentials (two- and three-level, with hysteresis) |
 //! | [`Trace::oscillation`] | the steady oscillation's amplitude (half peak-to-peak of $e$) and frequency |
 
@@ -22,7 +23,9 @@ pub use delay::{delayed_orbit, delayed_relay_orbit, exact_orbit, simulate_delaye
 pub use delay_relay::{delayed_relay_conditions, delayed_three_level_conditions};
 pub use dopri::{integrate, Crossing, Options, Stop};
 pub use error::SimError;
-pub use harmonic::{harmonic_balance, run_from_balance, BalancedOrbit};
+pub use harmonic::{harmonic_balance, harmonic_balance_biased, run_from_balance, BalancedOrbit};
 pub use lure_loop::{simulate, simulate_from_state, Oscillation, SimOptions, Trace};
-pub use orbit::{find_orbit, PeriodicOrbit};
+pub use orbit::{
+    continue_prediction, exact_from_guess, find_orbit, Continuation, ExactOrbit, OrbitErrors, PeriodicOrbit, Predicted,
+};
 pub use relay::{relay_orbit, RelayOrbit};

@@ -23,10 +23,14 @@
 //! let r = lp.report()?;
 //! let lc = &r.prediction.limit_cycles[0];
 //! assert!((lc.amplitude - 2.4754).abs() < 1e-4 && lc.stable);
-//! // The exact orbit is about 2 % larger.
-//! let exact = r.exact[0].as_ref().unwrap();
-//! assert!((exact.amplitude / lc.amplitude - 1.0 - 0.0206).abs() < 0.002);
+//! // The exact orbit (the prediction's continuation: stable too) is about 2 % larger.
+//! let exact = r.paired(0).unwrap();
+//! assert!((exact.orbit.amplitude / lc.amplitude - 1.0 - 0.0206).abs() < 0.002);
+//! assert!(exact.orbit.stable && exact.errors.unwrap().amplitude < 1e-10);
 //! assert!((r.prediction.critical_gain.unwrap() - 0.5).abs() < 1e-12);
+//! // Every gain from 0.5 up meets the locus.
+//! assert_eq!(r.prediction.hunting_range.len(), 1);
+//! assert!(r.prediction.hunting_range[0].to.is_none());
 //! // The loop is not absolutely stable for the whole sector [0, 1]: the Hurwitz sector is 0.5.
 //! assert!((r.hurwitz_k - 0.5).abs() < 1e-12);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -139,15 +143,25 @@ pub struct Loop {
 pub struct LoopReport {
     /// Describing-function prediction (limit cycles, stability, critical gain).
     pub prediction: lure_descfn::Prediction,
-    /// The exact periodic orbit near each predicted cycle (`None`: none found, or not
-    /// computable for this plant or element).
-    pub exact: Vec<Option<lure_sim::PeriodicOrbit>>,
+    /// For each predicted cycle, the exact periodic orbit that continues it (same stability
+    /// type, the nearest, isolated), or why there is none.
+    pub exact: Vec<lure_sim::Continuation>,
     /// Circle criterion for the element's sector (memoryless elements).
     pub circle: Option<lure_sector::CircleVerdict>,
     /// Popov criterion for the element's sector (memoryless elements).
     pub popov: Option<lure_sector::PopovVerdict>,
     /// The Hurwitz sector of the plant.
     pub hurwitz_k: f64,
+}
+
+impl LoopReport {
+    /// The exact orbit paired with predicted cycle `i`, if any.
+    pub fn paired(&self, i: usize) -> Option<&lure_sim::ExactOrbit> {
+        match self.exact.get(i)? {
+            lure_sim::Continuation::Paired(o) => Some(o),
+            lure_sim::Continuation::Missing(_) => None,
+        }
+    }
 }
 
 impl Loop {
@@ -163,17 +177,25 @@ impl Loop {
     pub fn report(&self) -> Result<LoopReport, LoopError> {
         let prediction = lure_descfn::predict(&self.plant, &self.element)?;
         use rayon::prelude::*;
-        // The cycles' orbits are independent: one per thread.
-        let exact = prediction
+        let preds: Vec<lure_sim::Predicted> = prediction
             .limit_cycles
-            .par_iter()
-            .map(|lc| {
-                match lure_sim::exact_orbit(&self.plant, &self.element, lc.amplitude, lc.frequency, lc.n, lc.stable) {
-                    Ok(o) => Ok(o),
-                    // Not computable for this loop (the reason is in the error): no orbit.
-                    Err(lure_sim::SimError::Plant(_)) => Ok(None),
-                    Err(e) => Err(e),
-                }
+            .iter()
+            .map(|lc| lure_sim::Predicted {
+                amplitude: lc.amplitude,
+                frequency: lc.frequency,
+                n: lc.n,
+                bias: lc.bias,
+                stable: lc.stable,
+            })
+            .collect();
+        // The cycles' orbits are independent: one per thread.
+        let exact = (0..preds.len())
+            .into_par_iter()
+            .map(|i| match lure_sim::continue_prediction(&self.plant, &self.element, &preds, i) {
+                Ok(c) => Ok(c),
+                // Not computable for this loop: the reason is the answer.
+                Err(lure_sim::SimError::Plant(why)) => Ok(lure_sim::Continuation::Missing(why)),
+                Err(e) => Err(e),
             })
             .collect::<Result<Vec<_>, _>>()?;
         let (circle, popov) = match self.element.sector() {
