@@ -421,7 +421,10 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
                 lc.harmonic_ratio
             );
             if let Some(b) = lc.bias_loop_stable {
-                println!("    bias loop D(s) + (dF0/dB) N(s): {}", if b { "stable" } else { "unstable" });
+                println!(
+                    "    averaged bias (through G's DC gain, dF0/dB): {}",
+                    if b { "stable on its own" } else { "unstable: the bias runs away" }
+                );
             }
             if let Some(why) = &lc.undecided {
                 println!("    stability not decided: {why}");

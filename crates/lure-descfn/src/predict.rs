@@ -28,13 +28,20 @@
 //! region encircled by $G$); the sign is fixed on Example 3 (stable). It is combined with the
 //! requirement that the other roots of the quasi-linear loop $D(s) + N(A)\,N_G(s) = 0$ lie in
 //! the left half-plane (checked for rational $G$), so that plants with integrators, unstable
-//! poles or complex $N$ are judged correctly. With a bias, $N$ in Loeb's determinant is
-//! $N_1(A, B(A))$ with the bias following the amplitude through its balance (the bias settles
-//! with the amplitude: $dB/dA = -M_A/M_B$ for the bias equation $M(A, B) = 0$), and the bias
-//! loop itself — a slow bias perturbation sees the incremental mean gain
-//! $\partial F_0/\partial B$ — must be stable: the roots of $D(s) + \frac{\partial F_0}{\partial B}N_G(s)$
-//! in the open left half-plane. When the bias does not respond to its own error
-//! ($M_B = 0$) the judgment is not made.
+//! poles or complex $N$ are judged correctly. With a bias the judgment is made on the averaged
+//! (slowly varying) dynamics of amplitude and bias (Gelb & Vander Velde 1968, ch. 6; the same
+//! perturbation as Loeb's). A perturbation $\delta A, \delta B$ changes $1 + N_1G$ by
+//! $G(N_{1,A}\delta A + N_{1,B}\delta B)$, which Loeb's argument turns into the amplitude rate
+//! $\dot{\delta A} = -\frac{A}{|F_\omega|^2}(L_A\delta A + L_B\delta B)$ with
+//! $L_X = \operatorname{Im}(\overline{GN_{1,X}}F_\omega)$, $F_\omega = N_1\,dG/d\omega$; the bias moves
+//! through the plant's DC behaviour. With one integrator, $G \approx K_0/s$:
+//! $\dot{\delta B} = -K_0(F_{0,A}\delta A + F_{0,B}\delta B)$, and the cycle is stable when this
+//! $2\times2$ system is (negative trace, positive determinant). With a finite $G(0)$ the bias
+//! follows at once, $\delta B = -G(0)\delta F_0$: the DC loop needs $1 + G(0)F_{0,B} > 0$, and
+//! Loeb's determinant is taken with $dB/dA = -M_A/M_B$ from the bias equation $M(A, B) = 0$
+//! (the value the report shows in every case). With several integrators the averaged bias is
+//! not damped to first order, and when the bias does not respond to its own equation
+//! ($M_B = 0$) it is not determined: then the judgment is not made.
 //!
 //! The search range in $\omega$ and in $A$ follows the loop: the plant is handled with its time
 //! normalised by a power of two ([`crate::scale`]), so that a plant at $10^7$ rad/s is solved like
@@ -81,13 +88,15 @@ pub struct LimitCycle {
     pub n: Complex64,
     /// $G(j\omega)$ there ($= -1/N(A)$ to rounding).
     pub g: Complex64,
-    /// Loeb's determinant $U_A V_\omega - U_\omega V_A$ (positive: stable).
+    /// Loeb's determinant $U_A V_\omega - U_\omega V_A$ (positive: stable); with a bias, with
+    /// the bias following the amplitude through its balance.
     pub loeb: f64,
     /// Whether the remaining roots of $D + N\,N_G$ are in the open left half-plane (`None` for
     /// a plant with dead time, where it is not checked).
     pub other_roots_stable: Option<bool>,
-    /// The verdict: Loeb positive, the other roots stable and, with a bias, the bias loop
-    /// stable (`false` also when the judgment is not made: see `undecided`).
+    /// The verdict: Loeb positive (with a bias: the averaged amplitude-and-bias dynamics
+    /// stable) and the other roots stable (`false` also when the judgment is not made: see
+    /// `undecided`).
     pub stable: bool,
     /// The largest $|G(jn\omega)| / |G(j\omega)|$ over the harmonics in `harmonics`: small
     /// means the harmonics are filtered.
@@ -96,8 +105,9 @@ pub struct LimitCycle {
     pub harmonics: Harmonics,
     /// The bias $B$ of the element's input $e = B + A\sin\omega t$ (0 for an odd element).
     pub bias: f64,
-    /// For a biased cycle on a rational plant: whether the bias loop
-    /// $D + (\partial F_0/\partial B)N_G$ is stable; `None` otherwise.
+    /// For a biased cycle: whether the averaged bias is stable on its own ($K_0F_{0,B} > 0$
+    /// with one integrator $K_0/s$, $1 + G(0)F_{0,B} > 0$ with a finite $G(0)$); `None` for an
+    /// odd element, a plant with a zero at $s = 0$ or several integrators.
     pub bias_loop_stable: Option<bool>,
     /// Why the stability is not decided (`None`: decided).
     pub undecided: Option<String>,
@@ -310,17 +320,20 @@ fn breakpoint_span(e: &Element) -> Option<(f64, f64)> {
 fn real_grid(e: &Element, targets: &[f64]) -> (Vec<f64>, AmplitudeSearch) {
     let t = e.threshold();
     let span = breakpoint_span(e);
-    let custom = matches!(e, Element::Custom(_));
+    if matches!(e, Element::Custom(_)) {
+        // Six decades either side of the expression's own scale and of the amplitudes where its
+        // sampled tail puts the roots.
+        let scales = custom_scales(e, targets);
+        let lo = if t > 0.0 { t } else { scales.iter().copied().fold(f64::INFINITY, f64::min) * 1e-6 };
+        let hi = (scales.iter().copied().fold(0.0, f64::max) * 1e6).max(lo * 1e3);
+        let mut v = geometric(lo, hi, 20.0);
+        refine_points(e, lo, hi, &mut v);
+        return (v, AmplitudeSearch { low: lo, high: hi, exhaustive: false, bias_note: None, max_frequency: f64::NAN });
+    }
     // Amplitudes of the loop: where a root of N = n* can be at the largest.
     let mut loop_scales = Vec::new();
-    let tail = if custom {
-        let x = span.map_or(1.0, |s| s.1).max(1.0) * 1e6;
-        Some(sampled_line_plus_bounded(e, x))
-    } else {
-        line_plus_bounded(e)
-    };
     for &n in targets {
-        if let Some((k, d)) = tail {
+        if let Some((k, d)) = line_plus_bounded(e) {
             if d > 0.0 && n != k {
                 loop_scales.push(4.0 * d / (std::f64::consts::PI * (n - k).abs()));
             }
@@ -337,21 +350,37 @@ fn real_grid(e: &Element, targets: &[f64]) -> (Vec<f64>, AmplitudeSearch) {
         Element::Quantizer { step } => 10.0 * step,
         _ => span.map(|s| s.1).unwrap_or(own_lo),
     };
-    let lo = if t > 0.0 {
-        t
-    } else {
-        let small = loop_scales.iter().copied().fold(own_lo, f64::min);
-        if custom {
-            small * 1e-6
-        } else {
-            small * 1e-3
-        }
-    };
+    let lo = if t > 0.0 { t } else { loop_scales.iter().copied().fold(own_lo, f64::min) * 1e-3 };
     let big = loop_scales.iter().copied().fold(own_hi, f64::max);
-    let hi = if custom { (big * 10.0).max(own_hi * 1e6) } else { (big * 10.0).max(own_hi * 10.0) }.max(lo * 1e3);
+    let hi = (big * 10.0).max(own_hi * 10.0).max(lo * 1e3);
     let mut v = geometric(lo, hi, 20.0);
     refine_points(e, lo, hi, &mut v);
-    (v, AmplitudeSearch { low: lo, high: hi, exhaustive: !custom, bias_note: None, max_frequency: f64::NAN })
+    (v, AmplitudeSearch { low: lo, high: hi, exhaustive: true, bias_note: None, max_frequency: f64::NAN })
+}
+
+/// The amplitude scales of a custom element in a loop with targets $n^*$: its own (the largest
+/// breakpoint, or 1) and, from samples of its tail at $X = 10^6$ times that and at $X/10^3$,
+/// where $N(A) = n^*$ would fall — for a tail that grows at most linearly, the line-plus-bounded
+/// estimate $4D/(\pi|n^* - k|)$; for a power law $|f| \propto |x|^p$, $p > 1$, the amplitude
+/// where $|f(A)|/A = |n^*|$. A guide for the search, not a bound.
+fn custom_scales(e: &Element, targets: &[f64]) -> Vec<f64> {
+    let own = breakpoint_span(e).map_or(1.0, |s| s.1);
+    let mut scales = vec![own];
+    let x = own.max(1.0) * 1e6;
+    let mag = |x: f64| e.characteristic(x).abs().max(e.characteristic(-x).abs());
+    let p = (mag(x) / mag(x * 1e-3)).log10() / 3.0;
+    let (k, d) = sampled_line_plus_bounded(e, x);
+    for &n in targets {
+        if !(p > 1.05) {
+            if d > 0.0 && n != k {
+                scales.push(4.0 * d / (std::f64::consts::PI * (n - k).abs()));
+            }
+        } else if p.is_finite() && mag(x) > 0.0 {
+            scales.push(x * (n.abs() * x / mag(x)).powf(1.0 / (p - 1.0)));
+        }
+    }
+    scales.retain(|a| a.is_finite() && *a > 0.0);
+    scales
 }
 
 /// $\lim N(A)$ at the low end of the amplitudes ($A \to$ threshold, or $A \to 0$) and for
@@ -826,15 +855,10 @@ fn biased(e: &Element, crossings: &[Crossing], mode: BiasMode) -> Result<Search,
     // Each amplitude solves the bias equation, so the grid is coarser than for an odd element
     // and spans three decades either side of the element's breakpoints and of the amplitudes
     // where the sampled tail puts the roots (the breakpoints keep their refinement points).
-    let span = breakpoint_span(e);
-    let mut scales: Vec<f64> = span.map_or(vec![], |s| vec![s.0, s.1]);
-    let (k, d) = sampled_line_plus_bounded(e, span.map_or(1.0, |s| s.1).max(1.0) * 1e6);
-    for &n in &targets {
-        if d > 0.0 && n != k {
-            scales.push(4.0 * d / (std::f64::consts::PI * (n - k).abs()));
-        }
+    let mut scales = custom_scales(e, &targets);
+    if let Some((lo, _)) = breakpoint_span(e) {
+        scales.push(lo);
     }
-    scales.retain(|v| v.is_finite() && *v > 0.0);
     if let (Some(lo), Some(hi)) = (scales.iter().copied().reduce(f64::min), scales.iter().copied().reduce(f64::max)) {
         search.low = lo * 1e-3;
         search.high = hi * 1e3;
@@ -1002,38 +1026,68 @@ fn assess_biased(g: &Tf, e: &Element, mode: BiasMode, f: Found) -> Result<LimitC
     let n_b = (dbp.n1 - dbm.n1) / (2.0 * hb);
     let m_a = (mode.residual(dap) - mode.residual(dam)) / (2.0 * ha);
     let m_b = (mode.residual(dbp) - mode.residual(dbm)) / (2.0 * hb);
+    let f0_a = (dap.mean - dam.mean) / (2.0 * ha);
     let f0_b = (dbp.mean - dbm.mean) / (2.0 * hb);
-    let mut undecided = None;
+    let mut undecided: Option<String> = None;
+    // Loeb's determinant with the bias following the amplitude through its balance
+    // (dB/dA = -M_A/M_B), the number the report shows.
     let db_da = match mode {
         BiasMode::Blocking => 0.0,
-        _ => {
-            let scale = m_a.abs() + (d.mean.abs() + 1.0) * 1e-300;
-            if !(m_b.abs() > 1e-9 * scale.max(f64::MIN_POSITIVE)) {
-                undecided = Some("the bias equation does not respond to the bias (dM/dB = 0): the bias is not determined near the cycle".into());
-                0.0
-            } else {
-                -m_a / m_b
-            }
+        _ if m_b != 0.0 && m_b.is_finite() => -m_a / m_b,
+        _ => 0.0,
+    };
+    let gp = g.freq_derivative(w);
+    let fw = n * gp;
+    let loeb_of = |dn: f64| {
+        let fa = gw * dn;
+        fa.re * fw.im - fw.re * fa.im
+    };
+    let loeb = loeb_of(n_a + n_b * db_da);
+    let other_roots_stable = if g.is_rational() { Some(other_roots_stable(g, n, w)?) } else { None };
+    // The averaged (slowly varying) dynamics of the amplitude and the bias: from Loeb's
+    // perturbation, dA/dt = -(A/|F_w|^2)(L_A dA + L_B dB) with L_X = Im(conj(G N1_X) F_w);
+    // the bias through the plant's DC behaviour.
+    let d = g.den().coeffs();
+    let poles_at_zero = d.iter().take_while(|v| **v == 0.0).count();
+    let (stable_slow, bias_loop_stable) = match mode {
+        BiasMode::Blocking => (loeb > 0.0, None),
+        BiasMode::Finite(g0) => {
+            // dB = -G(0)(F0_A dA + F0_B dB) at once: the DC loop 1 + G(0) dF0/dB must be
+            // positive, and the bias follows the amplitude.
+            let dc = 1.0 + g0 * f0_b > 0.0;
+            (dc && loeb > 0.0, Some(dc))
+        }
+        BiasMode::Integrating if poles_at_zero == 1 => {
+            // G ~ K0/s: dB/dt = -K0 (F0_A dA + F0_B dB); stable when the 2x2 rates have a
+            // negative trace and a positive determinant.
+            let k0 = g.num().coeffs().first().copied().unwrap_or(0.0) / d[1];
+            let r = a / fw.norm_sqr();
+            let (la, lb) = (loeb_of(n_a), loeb_of(n_b));
+            let (j11, j12, j21, j22) = (-r * la, -r * lb, -k0 * f0_a, -k0 * f0_b);
+            let trace = j11 + j22;
+            let det = j11 * j22 - j12 * j21;
+            (trace < 0.0 && det > 0.0, Some(k0 * f0_b > 0.0))
+        }
+        BiasMode::Integrating => {
+            undecided = Some(format!(
+                "with {poles_at_zero} poles at s = 0 the averaged bias is not damped to first order: its stability is not decided"
+            ));
+            (false, None)
         }
     };
-    let n_eff_a = n_a + n_b * db_da;
-    let fa = gw * n_eff_a;
-    let fw = n * g.freq_derivative(w);
-    let loeb = fa.re * fw.im - fw.re * fa.im;
-    let other_roots_stable = if g.is_rational() { Some(other_roots_stable(g, n, w)?) } else { None };
-    let bias_loop_stable = if g.is_rational() && mode != BiasMode::Blocking {
-        Some(loop_roots(g, Complex64::new(f0_b, 0.0))?.iter().all(|z| z.re < -1e-9 * (1.0 + z.norm())))
-    } else {
-        None
-    };
+    if undecided.is_none() && !(m_b.abs() > 1e-9 * m_a.abs().max(f64::MIN_POSITIVE)) && mode != BiasMode::Blocking {
+        undecided = Some(
+            "the bias equation does not respond to the bias (dM/dB = 0): the bias is not determined near the cycle"
+                .into(),
+        );
+    }
     let harmonic_ratio = harmonic_ratio(g, w, Harmonics::All);
-    for v in [a, w, b, loeb, harmonic_ratio, n.re, f0_b] {
+    for v in [a, w, b, loeb, harmonic_ratio, n.re, f0_a, f0_b] {
         if !v.is_finite() {
             return Err(DfError::NonFinite("the limit-cycle assessment"));
         }
     }
-    let stable =
-        undecided.is_none() && loeb > 0.0 && other_roots_stable != Some(false) && bias_loop_stable != Some(false);
+    let stable = undecided.is_none() && stable_slow && other_roots_stable != Some(false);
     Ok(LimitCycle {
         amplitude: a,
         frequency: w,

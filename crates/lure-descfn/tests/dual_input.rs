@@ -83,8 +83,8 @@ fn clamp_before_an_integrator_balances_its_bias() {
     let w = 2f64.sqrt();
     let ratio = [2.0, 3.0, 4.0, 5.0].iter().map(|n| mag_ex3(n * w)).fold(0.0, f64::max) / mag_ex3(w);
     assert!((lc.harmonic_ratio - ratio).abs() < 1e-12 && ratio > 0.2, "{} vs {ratio}", lc.harmonic_ratio);
-    // The bias loop s^3 + 3 s^2 + 2 s + 12 dF0/dB is Hurwitz (Routh: 3 * 2 > 12 * 0.4024), and
-    // Loeb with the bias following the amplitude says stable.
+    // The averaged bias is stable on its own (G ~ 6/s, K0 dF0/dB = 6 * 0.4024 > 0), Loeb with
+    // the bias following the amplitude is positive, and the cycle is stable.
     assert_eq!(lc.bias_loop_stable, Some(true));
     assert!(lc.undecided.is_none() && lc.loeb > 0.0 && lc.stable);
     // The same search is not exhaustive (a custom element), and says so.

@@ -216,3 +216,30 @@ fn exact_orbits_transform_with_the_units() {
         }
     }
 }
+
+#[test]
+fn biased_stability_verdicts_agree_with_the_multipliers() {
+    // Two elements that are not odd before 12/(s(s+1)(s+2)); the describing function with the
+    // bias (averaged amplitude and bias dynamics) calls the first unstable and the second
+    // stable, and the exact orbits agree. SciPy (solve_ivp DOP853 rtol 1e-13, shooting on the
+    // section e = mean): x^2 sgn(x) + 0.1 x^2 has the unstable orbit A = 0.5866034373566613,
+    // w = 1.4028463619228408, mean of e -0.023582346464430734, multipliers 2.4798, 5.9e-7.
+    let g = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+    let e = Element::custom("x^2*sgn(x) + 0.1*x^2").unwrap();
+    let all = predictions(&g, &e);
+    assert_eq!(all.len(), 1);
+    assert!(!all[0].stable && all[0].bias < 0.0);
+    let o = paired(&g, &e, &all, 0);
+    let err = o.errors.unwrap();
+    within_estimate("amplitude", o.orbit.amplitude, err.amplitude, 0.586_603_437_356_661_3, 1e-10);
+    within_estimate("frequency", o.orbit.frequency, err.frequency, 1.402_846_361_922_840_8, 1e-10);
+    within_estimate("bias", o.bias.unwrap(), err.bias, -0.023_582_346_464_430_734, 1e-9);
+    assert!(!o.orbit.stable && (o.orbit.floquet.iter().map(|m| m.norm()).fold(0.0, f64::max) - 2.4798).abs() < 1e-3);
+    // sgn(x) + 0.5, a relay with a bias in its output: the prediction is stable, and so is the
+    // orbit that continues it (paired: the same stability type).
+    let e = Element::custom("sgn(x) + 0.5").unwrap();
+    let all = predictions(&g, &e);
+    assert_eq!(all.len(), 1);
+    assert!(all[0].stable && all[0].bias < -1.0);
+    assert!(paired(&g, &e, &all, 0).orbit.stable);
+}
