@@ -242,8 +242,10 @@ pub fn predict_with(g: &Tf, e: &Element, opts: &PredictOptions) -> Result<Predic
         }
         if lc.harmonic_ratio > opts.harmonic_warning {
             warnings.push(format!(
-                "the cycle at A = {:.6}, w = {:.6} has harmonic ratio {:.3}: G does not filter the harmonics well, treat the prediction with caution",
-                lc.amplitude, lc.frequency, lc.harmonic_ratio
+                "the cycle at A = {}, w = {} has harmonic ratio {:.3}: G does not filter the harmonics well, treat the prediction with caution",
+                short(lc.amplitude),
+                short(lc.frequency),
+                lc.harmonic_ratio
             ));
         }
         limit_cycles.push(lc);
@@ -253,6 +255,18 @@ pub fn predict_with(g: &Tf, e: &Element, opts: &PredictOptions) -> Result<Predic
     let critical_gain = hunting_range.first().map(|i| i.from);
     let search = AmplitudeSearch { max_frequency: wmax * w0, ..found.search };
     Ok(Prediction { limit_cycles, critical_gain, hunting_range, search, sector: e.sector(), warnings })
+}
+
+/// A number for a message: six decimals for moderate magnitudes, seven significant digits
+/// otherwise.
+fn short(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.6e}")
+    }
 }
 
 /// Sorts and merges overlapping (or touching) intervals.
@@ -685,7 +699,9 @@ fn sign_change_hull(e: &Element, x_max: f64) -> Option<(f64, f64)> {
             hi = hi.max(x1);
         }
     }
-    (lo <= hi).then_some((lo, hi))
+    // The neighbours of a breakpoint at 0 are +-1e-300: that is 0.
+    let snap = |v: f64| if v.abs() < 1e-200 { 0.0 } else { v };
+    (lo <= hi).then_some((snap(lo), snap(hi)))
 }
 
 /// Whether the characteristic is non-decreasing on samples out to `x_max` (a logarithmic grid
@@ -880,15 +896,16 @@ fn biased(e: &Element, crossings: &[Crossing], mode: BiasMode) -> Result<Search,
     search.bias_note = Some(match mode {
         BiasMode::Integrating if hull.0 == hull.1 => format!(
             "with the integrator the bias B solves F0(A, B) = 0 (the output's mean vanishes), searched over B within A of {} where f changes sign",
-            hull.0
+            short(hull.0)
         ),
         BiasMode::Integrating => format!(
             "with the integrator the bias B solves F0(A, B) = 0 (the output's mean vanishes), searched over B from {} - A to {} + A, where f changes sign",
-            hull.0, hull.1
+            short(hull.0),
+            short(hull.1)
         ),
         BiasMode::Blocking => "G(0) = 0: the bias is zero".into(),
         BiasMode::Finite(g0) => {
-            format!("the bias solves B + G(0) F0(A, B) = 0 with G(0) = {g0:.6e}, searched over B within 2 |G(0)| max|f| of [z-, z+] widened by A")
+            format!("the bias solves B + G(0) F0(A, B) = 0 with G(0) = {}, searched over B within 2 |G(0)| max|f| of [z-, z+] widened by A", short(g0))
         }
     });
     // The bias grid: with a non-decreasing characteristic (checked on samples) the mean

@@ -705,6 +705,18 @@ fn exact_from_state(
     s.orbit(&xt, period * s.w0)
 }
 
+/// A number for a message: six decimals for moderate magnitudes, seven significant digits
+/// otherwise.
+fn short(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.6e}")
+    }
+}
+
 /// How far an orbit is from a prediction: the largest of $|\ln(A_o/A_p)|$, $|\ln(\omega_o/\omega_p)|$
 /// and $|B_o - B_p|/A_p$.
 fn distance(o: &ExactOrbit, p: &Predicted) -> f64 {
@@ -723,9 +735,9 @@ fn pairing_failure(o: &ExactOrbit, all: &[Predicted], i: usize) -> Option<String
     let p = &all[i];
     let kind = |s: bool| if s { "stable" } else { "unstable" };
     let describe = format!(
-        "the periodic orbit found from this prediction (A = {:.6}, w = {:.6} rad/s, {})",
-        o.orbit.amplitude,
-        o.orbit.frequency,
+        "the periodic orbit found from this prediction (A = {}, w = {} rad/s, {})",
+        short(o.orbit.amplitude),
+        short(o.orbit.frequency),
         kind(o.orbit.stable)
     );
     if let Some(m) = o.orbit.floquet.iter().find(|m| (*m - 1.0).norm() < 1e-4) {
