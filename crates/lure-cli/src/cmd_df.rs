@@ -54,6 +54,21 @@ fn fmt_n(n: lure_lti::Complex64) -> String {
     }
 }
 
+/// A Floquet multiplier with the decimals its error estimate guarantees (at most six).
+fn fmt_multiplier(m: lure_lti::Complex64, err: Option<f64>) -> String {
+    let decimals = match err {
+        Some(e) if e.is_finite() && e > 0.0 => (-e.log10()).floor().clamp(1.0, 6.0) as usize,
+        Some(_) => 1,
+        None => 4,
+    };
+    let m = lure_lti::Complex64::new(m.re + 0.0, m.im + 0.0);
+    if m.im == 0.0 {
+        format!("{:.*}", decimals, m.re)
+    } else {
+        format!("{:.*} {} {:.*}j", decimals, m.re, if m.im < 0.0 { "-" } else { "+" }, decimals, m.im.abs())
+    }
+}
+
 /// `x` to `sig` significant digits (fixed notation for moderate magnitudes).
 fn fmt_sig(x: f64, sig: usize) -> String {
     if x == 0.0 {
@@ -248,6 +263,7 @@ fn exact_json(o: &ExactOrbit) -> Outcome<Value> {
             ("fundamental_amplitude", num(e.fundamental, "an error estimate")?),
             ("frequency", num(e.frequency, "an error estimate")?),
             ("bias", num(e.bias, "an error estimate")?),
+            ("floquet", num_or_unbounded(e.floquet, "an error estimate")?),
         ]),
     };
     Ok(obj(vec![
@@ -452,7 +468,7 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
                 if g.is_rational() {
                     println!(
                         "    exact periodic orbit: A = {a} (fundamental {a1}){b}, w = {w} rad/s, {kind} (Floquet multipliers {})",
-                        orbit.floquet.iter().map(|m| fmt_complex(*m)).collect::<Vec<_>>().join(", ")
+                        orbit.floquet.iter().map(|m| fmt_multiplier(*m, er.map(|e| e.floquet))).collect::<Vec<_>>().join(", ")
                     );
                 } else {
                     println!(

@@ -198,6 +198,7 @@ impl SymOrbit<'_> {
             fundamental: (fundamental - f2).abs() + 1e-12 * fundamental,
             frequency: frequency * (half_error / self.half + 1e-13),
             bias: 1e-12 * amplitude,
+            floquet: 0.0,
         };
         Ok((
             PeriodicOrbit {

@@ -79,6 +79,8 @@ pub struct OrbitErrors {
     pub frequency: f64,
     /// Of the bias.
     pub bias: f64,
+    /// Of the Floquet multipliers (the largest distance; 0 when there are none).
+    pub floquet: f64,
 }
 
 /// An exact orbit with what was measured on it beyond [`PeriodicOrbit`].
@@ -564,7 +566,7 @@ impl<'a> Shooter<'a> {
         // The same orbit at a looser tolerance: the differences bound the errors.
         let loose = Options { rtol: 1e-12, atol: 1e-14 * self.size, ..self.ode };
         let checked = match self.solve(&loose, shot.z.clone(), shot.period, 6)? {
-            Some(s) => self.measure(&loose, &s)?,
+            Some(s) => self.measure(&loose, &s)?.map(|m| (m, s)),
             None => None,
         };
         // The Newton residual, carried to the fixed point.
@@ -572,14 +574,25 @@ impl<'a> Shooter<'a> {
             .lu()
             .solve(&DVector::from_element(dim, shot.residual / (dim.max(1) as f64).sqrt()))
             .map_or(shot.residual, |v| v.norm());
-        let errors = checked.map(|c| {
+        let errors = checked.map(|(c, cs)| {
             let rel = carry / self.size;
             let err = |a: f64, b: f64, scale: f64| (a - b).abs() + 1e-12 * scale.abs() + rel * scale.abs();
+            // Each multiplier against the nearest of the looser solution's (the finite-difference
+            // steps are 1e-6 of the orbit's size, so at least 1e-9).
+            let other = if dim == 0 { Ok(Vec::new()) } else { lure_lti::schur::eigenvalues_of(&cs.jac) };
+            let floquet_err = match other {
+                Ok(o) if o.len() == floquet.len() => floquet
+                    .iter()
+                    .map(|m| o.iter().map(|q| (m - q).norm()).fold(f64::INFINITY, f64::min))
+                    .fold(1e-9, f64::max),
+                _ => f64::INFINITY,
+            };
             OrbitErrors {
                 amplitude: err(m.amplitude, c.amplitude, m.amplitude),
                 fundamental: err(m.fundamental, c.fundamental, m.fundamental),
                 frequency: err(1.0 / m.period, 1.0 / c.period, 1.0 / m.period) * 2.0 * std::f64::consts::PI * self.w0,
                 bias: err(m.bias, c.bias, m.amplitude),
+                floquet: floquet_err,
             }
         });
         let period = m.period / self.w0;
@@ -939,6 +952,7 @@ fn delayed_candidate(g: &Tf, e: &Element, p: &Predicted) -> Result<Result<ExactO
                         fundamental: rel * b.orbit.fundamental_amplitude,
                         frequency: rel * b.orbit.frequency,
                         bias: rel * b.orbit.amplitude,
+                        floquet: 0.0,
                     };
                     return Ok(Ok(ExactOrbit {
                         orbit: b.orbit,
