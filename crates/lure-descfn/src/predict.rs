@@ -6,7 +6,7 @@
 //!   roots, bracketed on a logarithmic amplitude grid that includes each element's thresholds
 //!   and breakpoints, then refined by Brent's method ([`crate::solve`], to the last place of
 //!   $A$). The grid reaches every root: a catalogue element is a line plus a bounded remainder,
-//!   $|N(A) - k| \le 4D/(\pi A)$ ([`crate::scale`]), so no root of $N = n^*$ lies beyond
+//!   $|N(A) - k| \le 4D/(\pi A)$ (the private `scale` module), so no root of $N = n^*$ lies beyond
 //!   $4D/(\pi|n^* - k|)$ — the loop's own amplitude scale, wherever it is relative to the
 //!   element's breakpoints.
 //! * Complex $N$ (memory): the polylines of $-1/N(A)$ and $G(j\omega)$ are intersected for
@@ -44,7 +44,7 @@
 //! ($M_B = 0$) it is not determined: then the judgment is not made.
 //!
 //! The search range in $\omega$ and in $A$ follows the loop: the plant is handled with its time
-//! normalised by a power of two ([`crate::scale`]), so that a plant at $10^7$ rad/s is solved like
+//! normalised by a power of two (the private `scale` module), so that a plant at $10^7$ rad/s is solved like
 //! one at 1 rad/s, and the amplitudes run from the element's thresholds to past the loop's own
 //! amplitude scale.
 
