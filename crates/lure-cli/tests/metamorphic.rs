@@ -158,11 +158,13 @@ const LOOPS: [&str; 5] = [
     "servo-backlash.toml",
 ];
 
-/// The grid: time scales alone, amplitude scales alone, and two corners with both.
+/// The whole grid: every time scale with every amplitude scale, and each alone.
 fn grid() -> Vec<(f64, f64)> {
     let mut g: Vec<(f64, f64)> = TIME_SCALES.iter().map(|&a| (a, 1.0)).collect();
     g.extend(AMPLITUDE_SCALES.iter().map(|&b| (1.0, b)));
-    g.extend([(1e-6, 1e12), (1e6, 1e-9)]);
+    for a in TIME_SCALES {
+        g.extend(AMPLITUDE_SCALES.iter().map(|&b| (a, b)));
+    }
     g
 }
 
@@ -388,6 +390,81 @@ fn planar_systems_in_other_units() {
         let _ = std::fs::remove_file(base_file);
     }
     expect!(declined.is_empty(), "declined: {declined:#?}");
+    report();
+}
+
+/// `df` of each catalogue element with its levels ×b at the amplitudes ×b: N unchanged (the
+/// describing function of b f(x/b) at bA is N(A)); the cubic (gain ×1/b²) and the square law
+/// (gain ×1/b) likewise.
+#[test]
+fn describing_functions_in_other_units() {
+    let elements: [(&str, fn(f64) -> String); 8] = [
+        ("saturation", |b| format!("saturation(slope=1, breakpoint={:e})", b)),
+        ("deadzone", |b| format!("deadzone(slope=2, half_width={:e})", 0.3 * b)),
+        ("relay", |b| format!("relay(output={:e}, deadzone={:e}, hysteresis={:e})", b, 0.2 * b, 0.1 * b)),
+        ("backlash", |b| format!("backlash(slope=1, gap={:e})", 0.5 * b)),
+        ("quantizer", |b| format!("quantizer(step={:e})", b)),
+        ("coulomb", |b| format!("coulomb(force={:e}, viscous=0.5)", b)),
+        ("cubic", |b| format!("cubic(gain={:e})", 1.0 / (b * b))),
+        ("square_law", |b| format!("square_law(gain={:e})", 1.0 / b)),
+    ];
+    let amplitudes = [0.05, 0.31, 0.7, 1.0, 2.3, 17.0];
+    for (name, el) in elements {
+        let list = |b: f64| amplitudes.iter().map(|a| format!("{:e}", a * b)).collect::<Vec<_>>().join(",");
+        let base = run(&["df", &el(1.0), "--amplitudes", &list(1.0)]).expect("base df");
+        for b in AMPLITUDE_SCALES {
+            let what = format!("df {name} at amplitude ×{b:e}");
+            let Some(got) = run(&["df", &el(b), "--amplitudes", &list(b)]) else {
+                expect!(false, "{what}: declined");
+                continue;
+            };
+            for (x, y) in
+                base["points"].as_array().expect("points").iter().zip(got["points"].as_array().expect("points"))
+            {
+                let (w, g) = (&x["n"], &y["n"]);
+                let m = f(&w["re"]).hypot(f(&w["im"])).max(1e-300);
+                expect!(
+                    (f(&g["re"]) - f(&w["re"])).abs() <= TOL * m && (f(&g["im"]) - f(&w["im"])).abs() <= TOL * m,
+                    "{what}: N at A = {}: {g} against {w}",
+                    x["amplitude"]
+                );
+            }
+        }
+    }
+    report();
+}
+
+/// `vdot` of Example 5 (V = x1² + x2², dV/dt = −2‖x‖⁴ in closed form, negative definite) and
+/// of the undamped pendulum with V = x2² (dV/dt = −2 x2 sin x1, indefinite: a counterexample
+/// exists) in other units: the verdict and the presence of a counterexample are unchanged.
+#[test]
+fn vdot_in_other_units() {
+    let cases = [("example5-cubic-damping.toml", "x1^2 + x2^2", true), ("example1-pendulum.toml", "x2^2", false)];
+    for (name, v, negative) in cases {
+        let base_doc = example(name);
+        for (a, b) in grid() {
+            let what = format!("vdot {name} at time ×{a:e}, amplitude ×{b:e}");
+            let file = temp(&scaled_system(&base_doc, a, b));
+            // V(z/b) in the scaled coordinates.
+            let vb = v.replace("x1", "(x1/B)").replace("x2", "(x2/B)").replace('B', &format!("{b:e}"));
+            match run(&["vdot", file.to_str().expect("utf-8"), "--v", &vb]) {
+                Some(r) => {
+                    expect!(
+                        r["negative_definite"] == Value::Bool(negative),
+                        "{what}: negative_definite {}",
+                        r["negative_definite"]
+                    );
+                    expect!(
+                        r["counterexample"].is_null() == negative,
+                        "{what}: counterexample {}",
+                        r["counterexample"]
+                    );
+                }
+                None => expect!(false, "{what}: declined"),
+            }
+            let _ = std::fs::remove_file(file);
+        }
+    }
     report();
 }
 
