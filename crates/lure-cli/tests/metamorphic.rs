@@ -393,12 +393,15 @@ fn planar_systems_in_other_units() {
     report();
 }
 
+/// An element's name and its inline form with signal levels ×b.
+type ScaledElement = (&'static str, fn(f64) -> String);
+
 /// `df` of each catalogue element with its levels ×b at the amplitudes ×b: N unchanged (the
 /// describing function of b f(x/b) at bA is N(A)); the cubic (gain ×1/b²) and the square law
 /// (gain ×1/b) likewise.
 #[test]
 fn describing_functions_in_other_units() {
-    let elements: [(&str, fn(f64) -> String); 8] = [
+    let elements: [ScaledElement; 8] = [
         ("saturation", |b| format!("saturation(slope=1, breakpoint={:e})", b)),
         ("deadzone", |b| format!("deadzone(slope=2, half_width={:e})", 0.3 * b)),
         ("relay", |b| format!("relay(output={:e}, deadzone={:e}, hysteresis={:e})", b, 0.2 * b, 0.1 * b)),
