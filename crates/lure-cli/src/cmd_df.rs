@@ -152,13 +152,23 @@ pub fn df(element: &str, amplitudes: &str, method: Option<&str>, bias: Option<f6
         if with_mean { format!("  {:>14}", "mean output") } else { String::new() }
     );
     for (a, n, mean) in &points {
+        // Values of any magnitude keep their significant digits (N of a saturation at
+        // A = 1e155 is 1.27e-155, not 0.000000).
+        let m = n.re.abs().max(n.im.abs());
+        let n_text = if m == 0.0 || (1e-3..1e6).contains(&m) {
+            fmt_complex(*n)
+        } else if n.im == 0.0 {
+            format!("{:.6e}", n.re)
+        } else {
+            format!("{:.6e} {} {:.6e}j", n.re, if n.im > 0.0 { "+" } else { "-" }, n.im.abs())
+        };
         println!(
-            "  {:>14.9}  {:>22}  {:>14.9}  {:>12.6}{}",
-            a,
-            fmt_complex(*n),
-            n.norm(),
+            "  {:>14}  {:>22}  {:>14}  {:>12.6}{}",
+            fmt_num(*a),
+            n_text,
+            fmt_num(n.norm()),
             n.arg().to_degrees(),
-            mean.map_or(String::new(), |m| format!("  {m:>14.9}"))
+            mean.map_or(String::new(), |m| format!("  {:>14}", fmt_num(m)))
         );
     }
     if with_mean {

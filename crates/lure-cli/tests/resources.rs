@@ -272,3 +272,24 @@ fn simulation_table_is_honoured() {
     assert_eq!(v["y"][0].as_f64(), Some(0.2));
     let _ = std::fs::remove_file(lp);
 }
+
+/// Describing functions at amplitudes whose square overflows: the saturation's N(A) tends to
+/// 4S/(pi A) (closed form of the large-A limit), printed with its significant digits.
+#[test]
+fn describing_functions_at_huge_amplitudes() {
+    for method in ["analytic", "numeric"] {
+        let out = Command::new(BIN)
+            .args(["df", "saturation(breakpoint=1)", "--amplitudes", "1e155", "--method", method, "--json"])
+            .output()
+            .expect("run");
+        assert_eq!(out.status.code(), Some(0), "{method}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        let n = v["points"][0]["n"]["re"].as_f64().expect("number");
+        let want = 4.0 / (std::f64::consts::PI * 1e155);
+        assert!((n / want - 1.0).abs() < 1e-12, "{method}: {n:e} against {want:e}");
+    }
+    let out =
+        Command::new(BIN).args(["df", "saturation(breakpoint=1)", "--amplitudes", "1e155"]).output().expect("run");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("1.273240e-155"), "{text}");
+}

@@ -16,7 +16,14 @@ use std::f64::consts::{FRAC_2_PI, PI};
 /// $\sqrt{1 - (d/A)^2}$ without cancellation for $A \approx d$.
 #[inline]
 fn cos_of_asin(d: f64, a: f64) -> f64 {
-    (((a - d) * (a + d)).max(0.0)).sqrt() / a
+    let p = (a - d) * (a + d);
+    if p.is_finite() {
+        p.max(0.0).sqrt() / a
+    } else {
+        // a^2 overflows (a beyond 1e154): the same quantity in the ratio u = d/a.
+        let u = d / a;
+        ((1.0 - u) * (1.0 + u)).max(0.0).sqrt()
+    }
 }
 
 /// $g(r) = \sin^{-1} r - r\sqrt{1 - r^2} = \int_0^r \frac{2t^2}{\sqrt{1-t^2}}dt$, the
