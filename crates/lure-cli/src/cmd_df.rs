@@ -321,7 +321,7 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let exact: Vec<Continuation> = (0..preds.len())
         .into_par_iter()
         .map(|i| {
-            lure_sim::continue_prediction(&g, &e, &preds, i)
+            lure_sim::continue_prediction_within_budget(&g, &e, &preds, i)
                 .unwrap_or_else(|err| Continuation::Missing(err.to_string()))
         })
         .collect();

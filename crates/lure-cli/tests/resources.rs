@@ -293,3 +293,41 @@ fn describing_functions_at_huge_amplitudes() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("1.273240e-155"), "{text}");
 }
+
+/// A dead time of 1000 s (780 predicted cycles, each 780 of its periods long in the delay)
+/// and of 1e5 s: bounded work; every missing exact orbit says why.
+#[test]
+fn long_dead_times_are_bounded() {
+    let lp = temp(
+        "delay-1000.toml",
+        "[plant]\nnum = [5.0]\nden = [1.0, 1.0]\ndelay = 1000.0\n[nonlinearity]\nkind = \"saturation\"\nbreakpoint = 1.0\n",
+    );
+    let t = Instant::now();
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v 1048576; \"{BIN}\" analyze {} --json", lp.display()))
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(t.elapsed() < Duration::from_secs(60), "a hang: {:?}", t.elapsed());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let cycles = v["limit_cycles"].as_array().expect("cycles");
+    assert!(cycles.len() > 100, "{} cycles", cycles.len());
+    for c in cycles {
+        if c["exact"].is_null() {
+            let why = c["exact_missing_reason"].as_str().unwrap_or("");
+            assert!(!why.is_empty(), "a missing orbit without a reason: {c}");
+        }
+    }
+    let lp5 = temp(
+        "delay-1e5.toml",
+        "[plant]\nnum = [5.0]\nden = [1.0, 1.0]\ndelay = 1e5\n[nonlinearity]\nkind = \"saturation\"\nbreakpoint = 1.0\n",
+    );
+    let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" analyze {}", lp5.display()));
+    assert!(code == 1 || code == 2, "{code}: {err}");
+    one_clean_line(&err);
+    assert!(err.contains("plant.delay") && !err.contains("max_frequency ="), "{err}");
+    assert!(secs < 60.0, "a hang: {secs} s");
+    let _ = std::fs::remove_file(lp);
+    let _ = std::fs::remove_file(lp5);
+}

@@ -119,7 +119,7 @@ pub enum LtiError {
     /// The frequency range holds more crossings than can be listed (a dead time much longer than
     /// $1/\omega_{\max}$ gives about $\omega_{\max}T/\pi$ of them).
     #[error(
-        "max_frequency = {max_frequency:e} rad/s holds about {estimate:.3e} crossings (more than {limit}): give a lower maximum frequency"
+        "with the dead time, G(jw) crosses the real axis about {estimate:.3e} times below {max_frequency:e} rad/s, more than the {limit} lure examines: shorten plant.delay, or give `lure plant` a lower --max-frequency"
     )]
     TooManyCrossings {
         /// The upper frequency of the search.

@@ -26,6 +26,7 @@ pub use error::SimError;
 pub use harmonic::{harmonic_balance, harmonic_balance_biased, run_from_balance, BalancedOrbit};
 pub use lure_loop::{error_scale, simulate, simulate_from_state, Oscillation, SimOptions, Tail, Trace};
 pub use orbit::{
-    continue_prediction, exact_from_guess, find_orbit, Continuation, ExactOrbit, OrbitErrors, PeriodicOrbit, Predicted,
+    budget_note, continue_prediction, continue_prediction_within_budget, exact_from_guess, find_orbit, Continuation,
+    ExactOrbit, OrbitErrors, PeriodicOrbit, Predicted, MAX_DELAY_PERIODS, MAX_EXACT_ORBITS,
 };
 pub use relay::{relay_orbit, RelayOrbit};

@@ -111,6 +111,47 @@ pub struct Predicted {
     pub stable: bool,
 }
 
+/// Most exact orbits computed for one analysis: the predictions beyond (a loop with a long dead
+/// time predicts one cycle per phase crossing, hundreds for a dead time of 1000 s) are
+/// reported without one, with [`budget_note`] as the reason, so that the work stays bounded.
+pub const MAX_EXACT_ORBITS: usize = 16;
+
+/// Longest dead time, in periods of the cycle, for which an exact delay orbit is computed: the
+/// method of steps and the stability run integrate the orbit's past over the whole delay.
+pub const MAX_DELAY_PERIODS: f64 = 64.0;
+
+/// The reason given for a prediction beyond [`MAX_EXACT_ORBITS`] (`total` predictions).
+pub fn budget_note(total: usize) -> String {
+    format!(
+        "not computed: the exact orbits of the first {MAX_EXACT_ORBITS} of the {total} predicted cycles (in ascending amplitude) are computed, a work budget"
+    )
+}
+
+/// The exact orbit of prediction `i`, or [`budget_note`] beyond [`MAX_EXACT_ORBITS`].
+///
+/// # Errors
+/// As [`continue_prediction`].
+pub fn continue_prediction_within_budget(
+    g: &Tf,
+    e: &Element,
+    preds: &[Predicted],
+    i: usize,
+) -> Result<Continuation, SimError> {
+    if i >= MAX_EXACT_ORBITS {
+        return Ok(Continuation::Missing(budget_note(preds.len())));
+    }
+    if let Some(p) = preds.get(i) {
+        let period = std::f64::consts::TAU / p.frequency;
+        let ratio = g.delay() / period;
+        if ratio > MAX_DELAY_PERIODS {
+            return Ok(Continuation::Missing(format!(
+                "not computed: the dead time is {ratio:.0} periods of this cycle, more than the budget of {MAX_DELAY_PERIODS:.0} (the delay-orbit solvers integrate the orbit's whole past)"
+            )));
+        }
+    }
+    continue_prediction(g, e, preds, i)
+}
+
 /// The exact orbit of one prediction, or why there is none.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Continuation {

@@ -191,7 +191,7 @@ impl Loop {
         // The cycles' orbits are independent: one per thread.
         let exact = (0..preds.len())
             .into_par_iter()
-            .map(|i| match lure_sim::continue_prediction(&self.plant, &self.element, &preds, i) {
+            .map(|i| match lure_sim::continue_prediction_within_budget(&self.plant, &self.element, &preds, i) {
                 Ok(c) => Ok(c),
                 // Not computable for this loop: the reason is the answer.
                 Err(lure_sim::SimError::Plant(why)) => Ok(lure_sim::Continuation::Missing(why)),
