@@ -97,7 +97,13 @@ pub fn sliding(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let n = g.order();
     let fail = |e| design_failure("sliding", e);
     let surface = match (t.get("coefficients"), opt_number(t, "sliding", "lambda")?) {
-        (Some(c), None) => Surface::from_coefficients(&numbers(c, "sliding.coefficients")?).map_err(fail)?,
+        (Some(c), None) => Surface::from_coefficients(&numbers(c, "sliding.coefficients")?).map_err(|e| match e {
+            // The library names its argument; the file's field is sliding.coefficients.
+            DesignError::InvalidParameter { .. } | DesignError::Dimension { .. } => {
+                Failure::input(format!("sliding.{e}"))
+            }
+            other => design_failure("sliding", other),
+        })?,
         (None, Some(l)) => {
             let form = match t.get("form") {
                 None => "rate".to_string(),
@@ -569,6 +575,14 @@ pub fn autotune_cmd(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<
         }
         None => RelayTest { amplitude: 1.0, hysteresis: 0.0, t_end: None },
     };
+    // Signal levels are squared on the way (describing functions, energies): below about
+    // 1e-150 their squares leave the normal range of doubles and every answer loses its digits.
+    if test.amplitude.abs() < 1e-150 || test.amplitude.abs() > 1e150 {
+        return Err(Failure::input(format!(
+            "relay.amplitude = {:e} is outside [1e-150, 1e150], where the analysis keeps double precision (rescale the loop's units)",
+            test.amplitude
+        )));
+    }
     let r = autotune(&g, &test).map_err(|e| design_failure("autotune", e))?;
     if let Some(dir) = plot {
         crate::plot::dir(dir)?;

@@ -331,3 +331,26 @@ fn long_dead_times_are_bounded() {
     let _ = std::fs::remove_file(lp);
     let _ = std::fs::remove_file(lp5);
 }
+
+/// Design tables: an out-of-range relay amplitude and a bad surface are named by their fields.
+#[test]
+fn design_errors_name_the_field() {
+    let at =
+        temp("autotune-tiny.toml", "[plant]\nnum = [1.0]\nden = [1.0, 3.0, 3.0, 1.0]\n[relay]\namplitude = 1e-162\n");
+    let out = Command::new(BIN).args(["design", "autotune", at.to_str().expect("utf-8")]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    one_clean_line(&err);
+    assert!(err.contains("relay.amplitude"), "{err}");
+    let sl = temp(
+        "sliding-bad.toml",
+        "[plant]\nnum = [1.0]\nden = [1.0, 0.0, 0.0]\n[sliding]\ncoefficients = [1.0, -1.0]\namplitude = 1.0\nx0 = [1.0, 0.0]\nt_end = 10.0\n",
+    );
+    let out = Command::new(BIN).args(["design", "sliding", sl.to_str().expect("utf-8")]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    one_clean_line(&err);
+    assert!(err.contains("sliding.coefficients"), "{err}");
+    let _ = std::fs::remove_file(at);
+    let _ = std::fs::remove_file(sl);
+}

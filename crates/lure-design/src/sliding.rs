@@ -101,15 +101,15 @@ impl Surface {
     /// Empty or non-finite coefficients, $c_{n-1} \le 0$, a polynomial that is not Hurwitz.
     pub fn from_coefficients(c: &[f64]) -> Result<Self, DesignError> {
         if c.is_empty() {
-            return Err(DesignError::Dimension { field: "surface", expected: 1, got: 0 });
+            return Err(DesignError::Dimension { field: "coefficients", expected: 1, got: 0 });
         }
         if let Some(v) = c.iter().find(|v| !v.is_finite()) {
-            return Err(DesignError::InvalidParameter { field: "surface", requirement: "finite", value: *v });
+            return Err(DesignError::InvalidParameter { field: "coefficients", requirement: "finite", value: *v });
         }
         let last = c[c.len() - 1];
         if !(last > 0.0) {
             return Err(DesignError::InvalidParameter {
-                field: "surface",
+                field: "coefficients",
                 requirement: "a positive highest coefficient",
                 value: last,
             });
@@ -117,7 +117,7 @@ impl Surface {
         let s = Surface { coeffs: c.to_vec(), description: format!("s = {}", describe(c)) };
         if s.poles()?.iter().any(|p| !(p.re < 0.0)) {
             return Err(DesignError::InvalidParameter {
-                field: "surface",
+                field: "coefficients",
                 requirement: "Hurwitz (all roots of c(p) in the open left half-plane)",
                 value: s.poles()?.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max),
             });

@@ -225,7 +225,7 @@ fn sliding_bad_input_is_typed() {
     assert!(matches!(Surface::rate(2, 0.0), Err(DesignError::InvalidParameter { field: "lambda", .. })));
     assert!(matches!(
         Surface::from_coefficients(&[-1.0, 1.0]),
-        Err(DesignError::InvalidParameter { field: "surface", .. })
+        Err(DesignError::InvalidParameter { field: "coefficients", .. })
     ));
     assert!(matches!(
         SlidingMode::new(&g, Surface::rate(3, 1.0).unwrap(), 1.0, None, Actuator::default()),
