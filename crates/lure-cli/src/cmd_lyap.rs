@@ -66,9 +66,19 @@ pub fn fmt9(x: f64) -> String {
     }
 }
 
+/// Largest order of `--a`: the certified solution (refined residual, interval LDLᵀ) is
+/// O(n³) and takes about 2 s at this order.
+pub const MAX_ORDER: usize = 200;
+
 /// Runs `lure lyap`.
 pub fn run(a: &str, q: Option<&str>, as_json: bool) -> Outcome<()> {
     let a = parse_rows(a, "--a")?;
+    if a.nrows() > MAX_ORDER {
+        return Err(Failure::input(format!(
+            "--a: order {}, more than the limit of {MAX_ORDER} (the certified solve costs about 2 s at the limit)",
+            a.nrows()
+        )));
+    }
     let q = match q {
         Some(q) => parse_rows(q, "--q")?,
         None => DMatrix::identity(a.nrows(), a.nrows()),

@@ -354,3 +354,35 @@ fn design_errors_name_the_field() {
     let _ = std::fs::remove_file(at);
     let _ = std::fs::remove_file(sl);
 }
+
+/// `lyap` at its largest order (200, a stable tridiagonal A) runs within a 1 GiB address space;
+/// order 201 is refused naming --a and the limit.
+#[test]
+fn lyap_at_the_order_limit() {
+    let rows = |n: usize| -> String {
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        if i == j {
+                            "-2"
+                        } else if i.abs_diff(j) == 1 {
+                            "1"
+                        } else {
+                            "0"
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
+            .collect::<Vec<_>>()
+            .join(";")
+    };
+    let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" lyap --a '{}' --json", rows(200)));
+    assert_eq!(code, 0, "{err}");
+    assert!(secs < 60.0, "a hang: {secs} s");
+    let (code, err, _) = sh(&format!("\"$LURE\" lyap --a '{}'", rows(201)));
+    assert_eq!(code, 2);
+    one_clean_line(&err);
+    assert!(err.contains("--a") && err.contains("200"), "{err}");
+}
