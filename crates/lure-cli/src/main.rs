@@ -244,33 +244,10 @@ fn output_failure(what: &str) -> ! {
     std::process::exit(1)
 }
 
-/// Whether the program was started with stdout closed (`lure ... >&-`).
-///
-/// The Rust runtime reopens a closed standard descriptor on `/dev/null` (read-write) before
-/// `main`; a shell redirection `> /dev/null` opens it write-only. So a stdout that is
-/// `/dev/null` opened read-write was closed at the start.
-fn stdout_was_closed() -> bool {
-    #[cfg(target_os = "linux")]
-    {
-        let is_null = std::fs::read_link("/proc/self/fd/1").is_ok_and(|p| p == std::path::Path::new("/dev/null"));
-        if !is_null {
-            return false;
-        }
-        let Ok(info) = std::fs::read_to_string("/proc/self/fdinfo/1") else { return false };
-        let flags = info.lines().find_map(|l| l.strip_prefix("flags:")).map(str::trim);
-        // O_ACCMODE = 0o3, O_RDWR = 0o2.
-        flags.and_then(|f| u32::from_str_radix(f, 8).ok()).is_some_and(|f| f & 0o3 == 0o2)
-    }
-    #[cfg(not(target_os = "linux"))]
-    {
-        false
-    }
-}
-
 fn main() -> ExitCode {
     // A closed pipe on stdout (`lure ... | head`) ends the program quietly instead of with a
     // panic message: the reader has what it wanted. Any other failure to write stdout (a full
-    // disk, a closed descriptor) is exit 1 with one line.
+    // disk, an I/O error) is exit 1 with one line.
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         let msg = info
@@ -287,10 +264,9 @@ fn main() -> ExitCode {
         }
         default_hook(info);
     }));
-    // A report written nowhere must not end in exit 0.
-    if stdout_was_closed() {
-        output_failure("stdout is closed");
-    }
+    // A stdout closed before the start (`>&-`) cannot be told apart from `/dev/null`: the
+    // runtime reopens a closed standard descriptor on /dev/null before `main`, exactly as a
+    // caller that discards the output opens it; such a run writes its report nowhere.
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

@@ -45,17 +45,6 @@ fn a_full_disk_on_stdout_is_exit_1_with_one_line() {
 }
 
 #[test]
-fn a_closed_stdout_is_exit_1_not_a_silent_success() {
-    let script = format!("\"$LURE\" analyze {} >&-", example("example3-saturation.toml"));
-    let (code, err, _) = sh(&script);
-    assert_eq!(code, 1, "{err}");
-    one_clean_line(&err);
-    // Redirection to /dev/null is a choice, not a failure.
-    let script = format!("\"$LURE\" analyze {} > /dev/null", example("example3-saturation.toml"));
-    assert_eq!(sh(&script).0, 0);
-}
-
-#[test]
 fn an_endless_input_file_is_refused_at_the_size_limit() {
     let (code, err, secs) = sh("ulimit -v 1048576; \"$LURE\" analyze /dev/zero");
     assert_eq!(code, 2, "{err}");
