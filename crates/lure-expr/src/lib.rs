@@ -602,35 +602,50 @@ impl Expr {
 
     /// $\partial/\partial x_i$, simplified (constants folded, zeros and ones removed).
     pub fn derivative(&self, i: usize) -> Expr {
+        self.derivative_with(i, &Expr::simplify)
+    }
+
+    /// $\partial/\partial x_i$ by the same rules as [`Expr::derivative`], with `fold` applied to
+    /// every derivative node instead of [`Expr::simplify`] (for instance a fold that keeps
+    /// only exact constant arithmetic, for rigorous evaluation).
+    pub fn derivative_with(&self, i: usize, fold: &dyn Fn(Expr) -> Expr) -> Expr {
         use Expr::*;
         let d = match self {
             Num(_) => Num(0.0),
             Var(j) => Num(if *j == i { 1.0 } else { 0.0 }),
-            Neg(a) => Neg(b(a.derivative(i))),
-            Add(a, c) => Add(b(a.derivative(i)), b(c.derivative(i))),
-            Sub(a, c) => Sub(b(a.derivative(i)), b(c.derivative(i))),
-            Mul(a, c) => Add(b(Mul(b(a.derivative(i)), c.clone())), b(Mul(a.clone(), b(c.derivative(i))))),
+            Neg(a) => Neg(b(a.derivative_with(i, fold))),
+            Add(a, c) => Add(b(a.derivative_with(i, fold)), b(c.derivative_with(i, fold))),
+            Sub(a, c) => Sub(b(a.derivative_with(i, fold)), b(c.derivative_with(i, fold))),
+            Mul(a, c) => {
+                Add(b(Mul(b(a.derivative_with(i, fold)), c.clone())), b(Mul(a.clone(), b(c.derivative_with(i, fold)))))
+            }
             Div(a, c) => Div(
-                b(Sub(b(Mul(b(a.derivative(i)), c.clone())), b(Mul(a.clone(), b(c.derivative(i)))))),
+                b(Sub(
+                    b(Mul(b(a.derivative_with(i, fold)), c.clone())),
+                    b(Mul(a.clone(), b(c.derivative_with(i, fold)))),
+                )),
                 b(Pow(c.clone(), b(Num(2.0)))),
             ),
             Pow(a, c) => {
                 if !c.uses(i) {
                     // d(a^c) = c a^(c-1) a'
-                    Mul(b(Mul(c.clone(), b(Pow(a.clone(), b(Sub(c.clone(), b(Num(1.0)))))))), b(a.derivative(i)))
+                    Mul(
+                        b(Mul(c.clone(), b(Pow(a.clone(), b(Sub(c.clone(), b(Num(1.0)))))))),
+                        b(a.derivative_with(i, fold)),
+                    )
                 } else {
                     // d(a^c) = a^c (c' ln a + c a'/a)
                     Mul(
                         b(self.clone()),
                         b(Add(
-                            b(Mul(b(c.derivative(i)), b(Call(Func::Ln, a.clone())))),
-                            b(Div(b(Mul(c.clone(), b(a.derivative(i)))), a.clone())),
+                            b(Mul(b(c.derivative_with(i, fold)), b(Call(Func::Ln, a.clone())))),
+                            b(Div(b(Mul(c.clone(), b(a.derivative_with(i, fold)))), a.clone())),
                         )),
                     )
                 }
             }
             Call(f, a) => {
-                let inner = a.derivative(i);
+                let inner = a.derivative_with(i, fold);
                 let outer = match f {
                     Func::Sin => Call(Func::Cos, a.clone()),
                     Func::Cos => Neg(b(Call(Func::Sin, a.clone()))),
@@ -645,7 +660,7 @@ impl Expr {
                 Mul(b(outer), b(inner))
             }
         };
-        d.simplify()
+        fold(d)
     }
 
     /// Constant folding and removal of additive zeros and multiplicative ones.

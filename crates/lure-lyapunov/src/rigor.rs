@@ -390,48 +390,7 @@ pub fn tidy(e: Expr) -> Expr {
 /// $\partial e/\partial x_i$ by the rules of [`Expr::derivative`], tidied by [`tidy`] (so
 /// without inexact constant folding).
 pub fn deriv(e: &Expr, i: usize) -> Expr {
-    use Expr::*;
-    let d = match e {
-        Num(_) => Num(0.0),
-        Var(j) => Num(if *j == i { 1.0 } else { 0.0 }),
-        Neg(a) => Neg(b(deriv(a, i))),
-        Add(a, c) => Add(b(deriv(a, i)), b(deriv(c, i))),
-        Sub(a, c) => Sub(b(deriv(a, i)), b(deriv(c, i))),
-        Mul(a, c) => Add(b(Mul(b(deriv(a, i)), c.clone())), b(Mul(a.clone(), b(deriv(c, i))))),
-        Div(a, c) => Div(
-            b(Sub(b(Mul(b(deriv(a, i)), c.clone())), b(Mul(a.clone(), b(deriv(c, i)))))),
-            b(Pow(c.clone(), b(Num(2.0)))),
-        ),
-        Pow(a, c) => {
-            if !c.uses(i) {
-                Mul(b(Mul(c.clone(), b(Pow(a.clone(), b(Sub(c.clone(), b(Num(1.0)))))))), b(deriv(a, i)))
-            } else {
-                Mul(
-                    b(e.clone()),
-                    b(Add(
-                        b(Mul(b(deriv(c, i)), b(Call(Func::Ln, a.clone())))),
-                        b(Div(b(Mul(c.clone(), b(deriv(a, i)))), a.clone())),
-                    )),
-                )
-            }
-        }
-        Call(f, a) => {
-            let inner = deriv(a, i);
-            let outer = match f {
-                Func::Sin => Call(Func::Cos, a.clone()),
-                Func::Cos => Neg(b(Call(Func::Sin, a.clone()))),
-                Func::Tan => Add(b(Num(1.0)), b(Pow(b(Call(Func::Tan, a.clone())), b(Num(2.0))))),
-                Func::Exp => Call(Func::Exp, a.clone()),
-                Func::Ln => Div(b(Num(1.0)), a.clone()),
-                Func::Sqrt => Div(b(Num(0.5)), b(Call(Func::Sqrt, a.clone()))),
-                Func::Abs => Call(Func::Sgn, a.clone()),
-                Func::Sgn | Func::SatSlope => Num(0.0),
-                Func::Sat => Call(Func::SatSlope, a.clone()),
-            };
-            Mul(b(outer), b(inner))
-        }
-    };
-    tidy(d)
+    e.derivative_with(i, &tidy)
 }
 
 /// Whether the tree is $C^\infty$ wherever it is defined: no `abs`, `sgn`, `sat` and no power
