@@ -1,0 +1,155 @@
+//! Byte-identical outputs: every `lure` command, text and JSON, on every file in `examples/`
+//! (and a fixed set of inline elements and matrices), compared with the outputs recorded in
+//! `tests/golden/`. A restructuring of the crates must leave every byte of every report as it
+//! was; a deliberate change of a report is recorded with `LURE_BLESS=1 cargo test -p lure-cli
+//! --test golden` and reviewed in the diff.
+//!
+//! Each recorded file holds the exit status, the standard output and the standard error of one
+//! run, so refusals and their messages are protected too.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The command lines to record: derived from the tables each example file has.
+fn cases() -> Vec<(String, Vec<String>)> {
+    let mut cases = Vec::new();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("examples"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    for path in files {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let stem = path.file_stem().unwrap().to_string_lossy().to_string();
+        let rel = format!("examples/{stem}.toml");
+        let has = |table: &str| text.lines().any(|l| l.trim() == format!("[{table}]"));
+        let mut commands: Vec<Vec<&str>> = Vec::new();
+        if has("system") {
+            commands.push(vec!["portrait"]);
+            commands.push(vec!["vdot", "--v", "x1^2 + x2^2"]);
+            commands.push(vec!["roa"]);
+        } else if has("nonlinearity") && !has("compensate") {
+            commands.push(vec!["plant"]);
+            commands.push(vec!["analyze"]);
+            commands.push(vec!["sector"]);
+            commands.push(vec!["simulate"]);
+            commands.push(vec!["design", "compensate"]);
+        } else {
+            for (table, method) in [
+                ("sliding", "sliding"),
+                ("antiwindup", "antiwindup"),
+                ("controller", "antiwindup"),
+                ("relay", "autotune"),
+                ("compensate", "compensate"),
+            ] {
+                if has(table) && !commands.iter().any(|c| c[1] == method) {
+                    commands.push(vec!["design", method]);
+                }
+            }
+        }
+        for command in commands {
+            for json in [false, true] {
+                let mut args: Vec<String> = Vec::new();
+                let (head, tail) = if command[0] == "design" { (2, &command[2..]) } else { (1, &command[1..]) };
+                args.extend(command[..head].iter().map(|s| s.to_string()));
+                args.push(rel.clone());
+                args.extend(tail.iter().map(|s| s.to_string()));
+                if json {
+                    args.push("--json".into());
+                }
+                let name = format!("{stem}.{}{}", command[..head].join("-"), if json { ".json" } else { "" });
+                cases.push((name, args));
+            }
+        }
+    }
+    let elements = [
+        ("saturation", "saturation(breakpoint=1, slope=2)"),
+        ("deadzone", "deadzone(half_width=0.5, slope=1)"),
+        ("relay", "relay(output=1)"),
+        ("relay-hysteresis", "relay(output=1, hysteresis=0.2)"),
+        ("relay-deadzone", "relay(output=2, deadzone=0.3)"),
+        ("backlash", "backlash(gap=0.4, slope=1)"),
+        ("coulomb", "coulomb(force=1, viscous=0.5)"),
+        ("quantizer", "quantizer(step=0.5)"),
+        ("square-law", "square_law(gain=1)"),
+        ("cubic", "cubic(gain=1)"),
+        ("custom", "custom(expr = \"0.75*sat((x-0.25)/0.75)+0.25\")"),
+    ];
+    for (name, element) in elements {
+        for method in ["analytic", "numeric"] {
+            for json in [false, true] {
+                let mut args: Vec<String> =
+                    vec!["df".into(), element.into(), "--amplitudes".into(), "0.1,0.5,1,2,10,1e3".into()];
+                args.push("--method".into());
+                args.push(method.into());
+                if json {
+                    args.push("--json".into());
+                }
+                cases.push((format!("df-{name}-{method}{}", if json { ".json" } else { "" }), args));
+            }
+        }
+    }
+    for json in [false, true] {
+        let mut args: Vec<String> =
+            vec!["df".into(), "saturation(breakpoint=1)".into(), "--amplitudes".into(), "0.5,2,4".into()];
+        args.extend(["--bias".to_string(), "0.3".to_string()]);
+        if json {
+            args.push("--json".into());
+        }
+        cases.push((format!("df-saturation-bias{}", if json { ".json" } else { "" }), args));
+    }
+    let matrices =
+        [("example6", "0,1;-1,-1", None), ("stiff", "-1,1e3;0,-1e3", Some("2,0;0,1")), ("unstable", "1,0;0,-2", None)];
+    for (name, a, q) in matrices {
+        for json in [false, true] {
+            let mut args: Vec<String> = vec!["lyap".into(), "--a".into(), a.into()];
+            if let Some(q) = q {
+                args.push("--q".into());
+                args.push(q.into());
+            }
+            if json {
+                args.push("--json".into());
+            }
+            cases.push((format!("lyap-{name}{}", if json { ".json" } else { "" }), args));
+        }
+    }
+    cases
+}
+
+fn run(args: &[String]) -> Vec<u8> {
+    let out = Command::new(env!("CARGO_BIN_EXE_lure")).args(args).current_dir(root()).output().unwrap();
+    let mut record = format!("$ lure {}\nexit: {:?}\n--- stdout\n", args.join(" "), out.status.code()).into_bytes();
+    record.extend_from_slice(&out.stdout);
+    record.extend_from_slice(b"--- stderr\n");
+    record.extend_from_slice(&out.stderr);
+    record
+}
+
+#[test]
+fn every_command_on_every_example_is_byte_identical() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    let bless = std::env::var_os("LURE_BLESS").is_some();
+    let cases = cases();
+    assert!(cases.len() > 100, "only {} cases", cases.len());
+    let mut differ = Vec::new();
+    for (name, args) in &cases {
+        let got = run(args);
+        let path = dir.join(format!("{name}.out"));
+        if bless {
+            std::fs::write(&path, &got).unwrap();
+            continue;
+        }
+        match std::fs::read(&path) {
+            Ok(want) if want == got => {}
+            Ok(_) => differ.push(format!("{name}: output differs from {}", path.display())),
+            Err(_) => differ.push(format!("{name}: no recorded output at {}", path.display())),
+        }
+    }
+    assert!(differ.is_empty(), "{} of {} outputs changed:\n{}", differ.len(), cases.len(), differ.join("\n"));
+}
