@@ -45,6 +45,7 @@ fn design_failure(context: &str, e: DesignError) -> Failure {
         | DesignError::Plant(_)
         | DesignError::Unsupported(_)
         | DesignError::Expression { .. }
+        | DesignError::Horizon { .. }
         | DesignError::NoOscillation(_)
         | DesignError::Lti(_) => Failure::input(format!("{context}: {e}")),
         other => Failure::internal(format!("{context}: {other}")),

@@ -375,3 +375,51 @@ fn lyap_at_the_order_limit() {
     one_clean_line(&err);
     assert!(err.contains("--a") && err.contains("200"), "{err}");
 }
+
+/// The design simulations' horizons: `t_end` up to 1e6 of the loop's fastest time scale runs
+/// under a 1 GiB address space in seconds; beyond it the file is refused before simulating,
+/// naming t_end and the limit (1e12 s used to run into the step budget after 3e6 s of
+/// simulated time, and exit 1).
+#[test]
+fn design_horizons_are_bounded() {
+    let sliding = std::fs::read_to_string(example("design-sliding.toml")).expect("example");
+    let antiwindup = std::fs::read_to_string(example("design-antiwindup.toml")).expect("example");
+    let autotune = std::fs::read_to_string(example("design-autotune.toml")).expect("example");
+    let set = |text: &str, table: &str, value: &str| {
+        let mut out = String::new();
+        let mut in_table = false;
+        for line in text.lines() {
+            if line.trim_start().starts_with("t_end") {
+                continue;
+            }
+            out.push_str(line);
+            out.push('\n');
+            if line.trim() == format!("[{table}]") {
+                in_table = true;
+                out.push_str(&format!("t_end = {value}\n"));
+            }
+        }
+        assert!(in_table, "no [{table}] table");
+        out
+    };
+    // The sliding example's fastest rate is its surface root, 1 rad/s; the anti-windup
+    // example's is kp times the plant's gain 1/s, 2 rad/s; autotune's limit is the switch
+    // budget (two switches per ultimate period of 3.1 s).
+    for (name, text, table, largest) in [
+        ("sliding", &sliding, "sliding", "1e6"),
+        ("antiwindup", &antiwindup, "antiwindup", "5e5"),
+        ("autotune", &autotune, "relay", "1.5e6"),
+    ] {
+        let ok = temp(&format!("{name}-largest.toml"), &set(text, table, largest));
+        let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" design {name} {} --json", ok.display()));
+        assert_eq!(code, 0, "{name} at t_end = {largest}: {err}");
+        assert!(secs < 20.0, "{name} at t_end = {largest}: {secs} s");
+        let bad = temp(&format!("{name}-beyond.toml"), &set(text, table, "1e12"));
+        let (code, err, _) = sh(&format!("ulimit -v 1048576; \"$LURE\" design {name} {}", bad.display()));
+        assert_eq!(code, 2, "{name} at t_end = 1e12: {err}");
+        one_clean_line(&err);
+        assert!(err.contains("t_end"), "{err}");
+        let _ = std::fs::remove_file(ok);
+        let _ = std::fs::remove_file(bad);
+    }
+}

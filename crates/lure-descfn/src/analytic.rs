@@ -134,17 +134,63 @@ pub fn coulomb(f: f64, c: f64, a: f64) -> f64 {
 
 /// Midtread quantiser of step $q$, a sum of relays with dead zones $(k - \tfrac12)q$ and
 /// output $q$: $$N(A) = \frac{4q}{\pi A}\sum_{k=1}^{n}\sqrt{1 - \left(\frac{(2k-1)q}{2A}\right)^2},\quad n = \left\lfloor \frac Aq + \frac12\right\rfloor.$$
+///
+/// Above [`QUANTIZER_DIRECT_LEVELS`] levels the sum, a midpoint rule for
+/// $\frac4\pi\int_0^1\sqrt{1-x^2}\,dx = 1$ with $h = q/A$, is evaluated in constant time: the
+/// 1024 terms next to the square-root end are summed and the rest replaced by the integral and
+/// the midpoint rule's Euler–Maclaurin corrections $\frac{B_{2k}(1/2)}{(2k)!}h^{2k}f^{(2k-1)}$,
+/// $k = 1, 2$ (Abramowitz & Stegun 23.1.32 with the Bernoulli polynomials at $1/2$), so that any
+/// number of levels costs the same and every amplitude gets its value.
 pub fn quantizer(q: f64, a: f64) -> f64 {
-    let n = ((a / q + 0.5).floor() as i64).clamp(0, 10_000_000);
-    let mut s = 0.0;
-    for k in 1..=n {
-        let d = (k as f64 - 0.5) * q;
-        if d <= a {
-            s += cos_of_asin(d, a);
-        }
+    let levels = (a / q + 0.5).floor();
+    if !(levels >= 1.0) {
+        return 0.0;
     }
-    4.0 * q / (PI * a) * s
+    if levels <= QUANTIZER_DIRECT_LEVELS {
+        let mut s = 0.0;
+        for k in 1..=levels as u32 {
+            let d = (f64::from(k) - 0.5) * q;
+            if d <= a {
+                s += cos_of_asin(d, a);
+            }
+        }
+        return 4.0 * q / (PI * a) * s;
+    }
+    // With h = q/A, N = (4/pi) h sum_k f((k - 1/2) h), f(x) = sqrt(1 - x^2): a midpoint sum.
+    // The last QUANTIZER_TAIL terms, near the square-root end x = 1, are summed; the rest, where
+    // f is smooth, is the integral of f plus the midpoint rule's Euler–Maclaurin corrections
+    // -h^2/24 f'(x_e) + 7h^4/5760 f'''(x_e) (f' and f''' vanish at 0); the next term is below
+    // h^(1/2) TAIL^(-5.5), far below the rounding error.
+    let h = q / a;
+    // 1 - x at the last level, (A - (levels - 1/2) q)/A, in [0, h).
+    let rem = ((a - (levels - 0.5) * q) / a).max(0.0);
+    let mut tail = 0.0;
+    for j in 0..QUANTIZER_TAIL {
+        let one_minus_x = rem + f64::from(j) * h;
+        tail += (one_minus_x * (2.0 - one_minus_x)).max(0.0).sqrt();
+    }
+    // The smooth part's nodes cover [0, x_e].
+    let one_minus_xe = rem + (f64::from(QUANTIZER_TAIL) - 0.5) * h;
+    let xe = 1.0 - one_minus_xe;
+    let s2 = one_minus_xe * (2.0 - one_minus_xe);
+    let r = s2.sqrt();
+    let integral = 0.5 * (xe * r + xe.asin());
+    // -h^2/24 f'(x_e) with f' = -x/r, and 7h^4/5760 f'''(x_e) with f''' = -3x/(s2^2 r), written
+    // in ratios that neither overflow nor make 0 * inf for subnormal h.
+    let c1 = h * (h / r) * xe / 24.0;
+    let g2 = h * h / s2;
+    let c3 = -21.0 / 5760.0 * xe * g2 * g2 / r;
+    let smooth = integral + c1 + c3;
+    4.0 / PI * (smooth + h * tail)
 }
+
+/// Levels up to which [`quantizer`] sums the closed form term by term; above, the sum is
+/// evaluated in constant time (its Euler–Maclaurin form).
+pub const QUANTIZER_DIRECT_LEVELS: f64 = 4096.0;
+
+/// Terms next to the square-root end that [`quantizer`] sums when it uses the Euler–Maclaurin
+/// form for the others.
+const QUANTIZER_TAIL: u32 = 1024;
 
 /// Square law $c\,x|x|$: $N(A) = \dfrac{8cA}{3\pi}$.
 pub fn square_law(c: f64, a: f64) -> f64 {

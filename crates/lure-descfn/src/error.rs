@@ -25,6 +25,16 @@ pub enum DfError {
     /// A computation that needs a memoryless element (the dual-input describing function).
     #[error("the dual-input describing function needs a memoryless element (got `{0}` with memory)")]
     NotMemoryless(&'static str),
+    /// The numeric method integrates piece by piece between the element's breakpoints; a
+    /// quantiser with more levels below the amplitude than [`crate::numeric::MAX_PIECES`] is
+    /// refused (the closed form, the default method, has no such limit).
+    #[error("the numeric method integrates between breakpoints: the element has about {pieces:.3e} below the amplitude, more than {limit} (use the analytic method)")]
+    TooManyPieces {
+        /// The breakpoints below the amplitude.
+        pieces: f64,
+        /// The limit.
+        limit: usize,
+    },
     /// The computation produced a non-finite number.
     #[error("{0} produced a non-finite value")]
     NonFinite(&'static str),

@@ -26,10 +26,17 @@ use std::f64::consts::{FRAC_PI_2, PI};
 ///
 /// # Errors
 /// [`DfError::NotConverged`] when the adaptive quadrature of a custom element exhausts its
-/// budget (an unbounded characteristic, such as `x^sgn(x)` near 0).
+/// budget (an unbounded characteristic, such as `x^sgn(x)` near 0); [`DfError::TooManyPieces`]
+/// for a quantiser with more than [`MAX_PIECES`] levels below `a`.
 pub fn eval(e: &Element, a: f64) -> Result<Complex64, DfError> {
     if a < e.threshold() {
         return Ok(Complex64::new(0.0, 0.0));
+    }
+    if let Element::Quantizer { step } = e {
+        let pieces = (a / step + 0.5).floor();
+        if pieces > MAX_PIECES as f64 {
+            return Err(DfError::TooManyPieces { pieces, limit: MAX_PIECES });
+        }
     }
     if e.has_memory() {
         Ok(memory(e, a))
@@ -40,6 +47,10 @@ pub fn eval(e: &Element, a: f64) -> Result<Complex64, DfError> {
         Ok(static_odd(e, a))
     }
 }
+
+/// Breakpoints below the amplitude that the numeric method integrates between, at most (each
+/// piece costs one 12-point Gauss–Legendre rule).
+pub const MAX_PIECES: usize = 100_000;
 
 fn static_odd(e: &Element, a: f64) -> Complex64 {
     // Angles in (0, pi/2) where A sin(theta) meets a positive breakpoint.

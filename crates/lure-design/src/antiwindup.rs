@@ -164,6 +164,15 @@ impl Experiment {
             });
         }
         positive("t_end", t_end)?;
+        // The loop's fastest rate: the plant's poles and zeros and the controller's corners
+        // (1/Ti, 1/Td, N/Td) and its gain through the plant's high-frequency gain.
+        let hf = (plant.num().leading() / plant.den().leading()).abs();
+        let r = plant.relative_degree().max(1) as f64;
+        let mut rates = vec![plant.frequency_scale()?, (pid.kp.abs() * hf).powf(1.0 / r), 1.0 / pid.ti];
+        if pid.td > 0.0 {
+            rates.extend([1.0 / pid.td, pid.n / pid.td]);
+        }
+        crate::error::horizon("t_end", t_end, &rates)?;
         Ok(Experiment { plant: plant.clone(), pid, limits, step, t_end })
     }
 

@@ -233,15 +233,17 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
     let mut opts = SwitchedOptions::new(t_end);
     opts.dt = t_end / 200_000.0;
     if let Some(u) = exact {
-        // The relay switches about twice per ultimate period: decline a run that would spend
-        // the switch budget before its end rather than simulate until it does.
+        // The relay switches about twice per ultimate period (the relay's own period differs
+        // from Tu by the describing function's error, a few per cent for a first-order lag with
+        // dead time): decline a run that would spend half the switch budget before its end
+        // rather than simulate until it does.
         let expected = 2.0 * t_end / u.period;
-        if expected > opts.max_switches as f64 {
+        if expected > 0.5 * opts.max_switches as f64 {
             return Err(DesignError::Unsupported(format!(
-                "relay.t_end = {t_end} s holds about {expected:.3e} relay switches (two per ultimate period Tu = {:.6e} s), more than the simulation's switch budget of {}: give t_end at most {:.3e} s (40 periods, the default, are enough)",
+                "relay.t_end = {t_end} s holds about {expected:.3e} relay switches (two per ultimate period Tu = {:.6e} s), more than half the simulation's switch budget of {}: give t_end at most {:.3e} s (40 periods, the default, are enough)",
                 u.period,
                 opts.max_switches,
-                0.5 * opts.max_switches as f64 * u.period
+                0.25 * opts.max_switches as f64 * u.period
             )));
         }
     }

@@ -31,6 +31,19 @@ pub enum DesignError {
     /// A combination of options the method does not support (says which).
     #[error("{0}")]
     Unsupported(String),
+    /// A simulated horizon longer than the step budget allows: refused before the simulation
+    /// starts (see [`MAX_HORIZON_RADIANS`]).
+    #[error("{field} = {value} s is more than the simulation's budget allows: at most {limit:.3e} s ({budget:e} of the loop's time scale {scale:.3e} s, from its fastest rate)", budget = MAX_HORIZON_RADIANS)]
+    Horizon {
+        /// The parameter.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The longest accepted horizon.
+        limit: f64,
+        /// The loop's time scale $1/\omega$.
+        scale: f64,
+    },
     /// An expression (e.g. a disturbance) did not parse.
     #[error("{field}: {message}")]
     Expression {
@@ -51,6 +64,22 @@ pub enum DesignError {
     /// The describing-function layer failed.
     #[error("describing function: {0}")]
     Df(#[from] lure_descfn::DfError),
+}
+
+/// The longest simulated horizon, in units of the loop's fastest time scale $1/\omega$: the
+/// integrator takes a few steps per radian of the fastest mode at most, so $\omega T \le 10^6$
+/// keeps a design simulation within its step budget and within seconds.
+pub const MAX_HORIZON_RADIANS: f64 = 1e6;
+
+/// Refuses a horizon `t_end` longer than [`MAX_HORIZON_RADIANS`] times the time scale of the
+/// fastest of `rates` (rad/s; non-finite and non-positive ones are ignored, and with none left
+/// any horizon is accepted).
+pub(crate) fn horizon(field: &'static str, t_end: f64, rates: &[f64]) -> Result<(), DesignError> {
+    let w = rates.iter().copied().filter(|r| r.is_finite() && *r > 0.0).fold(0.0f64, f64::max);
+    if w > 0.0 && t_end * w > MAX_HORIZON_RADIANS {
+        return Err(DesignError::Horizon { field, value: t_end, limit: MAX_HORIZON_RADIANS / w, scale: 1.0 / w });
+    }
+    Ok(())
 }
 
 /// Checks that `v` is finite and positive.

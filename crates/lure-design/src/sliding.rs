@@ -405,6 +405,15 @@ impl SlidingMode {
             return Err(DesignError::Dimension { field: "x0", expected: n, got: opts.x0.len() });
         }
         positive("t_end", opts.t_end)?;
+        // The loop's fastest rate: the plant's poles and zeros, the surface's roots and, inside
+        // a boundary layer, the linear gain M/phi through the plant's high-frequency gain.
+        let mut rates = vec![self.plant.frequency_scale()?];
+        rates.extend(self.surface.poles()?.iter().map(|p| p.norm()));
+        if let (Some(phi), Some(c)) = (self.boundary_layer, self.surface.coeffs.last()) {
+            rates
+                .push(self.amplitude / phi * (self.plant.num().leading() / self.plant.den().leading()).abs() * c.abs());
+        }
+        crate::error::horizon("t_end", opts.t_end, &rates)?;
         let (a, b) = self.matrices();
         let k = DVector::from_vec(self.surface.coeffs.clone());
         let law = match self.boundary_layer {

@@ -97,6 +97,18 @@ pub enum LtiError {
         /// Degree of the polynomial.
         degree: usize,
     },
+    /// The polynomial's roots are not all representable: their magnitudes span more than the
+    /// range of doubles (e.g. $0.15625s^2 + 10^{183}s + 0.125$, roots near $10^{184}$ and
+    /// $10^{-184}$, whose companion matrix overflows).
+    #[error("the roots of the degree-{degree} polynomial span more than the range of double precision (coefficients from {min_coefficient:e} to {max_coefficient:e} in magnitude)")]
+    RootsOutOfRange {
+        /// Degree of the polynomial.
+        degree: usize,
+        /// Smallest non-zero coefficient magnitude.
+        min_coefficient: f64,
+        /// Largest coefficient magnitude.
+        max_coefficient: f64,
+    },
     /// The operation needs a delay-free (rational) plant.
     #[error("{operation} needs a rational plant without dead time")]
     DelayNotSupported {

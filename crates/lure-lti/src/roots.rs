@@ -27,7 +27,7 @@ use num_complex::Complex64;
 ///
 /// # Errors
 /// [`LtiError::RootsNotConverged`] when the bounded Schur iteration fails (not seen in practice
-/// for finite coefficients).
+/// for finite coefficients); [`LtiError::RootsOutOfRange`] when a root is not representable.
 pub fn roots(p: &Poly) -> Result<Vec<Complex64>, LtiError> {
     let c = p.coeffs();
     let Some(n) = p.degree() else {
@@ -46,6 +46,14 @@ pub fn roots(p: &Poly) -> Result<Vec<Complex64>, LtiError> {
             Err(e) => shifted_eigenvalues(&q).ok_or(e)?,
         };
         out.extend(refine(&q, raw));
+    }
+    if out.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        let mags = c.iter().map(|v| v.abs()).filter(|v| *v > 0.0);
+        return Err(LtiError::RootsOutOfRange {
+            degree: n,
+            min_coefficient: mags.clone().fold(f64::INFINITY, f64::min),
+            max_coefficient: mags.fold(0.0, f64::max),
+        });
     }
     out.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
     Ok(out)

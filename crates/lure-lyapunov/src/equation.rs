@@ -262,6 +262,22 @@ pub(crate) fn prepare(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<
 }
 
 impl Prepared {
+    /// The smallest $|\lambda_i + \lambda_j|$ (discrete: $|\lambda_i\lambda_j - 1|$) over the
+    /// eigenvalue pairs: the distance to the singular condition.
+    pub(crate) fn closest_pair(&self) -> f64 {
+        let eig = &self.eig;
+        let mut closest = f64::INFINITY;
+        for i in 0..eig.len() {
+            for j in i..eig.len() {
+                closest = closest.min(match self.kind {
+                    Kind::Continuous => (eig[i] + eig[j]).norm(),
+                    Kind::Discrete => (eig[i] * eig[j] - 1.0).norm(),
+                });
+            }
+        }
+        closest
+    }
+
     /// $DMD$ for a matrix in the original coordinates.
     pub fn to_balanced_coords(&self, m: &DMatrix<f64>) -> DMatrix<f64> {
         let d = &self.d;
@@ -304,13 +320,15 @@ pub fn solve(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<LyapunovS
     let prep = prepare(a, q, kind)?;
     let pz = prep.solve_balanced(&prep.to_balanced_coords(q))?;
     let p = prep.to_original(&pz);
+    if p.iter().any(|v| !v.is_finite()) {
+        return Err(LyapunovError::Overflow { distance: prep.closest_pair() });
+    }
     Ok(measure(a, q, p, &prep))
 }
 
 /// The residual, sep estimate and error estimate of `p` as a solution.
 pub(crate) fn measure(a: &DMatrix<f64>, q: &DMatrix<f64>, p: DMatrix<f64>, prep: &Prepared) -> LyapunovSolution {
     let kind = prep.kind;
-    let n = a.nrows();
     let eig = prep.eig.clone();
     let r = match kind {
         // A^T P = (P A)^T for the symmetric P.
@@ -327,15 +345,7 @@ pub(crate) fn measure(a: &DMatrix<f64>, q: &DMatrix<f64>, p: DMatrix<f64>, prep:
         Kind::Continuous => r.norm() / (2.0 * anorm * pn + qn),
         Kind::Discrete => r.norm() / (anorm * anorm * pn + pn + qn),
     };
-    let mut closest = f64::INFINITY;
-    for i in 0..n {
-        for j in i..n {
-            closest = closest.min(match kind {
-                Kind::Continuous => (eig[i] + eig[j]).norm(),
-                Kind::Discrete => (eig[i] * eig[j] - 1.0).norm(),
-            });
-        }
-    }
+    let closest = prep.closest_pair();
     let sep = closest.min(if pn > 0.0 { qn / pn } else { f64::INFINITY });
     let error_bound = r.norm() / sep;
     let a_stable = match kind {

@@ -70,6 +70,13 @@ pub enum LyapunovError {
         /// Its bound.
         iterations: usize,
     },
+    /// The solution exists but is not representable in double precision: an entry of $P$
+    /// exceeds the largest double (A is closer to the singular condition than Q's size allows).
+    #[error("the solution P overflows the range of doubles (A is too close to a singular Lyapunov operator for this Q: the smallest |l_i + l_j| or |l_i l_j - 1| is {distance:e})")]
+    Overflow {
+        /// The smallest distance of A's eigenvalue pairs to the singular condition.
+        distance: f64,
+    },
     /// A system or candidate function error.
     #[error("{0}")]
     Expr(#[from] lure_expr::ExprError),
