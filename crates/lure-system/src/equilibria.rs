@@ -223,6 +223,16 @@ impl Solver<'_> {
             return Step::Failed;
         }
         let dx: Vec<Interval> = x.iter().zip(&c).map(|(v, &ci)| fix(*v - Interval::point(ci))).collect();
+        // The mean-value form F(c) + J(X)(X - c), often much tighter than F(X) on small boxes.
+        for i in 0..n {
+            let mut acc = fc[i];
+            for j in 0..n {
+                acc = fix(acc + fix(jx[i * n + j] * dx[j]));
+            }
+            if excludes_zero(acc) {
+                return Step::Excluded;
+            }
+        }
         let mut k = Vec::with_capacity(n);
         for i in 0..n {
             let mut acc = Interval::point(c[i]);

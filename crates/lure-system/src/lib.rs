@@ -43,6 +43,7 @@ pub mod error;
 pub mod linear;
 mod rigor;
 pub mod spectrum;
+mod svd;
 pub mod system;
 
 pub use equilibria::{EquilibriaReport, Equilibrium, EquilibriumOptions, EquilibriumSet, Kind, SetShape, Undecided};

@@ -86,10 +86,10 @@ pub fn rank(k: &DMatrix<f64>) -> Result<RankTest, SystemError> {
     if k.is_empty() {
         return Ok(RankTest { rank: 0, tolerance: 0.0, singular_values: Vec::new() });
     }
-    let dim = k.nrows().min(k.ncols());
-    let svd = nalgebra::linalg::SVD::try_new(k.clone(), false, false, f64::EPSILON, 200 * dim.max(10))
-        .ok_or(SystemError::NotFinite { what: "the SVD of a Kalman matrix" })?;
-    let mut s: Vec<f64> = svd.singular_values.iter().copied().collect();
+    let mut s = crate::svd::singular_values(crate::svd::complexify(k));
+    if s.iter().any(|v| !v.is_finite()) {
+        return Err(SystemError::NotFinite { what: "the singular values of a Kalman matrix" });
+    }
     s.sort_by(|a, b| b.total_cmp(a));
     let tolerance = k.nrows().max(k.ncols()) as f64 * f64::EPSILON * s[0];
     let rank = s.iter().filter(|&&v| v > tolerance).count();

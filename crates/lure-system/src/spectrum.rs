@@ -76,24 +76,20 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>, SystemError> {
     Ok(ev)
 }
 
-/// The smallest singular value of a complex matrix (nalgebra's SVD, bounded iterations);
-/// `None` when it does not converge.
+/// The smallest singular value of a complex matrix (one-sided Jacobi).
 pub(crate) fn sigma_min(m: DMatrix<Complex64>) -> Option<f64> {
-    let k = m.nrows().min(m.ncols());
-    let svd = nalgebra::linalg::SVD::try_new(m, false, false, f64::EPSILON, 200 * k.max(10))?;
-    svd.singular_values.iter().copied().reduce(f64::min)
+    crate::svd::singular_values(m).into_iter().reduce(f64::min).filter(|v| v.is_finite())
 }
 
-/// The smallest singular triplet $(\sigma, u, v)$ of a complex matrix.
+/// The smallest singular triplet $(\sigma, u, v)$, $M v = \sigma u$, of a wide or square
+/// complex matrix $M$ (from the SVD of $M^H$).
 pub(crate) fn sigma_min_triplet(
     m: DMatrix<Complex64>,
 ) -> Option<(f64, nalgebra::DVector<Complex64>, nalgebra::DVector<Complex64>)> {
-    let k = m.nrows().min(m.ncols());
-    let svd = nalgebra::linalg::SVD::try_new(m, true, true, f64::EPSILON, 200 * k.max(10))?;
-    let (idx, s) = svd.singular_values.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1))?;
-    let u = svd.u.as_ref()?.column(idx).into_owned();
-    let v = svd.v_t.as_ref()?.row(idx).adjoint();
-    Some((s, u, v))
+    // M^H = U S V^H, so M = V S U^H: left vectors of M are V's columns, right ones U's.
+    let (s, uu, vv) = crate::svd::jacobi(m.adjoint());
+    let (idx, smin) = s.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    smin.is_finite().then(|| (smin, vv.column(idx).into_owned(), uu.column(idx).into_owned()))
 }
 
 fn shifted(b: &DMatrix<f64>, w: f64) -> DMatrix<Complex64> {
@@ -194,6 +190,7 @@ pub fn invariant_subspaces(a: &DMatrix<f64>, stable_dim: usize) -> Option<(DMatr
     let mut s = b.clone();
     let mut converged = false;
     let mut scale = true;
+    let mut previous = f64::INFINITY;
     for _ in 0..100 {
         let lu = s.clone().lu();
         let inv = lu.try_inverse()?;
@@ -212,10 +209,13 @@ pub fn invariant_subspaces(a: &DMatrix<f64>, stable_dim: usize) -> Option<(DMatr
         if change < 1e-2 {
             scale = false;
         }
-        if change < 1e-14 * n as f64 {
+        // Quadratic convergence ends in rounding noise: stop when the change is at that level
+        // or has stopped decreasing once small.
+        if change < 1e-14 * n as f64 || (change < 1e-8 && change >= previous) {
             converged = true;
             break;
         }
+        previous = change;
     }
     if !converged {
         return None;
@@ -225,15 +225,16 @@ pub fn invariant_subspaces(a: &DMatrix<f64>, stable_dim: usize) -> Option<(DMatr
         if k == 0 {
             return Some(DMatrix::zeros(n, 0));
         }
-        let svd = nalgebra::linalg::SVD::try_new(p, true, false, f64::EPSILON, 200 * n.max(10))?;
+        let (sv, u, _) = crate::svd::jacobi(crate::svd::complexify(&p));
         let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
+        order.sort_by(|&i, &j| sv[j].total_cmp(&sv[i]));
         // A projector's singular values are 0 or >= 1: the rank must show.
-        if svd.singular_values[order[k - 1]] < 0.5 || (k < n && svd.singular_values[order[k]] > 0.5) {
+        if sv[order[k - 1]] < 0.5 || (k < n && sv[order[k]] > 0.5) {
             return None;
         }
-        let u = svd.u.as_ref()?;
-        let v = DMatrix::from_fn(n, k, |i, c| u[(i, order[c])] * d[i]);
+        // P is real, so its range has a real basis: the real parts of the (phase-free)
+        // leading vectors of a real matrix are those vectors.
+        let v = DMatrix::from_fn(n, k, |i, c| u[(i, order[c])].re * d[i]);
         Some(v.qr().q())
     };
     let vs = basis((&id - &s) * 0.5, stable_dim)?;
