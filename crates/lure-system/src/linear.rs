@@ -2,7 +2,7 @@
 //! at a point, with controllability, observability, their distances and the transfer function.
 
 use crate::error::SystemError;
-use crate::spectrum::{eigenvalues, sigma_min, sigma_min_triplet};
+use crate::spectrum::{eigenvalues, sigma_min};
 use crate::system::System;
 use lure_lti::{Poly, Tf};
 use nalgebra::DMatrix;
@@ -118,55 +118,110 @@ pub fn controllability_matrix(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64
 /// $-\nabla\sigma$, with $\partial\sigma/\partial\operatorname{Re}\lambda =
 /// -\operatorname{Re}(u^H v_x)$ and $\partial\sigma/\partial\operatorname{Im}\lambda =
 /// \operatorname{Im}(u^H v_x)$ from the singular vectors $(u, v)$ of $\sigma_{\min}$ ($v_x$: the
-/// first $n$ entries of $v$), the step grown by 1.5 on success and halved on failure, at most
-/// 60 steps per seed, stopping when the step is below $10^{-10}(1 + |\lambda|)$.
+/// first $n$ entries of $v$, so $u^H v_x = \overline{u^H (A - \lambda I) u}/\sigma$), the step
+/// grown by 1.5 on success and halved on failure, at most 60 steps per seed, stopping when the
+/// step is below $10^{-7}(1 + |\lambda|)$. During the search $\sigma_{\min}^2$ is the smallest
+/// eigenvalue of $(A - \lambda I)(A - \lambda I)^H + BB^H$ by warm-started inverse iteration
+/// (a Cholesky factorisation per point); the value reported is recomputed at the minimiser by
+/// the one-sided Jacobi SVD of the pencil, accurate to about $\varepsilon\|[A, B]\|$.
 ///
 /// **Accuracy.** The value is $\sigma_{\min}$ at an actual $\lambda$, so it is an upper bound
-/// of the distance (to the SVD's rounding, $\approx \varepsilon\|[A, B]\|$), and a local
-/// minimum to about $10^{-10}$ relative. It is the global minimum when the minimiser's basin
-/// contains an eigenvalue of $A$ (typical: the minimiser tends to an eigenvalue as the
-/// distance tends to 0), but that is not guaranteed; no lower bound is computed.
+/// of the distance (to that rounding), and a local minimum: $\lambda$ to about
+/// $10^{-7}(1 + |\lambda|)$, $\sigma$ to second order in that. It is the global minimum when the
+/// minimiser's basin contains an eigenvalue of $A$ (typical: the minimiser tends to an
+/// eigenvalue as the distance tends to 0), but that is not guaranteed; no lower bound is
+/// computed.
 ///
 /// Returns `None` when an SVD fails to converge.
 pub fn distance_to_uncontrollability(a: &DMatrix<f64>, b: &DMatrix<f64>, eigs: &[Complex64]) -> Option<Distance> {
     let n = a.nrows();
     let m = b.ncols();
+    let ac = a.map(|x| Complex64::new(x, 0.0));
+    let bb = b.map(|x| Complex64::new(x, 0.0));
+    let bbh = &bb * bb.adjoint();
     let pencil = |l: Complex64| {
         DMatrix::from_fn(n, n + m, |i, j| {
             if j < n {
-                Complex64::new(a[(i, j)], 0.0) - if i == j { l } else { Complex64::new(0.0, 0.0) }
+                ac[(i, j)] - if i == j { l } else { Complex64::new(0.0, 0.0) }
             } else {
-                Complex64::new(b[(i, j - n)], 0.0)
+                bb[(i, j - n)]
             }
         })
     };
+    // sigma_min^2 = lambda_min((A - l I)(A - l I)^H + B B^H) by inverse iteration (Cholesky),
+    // warm-started: cheap, accurate to eps ||M||^2 / sigma, used for the search only.
+    let fast =
+        |l: Complex64, warm: &nalgebra::DVector<Complex64>| -> Option<(f64, nalgebra::DVector<Complex64>, Complex64)> {
+            let mut al = ac.clone();
+            for i in 0..n {
+                al[(i, i)] -= l;
+            }
+            let g = &al * al.adjoint() + &bbh;
+            let gn = g.norm();
+            let chol = g.clone().cholesky()?;
+            let mut x = warm.clone();
+            let mut mu = 0.0;
+            for _ in 0..40 {
+                let y = chol.solve(&x);
+                let yn = y.norm();
+                if !(yn.is_finite() && yn > 0.0) {
+                    return None;
+                }
+                x = y / Complex64::new(yn, 0.0);
+                // 1/||G^-1 x|| for the previous unit x: converges to lambda_min from above.
+                let next = 1.0 / yn;
+                let done = (mu - next).abs() <= 1e-13 * next + 1e-15 * gn;
+                mu = next;
+                if done {
+                    break;
+                }
+            }
+            let sigma = mu.max(0.0).sqrt();
+            if sigma == 0.0 {
+                return None;
+            }
+            // u^H v_x with v = M^H u / sigma: conj(u^H (A - l I) u) / sigma.
+            let w = x.dotc(&(&al * &x)).conj() / sigma;
+            Some((sigma, x, w))
+        };
+    let start = nalgebra::DVector::from_element(n, Complex64::new(1.0 / (n as f64).sqrt(), 0.0));
     let mut evaluations = 0;
-    let mut seeds: Vec<(f64, Complex64)> = Vec::new();
+    let mut seeds: Vec<(f64, Complex64, nalgebra::DVector<Complex64>)> = Vec::new();
+    let mut candidates: Vec<Complex64> = Vec::new();
     for z in eigs {
         let z = Complex64::new(z.re, z.im.abs());
-        if seeds.iter().any(|(_, s)| (s - z).norm() <= 1e-12 * (1.0 + z.norm())) {
+        if candidates.iter().any(|s| (s - z).norm() <= 1e-12 * (1.0 + z.norm())) {
             continue;
         }
-        evaluations += 1;
-        seeds.push((sigma_min(pencil(z))?, z));
+        candidates.push(z);
     }
-    if seeds.is_empty() {
+    if candidates.is_empty() {
+        candidates.push(Complex64::new(0.0, 0.0));
+    }
+    for &z in &candidates {
         evaluations += 1;
-        seeds.push((sigma_min(pencil(Complex64::new(0.0, 0.0)))?, Complex64::new(0.0, 0.0)));
+        match fast(z, &start) {
+            Some((s, u, _)) => seeds.push((s, z, u)),
+            // Cholesky breaks down: (numerically) singular, the distance is at rounding level.
+            None => seeds.push((0.0, z, start.clone())),
+        }
     }
     seeds.sort_by(|p, q| p.0.total_cmp(&q.0));
     let scale = a.norm() + b.norm();
-    let mut best = Distance { value: seeds[0].0, at: seeds[0].1, evaluations: 0 };
-    for &(_, z0) in seeds.iter().take(3) {
-        let mut l = z0;
-        let (mut s, mut u, mut v) = sigma_min_triplet(pencil(l))?;
+    let mut points: Vec<Complex64> = Vec::new();
+    for (s0, z0, u0) in seeds.iter().take(3) {
+        let (mut l, mut s, mut u) = (*z0, *s0, u0.clone());
+        if s == 0.0 {
+            points.push(l);
+            continue;
+        }
+        let Some((_, _, mut w)) = fast(l, &u) else {
+            points.push(l);
+            continue;
+        };
         evaluations += 1;
         let mut step = s.max(1e-6 * scale).max(f64::MIN_POSITIVE);
         for _ in 0..60 {
-            if s == 0.0 {
-                break;
-            }
-            let w: Complex64 = (0..n).map(|i| u[i].conj() * v[i]).sum();
             let g = Complex64::new(-w.re, w.im);
             let gn = g.norm();
             if gn < 1e-14 {
@@ -174,24 +229,33 @@ pub fn distance_to_uncontrollability(a: &DMatrix<f64>, b: &DMatrix<f64>, eigs: &
             }
             let trial = l - g * (step / gn);
             evaluations += 1;
-            let (st, ut, vt) = sigma_min_triplet(pencil(trial))?;
-            if st < s {
-                (l, s, u, v) = (trial, st, ut, vt);
-                step *= 1.5;
-            } else {
-                step *= 0.5;
+            match fast(trial, &u) {
+                Some((st, ut, wt)) if st < s => {
+                    (l, s, u, w) = (trial, st, ut, wt);
+                    step *= 1.5;
+                }
+                Some(_) => step *= 0.5,
+                None => {
+                    l = trial;
+                    break;
+                }
             }
-            if step < 1e-10 * (1.0 + l.norm()) {
+            if step < 1e-7 * (1.0 + l.norm()) {
                 break;
             }
         }
-        if s < best.value {
-            best = Distance { value: s, at: l, evaluations: 0 };
+        points.push(l);
+    }
+    // The values reported come from the accurate (Jacobi) SVD at the points found.
+    let mut best: Option<Distance> = None;
+    for l in points {
+        evaluations += 1;
+        let v = sigma_min(pencil(l))?;
+        if best.is_none_or(|d| v < d.value) {
+            best = Some(Distance { value: v, at: Complex64::new(l.re, l.im.abs()), evaluations: 0 });
         }
     }
-    best.at = Complex64::new(best.at.re, best.at.im.abs());
-    best.evaluations = evaluations;
-    Some(best)
+    best.map(|d| Distance { evaluations, ..d })
 }
 
 /// The transfer function $C(sI - A)^{-1}B + D$ of a single-input single-output model, from

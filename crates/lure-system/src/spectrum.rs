@@ -81,17 +81,6 @@ pub(crate) fn sigma_min(m: DMatrix<Complex64>) -> Option<f64> {
     crate::svd::singular_values(m).into_iter().reduce(f64::min).filter(|v| v.is_finite())
 }
 
-/// The smallest singular triplet $(\sigma, u, v)$, $M v = \sigma u$, of a wide or square
-/// complex matrix $M$ (from the SVD of $M^H$).
-pub(crate) fn sigma_min_triplet(
-    m: DMatrix<Complex64>,
-) -> Option<(f64, nalgebra::DVector<Complex64>, nalgebra::DVector<Complex64>)> {
-    // M^H = U S V^H, so M = V S U^H: left vectors of M are V's columns, right ones U's.
-    let (s, uu, vv) = crate::svd::jacobi(m.adjoint());
-    let (idx, smin) = s.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1))?;
-    smin.is_finite().then(|| (smin, vv.column(idx).into_owned(), uu.column(idx).into_owned()))
-}
-
 fn shifted(b: &DMatrix<f64>, w: f64) -> DMatrix<Complex64> {
     DMatrix::from_fn(b.nrows(), b.ncols(), |i, j| Complex64::new(b[(i, j)], if i == j { -w } else { 0.0 }))
 }

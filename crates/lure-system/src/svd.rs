@@ -12,19 +12,42 @@ use num_complex::Complex64;
 
 /// The thin SVD $A = U \Sigma V^H$ of a matrix with at least as many rows as columns:
 /// `(sigma, U, V)`, $\sigma$ unsorted, in the order of the columns of $A$. Pairs of columns are
-/// rotated until every pair is orthogonal to $10^{-15}$ relative (at most 80 sweeps).
-pub(crate) fn jacobi(mut a: DMatrix<Complex64>) -> (Vec<f64>, DMatrix<Complex64>, DMatrix<Complex64>) {
+/// rotated until every pair is orthogonal to $\max(p\varepsilon, 10^{-15})$ relative, $p$ the
+/// number of rows (at most 80 sweeps).
+pub(crate) fn jacobi(a: DMatrix<Complex64>) -> (Vec<f64>, DMatrix<Complex64>, DMatrix<Complex64>) {
+    jacobi_impl(a, true)
+}
+
+/// Rotates columns `i < j` of a column-major `p`-row buffer by the complex Jacobi rotation.
+fn rotate(buf: &mut [Complex64], p: usize, i: usize, j: usize, c: f64, s: f64, e: Complex64) {
+    let (left, right) = buf.split_at_mut(j * p);
+    let ci = &mut left[i * p..(i + 1) * p];
+    let cj = &mut right[..p];
+    let ec = e.conj();
+    for (x, y) in ci.iter_mut().zip(cj.iter_mut()) {
+        let (xv, yv) = (*x, *y * ec);
+        *x = xv * c - yv * s;
+        *y = xv * s + yv * c;
+    }
+}
+
+fn jacobi_impl(mut a: DMatrix<Complex64>, want_v: bool) -> (Vec<f64>, DMatrix<Complex64>, DMatrix<Complex64>) {
     let (p, q) = (a.nrows(), a.ncols());
-    let mut v = DMatrix::<Complex64>::identity(q, q);
+    let mut v = if want_v { DMatrix::<Complex64>::identity(q, q) } else { DMatrix::zeros(0, 0) };
+    let norm2 = |col: &[Complex64]| col.iter().map(|z| z.norm_sqr()).sum::<f64>();
+    // Orthogonality below the rounding of the inner product (p eps) cannot be asked for.
+    let tol = (p as f64 * f64::EPSILON).max(1e-15);
     for _sweep in 0..80 {
         let mut rotated = false;
         for i in 0..q {
             for j in i + 1..q {
-                let alpha: f64 = a.column(i).iter().map(|z| z.norm_sqr()).sum();
-                let beta: f64 = a.column(j).iter().map(|z| z.norm_sqr()).sum();
-                let gamma: Complex64 = a.column(i).iter().zip(a.column(j).iter()).map(|(x, y)| x.conj() * y).sum();
+                let buf = a.as_slice();
+                let (ci, cj) = (&buf[i * p..(i + 1) * p], &buf[j * p..(j + 1) * p]);
+                let alpha = norm2(ci);
+                let beta = norm2(cj);
+                let gamma: Complex64 = ci.iter().zip(cj).map(|(x, y)| x.conj() * y).sum();
                 let g = gamma.norm();
-                if alpha == 0.0 || beta == 0.0 || g <= 1e-15 * (alpha * beta).sqrt() || !g.is_finite() {
+                if alpha == 0.0 || beta == 0.0 || g <= tol * (alpha * beta).sqrt() || !g.is_finite() {
                     continue;
                 }
                 rotated = true;
@@ -34,15 +57,9 @@ pub(crate) fn jacobi(mut a: DMatrix<Complex64>) -> (Vec<f64>, DMatrix<Complex64>
                 let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = c * t;
-                for k in 0..p {
-                    let (x, y) = (a[(k, i)], a[(k, j)] * e.conj());
-                    a[(k, i)] = x * c - y * s;
-                    a[(k, j)] = x * s + y * c;
-                }
-                for k in 0..q {
-                    let (x, y) = (v[(k, i)], v[(k, j)] * e.conj());
-                    v[(k, i)] = x * c - y * s;
-                    v[(k, j)] = x * s + y * c;
+                rotate(a.as_mut_slice(), p, i, j, c, s, e);
+                if want_v {
+                    rotate(v.as_mut_slice(), q, i, j, c, s, e);
                 }
             }
         }
@@ -50,8 +67,7 @@ pub(crate) fn jacobi(mut a: DMatrix<Complex64>) -> (Vec<f64>, DMatrix<Complex64>
             break;
         }
     }
-    let _ = p;
-    let sigma: Vec<f64> = (0..q).map(|k| a.column(k).iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt()).collect();
+    let sigma: Vec<f64> = (0..q).map(|k| norm2(&a.as_slice()[k * p..(k + 1) * p]).sqrt()).collect();
     let mut u = a;
     for (k, &s) in sigma.iter().enumerate() {
         if s > 0.0 {
@@ -64,7 +80,7 @@ pub(crate) fn jacobi(mut a: DMatrix<Complex64>) -> (Vec<f64>, DMatrix<Complex64>
 /// The singular values of any matrix (of $A^H$ when $A$ is wide).
 pub(crate) fn singular_values(a: DMatrix<Complex64>) -> Vec<f64> {
     let a = if a.nrows() < a.ncols() { a.adjoint() } else { a };
-    jacobi(a).0
+    jacobi_impl(a, false).0
 }
 
 /// Real matrices through the complex routine.
