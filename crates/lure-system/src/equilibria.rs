@@ -669,7 +669,7 @@ impl System {
                 EquilibriumSet { shape, boxes: count, hull: h, dimension_estimate, points: pts, max_residual }
             })
             .collect();
-        sets.sort_by(|p, q| q.boxes.cmp(&p.boxes));
+        sets.sort_by_key(|s| std::cmp::Reverse(s.boxes));
         Undecided { count: boxes.len(), hull: Some(hull), sets }
     }
 

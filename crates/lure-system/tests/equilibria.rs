@@ -66,12 +66,12 @@ fn lorenz_three_equilibria_with_closed_form_eigenvalues() {
     let l = 0.5 * (-11.0 + d);
     let v = nalgebra::DVector::from_vec(vec![10.0, 10.0 + l, 0.0]).normalize();
     assert_relative_eq!((u.column(0).dot(&v)).abs(), 1.0, epsilon = 1e-12);
-    // C±: l = -13.854577914596037696, 0.093955623964685514569 ± 10.194505220927849632 i
+    // C±: l = -13.854_577_914_596_038, 0.093_955_623_964_685_51 ± 10.194_505_220_927_85 i
     // (mpmath.polyroots, 30 digits): a saddle with a two-dimensional unstable subspace.
     let cubic = [
-        Complex64::new(-13.854577914596037696, 0.0),
-        Complex64::new(0.093955623964685514569, 10.194505220927849632),
-        Complex64::new(0.093955623964685514569, -10.194505220927849632),
+        Complex64::new(-13.854_577_914_596_038, 0.0),
+        Complex64::new(0.093_955_623_964_685_51, 10.194_505_220_927_85),
+        Complex64::new(0.093_955_623_964_685_51, -10.194_505_220_927_85),
     ];
     for e in [&r.equilibria[0], &r.equilibria[2]] {
         assert_eigs(&e.eigenvalues, &cubic, 1e-13);
