@@ -199,7 +199,7 @@ impl Solver<'_> {
 
     /// One Krawczyk step $K(X) = c - Y F(c) + (I - Y J(X))(X - c)$ (Krawczyk, "Newton-Algorithmen
     /// zur Bestimmung von Nullstellen mit Fehlerschranken", Computing 4, 1969; Moore, Kearfott
-    /// and Cloud, *Introduction to Interval Analysis*, SIAM 2009, §8.4).
+    /// and Cloud, *Introduction to Interval Analysis*, SIAM 2009, ch. 8).
     fn krawczyk(&self, x: &[Interval], center: Option<&[f64]>) -> Step {
         let n = self.n;
         let c: Vec<f64> = match center {
@@ -334,12 +334,11 @@ impl System {
     /// **Algorithm.** Branch and bound on boxes, breadth first, within `options.max_boxes`:
     /// a box $X$ is *excluded* when the interval extension $F(X)$ misses 0 in some component,
     /// or when the Krawczyk image $K(X)$ misses $X$; it holds exactly one zero when
-    /// $K(X) \subset \operatorname{int} X$ (Krawczyk 1969; Moore, Kearfott & Cloud 2009, Thm 8.2
-    /// and §8.4); else $X \leftarrow K(X) \cap X$ when that halves the box, otherwise $X$ is
+    /// $K(X) \subset \operatorname{int} X$ (Krawczyk 1969; Moore, Kearfott & Cloud 2009, ch. 8); else $X \leftarrow K(X) \cap X$ when that halves the box, otherwise $X$ is
     /// bisected across its widest side relative to the window. The interval Jacobian $J(X)$
     /// is the interval evaluation of the exact symbolic derivatives (constants folded only when
     /// exact). A box smaller than $10^{-4}$ of the window that resists is retried by
-    /// $\varepsilon$-inflation (Rump, 1983): Newton's method from its midpoint, then the
+    /// $\varepsilon$-inflation (Rump, "Solving algebraic problems with high accuracy", 1983): Newton's method from its midpoint, then the
     /// Krawczyk test on the hull of the box and the Newton point widened by 10 % — this
     /// certifies the zeros that lie on a bisection face. A certified zero's box is refined by
     /// repeated $K(X) \cap X$; two certificates whose enclosure lies in the other's box are one
@@ -355,7 +354,7 @@ impl System {
     /// and of `sat` its slope, whose interval extensions give $[-1, 1]$ and $[0, 1]$ across a
     /// kink: $J$ evaluated on a slightly widened box encloses Clarke's generalised Jacobian,
     /// and Clarke's mean value theorem (Clarke, *Optimization and Nonsmooth Analysis*, 1983,
-    /// Thm 2.5.1, Prop. 2.6.5) keeps the Krawczyk proof valid. With `sgn` (discontinuous) boxes
+    /// §2.5–2.6: the gradient formula and the mean value theorem for the generalised Jacobian) keeps the Krawczyk proof valid. With `sgn` (discontinuous) boxes
     /// are only excluded; those that remain are undecided.
     ///
     /// **Kind.** At each equilibrium $A = J(x)$ is evaluated in floating point; the true
