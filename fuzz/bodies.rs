@@ -1,21 +1,22 @@
 //! The bodies of the fuzz targets, shared with the regression test that replays every saved
 //! finding (`tests/tests/fuzz_regressions.rs`). Each panics only on a broken invariant.
 //!
-//! The including crate provides `crate::input` (the CLI's readers).
+//! The files are read by `lure::io`, the readers of the command line.
 
-use crate::input;
+use lure::io as input;
 
-/// A loop file through the CLI's reader and then the whole `analyze` pipeline (prediction,
+/// A loop file through the reader of `lure::io` and then the whole `analyze` pipeline (prediction,
 /// exact orbits, circle and Popov criteria, Hurwitz sector) and a short simulation.
 pub fn loop_file(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let Ok(doc) = input::parse_toml(text, "fuzz") else { return };
-    let Ok((g, e)) = input::loop_doc(&doc) else { return };
+    let Ok(lp) = input::loop_doc(&doc) else { return };
+    let (g, e) = (lp.plant, lp.element);
     let _ = lure_sector::hurwitz_sector(&g);
     let Some(e) = e else { return };
     let lp = lure::Loop::new(g.clone(), e.clone());
     if let Ok(r) = lp.report() {
-        for lc in &r.prediction.limit_cycles {
+        for lc in r.cycles.iter().map(|c| &c.predicted) {
             assert!(lc.amplitude.is_finite() && lc.frequency.is_finite());
         }
     }
@@ -23,11 +24,11 @@ pub fn loop_file(data: &[u8]) {
     let _ = lure::sim::simulate(&g, &e, &opts);
 }
 
-/// A planar-system file through the CLI's reader, then equilibria and a small portrait.
+/// A planar-system file through the reader of `lure::io`, then equilibria and a small portrait.
 pub fn system_file(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let Ok(doc) = input::parse_toml(text, "fuzz") else { return };
-    let Ok(sf) = input::system(doc) else { return };
+    let Ok(sf) = input::system_doc(doc) else { return };
     if let Ok(eq) = lure_phaseplane::equilibria(&sf.system, &sf.window) {
         for p in &eq.points {
             assert!(p.x[0].is_finite() && p.x[1].is_finite());

@@ -4,10 +4,6 @@
 
 #[path = "../../fuzz/bodies.rs"]
 mod bodies;
-#[path = "../../crates/lure-cli/src/fail.rs"]
-mod fail;
-#[path = "../../crates/lure-cli/src/input.rs"]
-mod input;
 
 use std::time::{Duration, Instant};
 

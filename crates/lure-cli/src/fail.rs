@@ -23,6 +23,22 @@ impl Failure {
     }
 }
 
+impl From<lure::Error> for Failure {
+    fn from(e: lure::Error) -> Self {
+        if e.is_input() {
+            Failure::input(e)
+        } else {
+            Failure::internal(e)
+        }
+    }
+}
+
+impl From<lure::io::IoError> for Failure {
+    fn from(e: lure::io::IoError) -> Self {
+        lure::Error::from(e).into()
+    }
+}
+
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }

@@ -1,17 +1,17 @@
 //! The `lure` command: analysis of nonlinear feedback loops (see CLI.md for the contract).
 
-mod cmd_design;
-mod cmd_df;
-mod cmd_lyap;
-mod cmd_lyapunov;
-mod cmd_plant;
-mod cmd_portrait;
-mod cmd_sector;
-mod cmd_sim;
+mod analyze;
+mod design;
+mod df;
 mod fail;
-mod input;
-mod json;
-mod plot;
+mod lyap;
+mod output;
+mod plant;
+mod portrait;
+mod roa;
+mod sector;
+mod simulate;
+mod vdot;
 
 use clap::{Parser, Subcommand};
 use fail::Failure;
@@ -206,31 +206,31 @@ enum DesignMethod {
     },
 }
 
+/// Runs one command: each subcommand's file reads its input, computes its report through the
+/// `lure` facade and prints it.
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
-        Command::Plant { file, max_frequency, json } => cmd_plant::run(&file, max_frequency, json),
+        Command::Plant { file, max_frequency, json } => plant::run(&file, max_frequency, json),
         Command::Df { element, amplitudes, method, bias, json } => {
-            cmd_df::df(&element, &amplitudes, method.as_deref(), bias, json)
+            df::run(&element, &amplitudes, method.as_deref(), bias, json)
         }
-        Command::Analyze { file, json, plot } => cmd_df::analyze(&file, json, plot.as_deref()),
+        Command::Analyze { file, json, plot } => analyze::run(&file, json, plot.as_deref()),
         Command::Simulate { file, t_end, y0, dt, json, plot } => {
-            cmd_sim::run(&file, t_end, y0, dt, json, plot.as_deref())
+            simulate::run(&file, t_end, y0, dt, json, plot.as_deref())
         }
         Command::Portrait { file, json, plot, trajectories } => {
-            cmd_portrait::run(&file, json, plot.as_deref(), trajectories)
+            portrait::run(&file, json, plot.as_deref(), trajectories)
         }
-        Command::Lyap { a, q, json } => cmd_lyap::run(&a, q.as_deref(), json),
-        Command::Vdot { file, v, json } => cmd_lyapunov::run_vdot(&file, &v, json),
-        Command::Roa { file, json } => cmd_lyapunov::run_roa(&file, json),
+        Command::Lyap { a, q, json } => lyap::run(&a, q.as_deref(), json),
+        Command::Vdot { file, v, json } => vdot::run(&file, &v, json),
+        Command::Roa { file, json } => roa::run(&file, json),
+        Command::Sector { file, sector, json, plot } => sector::run(&file, sector.as_deref(), json, plot.as_deref()),
         Command::Design { method } => match method {
-            DesignMethod::Sliding { file, json, plot } => cmd_design::sliding(&file, json, plot.as_deref()),
-            DesignMethod::Antiwindup { file, json, plot } => cmd_design::antiwindup(&file, json, plot.as_deref()),
-            DesignMethod::Autotune { file, json, plot } => cmd_design::autotune_cmd(&file, json, plot.as_deref()),
-            DesignMethod::Compensate { file, json, plot } => cmd_design::compensate_cmd(&file, json, plot.as_deref()),
+            DesignMethod::Sliding { file, json, plot } => design::sliding::run(&file, json, plot.as_deref()),
+            DesignMethod::Antiwindup { file, json, plot } => design::antiwindup::run(&file, json, plot.as_deref()),
+            DesignMethod::Autotune { file, json, plot } => design::autotune::run(&file, json, plot.as_deref()),
+            DesignMethod::Compensate { file, json, plot } => design::compensate::run(&file, json, plot.as_deref()),
         },
-        Command::Sector { file, sector, json, plot } => {
-            cmd_sector::run(&file, sector.as_deref(), json, plot.as_deref())
-        }
     }
 }
 

@@ -1,11 +1,53 @@
 //! **lure** — analysis of nonlinear feedback systems: a linear plant $G(s)$ with a hard
 //! nonlinearity $f$ in unity negative feedback (the Lur'e problem), and planar systems.
 //!
-//! This crate re-exports the workspace, one module per crate, and adds [`Loop`], whose
-//! [`Loop::report`] runs everything that applies to a loop.
+//! This crate is the API boundary of the workspace: it reads the input files ([`io`], the only
+//! module of the workspace that does I/O), computes every report the `lure` command prints
+//! (one function and one report type per command: its text is its `Display`, its JSON its
+//! `to_json` with the feature `serde`, its figures SVG documents), and re-exports the
+//! workspace's crates, one module per crate.
+//!
+//! # Entry points
+//!
+//! | input ([`io`]) | report function | report | command |
+//! |---|---|---|---|
+//! | [`io::read_loop`] | [`plant()`] | [`PlantReport`] | `lure plant` |
+//! | [`io::inline_element`], [`io::number_list`] | [`df()`] | [`DfReport`] | `lure df` |
+//! | [`io::read_loop`] | [`analyze()`] | [`AnalyzeReport`] (each [`Cycle`] with its exact orbit or the reason there is none) | `lure analyze` |
+//! | [`io::read_loop`] | [`simulate()`] | [`SimulateReport`] | `lure simulate` |
+//! | [`io::read_system`] | [`portrait()`] | [`PortraitReport`] | `lure portrait` |
+//! | [`io::matrix`] | [`lyap()`] | [`LyapReport`] | `lure lyap` |
+//! | [`io::read_system`] | [`vdot()`] | [`VdotReport`] | `lure vdot` |
+//! | [`io::read_system`] | [`roa()`] | [`RoaReport`] | `lure roa` |
+//! | [`io::read_loop`], [`io::sector_bounds`] | [`absolute_stability()`] | [`SectorCriteriaReport`] | `lure sector` |
+//! | [`io::read_sliding`] | [`sliding()`] | [`SlidingReport`] | `lure design sliding` |
+//! | [`io::read_antiwindup`] | [`antiwindup()`] | [`AntiwindupReport`] | `lure design antiwindup` |
+//! | [`io::read_autotune`] | [`autotune()`] | [`AutotuneReport`] | `lure design autotune` |
+//! | [`io::read_compensate`] | [`compensate()`] | [`CompensateReport`] | `lure design compensate` |
+//!
+//! Every report function returns [`Error`] (one line, naming the field; [`Error::is_input`]
+//! tells a refused input from a failed computation). Figures are [`Figure`]s (a file name and
+//! an SVG document). [`Loop::report`] runs everything that applies to a loop built in code.
+//!
+//! The chapter's Example 3 from its file, as `lure analyze` prints it (see also
+//! `examples/loop_report.rs`):
+//!
+//! ```
+//! let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/example3-saturation.toml");
+//! let lp = lure::io::read_loop(std::path::Path::new(file))?;
+//! let report = lure::analyze(&lp)?;
+//! let text = report.to_string();
+//! assert!(text.starts_with("Describing-function analysis: saturation before G(s) of order 3"));
+//! // The exact orbit continuing the prediction, or the reason there is none.
+//! assert!(report.cycles[0].paired().is_some() && report.cycles[0].missing_reason().is_none());
+//! # Ok::<(), lure::Error>(())
+//! ```
+//!
+//! # Modules
 //!
 //! | module | what |
 //! |---|---|
+//! | [`io`] | loop, system and design files (TOML), inline elements, number lists and matrices |
 //! | [`lti`] | $G(s) = N(s)/D(s)\,e^{-sT}$, exact crossings of the real axis |
 //! | [`nonlinearities`] | the catalogue, sectors $k_1x^2 \le xf(x) \le k_2x^2$, memory and guards |
 //! | [`descfn`] | $N(A)$ and the solutions of $1 + N(A)G(j\omega) = 0$ |
@@ -15,13 +57,16 @@
 //! | [`sector`] | circle and Popov criteria |
 //! | [`design`] | sliding mode, anti-windup, relay autotuning, describing-function compensation, bang-bang, feedback linearisation |
 //! | [`plot`] | SVG figures |
+//! | [`expr`] | expressions and their derivatives |
+//!
+//! A loop built in code:
 //!
 //! ```
 //! use lure::prelude::*;
 //! // The chapter's Example 3: unit saturation before 12/(s(s+1)(s+2)).
 //! let lp = Loop::new(Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0])?, Element::saturation(1.0, 1.0)?);
 //! let r = lp.report()?;
-//! let lc = &r.prediction.limit_cycles[0];
+//! let lc = &r.cycles[0].predicted;
 //! assert!((lc.amplitude - 2.4754).abs() < 1e-4 && lc.stable);
 //! // The exact orbit (the prediction's continuation: stable too) is about 2 % larger.
 //! let exact = r.paired(0).unwrap();
@@ -106,9 +151,17 @@ pub use lure_sim as sim;
 
 use thiserror::Error;
 
+mod error;
+mod fmt;
+pub mod io;
+mod report;
+
+pub use error::{Error, Result};
+pub use report::*;
+
 /// The most used items.
 pub mod prelude {
-    pub use crate::{Loop, LoopReport};
+    pub use crate::{Cycle, Loop, LoopReport};
     pub use lure_descfn::{describing_function, predict, LimitCycle, Method, Prediction};
     pub use lure_lti::{Complex64, Tf};
     pub use lure_nonlinearities::{Element, Sector};
@@ -141,11 +194,12 @@ pub struct Loop {
 /// Everything lure says about a loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoopReport {
-    /// Describing-function prediction (limit cycles, stability, critical gain).
+    /// Describing-function prediction (critical gain, hunting range); its `limit_cycles` are
+    /// in [`LoopReport::cycles`].
     pub prediction: lure_descfn::Prediction,
-    /// For each predicted cycle, the exact periodic orbit that continues it (same stability
+    /// Each predicted cycle with the exact periodic orbit that continues it (same stability
     /// type, the nearest, isolated), or why there is none.
-    pub exact: Vec<lure_sim::Continuation>,
+    pub cycles: Vec<Cycle>,
     /// Circle criterion for the element's sector (memoryless elements).
     pub circle: Option<lure_sector::CircleVerdict>,
     /// Popov criterion for the element's sector (memoryless elements).
@@ -157,10 +211,7 @@ pub struct LoopReport {
 impl LoopReport {
     /// The exact orbit paired with predicted cycle `i`, if any.
     pub fn paired(&self, i: usize) -> Option<&lure_sim::ExactOrbit> {
-        match self.exact.get(i)? {
-            lure_sim::Continuation::Paired(o) => Some(o),
-            lure_sim::Continuation::Missing(_) => None,
-        }
+        self.cycles.get(i)?.paired()
     }
 }
 
@@ -174,30 +225,10 @@ impl Loop {
     ///
     /// # Errors
     /// Failures of the underlying analyses (non-convergence of a bounded iteration, ...).
-    pub fn report(&self) -> Result<LoopReport, LoopError> {
+    pub fn report(&self) -> std::result::Result<LoopReport, LoopError> {
         let prediction = lure_descfn::predict(&self.plant, &self.element)?;
-        use rayon::prelude::*;
-        let preds: Vec<lure_sim::Predicted> = prediction
-            .limit_cycles
-            .iter()
-            .map(|lc| lure_sim::Predicted {
-                amplitude: lc.amplitude,
-                frequency: lc.frequency,
-                n: lc.n,
-                bias: lc.bias,
-                stable: lc.stable,
-            })
-            .collect();
-        // The cycles' orbits are independent: one per thread.
-        let exact = (0..preds.len())
-            .into_par_iter()
-            .map(|i| match lure_sim::continue_prediction_within_budget(&self.plant, &self.element, &preds, i) {
-                Ok(c) => Ok(c),
-                // Not computable for this loop: the reason is the answer.
-                Err(lure_sim::SimError::Plant(why)) => Ok(lure_sim::Continuation::Missing(why)),
-                Err(e) => Err(e),
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        // The same pairing as `lure analyze`: an orbit that cannot be computed carries the reason.
+        let (prediction, cycles) = predict_with_orbits(&self.plant, &self.element, prediction);
         // One prepared plant and one stabilising-gain computation serve both criteria (each
         // verdict checked against it) and the Hurwitz sector.
         let plant = lure_sector::SectorPlant::from_tf(&self.plant)?;
@@ -208,6 +239,6 @@ impl Loop {
             }
             None => (None, None, lure_sector::stabilising_gains(&plant)?.k),
         };
-        Ok(LoopReport { prediction, exact, circle, popov, hurwitz_k })
+        Ok(LoopReport { prediction, cycles, circle, popov, hurwitz_k })
     }
 }

@@ -1,9 +1,52 @@
-//! Writing figures.
+//! Printing reports and writing their figures.
 
 use crate::fail::{Failure, Outcome};
+use lure::Figure;
+use std::fmt::Display;
 use std::io::Write;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A report the command line prints: its text, or its JSON object on one line.
+pub trait Report: Display {
+    /// The JSON object.
+    fn json(&self) -> lure::Result<serde_json::Value>;
+}
+
+macro_rules! report {
+    ($($t:ty),*) => {$(
+        impl Report for $t {
+            fn json(&self) -> lure::Result<serde_json::Value> {
+                self.to_json()
+            }
+        }
+    )*};
+}
+report!(
+    lure::PlantReport,
+    lure::DfReport,
+    lure::AnalyzeReport,
+    lure::SimulateReport,
+    lure::PortraitReport,
+    lure::LyapReport,
+    lure::VdotReport,
+    lure::RoaReport,
+    lure::SectorCriteriaReport,
+    lure::SlidingReport,
+    lure::AntiwindupReport,
+    lure::AutotuneReport,
+    lure::CompensateReport
+);
+
+/// Prints `r` on stdout: its JSON object on one line (`--json`), else its text.
+pub fn print(r: &impl Report, as_json: bool) -> Outcome<()> {
+    if as_json {
+        println!("{}", r.json()?);
+    } else {
+        print!("{r}");
+    }
+    Ok(())
+}
 
 /// The first existing ancestor of `dir` that is not a directory, if any (`create_dir_all`
 /// reports such a path as "File exists", which hides the problem).
@@ -11,7 +54,8 @@ fn blocking_file(dir: &Path) -> Option<&Path> {
     dir.ancestors().find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir())
 }
 
-fn create_dir(dir: &Path) -> Outcome<()> {
+/// Creates directory `dir` for `--plot DIR`.
+pub fn create_dir(dir: &Path) -> Outcome<()> {
     if let Some(file) = blocking_file(dir) {
         return Err(Failure::input(format!(
             "--plot: cannot create {}: {} is a file, not a directory",
@@ -54,7 +98,17 @@ pub fn write(path: &Path, svg: &str) -> Outcome<()> {
     Ok(())
 }
 
-/// Creates directory `dir` for `--plot DIR`.
-pub fn dir(dir: &Path) -> Outcome<()> {
-    create_dir(dir)
+/// `--plot DIR`: creates `DIR` and writes each figure into it under its name (nothing, not
+/// even the directory, when the report has no figure).
+pub fn figures(dir: Option<&Path>, figures: impl FnOnce() -> lure::Result<Vec<Figure>>) -> Outcome<()> {
+    let Some(dir) = dir else { return Ok(()) };
+    let figures = figures()?;
+    if figures.is_empty() {
+        return Ok(());
+    }
+    create_dir(dir)?;
+    for f in figures {
+        write(&dir.join(f.name), &f.svg)?;
+    }
+    Ok(())
 }

@@ -1,0 +1,29 @@
+//! The reports of the command line, one per command: a function that computes it, its text
+//! (`Display`), its JSON (`to_json`, feature `serde`) and its figures.
+
+mod analyze;
+mod designs;
+mod df;
+mod figure;
+#[cfg(feature = "serde")]
+mod json;
+mod lyap;
+mod lyapunov;
+mod plant;
+mod portrait;
+mod sector;
+mod simulate;
+
+pub use analyze::{analyze, predict_with_orbits, AnalyzeReport, Cycle};
+pub use designs::{
+    antiwindup, autotune, compensate, sliding, AntiwindupReport, AutotuneReport, CompensateReport, SlidingReport,
+    SlidingStop,
+};
+pub use df::{df, DfPoint, DfReport};
+pub use figure::Figure;
+pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
+pub use lyapunov::{roa, vdot, RoaReport, VdotReport};
+pub use plant::{max_frequency, plant, PlantReport};
+pub use portrait::{check_trajectories, portrait, PortraitReport, MAX_TRAJECTORIES};
+pub use sector::{absolute_stability, SectorCriteriaReport};
+pub use simulate::{simulate, SimulateReport, MAX_SAMPLES, MAX_SWITCHES};
