@@ -149,8 +149,6 @@ pub use lure_plot as plot;
 pub use lure_sector as sector;
 pub use lure_sim as sim;
 
-use thiserror::Error;
-
 mod error;
 mod fmt;
 pub mod io;
@@ -169,7 +167,7 @@ pub mod prelude {
 }
 
 /// Errors of a loop report (from the crate that failed).
-#[derive(Debug, Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum LoopError {
     /// Describing-function analysis.
     #[error(transparent)]

@@ -124,8 +124,10 @@ fn example3_report_from_text_equals_the_file_report() {
 fn refusals_name_the_field() {
     let e = lure::io::loop_text("[plant]\nnum = [1]\nden = [1, \"x\"]\n", "f.toml").unwrap_err();
     assert_eq!(e.to_string(), "plant.den[1] must be a number (got string)");
-    let e = lure::io::loop_text("[plant]\nnum = [1]\nden = [1, 1]\nextra = 1\n", "f.toml").unwrap_err();
+    let e = lure::io::loop_text("extra = 1\n[plant]\nnum = [1]\nden = [1, 1]\n", "f.toml").unwrap_err();
     assert_eq!(e.to_string(), "extra: unknown field (allowed: plant, nonlinearity, simulation)");
+    let e = lure::io::loop_text("[plant]\nnum = [1]\nden = [1, 1]\nextra = 1\n", "f.toml").unwrap_err();
+    assert_eq!(e.to_string(), "plant.extra: unknown field (allowed: num, den, zeros, poles, gain, delay)");
     let e = lure::io::loop_text("[plant]\nnum = [1]\nden = [1, 1]\n[simulation]\nt_end = -1\n", "f.toml").unwrap_err();
     assert_eq!(e.to_string(), "simulation.t_end must be a finite number > 0 (got -1)");
     let lp = lure::io::loop_text("[plant]\nnum = [1]\nden = [1, 1]\n", "f.toml").unwrap();

@@ -102,7 +102,7 @@ pub fn analyze(file: &LoopFile) -> Result<AnalyzeReport> {
 const DELAY_NOTE: &str = "with the dead time: exact switching conditions (relays), event-exact simulation or harmonic balance checked by it (other elements), stability from a simulated perturbation; a delay loop's Floquet multipliers are not computed";
 
 impl AnalyzeReport {
-    /// The prediction with its limit cycles (as [`lure_descfn::predict`] returns it).
+    /// The prediction with its limit cycles (as [`lure_descfn::predict()`] returns it).
     pub fn full_prediction(&self) -> Prediction {
         let mut p = self.prediction.clone();
         p.limit_cycles = self.cycles.iter().map(|c| c.predicted.clone()).collect();

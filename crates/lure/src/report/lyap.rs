@@ -33,7 +33,7 @@ pub enum LyapReport {
         /// The order of $A$.
         order: usize,
         /// The solution and its certificate.
-        solved: CertifiedSolution,
+        solved: Box<CertifiedSolution>,
         /// Sylvester's test of $P$.
         definiteness: Definiteness,
         /// The conclusion in one sentence.
@@ -101,7 +101,14 @@ pub fn lyap(a: &DMatrix<f64>, q: Option<&DMatrix<f64>>) -> Result<LyapReport> {
                 Some(e) => (e, true),
                 None => (s.error_bound, false),
             };
-            Ok(LyapReport::Solved { order: a.nrows(), solved: cs, definiteness: d, note, error_bound, bound_certified })
+            Ok(LyapReport::Solved {
+                order: a.nrows(),
+                solved: Box::new(cs),
+                definiteness: d,
+                note,
+                error_bound,
+                bound_certified,
+            })
         }
         Err(LyapunovError::Singular { lambda_i, lambda_j, relation, distance }) => {
             let proof = not_hurwitz_certificate(a);

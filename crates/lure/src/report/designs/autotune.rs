@@ -138,7 +138,7 @@ impl fmt::Display for AutotuneReport {
         writeln!(
             f,
             "Relay autotuning of {} (relay output {}, hysteresis {})",
-            plant_text(&g),
+            plant_text(g),
             test.amplitude,
             test.hysteresis
         );

@@ -79,10 +79,10 @@ impl CompensateReport {
         let mut out = Vec::new();
         let mut curves = Vec::new();
         for cand in [&c.gain, &c.lag, &c.lead].into_iter().flatten() {
-            let cg = compensated(&g, &cand.compensator).map_err(|e| design_failure("compensate", e))?;
+            let cg = compensated(g, &cand.compensator).map_err(|e| design_failure("compensate", e))?;
             curves.push((format!("C G, {}", cand.compensator.describe()), cg));
         }
-        let f = lure_plot::nyquist_compensated(&g, &e, &c.before, &curves);
+        let f = lure_plot::nyquist_compensated(g, e, &c.before, &curves);
         out.push(Figure::new("compensate.svg", &f));
         Ok(out)
     }
@@ -135,7 +135,7 @@ impl fmt::Display for CompensateReport {
             ($($t:tt)*) => { std::writeln!($($t)*)? };
         }
         let (g, e, c, margin) = (&self.file.plant, &self.file.element, &self.result, self.file.margin);
-        writeln!(f, "Describing-function compensation of {} with {} (margin {margin}: C G may be multiplied by {margin} without meeting -1/N)", plant_text(&g), e.kind().name());
+        writeln!(f, "Describing-function compensation of {} with {} (margin {margin}: C G may be multiplied by {margin} without meeting -1/N)", plant_text(g), e.kind().name());
         if let Some(l) =
             c.before.limit_cycles.iter().filter(|l| l.stable).max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
         {

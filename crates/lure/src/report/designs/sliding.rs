@@ -219,7 +219,7 @@ impl fmt::Display for SlidingReport {
             file.t_end,
             &file.disturbance,
         );
-        writeln!(f, "Sliding-mode control of {} ({})", plant_text(&g), sm.surface.description);
+        writeln!(f, "Sliding-mode control of {} ({})", plant_text(g), sm.surface.description);
         let tcs: Vec<String> = r.time_constants.iter().map(|t| sig(*t, 6)).collect();
         writeln!(
             f,
