@@ -107,6 +107,69 @@ fn every_example_report_equals_the_recorded_output() {
     assert!(differ.is_empty(), "{} of {compared} differ:\n{}", differ.len(), differ.join("\n"));
 }
 
+/// The output of a recorded `df` or `lyap` command line (`line` without `$ lure `).
+fn facade_inline(line: &str) -> Option<(i32, String, String)> {
+    let json = line.ends_with(" --json");
+    let line = line.trim_end_matches(" --json");
+    let run = || -> lure::Result<Option<String>> {
+        if let Some(rest) = line.strip_prefix("df ") {
+            // The element may hold spaces; the options follow it.
+            let (element, options) = rest.split_once(" --amplitudes ").unwrap();
+            let mut words = options.split(' ');
+            let amplitudes = words.next().unwrap();
+            let (mut method, mut bias) = (None, None);
+            while let Some(w) = words.next() {
+                match w {
+                    "--method" => method = words.next(),
+                    "--bias" => bias = Some(words.next().unwrap().parse::<f64>().unwrap()),
+                    other => panic!("option {other}"),
+                }
+            }
+            let e = lure::io::inline_element(element)?;
+            let amps = lure::io::number_list(amplitudes, "--amplitudes")?;
+            render(&lure::df(&e, &amps, method, bias)?, json, json_of!())
+        } else {
+            let words: Vec<&str> = line.split(' ').collect();
+            assert_eq!(words[..2], ["lyap", "--a"]);
+            let a = lure::io::matrix(words[2], "--a")?;
+            let q = match words.get(3..5) {
+                Some(["--q", q]) => Some(lure::io::matrix(q, "--q")?),
+                _ => None,
+            };
+            render(&lure::lyap(&a, q.as_ref())?, json, json_of!())
+        }
+    };
+    match run() {
+        Ok(Some(out)) => Some((0, out, String::new())),
+        Ok(None) => None,
+        Err(e) => Some((if e.is_input() { 2 } else { 1 }, String::new(), format!("lure: {e}\n"))),
+    }
+}
+
+#[test]
+fn every_inline_report_equals_the_recorded_output() {
+    let dir = root().join("crates/lure-cli/tests/golden");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("df-") || n.starts_with("lyap-"))
+        .collect();
+    names.sort();
+    let (mut compared, mut differ) = (0, Vec::new());
+    for name in &names {
+        let text = std::fs::read_to_string(dir.join(name)).unwrap();
+        let line = text.lines().next().unwrap().strip_prefix("$ lure ").unwrap();
+        let Some(got) = facade_inline(line) else { continue };
+        compared += 1;
+        let want = parse_record(&text);
+        if got != want {
+            differ.push(format!("{name}:\n--- facade\n{got:?}\n--- recorded\n{want:?}"));
+        }
+    }
+    assert!(compared >= 10, "only {compared} records compared");
+    assert!(differ.is_empty(), "{} of {compared} differ:\n{}", differ.len(), differ.join("\n"));
+}
+
 #[test]
 fn example3_report_from_text_equals_the_file_report() {
     let path = root().join("examples/example3-saturation.toml");
