@@ -403,12 +403,12 @@ fn design_horizons_are_bounded() {
         out
     };
     // The sliding example's fastest rate is its surface root, 1 rad/s; the anti-windup
-    // example's is kp times the plant's gain 1/s, 2 rad/s; autotune's limit is the switch
-    // budget (two switches per ultimate period of 3.1 s).
+    // example's is kp times the plant's gain 1/s, 2 rad/s; autotune's limit is 1e5 expected
+    // switches (two per ultimate period of 3.1 s).
     for (name, text, table, largest) in [
         ("sliding", &sliding, "sliding", "1e6"),
         ("antiwindup", &antiwindup, "antiwindup", "5e5"),
-        ("autotune", &autotune, "relay", "1.5e6"),
+        ("autotune", &autotune, "relay", "1.5e5"),
     ] {
         let ok = temp(&format!("{name}-largest.toml"), &set(text, table, largest));
         let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" design {name} {} --json", ok.display()));

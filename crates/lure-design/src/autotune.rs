@@ -179,6 +179,13 @@ pub struct RelayTest {
     pub t_end: Option<f64>,
 }
 
+/// The most relay switches an experiment may be expected to make (two per ultimate period):
+/// a longer `t_end` is refused before simulating. The simulation's own switch budget is twenty
+/// times larger, so that the relay's true period, which differs from the ultimate period by the
+/// describing function's error, cannot exhaust it; at about 10 µs a switch the largest accepted
+/// experiment takes about a second.
+pub const AUTOTUNE_MAX_SWITCHES: f64 = 1e5;
+
 /// The outcome of [`autotune`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Autotune {
@@ -238,12 +245,11 @@ pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
         // dead time): decline a run that would spend half the switch budget before its end
         // rather than simulate until it does.
         let expected = 2.0 * t_end / u.period;
-        if expected > 0.5 * opts.max_switches as f64 {
+        if expected > AUTOTUNE_MAX_SWITCHES {
             return Err(DesignError::Unsupported(format!(
-                "relay.t_end = {t_end} s holds about {expected:.3e} relay switches (two per ultimate period Tu = {:.6e} s), more than half the simulation's switch budget of {}: give t_end at most {:.3e} s (40 periods, the default, are enough)",
+                "relay.t_end = {t_end} s holds about {expected:.3e} relay switches (two per ultimate period Tu = {:.6e} s), more than the experiment's budget of {AUTOTUNE_MAX_SWITCHES:e}: give t_end at most {:.3e} s (40 periods, the default, are enough)",
                 u.period,
-                opts.max_switches,
-                0.25 * opts.max_switches as f64 * u.period
+                0.5 * AUTOTUNE_MAX_SWITCHES * u.period
             )));
         }
     }
