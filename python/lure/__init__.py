@@ -457,6 +457,13 @@ class PlantInfo(Record):
 # Functions
 
 
+def _amplitudes(v: Any) -> np.ndarray:
+    try:
+        return np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("amplitudes must be a number or an array of numbers (got %r)" % (v,)) from None
+
+
 def describing_function(element: Union[Element, str], amplitudes: Any, method: Optional[str] = None) -> Any:
     r"""The describing function :math:`N(A) = \dfrac{b_1 + j a_1}{A}` of ``element`` at every
     amplitude: the complex gain of the first harmonic of :math:`f(A\sin\omega t)`,
@@ -467,7 +474,7 @@ def describing_function(element: Union[Element, str], amplitudes: Any, method: O
     ``method``: ``"analytic"`` (closed form, the default where one exists) or ``"numeric"``.
     Below an element's threshold (a relay below δ + h, a dead zone), N = 0.
     """
-    a = np.asarray(amplitudes, dtype=float) if not isinstance(amplitudes, np.ndarray) or amplitudes.dtype != float else amplitudes
+    a = _amplitudes(amplitudes)
     if method is not None and not isinstance(method, str):
         raise ValueError("method must be 'analytic' or 'numeric' (got %r)" % (method,))
     re, im, _ = _lure.describing_function(_element_spec(element), a.ravel().tolist(), method)
@@ -482,7 +489,7 @@ def dual_input(element: Union[Element, str], amplitudes: Any, bias: float) -> Tu
     r"""The dual-input describing function of a memoryless element for the input
     :math:`B + A\sin\omega t`: the fundamental gain :math:`N_1(A, B)` and the mean output
     :math:`F_0(A, B)`, as two arrays of the amplitudes' shape."""
-    a = np.asarray(amplitudes, dtype=float)
+    a = _amplitudes(amplitudes)
     re, _, mean = _lure.describing_function(_element_spec(element), a.ravel().tolist(), None, _number(bias, "bias"))
     return np.array(re).reshape(a.shape), np.array(mean).reshape(a.shape)
 

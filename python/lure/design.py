@@ -21,10 +21,11 @@ class SlidingDesign(Record):
 
 
 class AntiWindupComparison(Record):
-    """Step responses through the saturated actuator: ``runs``, one per rule (none, clamping,
-    back-calculation), each with overshoot_percent, settling_time, iae, ... and arrays t, y, u."""
+    """Step responses through the saturated actuator: ``responses``, one per rule (none,
+    clamping, back-calculation), each with overshoot_percent, settling_time, iae, ... and arrays
+    t, y, u; ``step``, the reference step."""
 
-    _show = ("runs",)
+    _show = ("step", "responses")
 
 
 class Autotune(Record):

@@ -1288,7 +1288,7 @@ fn design_antiwindup(
                 ("u", nums(&r.u, "u")?),
             ]));
         }
-        Ok(V::Dict(vec![("runs", V::List(rows))]))
+        Ok(V::Dict(vec![("step", num(step, "step")?), ("responses", V::List(rows))]))
     })?;
     to_py(py, out)
 }
