@@ -4,10 +4,12 @@
 Run from the project root:   python3 bench/compare.py
 
 It creates (once) a virtual environment bench/.venv with python-control 0.10.2, SciPy and NumPy
-from PyPI and re-runs itself there; it builds and runs lure's workloads
+from PyPI and lure's Python bindings (pip install ./python), and re-runs itself there; it builds and runs lure's workloads
 (`cargo run --release -p xtask -- timings`, medians of repeated runs), times the same work in
 the peers, checks that both computed the same answer, and prints one table:
-task, lure time, peer time, ratio, lure error, peer error.
+task, lure time, peer time, ratio, lure error, peer error. The rows "Python: ..." call lure
+from Python (the bindings) against python-control in the same process.
+`python3 bench/compare.py --python-only` runs only those rows (seconds, no cargo run).
 
 SciPy runs with single-threaded BLAS (OMP/OPENBLAS/MKL threads = 1), as stated in the output.
 Not part of CI (it takes a few minutes); docs/PERFORMANCE.md records its output.
@@ -32,6 +34,11 @@ def ensure_venv():
         subprocess.check_call([sys.executable, "-m", "venv", VENV])
         subprocess.check_call([py, "-m", "pip", "install", "-q", "--upgrade", "pip"])
         subprocess.check_call([py, "-m", "pip", "install", "-q"] + PEERS)
+    try:
+        subprocess.check_call([py, "-c", "import lure"], stderr=subprocess.DEVNULL)
+    except subprocess.CalledProcessError:
+        print("installing lure's Python bindings into %s (pip install ./python)" % VENV, flush=True)
+        subprocess.check_call([py, "-m", "pip", "install", "-q", os.path.join(ROOT, "python")])
     os.execv(py, [py] + sys.argv)
 
 
@@ -128,7 +135,70 @@ def peers(lure):
     return out
 
 
+def python_rows(row):
+    """lure called from Python (the bindings) against python-control, same process, same inputs."""
+    import lure
+
+    amps = np.linspace(1.0, 10.0, 10_000)
+    exact = 2 / np.pi * (np.arcsin(1 / amps) + (1 / amps) * np.sqrt(1 - 1 / amps**2))
+    satnl = ct.saturation_nonlinearity(1)
+    sat = lure.Element("saturation", breakpoint=1)
+    lt = median(lambda: lure.describing_function(sat, amps), 21)
+    pt = median(lambda: ct.describing_function(satnl, amps), 11)
+    le = float(np.max(np.abs(lure.describing_function(sat, amps).real - exact)))
+    pe = float(np.max(np.abs(np.real(ct.describing_function(satnl, amps)) - exact)))
+    row("Python: closed-form DF, saturation, 10k A", lt, pt, le, pe)
+    relay = lure.Element("relay", output=1, hysteresis=0.2)
+    rnl = ct.relay_hysteresis_nonlinearity(1, 0.2)
+    ra = np.linspace(0.3, 10.0, 10_000)
+    lt = median(lambda: lure.describing_function(relay, ra), 21)
+    pt = median(lambda: ct.describing_function(rnl, ra), 11)
+    d = float(np.max(np.abs(lure.describing_function(relay, ra) - ct.describing_function(rnl, ra))))
+    row("Python: closed-form DF, relay+hyst, 10k A", lt, pt, d, None)
+    for n in (10, 50, 200):
+        M = stable(n)
+        Q = np.eye(n)
+        reps = 5 if n >= 200 else 21
+        pt = median(lambda: ct.lyap(M.T, Q), reps)
+        pe = float(lyap_residual(M, ct.lyap(M.T, Q), Q))
+        for certify in (False, True):
+            lt = median(lambda: lure.lyap(M, Q, certify=certify), reps)
+            P = np.asarray(lure.lyap(M, Q, certify=certify).p)
+            row("Python: lyap n = %d%s vs control.lyap" % (n, " certified" if certify else ""), lt, pt,
+                float(lyap_residual(M, P, Q)), pe)
+    G = ct.tf([12], [1, 3, 2, 0])
+    omega = np.logspace(-2, 2, 1000)
+    A = np.logspace(0, 1, 200)
+    lt = median(lambda: lure.analyze(G, sat), 5)
+    pt = median(lambda: ct.describing_function_response(G, satnl, A, omega), 5)
+    c = lure.analyze(G, sat).cycles[0]
+    a, w = ct.describing_function_response(G, satnl, A, omega).intersections[0]
+    row("Python: analyze Example 3 (+ exact orbit)", lt, pt,
+        max(abs(c.amplitude - EX3_A) / EX3_A, abs(c.frequency - EX3_W) / EX3_W),
+        max(abs(a - EX3_A) / EX3_A, abs(w - EX3_W) / EX3_W))
+    print("(Python rows: lure %s bindings in this process; 'lyap n = N' is lure.lyap(certify=False),"
+          " Bartels-Stewart only, like control.lyap; 'certified' adds interval bounds on P and the"
+          " Hurwitz and definiteness proofs; lure.analyze also computes the exact periodic orbit by"
+          " shooting, python-control's describing_function_response does not)" % lure.__version__)
+
+
+def table_header():
+    print("%-44s %11s %11s %9s %11s %11s" % ("task", "lure", "peer", "ratio", "lure err", "peer err"))
+
+
+def row(name, lt, pt, le, pe):
+    ratio = "%8.1fx" % (pt / lt) if pt else "        -"
+    print("%-44s %10.3es %10s %9s %11s %11s" % (name, lt, ("%.3es" % pt) if pt else "-", ratio,
+                                               ("%.1e" % le) if le is not None else "-",
+                                               ("%.1e" % pe) if pe is not None else "-"))
+
+
 def main():
+    if "--python-only" in sys.argv:
+        print("python-control %s, NumPy %s, Python %s" % (ct.__version__, np.__version__, sys.version.split()[0]))
+        table_header()
+        python_rows(row)
+        return
     print("building and running lure's workloads (cargo run --release -p xtask -- timings) ...", flush=True)
     r = subprocess.run(["cargo", "run", "--release", "-q", "-p", "xtask", "--", "timings"],
                        capture_output=True, text=True, cwd=ROOT)
@@ -140,13 +210,7 @@ def main():
     print()
     print("python-control %s, SciPy %s, NumPy %s, Python %s; SciPy BLAS single-threaded (OPENBLAS_NUM_THREADS=1); lure on %d threads"
           % (ct.__version__, scipy.__version__, np.__version__, sys.version.split()[0], lure["threads"]))
-    print("%-44s %11s %11s %9s %11s %11s" % ("task", "lure", "peer", "ratio", "lure err", "peer err"))
-
-    def row(name, lt, pt, le, pe):
-        ratio = "%8.1fx" % (pt / lt) if pt else "        -"
-        print("%-44s %10.3es %10s %9s %11s %11s" % (name, lt, ("%.3es" % pt) if pt else "-", ratio,
-                                                   ("%.1e" % le) if le is not None else "-",
-                                                   ("%.1e" % pe) if pe is not None else "-"))
+    table_header()
 
     ex3_err = max(abs(lure["example3_amplitude"] - EX3_A) / EX3_A, abs(lure["example3_frequency"] - EX3_W) / EX3_W)
     row("numeric DF, saturation, 10k amplitudes", lure["df_numeric_10k"], peer["df_numeric_10k"],
@@ -160,6 +224,7 @@ def main():
             lure["lyap_answers"][n]["residual"], peer["lyap_err"][n])
     row("Example 4: simulation + exact relay orbit", lure["example4_sim_and_orbit"], None, None, None)
     row("sector analysis of 1/(s+1)^3", lure["sector_full"], None, None, None)
+    python_rows(row)
     row("relay autotune of e^-s/(s+1), 40 periods", lure["autotune_fopdt"], None,
         abs(lure["autotune_fopdt_amplitude"] / (1 - np.exp(-1.0)) - 1), None)
     print()

@@ -477,11 +477,8 @@ def describing_function(element: Union[Element, str], amplitudes: Any, method: O
     a = _amplitudes(amplitudes)
     if method is not None and not isinstance(method, str):
         raise ValueError("method must be 'analytic' or 'numeric' (got %r)" % (method,))
-    re, im, _ = _lure.describing_function(_element_spec(element), a.ravel().tolist(), method)
-    out = np.empty(a.shape, dtype=complex)
-    flat = out.reshape(-1)
-    flat.real = re
-    flat.imag = im
+    raw = _lure.describing_function_bytes(_element_spec(element), np.ascontiguousarray(a, dtype=np.float64).tobytes(), method)
+    out = np.frombuffer(raw, dtype=np.complex128).reshape(a.shape).copy()
     return out[()] if out.ndim == 0 else out
 
 
@@ -581,15 +578,21 @@ def _matrix(m: Any, field: str) -> List[List[float]]:
     return a.tolist()
 
 
-def lyap(A: Any, Q: Any = None) -> Lyapunov:
+def lyap(A: Any, Q: Any = None, *, certify: bool = True) -> Lyapunov:
     r"""Solves the Lyapunov equation :math:`A^TP + PA = -Q` (Q symmetric, default I) by the
     Bartels–Stewart method on lure's real Schur form, with a certificate: ``P`` is proved
     positive definite or not, and :math:`A` Hurwitz or not, within a rigorous error bound.
 
     Note the convention: ``control.lyap(A, Q)`` solves :math:`AX + XA^T + Q = 0`, so
     ``lure.lyap(A, Q).p`` equals ``control.lyap(A.T, Q)``.
+
+    ``certify=False`` skips the certificate (interval bounds on P, the Hurwitz and definiteness
+    proofs): P with its residual and a first-order error estimate only; ``asymptotically_stable``
+    is then None (not decided).
     """
-    return Lyapunov(_lure.lyap(_matrix(A, "A"), None if Q is None else _matrix(Q, "Q")))
+    if not isinstance(certify, bool):
+        raise ValueError("certify must be True or False (got %r)" % (certify,))
+    return Lyapunov(_lure.lyap(_matrix(A, "A"), None if Q is None else _matrix(Q, "Q"), certify))
 
 
 def vdot(system: Any, v: str, window: Any = None) -> VdotCheck:

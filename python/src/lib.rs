@@ -13,7 +13,7 @@
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList};
 
 use lure::descfn::{default_method, describing_function as df_at, dual_input, predict, Harmonics, Method, Prediction};
 use lure::lti::{Complex64, Poly, Tf};
@@ -459,6 +459,58 @@ fn describing_function(
         };
         Ok((re, im, mean))
     })
+}
+
+/// [`describing_function`] for a contiguous array: the amplitudes as native-endian `f64`
+/// bytes in, $N(A)$ as interleaved (re, im) `f64` bytes out (NumPy's `complex128` layout), so
+/// that an array of any size costs one copy each way.
+#[pyfunction]
+#[pyo3(signature = (spec, amplitudes, method=None))]
+fn describing_function_bytes(
+    py: Python<'_>,
+    spec: ElementSpec,
+    amplitudes: &[u8],
+    method: Option<String>,
+) -> PyResult<Py<PyBytes>> {
+    if amplitudes.len() % 8 != 0 {
+        return Err(PyValueError::new_err("amplitudes: the buffer is not a whole number of float64 values"));
+    }
+    let amps: Vec<f64> = amplitudes
+        .chunks_exact(8)
+        .map(|c| f64::from_ne_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+        .collect();
+    // Expressions (custom elements) recurse: their evaluation runs on a large stack.
+    let custom = match &spec {
+        ElementSpec::Text(t) => t.trim_start().starts_with("custom"),
+        ElementSpec::Params(k, _) => k.trim() == "custom",
+    };
+    let work = move || -> Out<Vec<u8>> {
+        let e = element(spec)?;
+        let m = match method.as_deref() {
+            None => default_method(&e),
+            Some("analytic") => Method::Analytic,
+            Some("numeric") => Method::Numeric,
+            Some(other) => return input(format!("method must be 'analytic' or 'numeric' (got '{other}')")),
+        };
+        let mut out = Vec::with_capacity(16 * amps.len());
+        for (i, &a) in amps.iter().enumerate() {
+            if !(a.is_finite() && a > 0.0) {
+                return input(format!("amplitudes[{i}]: every amplitude must be a finite number > 0 (got {a})"));
+            }
+            let n = df_at(&e, a, m).map_err(|err| match err {
+                lure::descfn::DfError::NoClosedForm(_) | lure::descfn::DfError::InvalidAmplitude(_) => {
+                    Fail::Input(format!("method: {err}"))
+                }
+                lure::descfn::DfError::NotConverged { .. } => Fail::Input(format!("element: {err}")),
+                other => Fail::Internal(other.to_string()),
+            })?;
+            out.extend_from_slice(&n.re.to_ne_bytes());
+            out.extend_from_slice(&n.im.to_ne_bytes());
+        }
+        Ok(out)
+    };
+    let bytes = if custom { guard_big_stack(py, work)? } else { guard(py, work)? };
+    Ok(PyBytes::new(py, &bytes).unbind())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -947,8 +999,8 @@ fn matrix_v(p: &DMatrix<f64>, what: &str) -> Out<V> {
 
 /// Solves $A^TP + PA = -Q$ with a certificate (`lure lyap`).
 #[pyfunction]
-#[pyo3(signature = (a, q=None))]
-fn lyap(py: Python<'_>, a: Vec<Vec<f64>>, q: Option<Vec<Vec<f64>>>) -> PyResult<PyObject> {
+#[pyo3(signature = (a, q=None, certify=true))]
+fn lyap(py: Python<'_>, a: Vec<Vec<f64>>, q: Option<Vec<Vec<f64>>>, certify: bool) -> PyResult<PyObject> {
     use lure::lyapunov::LyapunovError;
     let out = guard(py, move || {
         let a = square(&a, "A")?;
@@ -961,6 +1013,46 @@ fn lyap(py: Python<'_>, a: Vec<Vec<f64>>, q: Option<Vec<Vec<f64>>>) -> PyResult<
         };
         if q.nrows() != a.nrows() {
             return input(format!("Q must be {0}x{0} like A (got {1}x{1})", a.nrows(), q.nrows()));
+        }
+        if !certify {
+            return match lure::lyapunov::solve_continuous(&a, &q) {
+                Ok(s) => {
+                    // Not certified: a floating-point Cholesky factorisation says whether P is
+                    // numerically positive definite (the certified path proves it).
+                    let pd = s.p.clone().cholesky().is_some();
+                    Ok(V::Dict(vec![
+                        ("p", matrix_v(&s.p, "an entry of P")?),
+                        ("positive_definite", V::Bool(pd)),
+                        ("definiteness_decided", V::Bool(false)),
+                        ("residual", num(s.residual, "the residual")?),
+                        ("sep", num(s.sep, "sep")?),
+                        ("error_bound", num(s.error_bound, "the error bound")?),
+                        ("error_bound_certified", V::Bool(false)),
+                        ("asymptotically_stable", V::Null),
+                        ("stability_decided", V::Bool(false)),
+                        ("certificate", V::Null),
+                        ("note", V::Str("not certified (certify=False): P from Bartels-Stewart with a first-order error estimate; positive_definite from a floating-point Cholesky factorisation; whether A is Hurwitz is not decided".into())),
+                    ]))
+                }
+                Err(e @ lure::lyapunov::LyapunovError::Singular { .. }) => Ok(V::Dict(vec![
+                    ("p", V::Null),
+                    ("positive_definite", V::Bool(false)),
+                    ("definiteness_decided", V::Bool(false)),
+                    ("leading_minors", V::List(vec![])),
+                    ("residual", V::Null),
+                    ("sep", V::Num(0.0)),
+                    ("asymptotically_stable", V::Null),
+                    ("stability_decided", V::Bool(false)),
+                    ("note", V::Str(format!("no unique solution: {e}"))),
+                ])),
+                Err(
+                    e @ (LyapunovError::NotSymmetric { .. }
+                    | LyapunovError::NonFinite { .. }
+                    | LyapunovError::Shape { .. }
+                    | LyapunovError::Empty { .. }),
+                ) => input(e.to_string()),
+                Err(e) => Err(Fail::Internal(e.to_string())),
+            };
         }
         match lure::lyapunov::solve_continuous_certified(&a, &q) {
             Ok(cs) => {
@@ -1459,6 +1551,7 @@ fn _lure(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(element_info, m)?)?;
     m.add_function(wrap_pyfunction!(element_eval, m)?)?;
     m.add_function(wrap_pyfunction!(describing_function, m)?)?;
+    m.add_function(wrap_pyfunction!(describing_function_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(plant_info, m)?)?;
     m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;

@@ -98,3 +98,11 @@ def test_mimo_systems_are_refused():
     sys = ct.ss(np.diag([-1.0, -2.0]), np.eye(2), np.eye(2), np.zeros((2, 2)))
     with pytest.raises(ValueError, match="ninputs|single-input"):
         lure.analyze(sys, "saturation(breakpoint=1)")
+
+
+def test_uncertified_lyap_matches_python_control():
+    a = _stable(30, 7)
+    got = lure.lyap(a, certify=False)
+    want = ct.lyap(a.T, np.eye(30))
+    np.testing.assert_allclose(got.p, want, rtol=1e-9, atol=1e-12 * np.abs(want).max())
+    assert got.positive_definite and got.asymptotically_stable is None and not got.stability_decided
