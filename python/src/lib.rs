@@ -472,7 +472,7 @@ fn describing_function_bytes(
     amplitudes: &[u8],
     method: Option<String>,
 ) -> PyResult<Py<PyBytes>> {
-    if amplitudes.len() % 8 != 0 {
+    if !amplitudes.len().is_multiple_of(8) {
         return Err(PyValueError::new_err("amplitudes: the buffer is not a whole number of float64 values"));
     }
     let amps: Vec<f64> = amplitudes
