@@ -26,7 +26,8 @@ Entry points (each returns a frozen record with ``.to_dict()`` unless stated):
 
 Plants are accepted as ``(num, den)`` (descending powers of :math:`s`), as a dict with
 ``num``/``den`` or ``poles``/``zeros``/``gain``, as :func:`tf` / :func:`zpk` objects, or as any
-object with ``num``/``den`` attributes (a python-control ``TransferFunction``) or ``A, B, C, D``
+object with ``num``/``den`` attributes (a python-control ``TransferFunction``), ``zeros``/``poles``/``gain``
+(SciPy's ``ZerosPolesGain``) or ``A, B, C, D``
 (a python-control ``StateSpace``, single input and output). A dead time is ``delay=T``.
 
 Bad input raises :class:`ValueError` naming the field; a numerical failure raises
@@ -333,13 +334,18 @@ def _plant_spec(plant: Any, delay: Optional[float] = None) -> Dict[str, Any]:
         if isinstance(num, (list, tuple)) and num and isinstance(num[0], (list, tuple)):
             num, den = num[0][0], den[0][0]
         spec.update(form="tf", num=_floats(num, "plant.num"), den=_floats(den, "plant.den"))
+    elif all(hasattr(plant, n) and not callable(getattr(plant, n)) for n in ("zeros", "poles", "gain")):
+        # An object with zeros/poles/gain attributes (SciPy's ZerosPolesGain, ...).
+        _check_continuous_siso(plant)
+        spec.update(form="zpk", zeros=_roots(plant.zeros, "plant.zeros") if len(plant.zeros) else [],
+                    poles=_roots(plant.poles, "plant.poles"), gain=_number(plant.gain, "plant.gain"))
     elif all(hasattr(plant, n) for n in ("A", "B", "C", "D")):
         _check_continuous_siso(plant)
         spec.update(_ss_spec(plant.A, plant.B, plant.C, plant.D))
     else:
         raise ValueError(
             "plant must be (num, den), a dict with num/den or poles/zeros/gain, lure.tf/zpk, or an object with "
-            "num/den or A, B, C, D (python-control TransferFunction or StateSpace); got %r" % (plant,))
+            "num/den, zeros/poles/gain or A, B, C, D (python-control TransferFunction or StateSpace); got %r" % (plant,))
     if delay is not None:
         spec["delay"] = _number(delay, "plant.delay")
     return spec

@@ -106,3 +106,11 @@ def test_uncertified_lyap_matches_python_control():
     want = ct.lyap(a.T, np.eye(30))
     np.testing.assert_allclose(got.p, want, rtol=1e-9, atol=1e-12 * np.abs(want).max())
     assert got.positive_definite and got.asymptotically_stable is None and not got.stability_decided
+
+
+def test_scipy_lti_objects_are_plants():
+    from scipy import signal
+
+    for plant in (signal.TransferFunction([12], [1, 3, 2, 0]), signal.ZerosPolesGain([], [0, -1, -2], 12)):
+        c = lure.analyze(plant, "saturation(breakpoint=1)").cycles[0]
+        assert c.amplitude == pytest.approx(2.47541447246708, rel=1e-9)
