@@ -7,6 +7,8 @@
 //! | [`numeric`] | Gauss–Legendre on pieces split at breakpoints / switching angles |
 //! | [`locus`] | the critical locus $-1/N(A)$ |
 //! | [`dual_input`] | $F_0(A, B)$ and $N_1(A, B)$, mean and fundamental for the input $B + A\sin\theta$ |
+//! | [`forced_response`] | the forced response to $R\sin\omega t$: every solution of $E\,\lvert 1 + N(E)G(j\omega)\rvert = R$, stability, jumps (folds located exactly), bands of three solutions |
+//! | [`gain_branches`] | the cycles of $1 + KN(A)G(j\omega) = 0$ over a grid of gains $K$, the folds in $K$ (by [`lure_continuation`]), the onset gain |
 //! | [`predict()`] | all solutions of $1 + N(A)\,G(j\omega) = 0$ (with a bias for an element that is not odd), Loeb stability, harmonic check, critical gain, hunting range |
 //!
 //! ```
@@ -27,16 +29,23 @@
 //! ```
 
 pub mod analytic;
+pub mod branch;
 pub mod dual;
 pub mod error;
+pub mod forced;
 pub mod numeric;
 pub mod predict;
 pub mod quadrature;
 mod scale;
 pub mod solve;
 
+pub use branch::{gain_branches, BranchCycle, GainBranches, GainFold, GainPoint};
 pub use dual::{dual_input, DualInput};
 pub use error::DfError;
+pub use forced::{
+    forced_response, forced_response_with, frequency_grid, solutions_at, ForcedError, ForcedOptions, ForcedResponse,
+    ForcedSolution, FrequencyPoint, Jump, SolutionBand, StabilityBasis, Sweep,
+};
 pub use predict::{
     predict, predict_with, AmplitudeSearch, GainInterval, Harmonics, LimitCycle, PredictOptions, Prediction,
 };
