@@ -30,6 +30,11 @@ fn bench(c: &mut Criterion) {
     let g4 = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0]).expect("valid");
     let relay = Element::relay(1.0, 0.0, 0.2).expect("valid");
     c.bench_function("predict/example4", |b| b.iter(|| predict(black_box(&g4), black_box(&relay))));
+    // A 200-frequency forced response with two jumps (saturation before 4/(s^2 + 0.2 s + 1)).
+    let gf = Tf::new(&[4.0], &[1.0, 0.2, 1.0]).expect("valid");
+    c.bench_function("forced/saturation/200", |b| {
+        b.iter(|| lure_descfn::forced_response(black_box(&gf), black_box(&sat), 1.0, 0.5, 4.0, 200))
+    });
 }
 
 criterion_group!(benches, bench);

@@ -84,7 +84,6 @@
 
 use crate::error::DfError;
 use crate::n_of;
-use crate::predict::complex_roots;
 use crate::scale::{line_plus_bounded, normalise};
 use crate::solve::brent;
 use lure_lti::Tf;
@@ -684,13 +683,56 @@ fn characteristic_stable(pl: &Plant, n: Complex64, dn: Complex64, a: f64, w: f64
             Complex64::new(v.re, 0.0)
         })
         .collect();
-    let roots = complex_roots(&poly)?;
-    for z in &roots {
-        if !(z.re.is_finite() && z.im.is_finite()) {
-            return Err(DfError::NonFinite("the forced-solution stability polynomial").into());
+    let real: Vec<f64> = poly.iter().map(|z| z.re).collect();
+    if !real.iter().all(|x| x.is_finite()) {
+        return Err(DfError::NonFinite("the forced-solution stability polynomial").into());
+    }
+    Ok(routh_hurwitz(&real))
+}
+
+/// Whether every root of the real polynomial (ascending coefficients) has negative real part,
+/// by the Routh array (Routh 1877; Gantmacher, *The Theory of Matrices*, 1959, vol. II,
+/// ch. XV): all entries of its first column of one sign. A first-column entry within
+/// $10^{-12}$ of the scale of its row counts as zero: a root on or near the imaginary axis is
+/// not called stable.
+fn routh_hurwitz(c: &[f64]) -> bool {
+    let mut c: Vec<f64> = c.to_vec();
+    while matches!(c.last(), Some(x) if *x == 0.0) {
+        c.pop();
+    }
+    let n = match c.len() {
+        0 => return false,
+        k => k - 1,
+    };
+    if n == 0 {
+        return true;
+    }
+    // Descending, leading coefficient positive.
+    let mut d: Vec<f64> = c.iter().rev().copied().collect();
+    if d[0] < 0.0 {
+        d.iter_mut().for_each(|x| *x = -*x);
+    }
+    let mut r0: Vec<f64> = d.iter().step_by(2).copied().collect();
+    let mut r1: Vec<f64> = d.iter().skip(1).step_by(2).copied().collect();
+    for _ in 0..n {
+        let scale = r0.iter().chain(r1.iter()).fold(0.0f64, |m, x| m.max(x.abs()));
+        let p = r1.first().copied().unwrap_or(0.0);
+        if !(p > 1e-12 * scale) {
+            return false;
+        }
+        if r0[0] <= 0.0 {
+            return false;
+        }
+        let next: Vec<f64> = (0..r0.len().saturating_sub(1))
+            .map(|k| r0[k + 1] - r0[0] / p * r1.get(k + 1).copied().unwrap_or(0.0))
+            .collect();
+        r0 = std::mem::replace(&mut r1, next);
+        if r1.is_empty() {
+            // Only the last row (a constant) remains: it must be positive too.
+            return r0.first().is_some_and(|x| *x > 0.0);
         }
     }
-    Ok(roots.iter().all(|z| z.re < -1e-9 * (1.0 + z.norm())))
+    true
 }
 
 fn solution(pl: &Plant, e: &Element, w: f64, g: Complex64, a: f64) -> Result<ForcedSolution, ForcedError> {

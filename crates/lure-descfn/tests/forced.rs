@@ -358,3 +358,33 @@ fn problem_7_fold_in_the_gain_is_the_closed_form() {
         }
     }
 }
+
+/// In the linear regime (a saturation whose breakpoint 10 is never reached at R = 0.1) the
+/// forced solution is $E = R/|1 + G|$ and its stability is that of the closed loop $D + N_G$
+/// (closed form / Routh): 1/(s^2 - 0.1 s + 1) gives s^2 - 0.1 s + 2 (unstable), 1/(s^2 + 0.1 s
+/// + 1) gives s^2 + 0.1 s + 2 (stable), 3/(s - 1) (unstable plant) gives s + 2 (stable) and
+/// 0.5/(s - 1) gives s - 0.5 (unstable) — although dR/dE = |1 + G| > 0 in every case.
+#[test]
+fn linear_regime_stability_is_the_closed_loops() {
+    let f = Element::saturation(1.0, 10.0).unwrap();
+    let cases: [(&[f64], &[f64], bool); 4] = [
+        (&[1.0], &[1.0, -0.1, 1.0], false),
+        (&[1.0], &[1.0, 0.1, 1.0], true),
+        (&[3.0], &[1.0, -1.0], true),
+        (&[0.5], &[1.0, -1.0], false),
+    ];
+    for (num, den, stable) in cases {
+        let g = Tf::new(num, den).unwrap();
+        let resp = forced_response(&g, &f, 0.1, 0.3, 3.0, 7).unwrap();
+        for p in &resp.response {
+            assert_eq!(p.solutions.len(), 1);
+            let s = &p.solutions[0];
+            let gw = g.freq(p.frequency);
+            assert_relative_eq!(s.error_amplitude, 0.1 / (1.0 + gw).norm(), max_relative = 1e-12);
+            assert!(s.slope > 0.0);
+            assert_eq!(s.basis, StabilityBasis::Characteristic);
+            assert_eq!(s.stable, stable, "{num:?}/{den:?} at w = {}", p.frequency);
+        }
+        assert!(resp.jumps.is_empty());
+    }
+}
