@@ -361,9 +361,9 @@ fn problem_7_fold_in_the_gain_is_the_closed_form() {
 
 /// In the linear regime (a saturation whose breakpoint 10 is never reached at R = 0.1) the
 /// forced solution is $E = R/|1 + G|$ and its stability is that of the closed loop $D + N_G$
-/// (closed form / Routh): 1/(s^2 - 0.1 s + 1) gives s^2 - 0.1 s + 2 (unstable), 1/(s^2 + 0.1 s
-/// + 1) gives s^2 + 0.1 s + 2 (stable), 3/(s - 1) (unstable plant) gives s + 2 (stable) and
-/// 0.5/(s - 1) gives s - 0.5 (unstable) — although dR/dE = |1 + G| > 0 in every case.
+/// (closed form / Routh): 1/(s^2 - 0.1 s + 1) gives s^2 - 0.1 s + 2 (unstable),
+/// 1/(s^2 + 0.1 s + 1) gives s^2 + 0.1 s + 2 (stable), 3/(s - 1) (unstable plant) gives s + 2
+/// (stable) and 0.5/(s - 1) gives s - 0.5 (unstable), although dR/dE = |1 + G| > 0 in every case.
 #[test]
 fn linear_regime_stability_is_the_closed_loops() {
     let f = Element::saturation(1.0, 10.0).unwrap();
