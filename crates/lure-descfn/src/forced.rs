@@ -521,6 +521,10 @@ fn scan_at(e: &Element, g: Complex64, r: f64, opts: &ForcedOptions) -> Scan {
         roots.sort_by(f64::total_cmp);
         return Scan { roots, extrema: Vec::new(), complete: true, bounded };
     }
+    // At most 30 decades are scanned; beyond, the range no longer provably holds every root.
+    if hi > lo * 1e30 {
+        bounded = false;
+    }
     let hi = hi.min(lo * 1e30);
     // The grid: geometric plus the breakpoints (switching levels) inside.
     let decades = (hi / lo).log10();

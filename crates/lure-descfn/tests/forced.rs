@@ -388,3 +388,38 @@ fn linear_regime_stability_is_the_closed_loops() {
         assert!(resp.jumps.is_empty());
     }
 }
+
+/// The ideal relay (m = 4M/pi constant, solved exactly as a quadratic) and Coulomb friction
+/// against the brute-force scan with the textbook N = 4M/(pi E) (+ viscous c).
+#[test]
+fn relay_and_coulomb_against_scan() {
+    let g = Tf::new(&[4.0], &[1.0, 0.2, 1.0]).unwrap();
+    let relay = Element::relay(1.0, 0.0, 0.0).unwrap();
+    let resp = forced_response(&g, &relay, 2.0, 0.5, 3.0, 31).unwrap();
+    let n_relay = |e: f64| Complex64::new(4.0 / (PI * e), 0.0);
+    compare_with_scan(&resp, &n_relay, &|w| g_of(w, 4.0, 0.0), 1e-6, 1e4, 1_000_000, 1e-9, true);
+    let coulomb = Element::coulomb(0.5, 0.3).unwrap();
+    let resp = forced_response(&g, &coulomb, 1.0, 0.5, 3.0, 31).unwrap();
+    let n_coulomb = |e: f64| Complex64::new(2.0 / (PI * e) + 0.3, 0.0);
+    compare_with_scan(&resp, &n_coulomb, &|w| g_of(w, 4.0, 0.0), 1e-6, 1e4, 1_000_000, 1e-9, true);
+}
+
+/// Relay with hysteresis (memory) in the gain branches of the chapter's Example 4 plant
+/// 6/(s(s+1)(s+2)): every cycle on the grid solves 1 + K N(A) G(jw) = 0 with the textbook
+/// N = (4M/(pi A)) e^{-j asin(h/A)}, and the locus (a horizontal half-line) gives no fold.
+#[test]
+fn hysteresis_relay_branches_solve_the_balance() {
+    let g = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
+    let f = Element::relay(1.0, 0.0, 0.2).unwrap();
+    let b = gain_branches(&g, &f, 0.5, 2.0, 7).unwrap();
+    assert!(b.folds.is_empty(), "{:?}", b.folds);
+    for p in &b.df {
+        assert_eq!(p.cycles.len(), 1, "K = {}", p.gain);
+        let c = &p.cycles[0];
+        let n = 4.0 / (PI * c.amplitude) * Complex64::from_polar(1.0, -(0.2 / c.amplitude).asin());
+        let s = Complex64::new(0.0, c.frequency);
+        let gw = 6.0 / (s * (s + 1.0) * (s + 2.0));
+        assert!((1.0 + p.gain * n * gw).norm() < 1e-9, "K = {}: {}", p.gain, (1.0 + p.gain * n * gw).norm());
+        assert!(c.stable);
+    }
+}
