@@ -900,11 +900,30 @@ pub fn forced_response_with(
         let (s0, s1) = (&scans[i], &scans[i + 1]);
         let dcount = s1.roots.len() as i64 - s0.roots.len() as i64;
         let mut net = 0i64;
-        if s0.extrema.len() == s1.extrema.len() {
-            for (x0, x1) in s0.extrema.iter().zip(&s1.extrema) {
-                if x0.is_max != x1.is_max {
-                    continue;
+        // Pair the extrema of the two ends: by order when their kinds line up, else each with
+        // the nearest (in log E) of the same kind not yet taken (a pair born in a cusp inside
+        // the cell has no partner).
+        let mut pairs: Vec<(Extremum, Extremum)> = Vec::new();
+        if s0.extrema.len() == s1.extrema.len() && s0.extrema.iter().zip(&s1.extrema).all(|(a, b)| a.is_max == b.is_max)
+        {
+            pairs.extend(s0.extrema.iter().copied().zip(s1.extrema.iter().copied()));
+        } else {
+            let mut taken = vec![false; s1.extrema.len()];
+            for x0 in &s0.extrema {
+                let best = s1
+                    .extrema
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, x1)| !taken[*k] && x1.is_max == x0.is_max && (x1.e / x0.e).ln().abs() < 0.5)
+                    .min_by(|a, b| (a.1.e / x0.e).ln().abs().total_cmp(&(b.1.e / x0.e).ln().abs()));
+                if let Some((k, x1)) = best {
+                    taken[k] = true;
+                    pairs.push((*x0, *x1));
                 }
+            }
+        }
+        {
+            for (x0, x1) in pairs.iter() {
                 let (f0, f1) = (x0.value - r, x1.value - r);
                 if f0 == 0.0 || f1 == 0.0 || (f0 > 0.0) == (f1 > 0.0) {
                     continue;

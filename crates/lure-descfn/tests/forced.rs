@@ -423,3 +423,36 @@ fn hysteresis_relay_branches_solve_the_balance() {
         assert!(c.stable);
     }
 }
+
+/// Off the comfortable path: the saturation case of `saturation_jump_resonance_against_scan_and_mpmath`
+/// rescaled in time (G(s/1000): every frequency times 1000) and in amplitude (slope 2,
+/// breakpoint 1e-3, plant 2/(...), R = 1e-3: N_{K,S}(E) = K N_{1,1}(E/S), so every E is
+/// times 1e-3 and the loop gain unchanged). The fold frequencies are the mpmath ones, scaled.
+#[test]
+fn rescaled_saturation_folds_scale_exactly() {
+    let f = Element::saturation(1.0, 1.0).unwrap();
+    let g = Tf::new(&[4e6], &[1.0, 200.0, 1e6]).unwrap();
+    let resp = forced_response(&g, &f, 1.0, 1000.0, 2500.0, 31).unwrap();
+    assert!(resp.exhaustive);
+    assert_eq!(resp.jumps.len(), 2);
+    assert_relative_eq!(resp.jumps[0].frequency, 1477.884_148_098_407_4, max_relative = 1e-9);
+    assert_relative_eq!(resp.jumps[1].frequency, 1740.761_239_282_466_5, max_relative = 1e-9);
+    let f = Element::saturation(2.0, 1e-3).unwrap();
+    let g = Tf::new(&[2.0], &[1.0, 0.2, 1.0]).unwrap();
+    let resp = forced_response(&g, &f, 1e-3, 1.0, 2.5, 31).unwrap();
+    assert!(resp.exhaustive);
+    assert_eq!(resp.jumps.len(), 2);
+    assert_relative_eq!(resp.jumps[0].frequency, 1.477_884_148_098_407_4, max_relative = 1e-9);
+    assert_relative_eq!(resp.jumps[1].frequency, 1.740_761_239_282_466_5, max_relative = 1e-9);
+    assert_relative_eq!(resp.jumps[0].error_amplitude, 4.000_664_754_673_452e-3, max_relative = 1e-7);
+    assert_relative_eq!(resp.jumps[1].from_output_amplitude, 2.064_121_615_293_481e-3, max_relative = 1e-7);
+    // Several input amplitudes: the counts and roots against the scan.
+    let g = Tf::new(&[4.0], &[1.0, 0.2, 1.0]).unwrap();
+    let f = Element::saturation(1.0, 1.0).unwrap();
+    for r in [0.3, 0.7, 2.0, 5.0] {
+        let resp = forced_response(&g, &f, r, 0.8, 3.0, 23).unwrap();
+        assert!(resp.exhaustive, "R = {r}: {:?}", resp.warnings);
+        compare_with_scan(&resp, &n_sat, &|w| g_of(w, 4.0, 0.0), 1e-4, 1e4, 300_000, 1e-9, true);
+        assert_eq!(resp.jumps.len(), 2, "R = {r}");
+    }
+}
