@@ -435,8 +435,8 @@ fn rescaled_saturation_folds_scale_exactly() {
     let resp = forced_response(&g, &f, 1.0, 1000.0, 2500.0, 31).unwrap();
     assert!(resp.exhaustive);
     assert_eq!(resp.jumps.len(), 2);
-    assert_relative_eq!(resp.jumps[0].frequency, 1477.884_148_098_407_4, max_relative = 1e-9);
-    assert_relative_eq!(resp.jumps[1].frequency, 1740.761_239_282_466_5, max_relative = 1e-9);
+    assert_relative_eq!(resp.jumps[0].frequency, 1_477.884_148_098_407_4, max_relative = 1e-9);
+    assert_relative_eq!(resp.jumps[1].frequency, 1_740.761_239_282_466_5, max_relative = 1e-9);
     let f = Element::saturation(2.0, 1e-3).unwrap();
     let g = Tf::new(&[2.0], &[1.0, 0.2, 1.0]).unwrap();
     let resp = forced_response(&g, &f, 1e-3, 1.0, 2.5, 31).unwrap();
