@@ -14,7 +14,7 @@
 //! | [`FnSystem`] | a [`System`] from closures |
 //! | [`continue_curve`] | follows the curve from a starting point, returns a [`Branch`] |
 //! | [`Options`] | step sizes, budgets, tolerances, the $\lambda$ range and the domain of $u$ |
-//! | [`Branch`] | the accepted [`Point`]s, the located [`Fold`]s and [`TestEvent`]s, the [`StopReason`] |
+//! | [`Branch`] | the accepted [`Point`]s, the located [`Fold`]s, [`TestEvent`]s and [`TargetPoint`]s, the [`StopReason`] |
 //! | [`ContinuationError`] | bad options or dimensions, a non-finite residual, a start that does not converge |
 //!
 //! ## The algorithm (one step)
@@ -52,6 +52,8 @@
 //! * **Test functions** of the user ([`System::test_functions`]), e.g. a Floquet multiplier
 //!   plus one for a period doubling: each sign change is located and reported with the index of
 //!   the function.
+//! * **Requested parameter values** (`lambda_targets`, e.g. the frequencies of a grid):
+//!   $g = \lambda - \lambda_k$, every crossing reported in [`Branch::at_targets`].
 //! * **Range ends**: when $\lambda$ leaves `lambda_range` or $u$ leaves `domain`, the point on the
 //!   boundary is located the same way and ends the branch.
 //!
@@ -233,6 +235,10 @@ pub struct Options {
     pub fd_step: f64,
     /// Stop when the curve returns to its starting point (a closed curve; default true).
     pub detect_closed: bool,
+    /// Parameter values $\lambda_k$ at which the curve's points are wanted (e.g. the grid
+    /// frequencies of a sweep): every crossing of each is located like an event and reported
+    /// in [`Branch::at_targets`] (default none; at most 100 000).
+    pub lambda_targets: Vec<f64>,
 }
 
 impl Default for Options {
@@ -251,6 +257,7 @@ impl Default for Options {
             min_tangent_cosine: 0.9,
             fd_step: f64::EPSILON.cbrt(),
             detect_closed: true,
+            lambda_targets: Vec::new(),
         }
     }
 }
@@ -296,6 +303,17 @@ pub struct TestEvent {
     pub located: bool,
 }
 
+/// The curve's point at a requested parameter value ([`Options::lambda_targets`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetPoint {
+    /// Index into `lambda_targets`.
+    pub index: usize,
+    /// The point, with $\lambda = \lambda_k$ to rounding.
+    pub point: Point,
+    /// Whether the location converged (as for [`Fold::located`]).
+    pub located: bool,
+}
+
 /// Why the continuation ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StopReason {
@@ -330,6 +348,10 @@ pub struct Branch {
     pub folds: Vec<Fold>,
     /// The sign changes of the test functions, in order of travel.
     pub events: Vec<TestEvent>,
+    /// The points at the requested parameter values, in order of travel (a value the curve
+    /// crosses several times, e.g. on both sides of a fold, appears once per crossing; the
+    /// starting point counts when it lies on one).
+    pub at_targets: Vec<TargetPoint>,
     /// Why it ended.
     pub stop: StopReason,
     /// Steps taken (accepted and rejected).
@@ -591,6 +613,12 @@ fn check_options(o: &Options, n: usize) -> Result<(), ContinuationError> {
     if !(o.fd_step > 0.0 && o.fd_step < 0.1) {
         return bad("fd_step", o.fd_step, "must be in (0, 0.1)");
     }
+    if o.lambda_targets.len() > 100_000 {
+        return bad("lambda_targets", o.lambda_targets.len() as f64, "at most 100000 values");
+    }
+    if let Some(x) = o.lambda_targets.iter().find(|x| !x.is_finite()) {
+        return bad("lambda_targets", *x, "every value must be finite");
+    }
     if let Some(d) = &o.domain {
         if d.len() != n {
             return Err(ContinuationError::Dimension { what: "the domain", expected: n, got: d.len() });
@@ -681,6 +709,13 @@ pub fn continue_curve(
     let mut points = vec![Point { u, lambda: l, tangent: t0.clone(), arclength: 0.0 }];
     let mut folds = Vec::new();
     let mut events = Vec::new();
+    let mut at_targets: Vec<TargetPoint> = opts
+        .lambda_targets
+        .iter()
+        .enumerate()
+        .filter(|(_, lk)| **lk == l)
+        .map(|(k, _)| TargetPoint { index: k, point: points[0].clone(), located: true })
+        .collect();
     let (mut w, mut t, mut g) = (w0.clone(), t0.clone(), tests0);
     let mut arclength = 0.0;
     let mut h = opts.initial_step;
@@ -759,6 +794,19 @@ pub fn continue_curve(
                 });
             }
         }
+        // The requested parameter values crossed in the step (the start of the step excluded:
+        // it was reported with the previous step).
+        for (k, &lk) in opts.lambda_targets.iter().enumerate() {
+            let (d0, d1) = (w[n] - lk, w1[n] - lk);
+            if d0 != 0.0 && (d1 == 0.0 || (d0 > 0.0) != (d1 > 0.0)) {
+                let found = e.locate(&w, &t, step, d0, d1, &mut |_, p, _| Ok(p[n] - lk))?;
+                let s_base = arclength;
+                at_targets.push(match found {
+                    Some((p, tp, s)) => TargetPoint { index: k, point: mk(&p, &tp, s_base + s), located: true },
+                    None => TargetPoint { index: k, point: mk(&w1, &t1, s_base + step), located: false },
+                });
+            }
+        }
         let chord = (&w1 - &w).norm();
         arclength += chord;
         // Back at the start: the step crossed the start's normal hyperplane, close to it, in
@@ -785,7 +833,7 @@ pub fn continue_curve(
         }
         h = h.clamp(opts.min_step, opts.max_step);
     };
-    Ok(Branch { points, folds, events, stop, steps, newton_iterations: e.newton })
+    Ok(Branch { points, folds, events, at_targets, stop, steps, newton_iterations: e.newton })
 }
 
 /// Brent's root finder (Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4)

@@ -168,3 +168,39 @@ fn bad_inputs_name_the_field() {
         Err(ContinuationError::StartNotConverged { .. })
     ));
 }
+
+/// Requested parameter values: on the cubic $\lambda = u^3 - u$ the value $\lambda = 0$ is
+/// crossed at $u = 1, 0, -1$ (in that order coming down from $u = 2$), and $\lambda = 0.3$
+/// three times too, as every $|\lambda| < 2/(3\sqrt3)$; on the circle
+/// $\lambda = 0.5$ twice ($u = \pm\sqrt{0.75}$) and $\lambda = 2$ never (closed forms).
+#[test]
+fn lambda_targets_are_located_at_every_crossing() {
+    let mut sys = FnSystem::new(1, |u: &DVector<f64>, l: f64| v1(u[0].powi(3) - u[0] - l));
+    let opts = Options {
+        direction: Direction::Decreasing,
+        lambda_range: (-6.0, 6.0),
+        lambda_targets: vec![0.0, 0.3],
+        ..Options::default()
+    };
+    let b = continue_curve(&mut sys, &v1(2.0), 6.0, &opts).unwrap();
+    let zeros: Vec<f64> = b.at_targets.iter().filter(|t| t.index == 0).map(|t| t.point.u[0]).collect();
+    assert_eq!(zeros.len(), 3);
+    for (got, want) in zeros.iter().zip([1.0, 0.0, -1.0]) {
+        assert_abs_diff_eq!(*got, want, epsilon = 1e-12);
+    }
+    // u^3 - u = 0.3: the three real roots (numpy.roots([1, 0, -1, -0.3])).
+    let thirds: Vec<f64> = b.at_targets.iter().filter(|t| t.index == 1).map(|t| t.point.u[0]).collect();
+    assert_eq!(thirds.len(), 3);
+    for u in &thirds {
+        assert_abs_diff_eq!(u.powi(3) - u, 0.3, epsilon = 1e-12);
+    }
+    assert!(b.at_targets.iter().all(|t| t.located));
+    let mut sys = FnSystem::new(1, |u: &DVector<f64>, l: f64| v1(u[0] * u[0] + l * l - 1.0));
+    let opts = Options { lambda_targets: vec![0.5, 2.0], ..Options::default() };
+    let b = continue_curve(&mut sys, &v1(1.0), 0.0, &opts).unwrap();
+    assert_eq!(b.at_targets.len(), 2);
+    assert!(b.at_targets.iter().all(|t| t.index == 0));
+    assert_abs_diff_eq!(b.at_targets[0].point.u[0], 0.75f64.sqrt(), epsilon = 1e-12);
+    assert_abs_diff_eq!(b.at_targets[1].point.u[0], -(0.75f64.sqrt()), epsilon = 1e-12);
+    assert_abs_diff_eq!(b.at_targets[1].point.lambda, 0.5, epsilon = 1e-14);
+}
