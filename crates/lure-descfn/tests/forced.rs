@@ -456,3 +456,16 @@ fn rescaled_saturation_folds_scale_exactly() {
         assert_eq!(resp.jumps.len(), 2, "R = {r}");
     }
 }
+
+/// A custom element `sat(x)` (numeric describing function, no tail bound): the same roots as
+/// the brute-force scan with the textbook saturation, and the response marked not exhaustive.
+#[test]
+fn custom_element_against_scan() {
+    let g = Tf::new(&[4.0], &[1.0, 0.2, 1.0]).unwrap();
+    let f = Element::custom("sat(x)").unwrap();
+    let resp = forced_response(&g, &f, 1.0, 1.2, 2.0, 9).unwrap();
+    assert!(!resp.exhaustive);
+    compare_with_scan(&resp, &n_sat, &|w| g_of(w, 4.0, 0.0), 1e-4, 1e4, 300_000, 1e-8, true);
+    assert_eq!(resp.jumps.len(), 2);
+    assert_relative_eq!(resp.jumps[0].frequency, 1.477_884_148_098_407_4, max_relative = 1e-8);
+}
