@@ -11,6 +11,7 @@ mod portrait;
 mod roa;
 mod sector;
 mod simulate;
+mod stdout_check;
 mod vdot;
 
 use clap::{Parser, Subcommand};
@@ -264,9 +265,13 @@ fn main() -> ExitCode {
         }
         default_hook(info);
     }));
-    // A stdout closed before the start (`>&-`) cannot be told apart from `/dev/null`: the
-    // runtime reopens a closed standard descriptor on /dev/null before `main`, exactly as a
-    // caller that discards the output opens it; such a run writes its report nowhere.
+    // A stdout closed before the start (`>&-`): the runtime reopens a closed standard
+    // descriptor on /dev/null before `main`, so it is recorded before the runtime starts (see
+    // `stdout_check`); the report would go nowhere, which is a failure, not a success.
+    if stdout_check::closed_at_start() {
+        eprintln!("lure: standard output is closed: the report cannot be written (redirect it to a file or /dev/null)");
+        return ExitCode::from(1);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

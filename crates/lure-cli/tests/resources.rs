@@ -423,3 +423,19 @@ fn design_horizons_are_bounded() {
         let _ = std::fs::remove_file(bad);
     }
 }
+
+/// A stdout closed before the start (`>&-`) is exit 1 with one line, not a silent success;
+/// a stdout on /dev/null (as Python's `subprocess.DEVNULL` gives) is a normal run.
+#[test]
+fn a_closed_stdout_is_exit_1_with_one_line() {
+    if !std::path::Path::new("/proc/self/fd").is_dir() {
+        return;
+    }
+    let ex3 = example("example3-saturation.toml");
+    let (code, err, _) = sh(&format!("\"$LURE\" analyze {ex3} >&-"));
+    assert_eq!(code, 1, "{err}");
+    one_clean_line(&err);
+    assert!(err.contains("standard output is closed"), "{err}");
+    let (code, err, _) = sh(&format!("\"$LURE\" analyze {ex3} > /dev/null"));
+    assert_eq!(code, 0, "{err}");
+}
