@@ -7,7 +7,7 @@ use lure_descfn::predict;
 use lure_lti::{Complex64, Tf};
 use lure_nonlinearities::Element;
 use lure_phaseplane::{equilibria, ExprSystem, Window};
-use lure_sim::{simulate, SimError, SimOptions};
+use lure_sim::{simulate, PlantError, SimError, SimOptions};
 use nalgebra::DMatrix;
 use std::sync::mpsc;
 use std::time::Duration;
@@ -65,7 +65,7 @@ fn nearly_cancelling_pole_zero_pair() {
         }
         match simulate(&g, &e, &SimOptions { t_end: 20.0, ..Default::default() }) {
             Ok(tr) => assert!(tr.y.iter().all(|v| v.is_finite())),
-            Err(SimError::Plant(msg)) => assert!(msg.contains("observable"), "{msg}"),
+            Err(SimError::Plant(PlantError::Unobservable)) => {}
             Err(other) => panic!("unexpected {other:?}"),
         }
     });
@@ -240,16 +240,16 @@ fn custom_element_with_kinks_and_dead_time() {
         // B = -0.2977027723018011. (The describing function without the bias said 2.896517.)
         assert!(!lc.stable && (lc.amplitude - 3.228_767_298_459_595).abs() < 1e-9, "{lc:?}");
         assert!((lc.bias + 0.297_702_772_301_801_1).abs() < 1e-9, "{lc:?}");
-        let pred = lure_sim::Predicted {
+        let pred = lure_orbit::Predicted {
             amplitude: lc.amplitude,
             frequency: lc.frequency,
             n: lc.n,
             bias: lc.bias,
             stable: lc.stable,
         };
-        let o = match lure_sim::continue_prediction(&g, &e, &[pred], 0).unwrap() {
-            lure_sim::Continuation::Paired(o) => o,
-            lure_sim::Continuation::Missing(why) => panic!("{why}"),
+        let o = match lure_orbit::continue_prediction(&g, &e, &[pred], 0).unwrap() {
+            lure_orbit::Continuation::Paired(o) => o,
+            lure_orbit::Continuation::Missing(why) => panic!("{why}"),
         };
         assert!(!o.orbit.stable && (o.orbit.amplitude - 3.162542).abs() < 1e-5, "{o:?}");
     });

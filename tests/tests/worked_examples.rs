@@ -15,7 +15,7 @@ fn example3_prediction_and_exact_orbit() {
     let g = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
     let e = Element::saturation(1.0, 1.0).unwrap();
     let lc = predict(&g, &e).unwrap().limit_cycles.remove(0);
-    let o = lure_sim::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().unwrap();
+    let o = lure_orbit::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().unwrap();
     assert!(o.stable && lc.stable);
     let da = (lc.amplitude - o.amplitude) / o.amplitude;
     let dw = (lc.frequency - o.frequency) / o.frequency;
@@ -30,7 +30,7 @@ fn example4_prediction_and_exact_orbit() {
     let g = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
     let e = Element::relay(1.0, 0.0, 0.2).unwrap();
     let lc = predict(&g, &e).unwrap().limit_cycles.remove(0);
-    let o = lure_sim::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().unwrap();
+    let o = lure_orbit::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().unwrap();
     assert!((o.amplitude - 1.69).abs() < 0.005, "{}", o.amplitude);
     assert!(o.stable);
     let da = (lc.amplitude - o.amplitude) / o.amplitude;

@@ -201,7 +201,7 @@ fn worked_examples() -> Result<String> {
         writeln!(s, "\n## {title}\n\n| | amplitude | frequency (rad/s) | stable |\n|---|---|---|---|")?;
         for lc in &p.limit_cycles {
             writeln!(s, "| describing function | {:.9} | {:.9} | {} |", lc.amplitude, lc.frequency, lc.stable)?;
-            if let Some(o) = lure_sim::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n)? {
+            if let Some(o) = lure_orbit::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n)? {
                 writeln!(
                     s,
                     "| exact orbit | {:.6} (fundamental {:.6}) | {:.6} | {} |",
@@ -257,15 +257,15 @@ fn figure_unstable_delay_orbit() -> Result<String> {
     let e = Element::deadzone(1.0, 0.5)?;
     let p = predict(&g, &e)?;
     let lc = p.limit_cycles.first().ok_or_else(|| anyhow::anyhow!("no predicted cycle"))?;
-    let b =
-        lure_sim::harmonic_balance(&g, &e, lc.amplitude, lc.frequency)?.ok_or_else(|| anyhow::anyhow!("no balance"))?;
+    let b = lure_orbit::harmonic_balance(&g, &e, lc.amplitude, lc.frequency)?
+        .ok_or_else(|| anyhow::anyhow!("no balance"))?;
     let t_end = 5.0 * b.orbit.period;
     let dt = b.orbit.period / 200.0;
     let runs =
         [(1.01, "started 1 % above: grows"), (1.0, "started on the orbit"), (0.99, "started 1 % below: dies out")];
     let mut traces = Vec::new();
     for (scale, label) in runs {
-        let tr = lure_sim::run_from_balance(&g, &e, &b, scale, (t_end, dt))?;
+        let tr = lure_orbit::run_from_balance(&g, &e, &b, scale, (t_end, dt))?;
         traces.push((tr, label));
     }
     let series: Vec<lure_plot::Series<'_>> = traces

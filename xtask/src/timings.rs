@@ -57,11 +57,11 @@ pub fn run() -> Result<()> {
     let opts = lure_sim::SimOptions { t_end: 60.0, dt: Some(0.05), ..Default::default() };
     let t_ex4 = median(11, || {
         let tr = lure_sim::simulate(&g4, &relay, &opts);
-        let o = lure_sim::relay_orbit(&g4, &relay, std::f64::consts::PI / lc.frequency, 1.0);
+        let o = lure_orbit::relay_orbit(&g4, &relay, std::f64::consts::PI / lc.frequency, 1.0);
         (tr.map(|t| t.oscillation(0.25)), o)
     });
     let t_ex4_sim = median(11, || lure_sim::simulate(&g4, &relay, &opts));
-    let t_ex4_shooting = median(11, || lure_sim::find_orbit(&g4, &relay, lc.amplitude, lc.frequency, lc.n));
+    let t_ex4_shooting = median(11, || lure_orbit::find_orbit(&g4, &relay, lc.amplitude, lc.frequency, lc.n));
     let t_sector = {
         let g = Tf::new(&[1.0], &[1.0, 3.0, 3.0, 1.0])?;
         let s = lure_sector::SectorBounds::new(0.0, 5.0)?;
@@ -76,7 +76,7 @@ pub fn run() -> Result<()> {
         duration: 20.0,
         stop_at_window: false,
         samples_per_step: 1,
-        ode: lure_sim::Options { rtol: 1e-8, atol: 1e-8, ..Default::default() },
+        ode: lure_ode::Options { rtol: 1e-8, atol: 1e-8, ..Default::default() },
         field_scale: 1.0,
         max_switches: 100_000,
     };

@@ -8,7 +8,7 @@ use lure_descfn::{
     default_method, describing_function, dual_input, predict, GainInterval, Harmonics, Method, Prediction,
 };
 use lure_nonlinearities::Element;
-use lure_sim::{Continuation, ExactOrbit, Predicted};
+use lure_orbit::{Continuation, ExactOrbit, Predicted};
 use rayon::prelude::*;
 use serde_json::Value;
 use std::path::Path;
@@ -321,7 +321,7 @@ pub fn analyze(file: &Path, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let exact: Vec<Continuation> = (0..preds.len())
         .into_par_iter()
         .map(|i| {
-            lure_sim::continue_prediction_within_budget(&g, &e, &preds, i)
+            lure_orbit::continue_prediction_within_budget(&g, &e, &preds, i)
                 .unwrap_or_else(|err| Continuation::Missing(err.to_string()))
         })
         .collect();

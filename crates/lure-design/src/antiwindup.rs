@@ -21,7 +21,7 @@
 
 use crate::error::{non_negative, positive, DesignError};
 use lure_lti::Tf;
-use lure_sim::dopri::{eval_steps, integrate, Crossing, Options, Step, Stop};
+use lure_ode::{eval_steps, integrate, Crossing, Options, Step, Stop};
 use lure_sim::switched::companion_balance;
 
 /// PI(D) parameters (parallel ideal form with a filtered derivative).
@@ -176,7 +176,7 @@ impl Experiment {
             positive("tracking_time", tracking_time)?;
         }
         // The rational part; dead time sits between the actuator and the plant.
-        let rational = Tf::from_polys(self.plant.num().clone(), self.plant.den().clone())?;
+        let rational = self.plant.rational_part()?;
         let mut ss = rational.to_state_space()?;
         // Balanced coordinates (the canonical states are successive derivatives; see
         // lure_sim::switched::companion_balance), so that one absolute tolerance suits them all.

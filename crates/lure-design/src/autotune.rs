@@ -215,7 +215,7 @@ pub struct Autotune {
 pub fn autotune(g: &Tf, test: &RelayTest) -> Result<Autotune, DesignError> {
     let h = positive("relay.amplitude", test.amplitude)?;
     let eps = non_negative("relay.hysteresis", test.hysteresis)?;
-    let rational = Tf::from_polys(g.num().clone(), g.den().clone())?;
+    let rational = g.rational_part()?;
     if rational.relative_degree() == 0 {
         return Err(DesignError::Plant("the relay experiment needs a strictly proper plant".into()));
     }

@@ -45,6 +45,9 @@ pub enum DesignError {
     /// The simulation failed.
     #[error("simulation: {0}")]
     Sim(#[from] lure_sim::SimError),
+    /// The integrator failed.
+    #[error("simulation: {0}")]
+    Ode(#[from] lure_ode::OdeError),
     /// The linear-systems layer failed.
     #[error("plant: {0}")]
     Lti(#[from] lure_lti::LtiError),

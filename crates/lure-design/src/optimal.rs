@@ -11,7 +11,7 @@
 //! flies the feedback law event-exactly, so the two can be checked against each other.
 
 use crate::error::{finite, positive, DesignError};
-use lure_sim::dopri::{integrate, Crossing, Options, Step, Stop};
+use lure_ode::{integrate, Crossing, Options, Step, Stop};
 
 /// The closed-form time-optimal manoeuvre.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -382,7 +382,7 @@ fn autotune_third_order_matches_exact_relay_orbit() {
     assert!((ex.gain - 8.0).abs() < 1e-9 && (ex.frequency - 3f64.sqrt()).abs() < 1e-9);
     let r = autotune(&g, &RelayTest { amplitude: 1.0, hysteresis: 0.0, t_end: None }).unwrap();
     let relay = Element::relay(1.0, 0.0, 0.0).unwrap();
-    let orbit = lure_sim::relay_orbit(&g, &relay, 0.5 * r.period, 1.0).unwrap().unwrap();
+    let orbit = lure_orbit::relay_orbit(&g, &relay, 0.5 * r.period, 1.0).unwrap().unwrap();
     assert!((r.period / orbit.period - 1.0).abs() < 1e-9, "{} vs {}", r.period, orbit.period);
     // The amplitude independently: y(t) = C(Phi(t) x0 + Gamma(t) M) over the exact orbit's
     // half-period from its state x0 at the switch (block matrix exponential), maximised on a

@@ -276,6 +276,16 @@ impl Tf {
         self.delay
     }
 
+    /// The rational part $N(s)/D(s)$ of $G(s) = \frac{N(s)}{D(s)}e^{-sT}$: the same plant without
+    /// its dead time, rebuilt from the coefficients (so it is evaluated like any plant given by
+    /// coefficients).
+    ///
+    /// # Errors
+    /// As [`Tf::from_polys`].
+    pub fn rational_part(&self) -> Result<Tf, LtiError> {
+        Tf::from_polys(self.num.clone(), self.den.clone())
+    }
+
     /// Whether the plant has no dead time.
     pub fn is_rational(&self) -> bool {
         self.delay == 0.0

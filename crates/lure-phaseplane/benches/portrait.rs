@@ -13,7 +13,7 @@ fn bench(c: &mut Criterion) {
         duration: 20.0,
         stop_at_window: false,
         samples_per_step: 1,
-        ode: lure_sim::Options { rtol: 1e-8, atol: 1e-8, ..Default::default() },
+        ode: lure_ode::Options { rtol: 1e-8, atol: 1e-8, ..Default::default() },
         field_scale: 1.0,
         max_switches: 100_000,
     };

@@ -44,7 +44,7 @@ use crate::equilibria::Equilibria;
 use crate::error::PhaseError;
 use crate::system::{Field, Window};
 use crate::trajectory::{trajectory, End, TrajectoryOptions};
-use lure_sim::{integrate, Crossing, Options, Stop};
+use lure_ode::{integrate, Crossing, Options, Stop};
 use rayon::prelude::*;
 use std::cell::Cell;
 

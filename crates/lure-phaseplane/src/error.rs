@@ -35,7 +35,7 @@ pub enum PhaseError {
     },
     /// An integration failure.
     #[error(transparent)]
-    Sim(#[from] lure_sim::SimError),
+    Ode(#[from] lure_ode::OdeError),
     /// An invalid option.
     #[error("{field}: {reason}")]
     Invalid {

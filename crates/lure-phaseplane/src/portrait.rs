@@ -117,7 +117,7 @@ pub fn portrait(sys: &dyn Field, w: &Window, opts: &PortraitOptions) -> Result<P
     let topts = TrajectoryOptions {
         duration,
         field_scale: scale,
-        ode: lure_sim::Options {
+        ode: lure_ode::Options {
             max_step: duration / 400.0,
             atol: 1e-2 * d.ode.rtol * l[0].min(l[1]),
             divergence_bound: 1e6 * far,

@@ -11,7 +11,7 @@
 
 use crate::error::PhaseError;
 use crate::system::{Field, Window};
-use lure_sim::{integrate, Crossing, Options, Stop};
+use lure_ode::{integrate, Crossing, Options, Stop};
 
 /// Why a trajectory ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -247,7 +247,7 @@ pub fn trajectory(
         );
         let out = match out {
             Ok(o) => o,
-            Err(lure_sim::SimError::Diverged { .. }) if opts.stop_at_window => {
+            Err(lure_ode::OdeError::Diverged { .. }) if opts.stop_at_window => {
                 tr.end = End::Window;
                 return Ok(tr);
             }

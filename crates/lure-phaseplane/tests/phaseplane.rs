@@ -95,7 +95,7 @@ fn example2_sliding_on_the_switching_line() {
     let win = w([-3.0, 3.0], [-3.0, 3.0]);
     let opts = TrajectoryOptions {
         duration: 5.0,
-        ode: lure_sim::Options { rtol: 1e-12, atol: 1e-14, ..Default::default() },
+        ode: lure_ode::Options { rtol: 1e-12, atol: 1e-14, ..Default::default() },
         ..Default::default()
     };
     let tr = trajectory(&sys, &win, 0.0, [1.0, 0.0], &opts).unwrap();
@@ -178,7 +178,7 @@ fn zeno_behaviour_is_reported_not_a_hang() {
             // The accumulation point is the origin, reached in finite time.
             assert!(xz[0].hypot(xz[1]) < 1e-6, "{xz:?}");
         }
-        Err(PhaseError::Sim(lure_sim::SimError::StepSizeTooSmall { .. })) => {}
+        Err(PhaseError::Ode(lure_ode::OdeError::StepSizeTooSmall { .. })) => {}
         other => panic!("expected a Zeno end, got {:?}", other.map(|t| t.end)),
     }
 }

@@ -12,10 +12,11 @@
 //! a run that spends its switch budget says so. Tolerances, the divergence bound and the
 //! measures of a trace are relative to the loop's own scale ([`error_scale`]).
 
-use crate::dopri::{integrate, Crossing, Options, Stop};
-use crate::error::SimError;
+use crate::error::{PlantError, SimError};
+use crate::linear::{linear_rate, output_rate};
 use lure_lti::{StateSpace, Tf};
 use lure_nonlinearities::{Direction, Element, Guard, State};
+use lure_ode::{drive, Action, Crossing, Ending, Options, Segment, Step, Stop};
 use nalgebra::{DMatrix, DVector};
 
 /// Options of [`simulate`].
@@ -194,9 +195,9 @@ impl Trace {
     }
 }
 
-/// The element's mode while integrating.
+/// The element's mode while integrating the loop (the discrete state of the hybrid system).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Mode {
+pub enum Mode {
     /// Memoryless element in region `k` (between breakpoints `k-1` and `k`).
     Region(usize),
     /// Element with memory.
@@ -205,26 +206,36 @@ pub(crate) enum Mode {
     Sliding(usize),
 }
 
-pub(crate) struct Loop<'a> {
-    pub(crate) ss: StateSpace,
-    pub(crate) e: &'a Element,
-    pub(crate) bps: Vec<f64>,
-    pub(crate) r: f64,
+/// The Lur'e loop as a hybrid system: the plant's realisation, the element, its breakpoints
+/// and the reference, with the mode-dependent field ([`Loop::rhs`]) and guards
+/// ([`Loop::guard_spec`], [`Loop::guard_value`]) that [`simulate`] and the orbit solvers drive.
+pub struct Loop<'a> {
+    /// The plant's realisation (balanced by [`Loop::balanced`]).
+    pub ss: StateSpace,
+    /// The element.
+    pub e: &'a Element,
+    /// The breakpoints of a memoryless element, ascending (none for an element with memory).
+    pub bps: Vec<f64>,
+    /// The constant reference $r$.
+    pub r: f64,
     /// The amplitude scale of $e$ that tolerances on it are relative to.
-    pub(crate) scale: f64,
+    pub scale: f64,
     /// The realisation's diagonal scaling: the controllable canonical state is $x = Dz$.
-    pub(crate) d: Vec<f64>,
+    pub d: Vec<f64>,
 }
 
 impl<'a> Loop<'a> {
     /// The loop of a rational, strictly proper plant.
-    pub(crate) fn new(g: &Tf, e: &'a Element, r: f64) -> Result<Self, SimError> {
+    ///
+    /// # Errors
+    /// [`PlantError::DeadTime`], [`PlantError::Biproper`], the realisation's errors.
+    pub fn new(g: &Tf, e: &'a Element, r: f64) -> Result<Self, SimError> {
         if !g.is_rational() {
-            return Err(SimError::Plant("simulation of plants with dead time is not supported".into()));
+            return Err(PlantError::DeadTime.into());
         }
-        let ss = g.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+        let ss = g.to_state_space()?;
         if ss.d != 0.0 {
-            return Err(SimError::Plant("the plant is biproper (direct feed-through): the loop u = f(r - y) would be algebraic; use a strictly proper plant".into()));
+            return Err(PlantError::Biproper.into());
         }
         let n = ss.order();
         Ok(Loop {
@@ -241,9 +252,12 @@ impl<'a> Loop<'a> {
     /// [`crate::switched`]'s companion balance: the controllable canonical states are successive
     /// derivatives, $D = \operatorname{diag}(\rho^i)$ with $\rho$ the plant's frequency scale),
     /// with tolerances on $e$ relative to [`error_scale`].
-    pub(crate) fn balanced(g: &Tf, e: &'a Element, r: f64, y0: f64) -> Result<Self, SimError> {
+    ///
+    /// # Errors
+    /// As [`Loop::new`]; the plant's frequency scale.
+    pub fn balanced(g: &Tf, e: &'a Element, r: f64, y0: f64) -> Result<Self, SimError> {
         let mut lp = Loop::new(g, e, r)?;
-        let rho = g.frequency_scale().map_err(|err| SimError::Plant(err.to_string()))?;
+        let rho = g.frequency_scale()?;
         let d = crate::switched::companion_balance(&lp.ss.a, rho);
         let n = lp.ss.order();
         lp.ss.a = DMatrix::from_fn(n, n, |i, j| lp.ss.a[(i, j)] * d[j] / d[i]);
@@ -305,7 +319,8 @@ pub fn error_scale(g: &Tf, e: &Element, y0: f64, r: f64) -> f64 {
 }
 
 impl Loop<'_> {
-    pub(crate) fn err(&self, x: &[f64]) -> f64 {
+    /// The error $e = r - Cx$.
+    pub fn err(&self, x: &[f64]) -> f64 {
         self.r - (0..x.len()).map(|i| self.ss.c[i] * x[i]).sum::<f64>()
     }
 
@@ -323,12 +338,15 @@ impl Loop<'_> {
         }
     }
 
-    pub(crate) fn region_of(&self, e: f64, rising: bool) -> usize {
+    /// The region of a memoryless element's input `e` (between which breakpoints), a point on
+    /// a breakpoint counting to the region the motion enters (`rising` or not).
+    pub fn region_of(&self, e: f64, rising: bool) -> usize {
         // Points on a breakpoint belong to the region the motion enters.
         self.bps.iter().filter(|b| if rising { **b <= e } else { **b < e }).count()
     }
 
-    pub(crate) fn u(&self, mode: &Mode, x: &[f64]) -> f64 {
+    /// The element's output in `mode` at the plant state `x`.
+    pub fn u(&self, mode: &Mode, x: &[f64]) -> f64 {
         let e = self.err(x);
         match mode {
             Mode::Region(k) => {
@@ -344,17 +362,8 @@ impl Loop<'_> {
     }
 
     /// $\dot e = -C(Ax + Bu)$.
-    pub(crate) fn edot(&self, x: &[f64], u: f64) -> f64 {
-        let n = x.len();
-        let mut s = 0.0;
-        for i in 0..n {
-            let mut ax = self.ss.b[i] * u;
-            for j in 0..n {
-                ax += self.ss.a[(i, j)] * x[j];
-            }
-            s += self.ss.c[i] * ax;
-        }
-        -s
+    pub fn edot(&self, x: &[f64], u: f64) -> f64 {
+        -output_rate(&self.ss.a, &self.ss.b, |i| self.ss.c[i], x, u)
     }
 
     fn cb(&self) -> f64 {
@@ -367,20 +376,14 @@ impl Loop<'_> {
         -cax / self.cb()
     }
 
-    pub(crate) fn rhs(&self, mode: &Mode, x: &[f64], dx: &mut [f64]) {
+    /// The mode's vector field $\dot x = Ax + Bu$ into `dx`.
+    pub fn rhs(&self, mode: &Mode, x: &[f64], dx: &mut [f64]) {
         let u = self.u(mode, x);
-        let n = x.len();
-        for i in 0..n {
-            let mut v = self.ss.b[i] * u;
-            for j in 0..n {
-                v += self.ss.a[(i, j)] * x[j];
-            }
-            dx[i] = v;
-        }
+        linear_rate(&self.ss.a, &self.ss.b, x, u, dx);
     }
 
     /// Guards of a mode and their directions.
-    pub(crate) fn guard_spec(&self, mode: &Mode) -> Vec<(GuardKind, Crossing)> {
+    pub fn guard_spec(&self, mode: &Mode) -> Vec<(GuardKind, Crossing)> {
         match mode {
             Mode::Region(k) => {
                 let mut g = Vec::new();
@@ -415,7 +418,8 @@ impl Loop<'_> {
         }
     }
 
-    pub(crate) fn guard_value(&self, kind: &GuardKind, mode: &Mode, x: &[f64]) -> f64 {
+    /// The value of guard `kind` of `mode` at `x` (its zero is the switching surface).
+    pub fn guard_value(&self, kind: &GuardKind, mode: &Mode, x: &[f64]) -> f64 {
         match kind {
             GuardKind::Level(l) => self.err(x) - l,
             GuardKind::Reversal => self.edot(x, self.u(mode, x)),
@@ -424,16 +428,23 @@ impl Loop<'_> {
     }
 }
 
+/// What a guard of the loop watches.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum GuardKind {
+pub enum GuardKind {
+    /// $e$ reaching a level.
     Level(f64),
+    /// $\dot e$ changing sign (an input reversal of backlash in contact).
     Reversal,
+    /// The equivalent control of a sliding motion reaching a bound.
     Ueq(f64),
 }
 
 /// The plant state with $y = y_0$ and $y^{(k)} = 0$ for $k \ge 1$ (unforced): solves
 /// $\mathcal{O}x = (y_0, 0, \dots, 0)$ with the observability matrix $\mathcal{O}$.
-pub(crate) fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimError> {
+///
+/// # Errors
+/// [`PlantError::Unobservable`].
+pub fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimError> {
     let n = ss.order();
     if n == 0 {
         return Ok(Vec::new());
@@ -446,9 +457,7 @@ pub(crate) fn initial_state(ss: &StateSpace, y0: f64) -> Result<Vec<f64>, SimErr
     }
     let mut rhs = DVector::<f64>::zeros(n);
     rhs[0] = y0;
-    o.lu().solve(&rhs).map(|v| v.iter().copied().collect()).ok_or_else(|| {
-        SimError::Plant("the plant realisation is not observable (cancelling pole and zero?): cannot set y(0)".into())
-    })
+    o.lu().solve(&rhs).map(|v| v.iter().copied().collect()).ok_or(SimError::Plant(PlantError::Unobservable))
 }
 
 /// Simulates the loop with the given options.
@@ -515,27 +524,132 @@ pub fn simulate_from_state(g: &Tf, e: &Element, x0: &[f64], opts: &SimOptions) -
     simulate_from(&lp, &mut x, opts, dt)
 }
 
+/// The hybrid state of the loop between events, as the event engine ([`lure_ode::drive`])
+/// carries it: the element's mode and the guards that hold in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopState {
+    /// The element's mode.
+    pub mode: Mode,
+    /// The guards of the current segment and their directions ([`Loop::guard_spec`], possibly
+    /// with others before them, such as a Poincaré section).
+    pub spec: Vec<(GuardKind, Crossing)>,
+}
+
+impl LoopState {
+    /// The state in `mode`, its guards not yet set (the next segment sets them).
+    pub fn new(mode: Mode) -> Self {
+        LoopState { mode, spec: Vec::new() }
+    }
+
+    /// The guards' directions.
+    pub fn directions(&self) -> Vec<Crossing> {
+        self.spec.iter().map(|s| s.1).collect()
+    }
+}
+
+impl Loop<'_> {
+    /// The field of the loop in state `st` (for [`lure_ode::drive`]).
+    pub fn state_rhs(&self, st: &LoopState, x: &[f64], dx: &mut [f64]) {
+        self.rhs(&st.mode, x, dx);
+    }
+
+    /// The values of the guards of state `st` at `x` (for [`lure_ode::drive`]).
+    pub fn state_guards(&self, st: &LoopState, x: &[f64], gv: &mut [f64]) {
+        for (k, s) in st.spec.iter().enumerate() {
+            gv[k] = self.guard_value(&s.0, &st.mode, x);
+        }
+    }
+}
+
+/// What [`simulate`] records while the engine drives the loop: samples every `dt` and at
+/// every event, the switching instants for the Zeno test.
+struct Recorder<'l, 'a> {
+    lp: &'l Loop<'a>,
+    tr: Trace,
+    t_end: f64,
+    dt: f64,
+    n_samples: u64,
+    next_k: u64,
+    recent: std::collections::VecDeque<f64>,
+}
+
+impl Recorder<'_, '_> {
+    /// Sample k at t = k dt (not accumulated, so the last sample lands on t_end).
+    fn sample_time(&self, k: u64) -> f64 {
+        if k >= self.n_samples {
+            self.t_end
+        } else {
+            k as f64 * self.dt
+        }
+    }
+
+    fn sample(&mut self, mode: &Mode, t: f64, x: &[f64]) {
+        let e = self.lp.err(x);
+        self.tr.t.push(t);
+        self.tr.e.push(e);
+        self.tr.u.push(self.lp.u(mode, x));
+        self.tr.y.push(self.lp.r - e);
+    }
+}
+
+impl lure_ode::Control<LoopState> for Recorder<'_, '_> {
+    type Error = SimError;
+
+    fn segment(&mut self, st: &mut LoopState, t: f64, _x: &[f64]) -> Result<Option<Segment>, SimError> {
+        if !(t < self.t_end) {
+            return Ok(None);
+        }
+        st.spec = self.lp.guard_spec(&st.mode);
+        Ok(Some(Segment { t_end: self.t_end, directions: st.directions() }))
+    }
+
+    fn step(&mut self, st: &LoopState, step: &Step) {
+        while self.next_k <= self.n_samples.max(1) && self.sample_time(self.next_k) <= step.t1 + 1e-12 * self.dt {
+            let ts = self.sample_time(self.next_k);
+            let mut xs = vec![0.0; step.r_len()];
+            step.eval(ts.min(step.t1), &mut xs);
+            self.sample(&st.mode, ts, &xs);
+            self.next_k += 1;
+        }
+    }
+
+    fn event(&mut self, st: &mut LoopState, t: f64, x: &mut Vec<f64>, stop: &Stop) -> Result<Action, SimError> {
+        let Stop::Event { index, .. } = *stop else { return Ok(Action::Stop) };
+        let lp = self.lp;
+        let kind = st.spec[index].0;
+        st.mode = maybe_slide(lp, switch(lp, st.mode, kind, x), x);
+        if let Mode::Sliding(_) = st.mode {
+            self.tr.sliding_starts.push(t);
+        }
+        self.tr.switches += 1;
+        self.sample(&st.mode, t, x);
+        self.recent.push_back(t);
+        if self.recent.len() > crate::switched::ACCUMULATION_WINDOW {
+            self.recent.pop_front();
+        }
+        if let Some(err) = crate::switched::accumulation(self.recent.make_contiguous(), self.t_end) {
+            return Err(err);
+        }
+        Ok(Action::Continue)
+    }
+}
+
 fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) -> Result<Trace, SimError> {
     let e0 = lp.err(x);
-    let mut mode = if lp.e.has_memory() {
+    let mode = if lp.e.has_memory() {
         Mode::Memory(lp.e.initial_state(e0))
     } else {
         Mode::Region(lp.region_of(e0, lp.edot(x, lp.e.characteristic(e0)) >= 0.0))
     };
-    let mut tr = Trace::default();
-    let mut t = 0.0;
-    // Sample k at t = k dt (not accumulated, so the last sample lands on t_end).
-    let n_samples = (opts.t_end / dt * (1.0 + 1e-12)).floor() as u64;
-    let sample_time = |k: u64| if k >= n_samples { opts.t_end } else { k as f64 * dt };
-    let mut next_k: u64 = 1;
-    let sample = |tr: &mut Trace, lp: &Loop<'_>, mode: &Mode, t: f64, x: &[f64]| {
-        let e = lp.err(x);
-        tr.t.push(t);
-        tr.e.push(e);
-        tr.u.push(lp.u(mode, x));
-        tr.y.push(lp.r - e);
+    let mut rec = Recorder {
+        lp,
+        tr: Trace::default(),
+        t_end: opts.t_end,
+        dt,
+        n_samples: (opts.t_end / dt * (1.0 + 1e-12)).floor() as u64,
+        next_k: 1,
+        recent: std::collections::VecDeque::new(),
     };
-    let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
     // Tolerances relative to the size of the (balanced) state: the largest of its initial size
     // and the error scale seen through the output map.
     let cmax = lp.ss.c.amax();
@@ -547,71 +661,29 @@ fn simulate_from(lp: &Loop<'_>, x: &mut Vec<f64>, opts: &SimOptions, dt: f64) ->
     let mut ode = opts.ode;
     ode.atol = opts.ode.atol * size;
     ode.divergence_bound = opts.ode.divergence_bound * size;
-    sample(&mut tr, lp, &mode, 0.0, x);
+    rec.sample(&mode, 0.0, x);
     // A small initial-time check for sliding at the start.
-    mode = maybe_slide(lp, mode, x);
-    while t < opts.t_end {
-        let spec = lp.guard_spec(&mode);
-        let dirs: Vec<Crossing> = spec.iter().map(|s| s.1).collect();
-        let m = mode;
-        let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
-        let out = integrate(
-            &mut |_, xx, dx| lp.rhs(&m, xx, dx),
-            t,
-            x,
-            opts.t_end,
-            &ode,
-            &dirs,
-            &mut |_, xx, gv| {
-                for (k, s) in spec.iter().enumerate() {
-                    gv[k] = lp.guard_value(&s.0, &m, xx);
-                }
-            },
-            &mut |step| {
-                while next_k <= n_samples.max(1) && sample_time(next_k) <= step.t1 + 1e-12 * dt {
-                    let ts = sample_time(next_k);
-                    let mut xs = vec![0.0; step.r_len()];
-                    step.eval(ts.min(step.t1), &mut xs);
-                    samples.push((ts, xs));
-                    next_k += 1;
-                }
-            },
-        )?;
-        for (ts, xs) in samples {
-            sample(&mut tr, lp, &m, ts, &xs);
-        }
-        t = out.t;
-        *x = out.x;
-        match out.stop {
-            Stop::End => break,
-            Stop::Event { index, .. } => {
-                let kind = spec[index].0;
-                mode = switch(lp, mode, kind, x);
-                mode = maybe_slide(lp, mode, x);
-                if let Mode::Sliding(_) = mode {
-                    tr.sliding_starts.push(t);
-                }
-                tr.switches += 1;
-                sample(&mut tr, lp, &mode, t, x);
-                recent.push_back(t);
-                if recent.len() > crate::switched::ACCUMULATION_WINDOW {
-                    recent.pop_front();
-                }
-                if let Some(err) = crate::switched::accumulation(recent.make_contiguous(), opts.t_end) {
-                    return Err(err);
-                }
-                if tr.switches > opts.max_switches {
-                    return Err(SimError::TooManySwitches { max_switches: opts.max_switches, time: t });
-                }
-            }
-        }
+    let mut st = LoopState::new(maybe_slide(lp, mode, x));
+    let run = drive(
+        &mut st,
+        (0.0, std::mem::take(x)),
+        &ode,
+        opts.max_switches,
+        &mut |st, _, xx, dx| lp.state_rhs(st, xx, dx),
+        &mut |st, _, xx, gv| lp.state_guards(st, xx, gv),
+        &mut rec,
+    )?;
+    *x = run.x;
+    if run.ending == Ending::Budget {
+        return Err(SimError::TooManySwitches { max_switches: opts.max_switches, time: run.t });
     }
+    let mut tr = rec.tr;
     tr.final_state = x.iter().zip(&lp.d).map(|(v, d)| v * d).collect();
     Ok(tr)
 }
 
-/// The mode after guard `kind` fired.
-pub(crate) fn switch(lp: &Loop<'_>, mode: Mode, kind: GuardKind, x: &[f64]) -> Mode {
+/// The mode after guard `kind` of `mode` fired at `x`.
+pub fn switch(lp: &Loop<'_>, mode: Mode, kind: GuardKind, x: &[f64]) -> Mode {
     match (mode, kind) {
         (Mode::Region(k), GuardKind::Level(l)) => {
             if k < lp.bps.len() && l == lp.bps[k] {
@@ -652,7 +724,7 @@ pub(crate) fn switch(lp: &Loop<'_>, mode: Mode, kind: GuardKind, x: &[f64]) -> M
 }
 
 /// Enters a sliding motion when the breakpoint the state sits on attracts from both sides.
-pub(crate) fn maybe_slide(lp: &Loop<'_>, mode: Mode, x: &[f64]) -> Mode {
+pub fn maybe_slide(lp: &Loop<'_>, mode: Mode, x: &[f64]) -> Mode {
     let Mode::Region(k) = mode else { return mode };
     let e = lp.err(x);
     // On breakpoint j between regions j and j+1?

@@ -9,16 +9,17 @@
 //! actuator between $u$ and $u_a$: a transport delay $\tau$ (for the relay) and/or a chain of
 //! $q$ first-order lags $1/(T_as + 1)^q$ (fast unmodelled poles).
 //!
-//! Switches happen only at located events (the guards of [`crate::integrate`]); a delayed
+//! Switches happen only at located events (the guards of [`lure_ode::integrate`]); a delayed
 //! relay switch is scheduled $\tau$ after the crossing and the integration stops exactly there,
 //! so the delayed loop is simulated exactly, not with a history buffer. When the surface
 //! $\sigma = 0$ attracts from both sides ($\dot\sigma > 0$ under $+M$ and $\dot\sigma < 0$ under
 //! $-M$) the state slides on it with Filippov's equivalent control
 //! $u_{eq} = -k^TAx/(k^Tb) - d(t)$ (Filippov 1960; Utkin 1977) until $|u_{eq}|$ reaches $M$.
 
-use crate::dopri::{integrate, Crossing, Options, Outcome, Step, Stop};
-use crate::error::SimError;
+use crate::error::{non_negative, positive, SimError};
+use crate::linear::linear_rate;
 use lure_lti::Tf;
+use lure_ode::{drive, Action, Control, Crossing, Options, Segment, Step, Stop};
 use nalgebra::{DMatrix, DVector};
 
 /// The switching law.
@@ -204,8 +205,8 @@ impl SwitchedLoop<'static> {
     /// # Errors
     /// A plant that is not strictly proper; invalid coefficients.
     pub fn relay_feedback(g: &Tf, output: f64, hysteresis: f64) -> Result<(Self, usize), SimError> {
-        let rational = crate::delay::strictly_proper_part(g)?;
-        let ss = rational.to_state_space().map_err(|e| SimError::Plant(e.to_string()))?;
+        let rational = crate::linear::strictly_proper_part(g)?;
+        let ss = rational.to_state_space()?;
         let n = ss.order();
         let lp = SwitchedLoop {
             a: ss.a,
@@ -245,9 +246,7 @@ impl SwitchedLoop<'_> {
                 positive("amplitude", amplitude)?;
                 positive("boundary_layer", width)?;
                 if self.actuator.delay > 0.0 {
-                    return Err(SimError::Plant(
-                        "an actuator delay is simulated exactly for relay laws only; model the boundary-layer actuator by its lag".into(),
-                    ));
+                    return Err(SimError::DelayedBoundaryLayer);
                 }
             }
         }
@@ -335,7 +334,7 @@ impl SwitchedLoop<'_> {
     ) -> Result<SwitchedTrace, SimError> {
         self.check()?;
         if history.is_some() && !matches!(self.law, Law::Relay { .. }) {
-            return Err(SimError::Plant("a relay history needs a relay law".into()));
+            return Err(SimError::HistoryWithoutRelay);
         }
         let n = self.n();
         if x0.len() != n {
@@ -460,11 +459,8 @@ impl SwitchedLoop<'_> {
         let n = self.n();
         let m = self.law.amplitude();
         let lag = self.actuator.lag;
-        let delay = self.actuator.delay;
         let q = self.actuator.states();
-        let nz = n + q;
         let mut z = x0.to_vec();
-        let mut t = 0.0;
         let s0 = self.sigma(x0);
         // Initial mode.
         let mut mode = match self.law {
@@ -503,62 +499,41 @@ impl SwitchedLoop<'_> {
             };
             z.extend(std::iter::repeat_n(c0, q));
         }
-        let mut tr = SwitchedTrace::default();
-        let mut next_sample = 0usize;
-        let dt = opts.dt;
-        let mut sliding_since: Option<f64> = if mode == Mode::Sliding { Some(0.0) } else { None };
-        let record = |tr: &mut SwitchedTrace, t: f64, z: &[f64], u: f64| {
-            tr.t.push(t);
-            tr.x.push(z[..n].iter().zip(dscale).map(|(v, di)| v * di).collect());
-            tr.sigma.push(self.sigma(z));
-            tr.u.push(u);
+        let mut st = Segmented { mode, level: applied_level, kind: 0 };
+        let mut rec = SwitchedRecorder {
+            lp: self,
+            opts,
+            dscale,
+            tr: SwitchedTrace::default(),
+            next_sample: 0,
+            sliding_since: if mode == Mode::Sliding { Some(0.0) } else { None },
+            recent: std::collections::VecDeque::new(),
+            pending,
+            samples: Vec::new(),
+            t_start: 0.0,
         };
-        let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
-        loop {
-            let seg_end = pending.front().map_or(opts.t_end, |p| p.0.min(opts.t_end));
-            // The command delivered to the actuator in this segment, as a function of (t, z).
-            let (mode_now, level_now) = (mode, applied_level);
-            let cmd = move |t: f64, z: &[f64]| self.command(mode_now, level_now, t, z);
-            let applied = move |t: f64, z: &[f64]| if q > 0 { z[n + q - 1] } else { cmd(t, z) };
-            if tr.t.is_empty() {
-                record(&mut tr, t, &z, applied(t, &z));
-                next_sample = 1;
-            }
-            let mut f = |tt: f64, zz: &[f64], out: &mut [f64]| {
-                let u = applied(tt, zz) + self.d(tt);
-                for i in 0..n {
-                    let mut v = self.b[i] * u;
-                    for j in 0..n {
-                        v += self.a[(i, j)] * zz[j];
-                    }
-                    out[i] = v;
-                }
+        let h = match self.law {
+            Law::Relay { hysteresis, .. } => hysteresis,
+            Law::BoundaryLayer { width, .. } => width,
+        };
+        drive(
+            &mut st,
+            (0.0, z),
+            &opts.ode,
+            usize::MAX,
+            &mut |st, tt, zz, out| {
+                let u = self.applied(st, tt, zz) + self.d(tt);
+                linear_rate(&self.a, &self.b, &zz[..n], u, out);
                 for j in 0..q {
-                    let input = if j == 0 { cmd(tt, zz) } else { zz[n + j - 1] };
+                    let input = if j == 0 { self.command(st.mode, st.level, tt, zz) } else { zz[n + j - 1] };
                     out[n + j] = (input - zz[n + j]) / lag;
                 }
-            };
-            let (dirs, kind): (Vec<Crossing>, u8) = match (mode, self.law) {
-                (Mode::Level(l), Law::Relay { .. }) => {
-                    (vec![if l > 0.0 { Crossing::Rising } else { Crossing::Falling }], 0)
-                }
-                (Mode::Sliding, _) => (vec![Crossing::Rising, Crossing::Falling], 1),
-                (Mode::Region(r), _) => match r {
-                    1 => (vec![Crossing::Falling], 2),
-                    0 => (vec![Crossing::Rising, Crossing::Falling], 3),
-                    _ => (vec![Crossing::Rising], 4),
-                },
-                (Mode::Level(_), Law::BoundaryLayer { .. }) => (vec![], 5),
-            };
-            let h = match self.law {
-                Law::Relay { hysteresis, .. } => hysteresis,
-                Law::BoundaryLayer { width, .. } => width,
-            };
-            let mut guards = |tt: f64, zz: &[f64], out: &mut [f64]| match kind {
+            },
+            &mut |st, tt, zz, out| match st.kind {
                 // The threshold is moved by the smallest positive double towards the side the
                 // relay is on, so that a start exactly on it (sigma = 0) counts as that side.
                 0 => {
-                    out[0] = if matches!(mode_now, Mode::Level(l) if l > 0.0) {
+                    out[0] = if matches!(st.mode, Mode::Level(l) if l > 0.0) {
                         self.sigma(zz) - h - f64::MIN_POSITIVE
                     } else {
                         self.sigma(zz) + h + f64::MIN_POSITIVE
@@ -576,129 +551,197 @@ impl SwitchedLoop<'_> {
                 }
                 4 => out[0] = self.sigma(zz) + h,
                 _ => {}
-            };
-            let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
-            let mut on_step = |s: &Step| {
-                let mut buf = vec![0.0; nz];
-                while (next_sample as f64) * dt <= s.t1 + 1e-12 * dt && (next_sample as f64) * dt <= opts.t_end {
-                    let ts = ((next_sample as f64) * dt).min(s.t1);
-                    s.eval(ts, &mut buf);
-                    samples.push((ts, buf.clone()));
-                    next_sample += 1;
-                }
-            };
-            let out = if seg_end > t {
-                integrate(&mut f, t, &z, seg_end, &opts.ode, &dirs, &mut guards, &mut on_step)?
-            } else {
-                Outcome { t, x: z.clone(), stop: Stop::End, steps: 0, evaluations: 0 }
-            };
-            for (ts, zs) in &samples {
-                if *ts > t && *ts < out.t {
-                    record(&mut tr, *ts, zs, applied(*ts, zs));
-                }
-            }
-            t = out.t;
-            z = out.x;
-            let at_end = t >= opts.t_end;
-            // Transition.
-            let mut switched = false;
-            match out.stop {
-                Stop::End => {
-                    if let Some(&(ts, level)) = pending.front() {
-                        if ts <= t {
-                            pending.pop_front();
-                            applied_level = level;
-                            if q == 0 {
-                                record(&mut tr, t, &z, level);
-                                tr.input_jumps.push(t);
-                            }
-                        }
-                    }
-                }
-                Stop::Event { index, .. } => {
-                    switched = true;
-                    match mode {
-                        Mode::Level(l) => {
-                            if self.can_slide() && self.attracts(t, &z, m) {
-                                mode = Mode::Sliding;
-                                sliding_since = Some(t);
-                            } else {
-                                let new = -l;
-                                mode = Mode::Level(new);
-                                if delay > 0.0 {
-                                    pending.push_back((t + delay, new * m));
-                                } else {
-                                    applied_level = new * m;
-                                    if q == 0 {
-                                        tr.input_jumps.push(t);
-                                    }
-                                }
-                            }
-                        }
-                        Mode::Sliding => {
-                            let new = if index == 0 { 1.0 } else { -1.0 };
-                            mode = Mode::Level(new);
-                            applied_level = new * m;
-                            if let Some(s) = sliding_since.take() {
-                                tr.sliding.push((s, t));
-                            }
-                        }
-                        Mode::Region(r) => {
-                            mode = Mode::Region(match (r, index) {
-                                (1, _) => 0,
-                                (-1, _) => 0,
-                                (_, 0) => 1,
-                                _ => -1,
-                            });
-                        }
-                    }
-                }
-            }
-            if switched {
-                if matches!(self.law, Law::Relay { .. }) {
-                    tr.switch_times.push(t);
-                    if tr.switch_times.len() > opts.max_switches {
-                        return Err(SimError::TooManySwitches { max_switches: opts.max_switches, time: t });
-                    }
-                }
-                recent.push_back(t);
-                if recent.len() > ACCUMULATION_WINDOW {
-                    recent.pop_front();
-                }
-                if let Some(err) = accumulation(recent.make_contiguous(), opts.t_end) {
-                    return Err(err);
-                }
-                let u = if q > 0 { z[n + q - 1] } else { self.command(mode, applied_level, t, &z) };
-                record(&mut tr, t, &z, u);
-            }
-            if at_end {
-                if tr.t.last().is_none_or(|&tl| tl < t) {
-                    let u = if q > 0 { z[n + q - 1] } else { self.command(mode, applied_level, t, &z) };
-                    record(&mut tr, t, &z, u);
-                }
-                if let Some(s) = sliding_since.take() {
-                    tr.sliding.push((s, t));
-                }
-                return Ok(tr);
-            }
+            },
+            &mut rec,
+        )?;
+        Ok(rec.tr)
+    }
+
+    /// The input the plant receives in state `st` (the last actuator state with a lag, else
+    /// the command).
+    fn applied(&self, st: &Segmented, t: f64, z: &[f64]) -> f64 {
+        let (n, q) = (self.n(), self.actuator.states());
+        if q > 0 {
+            z[n + q - 1]
+        } else {
+            self.command(st.mode, st.level, t, z)
         }
     }
 }
 
-/// `v` if it is finite and positive, else the typed error naming `field`.
-pub(crate) fn positive(field: &'static str, v: f64) -> Result<f64, SimError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v })
+/// The switched loop's state between events: the law's mode, the relay level the actuator
+/// delivers, and which guards hold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Segmented {
+    mode: Mode,
+    level: f64,
+    /// The guard set of the mode (0: relay level, 1: sliding exits, 2-4: boundary-layer
+    /// regions above, inside, below; 5: none).
+    kind: u8,
+}
+
+/// What [`SwitchedLoop::simulate`] records while the engine drives it, and the relay switches
+/// in flight through the actuator delay.
+struct SwitchedRecorder<'l, 'o, 'a> {
+    lp: &'l SwitchedLoop<'a>,
+    opts: &'o SwitchedOptions,
+    dscale: &'o [f64],
+    tr: SwitchedTrace,
+    next_sample: usize,
+    sliding_since: Option<f64>,
+    recent: std::collections::VecDeque<f64>,
+    pending: std::collections::VecDeque<(f64, f64)>,
+    /// The dense-output samples of the current segment.
+    samples: Vec<(f64, Vec<f64>)>,
+    /// Where the current segment began.
+    t_start: f64,
+}
+
+impl SwitchedRecorder<'_, '_, '_> {
+    fn record(&mut self, t: f64, z: &[f64], u: f64) {
+        let n = self.lp.n();
+        self.tr.t.push(t);
+        self.tr.x.push(z[..n].iter().zip(self.dscale).map(|(v, di)| v * di).collect());
+        self.tr.sigma.push(self.lp.sigma(z));
+        self.tr.u.push(u);
     }
 }
 
-fn non_negative(field: &'static str, v: f64) -> Result<f64, SimError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(SimError::InvalidOption { field, requirement: "a finite number >= 0", value: v })
+impl Control<Segmented> for SwitchedRecorder<'_, '_, '_> {
+    type Error = SimError;
+
+    fn segment(&mut self, st: &mut Segmented, t: f64, z: &[f64]) -> Result<Option<Segment>, SimError> {
+        let lp = self.lp;
+        let seg_end = self.pending.front().map_or(self.opts.t_end, |p| p.0.min(self.opts.t_end));
+        if self.tr.t.is_empty() {
+            self.record(t, z, lp.applied(st, t, z));
+            self.next_sample = 1;
+        }
+        let (dirs, kind): (Vec<Crossing>, u8) = match (st.mode, lp.law) {
+            (Mode::Level(l), Law::Relay { .. }) => {
+                (vec![if l > 0.0 { Crossing::Rising } else { Crossing::Falling }], 0)
+            }
+            (Mode::Sliding, _) => (vec![Crossing::Rising, Crossing::Falling], 1),
+            (Mode::Region(r), _) => match r {
+                1 => (vec![Crossing::Falling], 2),
+                0 => (vec![Crossing::Rising, Crossing::Falling], 3),
+                _ => (vec![Crossing::Rising], 4),
+            },
+            (Mode::Level(_), Law::BoundaryLayer { .. }) => (vec![], 5),
+        };
+        st.kind = kind;
+        self.samples.clear();
+        self.t_start = t;
+        // A segment that would end before it begins (a switch in flight already due) is empty.
+        Ok(Some(Segment { t_end: if seg_end > t { seg_end } else { t }, directions: dirs }))
+    }
+
+    fn step(&mut self, _st: &Segmented, s: &Step) {
+        let (dt, t_end) = (self.opts.dt, self.opts.t_end);
+        let mut buf = vec![0.0; s.r_len()];
+        while (self.next_sample as f64) * dt <= s.t1 + 1e-12 * dt && (self.next_sample as f64) * dt <= t_end {
+            let ts = ((self.next_sample as f64) * dt).min(s.t1);
+            s.eval(ts, &mut buf);
+            self.samples.push((ts, buf.clone()));
+            self.next_sample += 1;
+        }
+    }
+
+    fn event(&mut self, st: &mut Segmented, t: f64, z: &mut Vec<f64>, stop: &Stop) -> Result<Action, SimError> {
+        let lp = self.lp;
+        let (n, q) = (lp.n(), lp.actuator.states());
+        let m = lp.law.amplitude();
+        let delay = lp.actuator.delay;
+        let t_start = self.t_start;
+        for (ts, zs) in std::mem::take(&mut self.samples) {
+            if ts > t_start && ts < t {
+                let u = lp.applied(st, ts, &zs);
+                self.record(ts, &zs, u);
+            }
+        }
+        let at_end = t >= self.opts.t_end;
+        // Transition.
+        let mut switched = false;
+        match *stop {
+            Stop::End => {
+                if let Some(&(ts, level)) = self.pending.front() {
+                    if ts <= t {
+                        self.pending.pop_front();
+                        st.level = level;
+                        if q == 0 {
+                            self.record(t, z, level);
+                            self.tr.input_jumps.push(t);
+                        }
+                    }
+                }
+            }
+            Stop::Event { index, .. } => {
+                switched = true;
+                match st.mode {
+                    Mode::Level(l) => {
+                        if lp.can_slide() && lp.attracts(t, z, m) {
+                            st.mode = Mode::Sliding;
+                            self.sliding_since = Some(t);
+                        } else {
+                            let new = -l;
+                            st.mode = Mode::Level(new);
+                            if delay > 0.0 {
+                                self.pending.push_back((t + delay, new * m));
+                            } else {
+                                st.level = new * m;
+                                if q == 0 {
+                                    self.tr.input_jumps.push(t);
+                                }
+                            }
+                        }
+                    }
+                    Mode::Sliding => {
+                        let new = if index == 0 { 1.0 } else { -1.0 };
+                        st.mode = Mode::Level(new);
+                        st.level = new * m;
+                        if let Some(s) = self.sliding_since.take() {
+                            self.tr.sliding.push((s, t));
+                        }
+                    }
+                    Mode::Region(r) => {
+                        st.mode = Mode::Region(match (r, index) {
+                            (1, _) => 0,
+                            (-1, _) => 0,
+                            (_, 0) => 1,
+                            _ => -1,
+                        });
+                    }
+                }
+            }
+        }
+        if switched {
+            if matches!(lp.law, Law::Relay { .. }) {
+                self.tr.switch_times.push(t);
+                if self.tr.switch_times.len() > self.opts.max_switches {
+                    return Err(SimError::TooManySwitches { max_switches: self.opts.max_switches, time: t });
+                }
+            }
+            self.recent.push_back(t);
+            if self.recent.len() > ACCUMULATION_WINDOW {
+                self.recent.pop_front();
+            }
+            if let Some(err) = accumulation(self.recent.make_contiguous(), self.opts.t_end) {
+                return Err(err);
+            }
+            let u = if q > 0 { z[n + q - 1] } else { lp.command(st.mode, st.level, t, z) };
+            self.record(t, z, u);
+        }
+        if at_end {
+            if self.tr.t.last().is_none_or(|&tl| tl < t) {
+                let u = if q > 0 { z[n + q - 1] } else { lp.command(st.mode, st.level, t, z) };
+                self.record(t, z, u);
+            }
+            if let Some(s) = self.sliding_since.take() {
+                self.tr.sliding.push((s, t));
+            }
+            return Ok(Action::Stop);
+        }
+        Ok(Action::Continue)
     }
 }
 

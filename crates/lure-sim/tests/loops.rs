@@ -4,7 +4,8 @@
 use lure_descfn::predict;
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
-use lure_sim::{simulate, SimError, SimOptions};
+use lure_ode::OdeError;
+use lure_sim::{simulate, PlantError, SimError, SimOptions};
 
 #[test]
 fn example2_position_feedback_is_a_closed_orbit() {
@@ -87,7 +88,7 @@ fn bad_options_and_plants() {
         Err(SimError::InvalidOption { field: "dt", .. })
     ));
     let biproper = Tf::new(&[1.0, 1.0], &[1.0, 2.0]).unwrap();
-    assert!(matches!(simulate(&biproper, &e, &SimOptions::default()), Err(SimError::Plant(_))));
+    assert!(matches!(simulate(&biproper, &e, &SimOptions::default()), Err(SimError::Plant(PlantError::Biproper))));
     // A state of the wrong dimension.
     let g3 = Tf::new(&[6.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
     let r = lure_sim::simulate_from_state(&g3, &e, &[0.1, 0.0], &SimOptions::default());
@@ -97,13 +98,13 @@ fn bad_options_and_plants() {
     assert!(lure_sim::simulate_from_state(&g3, &e, &[0.1, 0.0, 0.0], &SimOptions { t_end: 1.0, ..Default::default() })
         .is_ok());
     // Non-positive tolerances.
-    let bad = SimOptions { ode: lure_sim::Options { rtol: 0.0, ..Default::default() }, ..Default::default() };
+    let bad = SimOptions { ode: lure_ode::Options { rtol: 0.0, ..Default::default() }, ..Default::default() };
     assert!(matches!(simulate(&g3, &e, &bad), Err(SimError::InvalidOption { field: "rtol", .. })));
     // An unstable loop diverges and says so: 1/(s - 1) with unit saturation, x' = x - sat(x),
     // grows like e^t from x = 5.
     let unstable = Tf::new(&[1.0], &[1.0, -1.0]).unwrap();
     let r = simulate(&unstable, &e, &SimOptions { t_end: 100.0, y0: 5.0, ..Default::default() });
-    assert!(matches!(r, Err(SimError::Diverged { .. })), "{:?}", r.as_ref().err());
+    assert!(matches!(r, Err(SimError::Ode(OdeError::Diverged { .. }))), "{:?}", r.as_ref().err());
 }
 
 #[test]
@@ -252,7 +253,7 @@ fn divergence_is_relative_to_the_loop_scale() {
     let unstable = Tf::new(&[1.0], &[1.0, -1.0]).unwrap();
     let tiny = Element::saturation(1.0, 1e-20).unwrap();
     match simulate(&unstable, &tiny, &SimOptions { t_end: 100.0, y0: 5e-20, ..Default::default() }) {
-        Err(SimError::Diverged { time, .. }) => assert!(time > 27.0 && time < 40.0, "{time}"),
+        Err(SimError::Ode(OdeError::Diverged { time, .. })) => assert!(time > 27.0 && time < 40.0, "{time}"),
         other => panic!("{other:?}"),
     }
 }

@@ -9,7 +9,9 @@
 //! | [`lti`] | $G(s) = N(s)/D(s)\,e^{-sT}$, exact crossings of the real axis |
 //! | [`nonlinearities`] | the catalogue, sectors $k_1x^2 \le xf(x) \le k_2x^2$, memory and guards |
 //! | [`descfn`] | $N(A)$ and the solutions of $1 + N(A)G(j\omega) = 0$ |
-//! | [`sim`] | event-exact simulation, exact periodic orbits and Floquet multipliers |
+//! | [`ode`] | Dormand–Prince 5(4) with dense output and events, the hybrid event engine |
+//! | [`sim`] | event-exact simulation of the loop (sliding, Zeno detection, dead time) and of switched loops |
+//! | [`orbit`] | exact periodic orbits and Floquet multipliers, paired with the predictions |
 //! | [`phaseplane`] | equilibria, portraits, limit cycles |
 //! | [`lyapunov`] | $A^TP + PA = -Q$, $\dot V$, certified regions of attraction |
 //! | [`sector`] | circle and Popov criteria |
@@ -99,6 +101,8 @@ pub use lure_lti as lti;
 pub use lure_lyapunov as lyapunov;
 pub use lure_lyapunov::nalgebra_reexport as nalgebra;
 pub use lure_nonlinearities as nonlinearities;
+pub use lure_ode as ode;
+pub use lure_orbit as orbit;
 pub use lure_phaseplane as phaseplane;
 pub use lure_plot as plot;
 pub use lure_sector as sector;
@@ -121,9 +125,12 @@ pub enum LoopError {
     /// Describing-function analysis.
     #[error(transparent)]
     Df(#[from] lure_descfn::DfError),
-    /// Simulation and orbits.
+    /// Simulation.
     #[error(transparent)]
     Sim(#[from] lure_sim::SimError),
+    /// A periodic-orbit computation failed.
+    #[error(transparent)]
+    Orbit(#[from] lure_orbit::OrbitError),
     /// Sector criteria.
     #[error(transparent)]
     Sector(#[from] lure_sector::SectorError),
@@ -145,7 +152,7 @@ pub struct LoopReport {
     pub prediction: lure_descfn::Prediction,
     /// For each predicted cycle, the exact periodic orbit that continues it (same stability
     /// type, the nearest, isolated), or why there is none.
-    pub exact: Vec<lure_sim::Continuation>,
+    pub exact: Vec<lure_orbit::Continuation>,
     /// Circle criterion for the element's sector (memoryless elements).
     pub circle: Option<lure_sector::CircleVerdict>,
     /// Popov criterion for the element's sector (memoryless elements).
@@ -156,10 +163,10 @@ pub struct LoopReport {
 
 impl LoopReport {
     /// The exact orbit paired with predicted cycle `i`, if any.
-    pub fn paired(&self, i: usize) -> Option<&lure_sim::ExactOrbit> {
+    pub fn paired(&self, i: usize) -> Option<&lure_orbit::ExactOrbit> {
         match self.exact.get(i)? {
-            lure_sim::Continuation::Paired(o) => Some(o),
-            lure_sim::Continuation::Missing(_) => None,
+            lure_orbit::Continuation::Paired(o) => Some(o),
+            lure_orbit::Continuation::Missing(_) => None,
         }
     }
 }
@@ -177,10 +184,10 @@ impl Loop {
     pub fn report(&self) -> Result<LoopReport, LoopError> {
         let prediction = lure_descfn::predict(&self.plant, &self.element)?;
         use rayon::prelude::*;
-        let preds: Vec<lure_sim::Predicted> = prediction
+        let preds: Vec<lure_orbit::Predicted> = prediction
             .limit_cycles
             .iter()
-            .map(|lc| lure_sim::Predicted {
+            .map(|lc| lure_orbit::Predicted {
                 amplitude: lc.amplitude,
                 frequency: lc.frequency,
                 n: lc.n,
@@ -191,10 +198,10 @@ impl Loop {
         // The cycles' orbits are independent: one per thread.
         let exact = (0..preds.len())
             .into_par_iter()
-            .map(|i| match lure_sim::continue_prediction_within_budget(&self.plant, &self.element, &preds, i) {
+            .map(|i| match lure_orbit::continue_prediction_within_budget(&self.plant, &self.element, &preds, i) {
                 Ok(c) => Ok(c),
                 // Not computable for this loop: the reason is the answer.
-                Err(lure_sim::SimError::Plant(why)) => Ok(lure_sim::Continuation::Missing(why)),
+                Err(err) if err.is_not_computed() => Ok(lure_orbit::Continuation::Missing(err.to_string())),
                 Err(e) => Err(e),
             })
             .collect::<Result<Vec<_>, _>>()?;

@@ -15,9 +15,10 @@
 //! $e(\tau_1) = \delta - h$: two equations in $(\tau_1, \tau_2)$, solved by Newton from the
 //! describing-function guess.
 
-use crate::error::SimError;
+use crate::error::{NotComputed, OrbitError};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
+use lure_sim::PlantError;
 use nalgebra::{DMatrix, DVector};
 
 /// A symmetric relay oscillation.
@@ -60,10 +61,10 @@ impl Mats {
     }
 }
 
-pub(crate) fn mats(g: &Tf) -> Result<Mats, SimError> {
-    let ss = g.to_state_space().map_err(|e| SimError::Plant(e.to_string()))?;
+pub(crate) fn mats(g: &Tf) -> Result<Mats, OrbitError> {
+    let ss = g.to_state_space()?;
     if ss.d != 0.0 {
-        return Err(SimError::Plant("the plant must be strictly proper".into()));
+        return Err(PlantError::NotStrictlyProper.into());
     }
     Ok(Mats { a: ss.a.clone(), b: ss.b.clone(), c: ss.c.transpose() })
 }
@@ -93,9 +94,9 @@ fn three_level(m: &Mats, out: f64, d: f64, h: f64, t1: f64, t2: f64) -> Option<(
 ///
 /// # Errors
 /// A plant that is not rational and strictly proper, or an element that is not a relay.
-pub fn relay_orbit(g: &Tf, e: &Element, half_period: f64, on_fraction: f64) -> Result<Option<RelayOrbit>, SimError> {
+pub fn relay_orbit(g: &Tf, e: &Element, half_period: f64, on_fraction: f64) -> Result<Option<RelayOrbit>, OrbitError> {
     let Element::Relay { output, deadzone, hysteresis } = *e else {
-        return Err(SimError::Plant("relay_orbit needs a relay element".into()));
+        return Err(NotComputed::RelayOrbitNeedsRelay.into());
     };
     let m = mats(g)?;
     if deadzone == 0.0 {
@@ -207,15 +208,15 @@ fn monodromy_multipliers(
     out: f64,
     tau: f64,
     x0: &DVector<f64>,
-) -> Result<Vec<num_complex::Complex64>, SimError> {
+) -> Result<Vec<num_complex::Complex64>, OrbitError> {
     let (phi, _) = m.flow(tau);
     let xm = -x0;
     let (Some(s2), Some(s1)) = (saltation(m, &xm, out, -out), saltation(m, x0, -out, out)) else {
-        return Err(SimError::Orbit("the orbit grazes a switching surface (n'f = 0)".into()));
+        return Err(OrbitError::Grazing);
     };
     let mono = &s1 * &phi * &s2 * &phi;
-    let mut ev: Vec<num_complex::Complex64> = lure_lti::schur::eigenvalues_of(&mono)
-        .map_err(|_| SimError::Orbit("eigenvalues of the monodromy did not converge".into()))?;
+    let mut ev: Vec<num_complex::Complex64> =
+        lure_lti::schur::eigenvalues_of(&mono).map_err(|_| OrbitError::MonodromyEigenvalues)?;
     // Remove the trivial multiplier (the one closest to 1).
     if let Some((i, _)) = ev.iter().enumerate().min_by(|a, b| (a.1 - 1.0).norm().total_cmp(&(b.1 - 1.0).norm())) {
         ev.remove(i);

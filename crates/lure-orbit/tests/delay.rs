@@ -3,7 +3,7 @@
 
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
-use lure_sim::{delayed_relay_orbit, exact_orbit, SimError};
+use lure_orbit::{delayed_relay_orbit, exact_orbit, NotComputed, OrbitError};
 
 /// e^{-Ls}/(Ts+1) under a relay M with hysteresis h: y approaches +-KM exponentially and the
 /// plant sees each switch L later, so a = KM - (KM - h) e^{-L/T} and the half-period is
@@ -71,21 +71,27 @@ fn exact_orbit_dispatch_and_refusals() {
     let integrating = Tf::new(&[2.0], &[1.0, 1.0, 0.0]).unwrap().with_delay(0.5).unwrap();
     assert!(matches!(
         exact_orbit(&integrating, &lopsided, 2.0, 1.3, lowest.n, false),
-        Err(SimError::Orbit(_)) | Ok(None)
+        Err(OrbitError::MonodromyEigenvalues | OrbitError::Grazing) | Ok(None)
     ));
     // A saturation around e^{-s}/(s+1) (|G| < 1 at every phase crossover) has no orbit: the
     // harmonic balance finds none near a made-up prediction.
     assert!(matches!(exact_orbit(&g, &sat, 1.0, 2.0, lowest.n, false), Ok(None)));
     let hysteretic = Element::relay(1.0, 0.0, 0.1).unwrap();
-    assert!(matches!(lure_sim::harmonic_balance(&g, &hysteretic, 1.0, 2.0), Err(SimError::Plant(_))));
     assert!(matches!(
-        lure_sim::harmonic_balance(&g, &sat, 0.0, 2.0),
-        Err(SimError::InvalidOption { field: "amplitude_guess", .. })
+        lure_orbit::harmonic_balance(&g, &hysteretic, 1.0, 2.0),
+        Err(OrbitError::NotComputed(NotComputed::BalanceNeedsMemorylessOrBacklash))
     ));
-    assert!(matches!(delayed_relay_orbit(&g, &sat, 2.0, 300.0), Err(SimError::Plant(_))));
+    assert!(matches!(
+        lure_orbit::harmonic_balance(&g, &sat, 0.0, 2.0),
+        Err(OrbitError::InvalidOption { field: "amplitude_guess", .. })
+    ));
+    assert!(matches!(
+        delayed_relay_orbit(&g, &sat, 2.0, 300.0),
+        Err(OrbitError::NotComputed(NotComputed::DelayNeedsRelay))
+    ));
     assert!(matches!(
         delayed_relay_orbit(&g, &relay, -1.0, 300.0),
-        Err(SimError::InvalidOption { field: "frequency_guess", .. })
+        Err(OrbitError::InvalidOption { field: "frequency_guess", .. })
     ));
 }
 
@@ -137,7 +143,7 @@ fn steady(y: &[f64], h: f64) -> (f64, f64) {
 fn saturation_with_dead_time_orbit_against_an_independent_integrator() {
     let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
     let e = Element::saturation(1.0, 1.0).unwrap();
-    let o = lure_sim::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
+    let o = lure_orbit::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
     let h = 2e-4;
     let y = rk4_delay(4.0, 1.0, &|x: f64| x.clamp(-1.0, 1.0), 2.169187, 400.0, h);
     let (period, amp) = steady(&y, h);
@@ -165,7 +171,7 @@ fn relay_with_dead_zone_and_dead_time_against_an_independent_integrator() {
     let e = Element::relay(1.0, 0.3, 0.0).unwrap();
     let p = lure_descfn::predict(&g, &e).unwrap();
     let lc = p.limit_cycles.iter().filter(|c| c.stable).max_by(|a, b| a.amplitude.total_cmp(&b.amplitude)).unwrap();
-    let o = lure_sim::delayed_orbit(&g, &e, lc.amplitude, lc.frequency, 300.0).unwrap().expect("an orbit");
+    let o = lure_orbit::delayed_orbit(&g, &e, lc.amplitude, lc.frequency, 300.0).unwrap().expect("an orbit");
     let h = 1e-4;
     let f = |x: f64| {
         if x > 0.3 {
@@ -192,7 +198,7 @@ fn delayed_relay_conditions_match_the_closed_form() {
         let e = Element::relay(1.0, 0.0, h).unwrap();
         let a = 1.0 - (1.0 - h) * (-1.0f64).exp();
         let half = 1.0 + ((1.0 + a) / (1.0 - h)).ln();
-        let o = lure_sim::delayed_relay_conditions(&g, &e, std::f64::consts::PI / half * 1.05).unwrap().unwrap();
+        let o = lure_orbit::delayed_relay_conditions(&g, &e, std::f64::consts::PI / half * 1.05).unwrap().unwrap();
         assert!((o.amplitude / a - 1.0).abs() < 1e-10, "{} vs {a}", o.amplitude);
         assert!((o.period / (2.0 * half) - 1.0).abs() < 1e-12);
         assert!(o.stable);
@@ -214,7 +220,7 @@ fn higher_relay_delay_orbits_exist_and_are_unstable() {
     lcs.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
     assert!(lcs.iter().all(|c| c.stable), "the describing function calls them all stable");
     let second = &lcs[1];
-    let o = lure_sim::delayed_relay_conditions(&g, &e, second.frequency).unwrap().unwrap();
+    let o = lure_orbit::delayed_relay_conditions(&g, &e, second.frequency).unwrap().unwrap();
     assert!(!o.stable);
     // Near the describing function's second solution (w = 7.9787), as a true orbit should be.
     assert!((o.frequency / second.frequency - 1.0).abs() < 0.01, "{}", o.frequency);
@@ -298,7 +304,7 @@ fn backlash_with_dead_time_against_an_independent_integrator() {
     assert!(worst < 2e-4, "largest difference {worst}");
     let p = lure_descfn::predict(&g, &e).unwrap();
     let lc = p.limit_cycles.iter().filter(|c| c.stable).max_by(|a, b| a.amplitude.total_cmp(&b.amplitude)).unwrap();
-    let o = lure_sim::delayed_orbit(&g, &e, lc.amplitude, lc.frequency, 200.0).unwrap().expect("an orbit");
+    let o = lure_orbit::delayed_orbit(&g, &e, lc.amplitude, lc.frequency, 200.0).unwrap().expect("an orbit");
     // The approach to the orbit is slow (the period is still 5.13 at t = 60 s): the reference
     // runs to 400 s for it.
     let (h1, h2) = (2e-4, 1e-4);
@@ -406,9 +412,9 @@ fn three_level_relay_with_dead_time_stable_and_unstable_orbits() {
         assert_eq!(lcs.len(), 2, "{lcs:?}");
         assert!(!lcs[0].stable && lcs[1].stable);
         let small =
-            lure_sim::delayed_three_level_conditions(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().unwrap();
+            lure_orbit::delayed_three_level_conditions(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().unwrap();
         let large =
-            lure_sim::delayed_three_level_conditions(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().unwrap();
+            lure_orbit::delayed_three_level_conditions(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().unwrap();
         assert!(!small.stable && large.stable, "{small:?} {large:?}");
         if h == 0.0 {
             // Independently: scipy.optimize.fsolve on the first-order closed form of the two
@@ -538,7 +544,7 @@ fn harmonic_balance_finds_the_unstable_dead_zone_cycle_with_dead_time() {
     assert_eq!(p.limit_cycles.len(), 1);
     let lc = &p.limit_cycles[0];
     assert!(!lc.stable);
-    let b = lure_sim::harmonic_balance(&g, &e, lc.amplitude, lc.frequency).unwrap().expect("a balance");
+    let b = lure_orbit::harmonic_balance(&g, &e, lc.amplitude, lc.frequency).unwrap().expect("a balance");
     let o = &b.orbit;
     assert!(!o.stable);
     assert!((o.amplitude - 2.179273).abs() < 1e-6 && (o.frequency - 1.299916).abs() < 1e-6, "{o:?}");
@@ -569,15 +575,15 @@ fn harmonic_balance_finds_the_unstable_dead_zone_cycle_with_dead_time() {
     }
     // The public run from the balance follows the waveform too (method of steps), and departs
     // upwards from 1 % above.
-    let tr = lure_sim::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 200.0)).unwrap();
+    let tr = lure_orbit::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 200.0)).unwrap();
     for (t, ev) in tr.t.iter().zip(&tr.e) {
         assert!((ev - waveform(&b.coefficients, w * t).0).abs() < 1e-6 * o.amplitude, "t = {t}");
     }
-    let above = lure_sim::run_from_balance(&g, &e, &b, 1.01, (8.0 * o.period, o.period / 200.0)).unwrap();
+    let above = lure_orbit::run_from_balance(&g, &e, &b, 1.01, (8.0 * o.period, o.period / 200.0)).unwrap();
     assert!(above.e.iter().fold(0.0f64, |a, v| a.max(v.abs())) > 1.2 * o.amplitude);
     assert!(matches!(
-        lure_sim::run_from_balance(&g, &e, &b, 0.0, (1.0, 0.1)),
-        Err(SimError::InvalidOption { field: "scale", .. })
+        lure_orbit::run_from_balance(&g, &e, &b, 0.0, (1.0, 0.1)),
+        Err(OrbitError::InvalidOption { field: "scale", .. })
     ));
     let t_end = 15.0 * o.period;
     let n_last = (o.period / h) as usize;
@@ -595,8 +601,8 @@ fn harmonic_balance_finds_the_unstable_dead_zone_cycle_with_dead_time() {
 fn harmonic_balance_agrees_with_the_method_of_steps_on_a_stable_cycle() {
     let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
     let e = Element::saturation(1.0, 1.0).unwrap();
-    let b = lure_sim::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
-    let s = lure_sim::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
+    let b = lure_orbit::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
+    let s = lure_orbit::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
     assert!(b.orbit.stable);
     assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 2e-6, "{} vs {}", b.orbit.amplitude, s.amplitude);
     assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 2e-6, "{} vs {}", b.orbit.frequency, s.frequency);
@@ -625,11 +631,11 @@ fn harmonic_balance_with_jumps_finds_the_unstable_quantiser_cycle() {
     lcs.sort_by(|a, b| a.amplitude.total_cmp(&b.amplitude));
     assert_eq!(lcs.len(), 2);
     assert!(!lcs[0].stable && lcs[1].stable);
-    let small = lure_sim::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().expect("a balance");
-    let large = lure_sim::harmonic_balance(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().expect("a balance");
+    let small = lure_orbit::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().expect("a balance");
+    let large = lure_orbit::harmonic_balance(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().expect("a balance");
     assert!(!small.orbit.stable && large.orbit.stable);
     assert!((small.orbit.amplitude - 0.260132).abs() < 1e-5 && (small.orbit.frequency - 1.751730).abs() < 1e-5);
-    let sim = lure_sim::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().unwrap();
+    let sim = lure_orbit::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().unwrap();
     assert!(
         (large.orbit.amplitude / sim.amplitude - 1.0).abs() < 1e-6,
         "{} vs {}",
@@ -676,7 +682,7 @@ fn method_of_steps_follows_a_quantiser_loop_beyond_its_first_breakpoints() {
         assert!((yv - y[i]).abs() < 1e-3 * peak, "t = {t}: {yv} vs {}", y[i]);
     }
     // The orbit search from the describing function's outer prediction finds none.
-    assert!(lure_sim::delayed_orbit(&g, &e, 1.2525587, 1.9203777, 300.0).unwrap().is_none());
+    assert!(lure_orbit::delayed_orbit(&g, &e, 1.2525587, 1.9203777, 300.0).unwrap().is_none());
 }
 
 /// Backlash (slope 1, gap 0.5) before 2 e^{-0.5 s}/(s(s+1)): harmonic balance with the hold term
@@ -693,13 +699,13 @@ fn harmonic_balance_with_backlash_agrees_with_the_method_of_steps() {
     let mut lcs = p.limit_cycles.clone();
     lcs.sort_by(|a, b| a.amplitude.total_cmp(&b.amplitude));
     assert_eq!(lcs.len(), 2);
-    let b = lure_sim::harmonic_balance(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().expect("a balance");
-    let s = lure_sim::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().expect("an orbit");
+    let b = lure_orbit::harmonic_balance(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().expect("a balance");
+    let s = lure_orbit::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().expect("an orbit");
     assert!(b.orbit.stable);
     assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.amplitude, s.amplitude);
     assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.frequency, s.frequency);
     assert!((b.orbit.amplitude - 5.006269).abs() < 1e-6 && b.deviation < 1e-6);
-    assert!(lure_sim::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().is_none());
+    assert!(lure_orbit::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().is_none());
     assert!(exact_orbit(&g, &e, lcs[0].amplitude, lcs[0].frequency, lcs[0].n, false).unwrap().is_none());
 }
 
@@ -713,8 +719,8 @@ fn harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry() {
     let g = Tf::new(&[4.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
     let e = Element::custom("sat(x) + 0.25*abs(sat(x))").unwrap();
     assert!(!e.is_odd());
-    let b = lure_sim::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
-    let s = lure_sim::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
+    let b = lure_orbit::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
+    let s = lure_orbit::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
     assert!(b.orbit.stable);
     assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 1e-6, "{} vs {}", b.orbit.amplitude, s.amplitude);
     assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.frequency, s.frequency);
@@ -755,12 +761,12 @@ fn long_delay_orbits_are_judged_over_many_delays() {
     let lc =
         p.limit_cycles.iter().min_by(|a, b| (a.frequency - 60.0).abs().total_cmp(&(b.frequency - 60.0).abs())).unwrap();
     assert!(lc.stable, "the describing function calls it stable");
-    let o = lure_sim::delayed_relay_conditions(&g, &e, lc.frequency).unwrap().unwrap();
+    let o = lure_orbit::delayed_relay_conditions(&g, &e, lc.frequency).unwrap().unwrap();
     assert!(2.0 * std::f64::consts::PI / o.frequency * 40.0 < l);
     assert!(!o.stable, "{o:?}");
     // The fundamental is stable.
     let low = p.limit_cycles.iter().min_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
-    assert!(lure_sim::delayed_relay_conditions(&g, &e, low.frequency).unwrap().unwrap().stable);
+    assert!(lure_orbit::delayed_relay_conditions(&g, &e, low.frequency).unwrap().unwrap().stable);
     // Independent look: the switched simulator started on the orbit (y(t) = 1 + (y_s - 1)e^{-t}
     // after the plant's switch to +1), with the switches of the last delay in flight.
     let tau = o.period / 2.0;
@@ -805,11 +811,11 @@ fn harmonic_balance_with_many_periods_inside_the_delay() {
     let p = lure_descfn::predict(&g, &e).unwrap();
     let lc = p.limit_cycles.iter().max_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
     assert!(std::f64::consts::TAU / lc.frequency < 2.0 / 6.0, "w = {}", lc.frequency);
-    let b = lure_sim::harmonic_balance(&g, &e, lc.amplitude, lc.frequency).unwrap().expect("a balance");
+    let b = lure_orbit::harmonic_balance(&g, &e, lc.amplitude, lc.frequency).unwrap().expect("a balance");
     assert!(b.truncation < 1e-5 && b.deviation < 1e-5, "{} {}", b.truncation, b.deviation);
     // The run from the balance's past follows its waveform over a period.
     let o = &b.orbit;
-    let tr = lure_sim::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 100.0)).unwrap();
+    let tr = lure_orbit::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 100.0)).unwrap();
     for (t, ev) in tr.t.iter().zip(&tr.e) {
         assert!((ev - waveform(&b.coefficients, o.frequency * t).0).abs() < 1e-5 * o.amplitude, "t = {t}");
     }

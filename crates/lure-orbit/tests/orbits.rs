@@ -4,9 +4,10 @@
 use lure_descfn::predict;
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
-use lure_sim::{find_orbit, simulate, SimOptions};
+use lure_orbit::find_orbit;
+use lure_sim::{simulate, SimOptions};
 
-fn orbit_and_sim(num: f64, e: Element) -> (lure_descfn::LimitCycle, lure_sim::PeriodicOrbit, lure_sim::Oscillation) {
+fn orbit_and_sim(num: f64, e: Element) -> (lure_descfn::LimitCycle, lure_orbit::PeriodicOrbit, lure_sim::Oscillation) {
     let g = Tf::new(&[num], &[1.0, 3.0, 2.0, 0.0]).unwrap();
     let lc = predict(&g, &e).unwrap().limit_cycles[0].clone();
     let orbit = find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().expect("an orbit near the prediction");
@@ -97,7 +98,7 @@ fn relay_conditions_agree_with_shooting() {
             (std::f64::consts::PI - ((d - h) / a).asin() - ((d + h) / a).asin()) / std::f64::consts::PI
         };
         let exact =
-            lure_sim::relay_orbit(&g, &e, std::f64::consts::PI / lc.frequency, frac).unwrap().expect("relay orbit");
+            lure_orbit::relay_orbit(&g, &e, std::f64::consts::PI / lc.frequency, frac).unwrap().expect("relay orbit");
         assert!((exact.period - shot.period).abs() < 1e-9 * shot.period, "{e:?}: {} vs {}", exact.period, shot.period);
         // Two ways to the Floquet multipliers: the explicit monodromy (flows and saltation
         // matrices) and the finite-difference Jacobian of the shooting's Poincare map.

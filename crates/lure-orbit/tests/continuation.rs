@@ -10,7 +10,7 @@
 use lure_descfn::predict;
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
-use lure_sim::{continue_prediction, Continuation, ExactOrbit, Predicted};
+use lure_orbit::{continue_prediction, Continuation, ExactOrbit, Predicted};
 
 fn predictions(g: &Tf, e: &Element) -> Vec<Predicted> {
     predict(g, e)

@@ -8,7 +8,7 @@
 //! of $t$, the integration stops there and the caller restarts it (with a switched right-hand
 //! side).
 
-use crate::error::SimError;
+use crate::error::OdeError;
 
 /// Tolerances and bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,17 +36,17 @@ impl Options {
     ///
     /// # Errors
     /// A non-positive or non-finite tolerance, step bound or budget.
-    pub fn validate(&self) -> Result<(), SimError> {
+    pub fn validate(&self) -> Result<(), OdeError> {
         for (field, v) in [("rtol", self.rtol), ("atol", self.atol)] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(SimError::InvalidOption { field, requirement: "a finite number > 0", value: v });
+                return Err(OdeError::InvalidOption { field, requirement: "a finite number > 0", value: v });
             }
         }
         if !(self.max_step > 0.0) {
-            return Err(SimError::InvalidOption { field: "max_step", requirement: "> 0", value: self.max_step });
+            return Err(OdeError::InvalidOption { field: "max_step", requirement: "> 0", value: self.max_step });
         }
         if self.max_steps == 0 {
-            return Err(SimError::InvalidOption { field: "max_steps", requirement: ">= 1", value: 0.0 });
+            return Err(OdeError::InvalidOption { field: "max_steps", requirement: ">= 1", value: 0.0 });
         }
         Ok(())
     }
@@ -218,10 +218,10 @@ pub fn integrate(
     directions: &[Crossing],
     guards: &mut VectorFn<'_>,
     on_step: &mut dyn FnMut(&Step),
-) -> Result<Outcome, SimError> {
+) -> Result<Outcome, OdeError> {
     opts.validate()?;
     if !t0.is_finite() || !t_end.is_finite() {
-        return Err(SimError::InvalidOption { field: "t_end", requirement: "finite", value: t_end });
+        return Err(OdeError::InvalidOption { field: "t_end", requirement: "finite", value: t_end });
     }
     let n = x0.len();
     let dir = if t_end >= t0 { 1.0 } else { -1.0 };
@@ -274,14 +274,14 @@ pub fn integrate(
     let mut gs = vec![0.0; ng];
     loop {
         if steps >= opts.max_steps {
-            return Err(SimError::TooManySteps { max_steps: opts.max_steps, time: t });
+            return Err(OdeError::TooManySteps { max_steps: opts.max_steps, time: t });
         }
         let remaining = (t_end - t).abs();
         if h >= remaining * (1.0 - 1e-12) {
             h = remaining;
         }
         if h <= 16.0 * f64::EPSILON * t.abs().max(1.0) && remaining > 0.0 && h < remaining {
-            return Err(SimError::StepSizeTooSmall { time: t });
+            return Err(OdeError::StepSizeTooSmall { time: t });
         }
         let hs = dir * h;
         for i in 0..n {
@@ -379,7 +379,7 @@ pub fn integrate(
             x.copy_from_slice(&x1);
             let norm = x.iter().map(|v| v.abs()).fold(0.0, f64::max);
             if !norm.is_finite() || norm > opts.divergence_bound {
-                return Err(SimError::Diverged { time: t_new, bound: opts.divergence_bound });
+                return Err(OdeError::Diverged { time: t_new, bound: opts.divergence_bound });
             }
             k.swap(0, 6);
             t = t_new;

@@ -39,12 +39,12 @@
 //! first period is reported as the orbit's residual; stability is decided by that run continued
 //! (the deviation's growth), as for the relay orbits of [`crate::delay_relay`].
 
-use crate::delay::{attracts, crossings_per_period, run_delayed_from, Start};
-use crate::error::SimError;
-use crate::orbit::PeriodicOrbit;
-use crate::switched::positive;
+use crate::delay_orbit::{attracts, crossings_per_period};
+use crate::error::{positive, NotComputed, OrbitError};
+use crate::periodic::PeriodicOrbit;
 use lure_lti::Tf;
 use lure_nonlinearities::{Element, State};
+use lure_sim::{run_delayed_from, Start};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
@@ -552,7 +552,7 @@ pub fn harmonic_balance(
     el: &Element,
     amplitude: f64,
     frequency: f64,
-) -> Result<Option<BalancedOrbit>, SimError> {
+) -> Result<Option<BalancedOrbit>, OrbitError> {
     harmonic_balance_biased(g, el, amplitude, frequency, 0.0)
 }
 
@@ -567,13 +567,13 @@ pub fn harmonic_balance_biased(
     amplitude: f64,
     frequency: f64,
     bias: f64,
-) -> Result<Option<BalancedOrbit>, SimError> {
+) -> Result<Option<BalancedOrbit>, OrbitError> {
     positive("amplitude_guess", amplitude)?;
     positive("frequency_guess", frequency)?;
     if !bias.is_finite() {
-        return Err(SimError::InvalidOption { field: "bias", requirement: "finite", value: bias });
+        return Err(OrbitError::InvalidOption { field: "bias", requirement: "finite", value: bias });
     }
-    crate::delay::strictly_proper_part(g)?;
+    lure_sim::strictly_proper_part(g)?;
     let (basis, bps) = setup(el, amplitude + bias.abs())?;
     let mut c = vec![Complex64::new(0.0, 0.0); basis.first() + 1];
     c[basis.first()] = Complex64::new(amplitude, 0.0);
@@ -641,10 +641,10 @@ pub(crate) fn balance_state(
     amplitude: f64,
     frequency: f64,
     bias: f64,
-) -> Result<Option<(Vec<f64>, f64)>, SimError> {
+) -> Result<Option<(Vec<f64>, f64)>, OrbitError> {
     positive("amplitude_guess", amplitude)?;
     positive("frequency_guess", frequency)?;
-    crate::delay::strictly_proper_part(g)?;
+    lure_sim::strictly_proper_part(g)?;
     let (basis, bps) = setup(el, amplitude + bias.abs())?;
     let mut c = vec![Complex64::new(0.0, 0.0); basis.first() + 1];
     c[basis.first()] = Complex64::new(amplitude, 0.0);
@@ -702,7 +702,7 @@ pub(crate) fn balance_state(
         c.iter().enumerate().map(|(j, cj)| cj * Complex64::from_polar(1.0, basis.k(j) as f64 * theta)).collect();
     let x = match plant_state(basis, (g, el, &bps), &shifted, w) {
         Ok(x) => x,
-        Err(SimError::Plant(_)) => return Ok(None),
+        Err(err) if err.is_not_computed() => return Ok(None),
         Err(err) => return Err(err),
     };
     Ok(x.iter().all(|v| v.is_finite()).then_some((x, w)))
@@ -715,11 +715,11 @@ fn plant_state(
     (g, el, bps): (&Tf, &Element, &[f64]),
     c: &[Complex64],
     w: f64,
-) -> Result<Vec<f64>, SimError> {
-    let ss = crate::delay::strictly_proper_part(g)?.to_state_space().map_err(|err| SimError::Plant(err.to_string()))?;
+) -> Result<Vec<f64>, OrbitError> {
+    let ss = lure_sim::strictly_proper_part(g)?.to_state_space()?;
     let n = ss.order();
     let Some(Coeffs { u, .. }) = coefficients(basis, el, bps, c) else {
-        return Err(SimError::Plant("the element cannot follow the balanced waveform".into()));
+        return Err(NotComputed::WaveformNotFollowed.into());
     };
     let a = ss.a.map(|v| Complex64::new(v, 0.0));
     let b = ss.b.map(|v| Complex64::new(v, 0.0));
@@ -749,10 +749,7 @@ fn plant_state(
         let weight = if basis.k(j) == 0 { 0.5 } else { 1.0 };
         let rhs = &b * (uj * Complex64::from_polar(weight, -kw * g.delay()));
         let Some(xk) = m.lu().solve(&rhs) else {
-            return Err(SimError::Plant(
-                "the plant has a pole on a harmonic of the orbit (a bias around an integrating plant is not balanced)"
-                    .into(),
-            ));
+            return Err(NotComputed::PoleOnHarmonic.into());
         };
         for i in 0..n {
             x[i] += xk[i].re;
@@ -763,9 +760,9 @@ fn plant_state(
 
 /// The basis of the element's orbits and its breakpoints out to 100 times `size`; an element
 /// with memory other than backlash is refused.
-fn setup(el: &Element, size: f64) -> Result<(Basis, Vec<f64>), SimError> {
+fn setup(el: &Element, size: f64) -> Result<(Basis, Vec<f64>), OrbitError> {
     if el.has_memory() && !matches!(el, Element::Backlash { .. }) {
-        return Err(SimError::Plant("harmonic balance needs a memoryless element or backlash".into()));
+        return Err(NotComputed::BalanceNeedsMemorylessOrBacklash.into());
     }
     let basis = if el.is_odd() { Basis::Odd } else { Basis::All };
     let mut bps = el.breakpoints(100.0 * (size + el.threshold()));
@@ -800,7 +797,7 @@ fn orbit_start(
     (g, el, bps): (&Tf, &Element, &[f64]),
     c: &[Complex64],
     w: f64,
-) -> Result<OrbitStart, SimError> {
+) -> Result<OrbitStart, OrbitError> {
     let l = g.delay();
     let past = |s: f64| eval(basis, c, w * s).0;
     // Breakpoint crossings of the past over (-L, 0), on a fine grid then bisection. The past is
@@ -860,7 +857,7 @@ pub fn run_from_balance(
     b: &BalancedOrbit,
     scale: f64,
     (t_end, dt): (f64, f64),
-) -> Result<crate::Trace, SimError> {
+) -> Result<lure_sim::Trace, OrbitError> {
     positive("scale", scale)?;
     positive("t_end", t_end)?;
     positive("dt", dt)?;
@@ -883,7 +880,7 @@ fn check_by_simulation(
     c: &[Complex64],
     w: f64,
     amplitude: f64,
-) -> Result<(f64, bool), SimError> {
+) -> Result<(f64, bool), OrbitError> {
     let past = |s: f64, rate: bool| waveform_past(basis, c, w, s, rate);
     let OrbitStart { x0: x_orbit, crossings, state, switches, level } = orbit_start(basis, (g, el, bps), c, w)?;
     let period = 2.0 * std::f64::consts::PI / w;
@@ -893,8 +890,8 @@ fn check_by_simulation(
     let exact = Start { x0: x_orbit, past: &past, state, switches, crossings, level };
     let run = match run_delayed_from(g, el, (0.0, Some(&exact)), (period, period / 400.0), 1e3 * (1.0 + amplitude)) {
         Ok(r) => r,
-        Err(SimError::Diverged { .. }) => return Ok((f64::INFINITY, false)),
-        Err(err) => return Err(err),
+        Err(err) if err.is_divergence() => return Ok((f64::INFINITY, false)),
+        Err(err) => return Err(err.into()),
     };
     let deviation =
         run.trace.t.iter().zip(&run.trace.e).fold(0.0f64, |a, (t, e)| a.max((e - past(*t, false)).abs())) / amplitude;
@@ -910,7 +907,7 @@ fn backlash_past(
     c: &[Complex64],
     w: f64,
     l: f64,
-) -> Result<(State, Vec<(f64, State)>), SimError> {
+) -> Result<(State, Vec<(f64, State)>), OrbitError> {
     let pi = std::f64::consts::PI;
     let (tm, em) = maximum(c);
     let t1 = reengagement(c, tm, em, gap);
@@ -929,7 +926,7 @@ fn backlash_past(
     }
     events.sort_by(|p, q| p.0.total_cmp(&q.0));
     let Some(state) = events.iter().rev().find(|e| e.0 <= theta_l).map(|e| e.1) else {
-        return Err(SimError::Plant("backlash state on the balanced orbit".into()));
+        return Err(NotComputed::BacklashState.into());
     };
     let switches = events.iter().filter(|e| e.0 > theta_l && e.0 < 0.0).map(|e| (e.0 / w, e.1)).collect();
     Ok((state, switches))

@@ -18,13 +18,13 @@
 //! $[-L, 0]$ exact, the plant state perturbed by $10^{-7}$); the orbit is stable when the
 //! deviation of the intervals between its crossings shrinks.
 
-use crate::delay::{attracts, crossings_per_period, Start};
-use crate::error::SimError;
-use crate::orbit::{OrbitErrors, PeriodicOrbit};
+use crate::delay_orbit::{attracts, crossings_per_period};
+use crate::error::{positive, NotComputed, OrbitError};
+use crate::periodic::{OrbitErrors, PeriodicOrbit};
 use crate::relay::Mats;
-use crate::switched::positive;
 use lure_lti::Tf;
 use lure_nonlinearities::{Element, State};
+use lure_sim::Start;
 use nalgebra::{DMatrix, DVector};
 
 /// A symmetric orbit of a loop whose plant input is piecewise constant: `pieces` (duration,
@@ -188,7 +188,7 @@ impl SymOrbit<'_> {
         output: f64,
         residual: f64,
         half_error: f64,
-    ) -> Result<(PeriodicOrbit, OrbitErrors), SimError> {
+    ) -> Result<(PeriodicOrbit, OrbitErrors), OrbitError> {
         let (amplitude, fundamental) = self.measure();
         let (a2, f2) = self.measure_at(2000, 1000);
         let stable = orbit_attracts(g, e, self, output)?;
@@ -216,8 +216,8 @@ impl SymOrbit<'_> {
     }
 }
 
-fn rational_mats(g: &Tf) -> Result<Mats, SimError> {
-    crate::relay::mats(&crate::delay::strictly_proper_part(g)?)
+fn rational_mats(g: &Tf) -> Result<Mats, OrbitError> {
+    crate::relay::mats(&lure_sim::strictly_proper_part(g)?)
 }
 
 /// The symmetric oscillation of a two-level relay loop with dead time $L$ from the exact
@@ -234,7 +234,11 @@ fn rational_mats(g: &Tf) -> Result<Mats, SimError> {
 ///
 /// # Errors
 /// An element other than a two-level relay; a plant that is not strictly proper.
-pub fn delayed_relay_conditions(g: &Tf, e: &Element, frequency_guess: f64) -> Result<Option<PeriodicOrbit>, SimError> {
+pub fn delayed_relay_conditions(
+    g: &Tf,
+    e: &Element,
+    frequency_guess: f64,
+) -> Result<Option<PeriodicOrbit>, OrbitError> {
     Ok(two_level_conditions(g, e, frequency_guess)?.map(|(o, _)| o))
 }
 
@@ -249,7 +253,7 @@ pub(crate) fn conditions_with_errors(
     e: &Element,
     amplitude_guess: Option<f64>,
     frequency_guess: f64,
-) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, SimError> {
+) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, OrbitError> {
     match amplitude_guess {
         None => two_level_conditions(g, e, frequency_guess),
         Some(a) => three_level(g, e, a, frequency_guess),
@@ -260,12 +264,12 @@ fn two_level_conditions(
     g: &Tf,
     e: &Element,
     frequency_guess: f64,
-) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, SimError> {
+) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, OrbitError> {
     let Element::Relay { output, deadzone, hysteresis } = *e else {
-        return Err(SimError::Plant("the delayed relay conditions need a two-level relay".into()));
+        return Err(NotComputed::ConditionsNeedRelay.into());
     };
     if deadzone != 0.0 {
-        return Err(SimError::Plant("the delayed relay conditions need a two-level relay (no dead zone)".into()));
+        return Err(NotComputed::ConditionsNeedNoDeadZone.into());
     }
     positive("frequency_guess", frequency_guess)?;
     let m = rational_mats(g)?;
@@ -344,7 +348,7 @@ pub fn delayed_three_level_conditions(
     e: &Element,
     amplitude_guess: f64,
     frequency_guess: f64,
-) -> Result<Option<PeriodicOrbit>, SimError> {
+) -> Result<Option<PeriodicOrbit>, OrbitError> {
     Ok(three_level(g, e, amplitude_guess, frequency_guess)?.map(|(o, _)| o))
 }
 
@@ -353,12 +357,12 @@ fn three_level(
     e: &Element,
     amplitude_guess: f64,
     frequency_guess: f64,
-) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, SimError> {
+) -> Result<Option<(PeriodicOrbit, OrbitErrors)>, OrbitError> {
     let Element::Relay { output, deadzone: d, hysteresis: h } = *e else {
-        return Err(SimError::Plant("the three-level conditions need a relay with dead zone".into()));
+        return Err(NotComputed::ThreeLevelNeedsRelay.into());
     };
     if d == 0.0 {
-        return Err(SimError::Plant("the three-level conditions need a relay with dead zone > 0".into()));
+        return Err(NotComputed::ThreeLevelNeedsDeadZone.into());
     }
     positive("amplitude_guess", amplitude_guess)?;
     positive("frequency_guess", frequency_guess)?;
@@ -425,7 +429,7 @@ fn three_level(
 /// Whether a symmetric relay orbit with dead time attracts ([`attracts`]): the loop run by the
 /// method of steps from the orbit's exact past over $[-L, 0]$, with the relay's switches there,
 /// which reach the plant after $t = 0$.
-fn orbit_attracts(g: &Tf, e: &Element, o: &SymOrbit<'_>, output: f64) -> Result<bool, SimError> {
+fn orbit_attracts(g: &Tf, e: &Element, o: &SymOrbit<'_>, output: f64) -> Result<bool, OrbitError> {
     let l = g.delay();
     // The relay's switches in input time over (-L, 0): where each piece of the plant input
     // began, L earlier; the one at -L itself is the state at the start.

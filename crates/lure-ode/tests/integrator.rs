@@ -1,9 +1,9 @@
 //! The integrator on problems with known solutions, and its events.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use lure_sim::{integrate, Crossing, Options, SimError, Stop};
+use lure_ode::{integrate, Crossing, OdeError, Options, Stop};
 
-fn run(f: &mut lure_sim::dopri::VectorFn<'_>, x0: &[f64], t_end: f64, rtol: f64) -> Vec<f64> {
+fn run(f: &mut lure_ode::VectorFn<'_>, x0: &[f64], t_end: f64, rtol: f64) -> Vec<f64> {
     let opts = Options { rtol, atol: rtol * 1e-2, ..Default::default() };
     integrate(f, 0.0, x0, t_end, &opts, &[], &mut |_, _, _| {}, &mut |_| {}).unwrap().x
 }
@@ -75,7 +75,7 @@ fn bad_options_and_divergence() {
     for (rtol, atol) in [(0.0, 1e-9), (-1.0, 1e-9), (f64::NAN, 1e-9), (1e-6, 0.0)] {
         let opts = Options { rtol, atol, ..Default::default() };
         let r = integrate(&mut |_, _, d| d[0] = 1.0, 0.0, &[0.0], 1.0, &opts, &[], &mut |_, _, _| {}, &mut |_| {});
-        assert!(matches!(r, Err(SimError::InvalidOption { .. })));
+        assert!(matches!(r, Err(OdeError::InvalidOption { .. })));
     }
     // x' = x^2 from 1 blows up at t = 1.
     let r = integrate(
@@ -88,5 +88,5 @@ fn bad_options_and_divergence() {
         &mut |_, _, _| {},
         &mut |_| {},
     );
-    assert!(matches!(r, Err(SimError::Diverged { .. }) | Err(SimError::StepSizeTooSmall { .. })), "{r:?}");
+    assert!(matches!(r, Err(OdeError::Diverged { .. }) | Err(OdeError::StepSizeTooSmall { .. })), "{r:?}");
 }
