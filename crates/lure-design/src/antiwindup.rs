@@ -310,13 +310,7 @@ impl Experiment {
                 let u = sat(v);
                 let up = u_plant(tt, z);
                 let y = y_of(z);
-                for i in 0..n {
-                    let mut s = ss.b[i] * up;
-                    for j in 0..n {
-                        s += ss.a[(i, j)] * z[j];
-                    }
-                    out[i] = s;
-                }
+                lure_sim::linear_rate(&ss.a, &ss.b, &z[..n], up, out);
                 let e = r - y;
                 out[n] = match rule {
                     AntiWindup::None => kp / ti * e,
@@ -486,14 +480,7 @@ impl Experiment {
 /// $dv/dt$ without the integral's contribution: $-K_p\dot y + \dot D$, with
 /// $D = -K_pN(y - w)$ and $\dot w = (N/T_d)(y - w)$.
 fn dv_without_integral(ss: &lure_lti::StateSpace, z: &[f64], u: f64, pid: &Pid, n: usize) -> f64 {
-    let mut ydot = 0.0;
-    for i in 0..n {
-        let mut s = ss.b[i] * u;
-        for j in 0..n {
-            s += ss.a[(i, j)] * z[j];
-        }
-        ydot += ss.c[i] * s;
-    }
+    let ydot = lure_sim::output_rate(&ss.a, &ss.b, |i| ss.c[i], &z[..n], u);
     let mut dv = -pid.kp * ydot;
     if pid.td > 0.0 {
         let y = (0..n).map(|i| ss.c[i] * z[i]).sum::<f64>();

@@ -11,7 +11,7 @@
 //! flies the feedback law event-exactly, so the two can be checked against each other.
 
 use crate::error::{finite, positive, DesignError};
-use lure_ode::{integrate, Crossing, Options, Step, Stop};
+use lure_ode::{drive, Action, Control, Crossing, Options, Segment, Step, Stop};
 
 /// The closed-form time-optimal manoeuvre.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,7 +79,7 @@ pub struct Flight {
 /// As [`time_optimal`]; the integrator's errors.
 pub fn simulate_time_optimal(x0: f64, v0: f64, umax: f64) -> Result<Flight, DesignError> {
     let plan = time_optimal(x0, v0, umax)?;
-    let mut fl = Flight {
+    let fl = Flight {
         t: vec![0.0],
         x: vec![x0],
         v: vec![v0],
@@ -93,54 +93,76 @@ pub fn simulate_time_optimal(x0: f64, v0: f64, umax: f64) -> Result<Flight, Desi
     }
     let horizon = 4.0 * plan.final_time + 1.0;
     let opts = Options { rtol: 1e-12, atol: 1e-14, max_step: plan.final_time / 50.0, ..Options::default() };
-    let mut state = vec![x0, v0];
-    let mut t = 0.0;
-    let mut u = plan.first;
     let on_curve = switching_function(x0, v0, umax) == 0.0;
-    for arc in 0..2 {
-        if arc == 0 && on_curve {
-            continue;
-        }
-        let uu = u;
-        let mut f = |_t: f64, z: &[f64], o: &mut [f64]| {
+    // Arc 1 ends on the curve; arc 2 ends where the velocity vanishes. A start on the curve
+    // has only the second.
+    let mut arc = Arc { index: usize::from(on_curve), u: plan.first };
+    let mut ctl = Arcs { fl, horizon };
+    let run = drive(
+        &mut arc,
+        (0.0, vec![x0, v0]),
+        &opts,
+        1,
+        &mut |a, _t, z, o| {
             o[0] = z[1];
-            o[1] = uu;
-        };
-        // Arc 1 ends on the curve; arc 2 ends where the velocity vanishes.
-        let dirs = [Crossing::Both];
-        let mut g = |_t: f64, z: &[f64], o: &mut [f64]| {
-            o[0] = if arc == 0 { switching_function(z[0], z[1], umax) } else { z[1] };
-        };
-        let mut samples = Vec::new();
-        let mut on_step = |s: &Step| {
-            let mut b = [0.0; 2];
-            for k in 1..=8 {
-                let ts = s.t0 + (s.t1 - s.t0) * f64::from(k) / 8.0;
-                s.eval(ts, &mut b);
-                samples.push((ts, b));
-            }
-        };
-        let out = integrate(&mut f, t, &state, horizon, &opts, &dirs, &mut g, &mut on_step)?;
-        for (ts, b) in samples {
-            fl.t.push(ts);
-            fl.x.push(b[0]);
-            fl.v.push(b[1]);
-            fl.u.push(uu);
-        }
-        t = out.t;
-        state = out.x;
-        if !matches!(out.stop, Stop::Event { .. }) {
-            return Err(DesignError::NoOscillation(format!(
-                "the time-optimal arc {} did not end within {horizon} s",
-                arc + 1
-            )));
-        }
-        if arc == 0 {
-            fl.switch_time = Some(t);
-            u = -u;
+            o[1] = a.u;
+        },
+        &mut |a, _t, z, o| {
+            o[0] = if a.index == 0 { switching_function(z[0], z[1], umax) } else { z[1] };
+        },
+        &mut ctl,
+    )?;
+    let mut fl = ctl.fl;
+    fl.arrival_time = run.t;
+    fl.miss = run.x[0].hypot(run.x[1]);
+    Ok(fl)
+}
+
+/// The arc being integrated (0: to the switching curve, 1: to rest) and its input.
+struct Arc {
+    index: usize,
+    u: f64,
+}
+
+/// What the time-optimal run records: the samples of each arc and the switching instant.
+struct Arcs {
+    fl: Flight,
+    horizon: f64,
+}
+
+impl Control<Arc> for Arcs {
+    type Error = DesignError;
+
+    fn segment(&mut self, _arc: &mut Arc, _t: f64, _x: &[f64]) -> Result<Option<Segment>, DesignError> {
+        Ok(Some(Segment { t_end: self.horizon, directions: vec![Crossing::Both] }))
+    }
+
+    fn step(&mut self, arc: &Arc, s: &Step) {
+        let mut b = [0.0; 2];
+        for k in 1..=8 {
+            let ts = s.t0 + (s.t1 - s.t0) * f64::from(k) / 8.0;
+            s.eval(ts, &mut b);
+            self.fl.t.push(ts);
+            self.fl.x.push(b[0]);
+            self.fl.v.push(b[1]);
+            self.fl.u.push(arc.u);
         }
     }
-    fl.arrival_time = t;
-    fl.miss = state[0].hypot(state[1]);
-    Ok(fl)
+
+    fn event(&mut self, arc: &mut Arc, t: f64, _x: &mut Vec<f64>, stop: &Stop) -> Result<Action, DesignError> {
+        if !matches!(stop, Stop::Event { .. }) {
+            return Err(DesignError::NoOscillation(format!(
+                "the time-optimal arc {} did not end within {} s",
+                arc.index + 1,
+                self.horizon
+            )));
+        }
+        if arc.index == 0 {
+            self.fl.switch_time = Some(t);
+            arc.u = -arc.u;
+            arc.index = 1;
+            return Ok(Action::Continue);
+        }
+        Ok(Action::Stop)
+    }
 }

@@ -37,7 +37,7 @@ pub enum NotComputed {
     /// The three-level conditions need a dead zone.
     #[error("the three-level conditions need a relay with dead zone > 0")]
     ThreeLevelNeedsDeadZone,
-    /// [`crate::relay_orbit`] needs a relay.
+    /// The relay-orbit conditions (`relay_orbit`) need a relay.
     #[error("relay_orbit needs a relay element")]
     RelayOrbitNeedsRelay,
     /// The harmonic balance covers memoryless elements and backlash.

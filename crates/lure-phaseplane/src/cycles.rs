@@ -44,7 +44,7 @@ use crate::equilibria::Equilibria;
 use crate::error::PhaseError;
 use crate::system::{Field, Window};
 use crate::trajectory::{trajectory, End, TrajectoryOptions};
-use lure_ode::{integrate, Crossing, Options, Stop};
+use lure_ode::{drive, Action, Control, Crossing, OdeError, Options, Segment, Step, Stop};
 use rayon::prelude::*;
 use std::cell::Cell;
 
@@ -209,17 +209,8 @@ impl Engine<'_> {
         let y0 = [sec.p[0] + z * sec.d[0], sec.p[1] + z * sec.d[1]];
         let Some(mut signs) = self.initial_signs(self.x_of(y0), dir) else { return Ret::Sliding };
         let ode = Options { rtol, atol: 1e-3 * rtol, max_steps: 200_000, divergence_bound: 1e6, ..Default::default() };
-        let mut state = vec![y0[0], y0[1], 0.0, 0.0];
-        let mut t = 0.0;
-        let mut salt = 0.0;
-        let mut salt_abs = 0.0;
         let armed = Cell::new(false);
         let arm = 1e-9;
-        let mut orbit = Vec::new();
-        let (mut lo, mut hi) = (y0, y0);
-        if want_orbit {
-            orbit.push(self.x_of(y0));
-        }
         let mut dirs = vec![
             Crossing::Rising,
             Crossing::Falling,
@@ -230,129 +221,62 @@ impl Engine<'_> {
         ];
         dirs.extend(std::iter::repeat_n(Crossing::Both, self.nsw));
         let m = 0.5 + 1e-9;
-        for _ in 0..10_000 {
-            let s = signs.clone();
-            let out = integrate(
-                &mut |_, st, ds| {
-                    let x = self.x_of([st[0], st[1]]);
-                    let f = self.f_unit(x, &s);
-                    let dv = self.div(x, &s);
-                    ds[0] = f[0];
-                    ds[1] = f[1];
-                    ds[2] = dv;
-                    ds[3] = dv.abs();
-                },
-                t,
-                &state,
-                dir * self.t_max,
-                &ode,
-                &dirs,
-                &mut |_, st, g| {
-                    let y = [st[0], st[1]];
-                    let raw = dir * dot([y[0] - sec.p[0], y[1] - sec.p[1]], sec.n);
-                    if !armed.get() && raw > arm {
-                        armed.set(true);
-                    }
-                    g[0] = if armed.get() { raw } else { 1.0 };
-                    let x = self.x_of(y);
-                    g[1] = norm(self.f_unit(x, &s)) - self.rest;
-                    g[2] = y[0] + m;
-                    g[3] = y[0] - m;
-                    g[4] = y[1] + m;
-                    g[5] = y[1] - m;
-                    if self.nsw > 0 {
-                        for (k, v) in self.sys.switching(x).iter().enumerate() {
-                            g[6 + k] = *v;
-                        }
-                    }
-                },
-                &mut |step| {
-                    if want_orbit {
-                        // Samples for the polyline; the extrema of each coordinate exactly where
-                        // the dense output's derivative changes sign (a piecewise-polynomial
-                        // orbit is crossed in a few long steps, and samples miss its extrema).
-                        let mut xs = [0.0; 4];
-                        let mut ds = [0.0; 4];
-                        let take = |y: [f64; 2], lo: &mut [f64; 2], hi: &mut [f64; 2]| {
-                            for i in 0..2 {
-                                lo[i] = lo[i].min(y[i]);
-                                hi[i] = hi[i].max(y[i]);
-                            }
-                        };
-                        step.eval_derivative(step.t0, &mut ds);
-                        let (mut tp, mut dp) = (step.t0, [ds[0], ds[1]]);
-                        for k in 1..=8 {
-                            let tk = step.t0 + (step.t1 - step.t0) * k as f64 / 8.0;
-                            step.eval(tk, &mut xs);
-                            take([xs[0], xs[1]], &mut lo, &mut hi);
-                            orbit.push(self.x_of([xs[0], xs[1]]));
-                            step.eval_derivative(tk, &mut ds);
-                            for i in 0..2 {
-                                if dp[i] * ds[i] < 0.0 {
-                                    let (mut a, mut b, da) = (tp, tk, dp[i]);
-                                    for _ in 0..50 {
-                                        let m = 0.5 * (a + b);
-                                        step.eval_derivative(m, &mut ds);
-                                        if (ds[i] < 0.0) == (da < 0.0) {
-                                            a = m;
-                                        } else {
-                                            b = m;
-                                        }
-                                    }
-                                    step.eval(0.5 * (a + b), &mut xs);
-                                    take([xs[0], xs[1]], &mut lo, &mut hi);
-                                }
-                            }
-                            step.eval_derivative(tk, &mut ds);
-                            tp = tk;
-                            dp = [ds[0], ds[1]];
-                        }
-                    }
-                },
-            );
-            let Ok(out) = out else { return Ret::Timeout };
-            t = out.t;
-            state = out.x.clone();
-            match out.stop {
-                Stop::End => return Ret::Timeout,
-                Stop::Event { index: 0, .. } => {
-                    let y = [state[0], state[1]];
-                    let zh = dot([y[0] - sec.p[0], y[1] - sec.p[1]], sec.d);
-                    if sec.ray && zh <= 0.0 {
-                        // The other half of the line: go on, re-armed after leaving it.
-                        armed.set(false);
-                        continue;
-                    }
-                    let log_int = state[2] + salt;
-                    let l = self.w.sides();
-                    return Ret::Hit(Hit {
-                        z: zh,
-                        t: t.abs(),
-                        log_mu: dir * log_int,
-                        abs_div: state[3].abs() + salt_abs,
-                        orbit,
-                        amp: [0.5 * (hi[0] - lo[0]) * l[0], 0.5 * (hi[1] - lo[1]) * l[1]],
-                    });
-                }
-                Stop::Event { index: 1, .. } => return Ret::Rest,
-                Stop::Event { index, .. } if index < 6 => return Ret::Left,
-                Stop::Event { index, .. } => {
-                    let k = index - 6;
-                    let x = self.x_of([state[0], state[1]]);
-                    let n = self.sys.switching_gradient(k, x);
-                    let a = dot(n, self.sys.f_signed(0.0, x, &signs));
-                    signs[k] = -signs[k];
-                    let b = dot(n, self.sys.f_signed(0.0, x, &signs));
-                    if !(a * b > 0.0) {
-                        return Ret::Sliding;
-                    }
-                    let r = (b / a).ln();
-                    salt += r;
-                    salt_abs += r.abs();
-                }
-            }
+        let mut ctl = Returns {
+            engine: self,
+            sec,
+            dir,
+            dirs,
+            armed: &armed,
+            want_orbit,
+            orbit: Vec::new(),
+            lo: y0,
+            hi: y0,
+            salt: 0.0,
+            salt_abs: 0.0,
+            result: None,
+        };
+        if want_orbit {
+            ctl.orbit.push(self.x_of(y0));
         }
-        Ret::Timeout
+        let run = drive(
+            &mut signs,
+            (0.0, vec![y0[0], y0[1], 0.0, 0.0]),
+            &ode,
+            MAX_SEGMENTS - 1,
+            &mut |s, _, st, ds| {
+                let x = self.x_of([st[0], st[1]]);
+                let f = self.f_unit(x, s);
+                let dv = self.div(x, s);
+                ds[0] = f[0];
+                ds[1] = f[1];
+                ds[2] = dv;
+                ds[3] = dv.abs();
+            },
+            &mut |s, _, st, g| {
+                let y = [st[0], st[1]];
+                let raw = dir * dot([y[0] - sec.p[0], y[1] - sec.p[1]], sec.n);
+                if !armed.get() && raw > arm {
+                    armed.set(true);
+                }
+                g[0] = if armed.get() { raw } else { 1.0 };
+                let x = self.x_of(y);
+                g[1] = norm(self.f_unit(x, s)) - self.rest;
+                g[2] = y[0] + m;
+                g[3] = y[0] - m;
+                g[4] = y[1] + m;
+                g[5] = y[1] - m;
+                if self.nsw > 0 {
+                    for (k, v) in self.sys.switching(x).iter().enumerate() {
+                        g[6 + k] = *v;
+                    }
+                }
+            },
+            &mut ctl,
+        );
+        match run {
+            Ok(_) => ctl.result.unwrap_or(Ret::Timeout),
+            Err(_) => Ret::Timeout,
+        }
     }
 
     /// A return at two tolerances: the accurate one, and the difference of the returns' $z$ and
@@ -565,6 +489,126 @@ fn verdict(eng: &Engine<'_>, sec: &Section, zs: f64, dir: f64) -> Option<Verdict
         Some(Verdict::Member { period: hb.t, amplitude, orbit: hb.orbit })
     } else {
         unverified("Floquet multiplier 1 within the integration accuracy, but its neighbours are not closed", hb)
+    }
+}
+
+/// Most segments (between switches) of one return before it is given up as a timeout.
+const MAX_SEGMENTS: usize = 10_000;
+
+/// The control of one return to a section: the switches of a discontinuous field, the
+/// saltation of the divergence integral at each, the samples and extrema of the orbit.
+struct Returns<'e, 's, 'a> {
+    engine: &'e Engine<'a>,
+    sec: &'s Section,
+    dir: f64,
+    dirs: Vec<Crossing>,
+    armed: &'s Cell<bool>,
+    want_orbit: bool,
+    orbit: Vec<[f64; 2]>,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    salt: f64,
+    salt_abs: f64,
+    result: Option<Ret>,
+}
+
+impl Control<Vec<f64>> for Returns<'_, '_, '_> {
+    type Error = OdeError;
+
+    fn segment(&mut self, _signs: &mut Vec<f64>, _t: f64, _x: &[f64]) -> Result<Option<Segment>, OdeError> {
+        Ok(Some(Segment { t_end: self.dir * self.engine.t_max, directions: self.dirs.clone() }))
+    }
+
+    fn step(&mut self, _signs: &Vec<f64>, step: &Step) {
+        if !self.want_orbit {
+            return;
+        }
+        // Samples for the polyline; the extrema of each coordinate exactly where the dense
+        // output's derivative changes sign (a piecewise-polynomial orbit is crossed in a few
+        // long steps, and samples miss its extrema).
+        let (lo, hi) = (&mut self.lo, &mut self.hi);
+        let mut xs = [0.0; 4];
+        let mut ds = [0.0; 4];
+        let take = |y: [f64; 2], lo: &mut [f64; 2], hi: &mut [f64; 2]| {
+            for i in 0..2 {
+                lo[i] = lo[i].min(y[i]);
+                hi[i] = hi[i].max(y[i]);
+            }
+        };
+        step.eval_derivative(step.t0, &mut ds);
+        let (mut tp, mut dp) = (step.t0, [ds[0], ds[1]]);
+        for k in 1..=8 {
+            let tk = step.t0 + (step.t1 - step.t0) * k as f64 / 8.0;
+            step.eval(tk, &mut xs);
+            take([xs[0], xs[1]], lo, hi);
+            self.orbit.push(self.engine.x_of([xs[0], xs[1]]));
+            step.eval_derivative(tk, &mut ds);
+            for i in 0..2 {
+                if dp[i] * ds[i] < 0.0 {
+                    let (mut a, mut b, da) = (tp, tk, dp[i]);
+                    for _ in 0..50 {
+                        let m = 0.5 * (a + b);
+                        step.eval_derivative(m, &mut ds);
+                        if (ds[i] < 0.0) == (da < 0.0) {
+                            a = m;
+                        } else {
+                            b = m;
+                        }
+                    }
+                    step.eval(0.5 * (a + b), &mut xs);
+                    take([xs[0], xs[1]], lo, hi);
+                }
+            }
+            step.eval_derivative(tk, &mut ds);
+            tp = tk;
+            dp = [ds[0], ds[1]];
+        }
+    }
+
+    fn event(&mut self, signs: &mut Vec<f64>, t: f64, state: &mut Vec<f64>, stop: &Stop) -> Result<Action, OdeError> {
+        let (sec, en) = (self.sec, self.engine);
+        let ret = match *stop {
+            Stop::End => Ret::Timeout,
+            Stop::Event { index: 0, .. } => {
+                let y = [state[0], state[1]];
+                let zh = dot([y[0] - sec.p[0], y[1] - sec.p[1]], sec.d);
+                if sec.ray && zh <= 0.0 {
+                    // The other half of the line: go on, re-armed after leaving it.
+                    self.armed.set(false);
+                    return Ok(Action::Continue);
+                }
+                let log_int = state[2] + self.salt;
+                let l = en.w.sides();
+                Ret::Hit(Hit {
+                    z: zh,
+                    t: t.abs(),
+                    log_mu: self.dir * log_int,
+                    abs_div: state[3].abs() + self.salt_abs,
+                    orbit: std::mem::take(&mut self.orbit),
+                    amp: [0.5 * (self.hi[0] - self.lo[0]) * l[0], 0.5 * (self.hi[1] - self.lo[1]) * l[1]],
+                })
+            }
+            Stop::Event { index: 1, .. } => Ret::Rest,
+            Stop::Event { index, .. } if index < 6 => Ret::Left,
+            Stop::Event { index, .. } => {
+                let k = index - 6;
+                let x = en.x_of([state[0], state[1]]);
+                let n = en.sys.switching_gradient(k, x);
+                let a = dot(n, en.sys.f_signed(0.0, x, signs));
+                signs[k] = -signs[k];
+                let b = dot(n, en.sys.f_signed(0.0, x, signs));
+                if !(a * b > 0.0) {
+                    Ret::Sliding
+                } else {
+                    let r = (b / a).ln();
+                    self.salt += r;
+                    self.salt_abs += r.abs();
+                    return Ok(Action::Continue);
+                }
+            }
+        };
+        self.result = Some(ret);
+        Ok(Action::Stop)
     }
 }
 

@@ -11,7 +11,7 @@
 
 use crate::error::PhaseError;
 use crate::system::{Field, Window};
-use lure_ode::{integrate, Crossing, Options, Stop};
+use lure_ode::{drive, Action, Control, Crossing, Options, Segment, Step, Stop};
 
 /// Why a trajectory ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -156,152 +156,198 @@ pub fn trajectory(
             }
         }
     }
-    let mut mode = match slide0 {
+    let mode = match slide0 {
         Some(k) => Mode::Sliding { signs: signs0, k },
         None => Mode::Signs(signs0),
     };
-    let mut tr = Trajectory { t: vec![t0], x: vec![x0], end: End::Time, sliding: Vec::new() };
-    let mut t = t0;
-    let mut x = x0;
-    let rest = 1e-7 * opts.field_scale.max(f64::MIN_POSITIVE);
-    let mut switches = 0usize;
-    let mut slide_start = slide0.map(|_| t0);
-    let dirn = if opts.duration >= 0.0 { 1.0 } else { -1.0 };
-    let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
-    loop {
-        if switches > opts.max_switches {
-            tr.end = End::Zeno;
-            break;
+    let tr = Trajectory { t: vec![t0], x: vec![x0], end: End::Time, sliding: Vec::new() };
+    let mut ctl = Tracer {
+        sys,
+        opts,
+        tr,
+        t_end,
+        rest: 1e-7 * opts.field_scale.max(f64::MIN_POSITIVE),
+        dirn: if opts.duration >= 0.0 { 1.0 } else { -1.0 },
+        switches: 0,
+        slide_start: slide0.map(|_| t0),
+        recent: std::collections::VecDeque::new(),
+        pts: Vec::new(),
+    };
+    let mut st = Segmented { mode, v0: [0.0; 2], last: std::cell::Cell::new((f64::NAN, [f64::NAN; 2], [0.0f64; 2])) };
+    let (rest, dirn) = (ctl.rest, ctl.dirn);
+    let run = drive(
+        &mut st,
+        (t0, vec![x0[0], x0[1]]),
+        &opts.ode,
+        usize::MAX,
+        &mut |st, tt, xx, dx| {
+            let p = [xx[0], xx[1]];
+            let f = field(sys, &st.mode, tt, p);
+            st.last.set((tt, p, f));
+            dx[0] = f[0];
+            dx[1] = f[1];
+        },
+        &mut |st, tt, xx, g| {
+            let p = [xx[0], xx[1]];
+            let big = if opts.stop_at_window { 0.0 } else { f64::INFINITY };
+            g[0] = if big == 0.0 { p[0] - w.x1[0] } else { 1.0 };
+            g[1] = if big == 0.0 { p[0] - w.x1[1] } else { -1.0 };
+            g[2] = if big == 0.0 { p[1] - w.x2[0] } else { 1.0 };
+            g[3] = if big == 0.0 { p[1] - w.x2[1] } else { -1.0 };
+            // The integrator's last evaluation of a step is at the step's end, where the guards
+            // are evaluated next: they reuse it instead of evaluating the field again.
+            let f = {
+                let (lt, lx, lf) = st.last.get();
+                if lt == tt && lx == p {
+                    lf
+                } else {
+                    field(sys, &st.mode, tt, p)
+                }
+            };
+            g[4] = norm(f) - rest;
+            match &st.mode {
+                Mode::Signs(_) => {
+                    let s = sys.switching(p);
+                    for (k, v) in s.iter().enumerate() {
+                        g[5 + k] = *v;
+                    }
+                }
+                Mode::Sliding { signs, k } => {
+                    let (fp, fm) = one_sided(sys, signs, *k, tt, p);
+                    let n = sys.switching_gradient(*k, p);
+                    let tol = tangency(n, fp, fm);
+                    g[5] = dirn * dot(n, fp) - tol;
+                    g[6] = dirn * dot(n, fm) + tol;
+                    g[7] = dot(f, st.v0);
+                }
+            }
+        },
+        &mut ctl,
+    );
+    match run {
+        Ok(run) => {
+            let mut tr = ctl.tr;
+            if let Some(s0) = ctl.slide_start {
+                tr.sliding.push([s0, run.t]);
+            }
+            Ok(tr)
         }
-        let nsw = sys.switching(x).len();
+        Err(PhaseError::Ode(lure_ode::OdeError::Diverged { .. })) if opts.stop_at_window => {
+            let mut tr = ctl.tr;
+            tr.end = End::Window;
+            Ok(tr)
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A trajectory's state between events: the mode, the velocity at the segment's start (the
+/// sliding segment's reversal guard), and the last field evaluation (which the guards reuse).
+struct Segmented {
+    mode: Mode,
+    v0: [f64; 2],
+    last: std::cell::Cell<(f64, [f64; 2], [f64; 2])>,
+}
+
+/// What [`trajectory`] records while the engine drives it.
+struct Tracer<'s, 'o> {
+    sys: &'s dyn Field,
+    opts: &'o TrajectoryOptions,
+    tr: Trajectory,
+    t_end: f64,
+    rest: f64,
+    dirn: f64,
+    switches: usize,
+    slide_start: Option<f64>,
+    recent: std::collections::VecDeque<f64>,
+    /// The samples of the current segment.
+    pts: Vec<(f64, [f64; 2])>,
+}
+
+impl Control<Segmented> for Tracer<'_, '_> {
+    type Error = PhaseError;
+
+    fn segment(&mut self, st: &mut Segmented, t: f64, x: &[f64]) -> Result<Option<Segment>, PhaseError> {
+        let x = [x[0], x[1]];
+        let nsw = self.sys.switching(x).len();
         // Guards: 4 window edges, rest, switching curves (or sliding exits).
         let mut dirs =
             vec![Crossing::Falling, Crossing::Rising, Crossing::Falling, Crossing::Rising, Crossing::Falling];
-        match &mode {
+        match &st.mode {
             Mode::Signs(_) => dirs.extend(std::iter::repeat_n(Crossing::Both, nsw)),
             // Sliding exits, and a reversal of the sliding direction (guard 7).
             Mode::Sliding { .. } => dirs.extend([Crossing::Rising, Crossing::Falling, Crossing::Falling]),
         }
-        let m = mode.clone();
-        let v0 = field(sys, &m, t, x);
-        let mut pts: Vec<(f64, [f64; 2])> = Vec::new();
-        let nsamp = opts.samples_per_step.max(1);
-        // The integrator's last evaluation of a step is at the step's end, where the guards are
-        // evaluated next: they reuse it instead of evaluating the field again.
-        let last = std::cell::Cell::new((f64::NAN, [f64::NAN; 2], [0.0f64; 2]));
-        let field_at = |tt: f64, p: [f64; 2]| {
-            let (lt, lx, lf) = last.get();
-            if lt == tt && lx == p {
-                lf
-            } else {
-                field(sys, &m, tt, p)
-            }
-        };
-        let out = integrate(
-            &mut |tt, xx, dx| {
-                let p = [xx[0], xx[1]];
-                let f = field(sys, &m, tt, p);
-                last.set((tt, p, f));
-                dx[0] = f[0];
-                dx[1] = f[1];
-            },
-            t,
-            &[x[0], x[1]],
-            t_end,
-            &opts.ode,
-            &dirs,
-            &mut |tt, xx, g| {
-                let p = [xx[0], xx[1]];
-                let big = if opts.stop_at_window { 0.0 } else { f64::INFINITY };
-                g[0] = if big == 0.0 { p[0] - w.x1[0] } else { 1.0 };
-                g[1] = if big == 0.0 { p[0] - w.x1[1] } else { -1.0 };
-                g[2] = if big == 0.0 { p[1] - w.x2[0] } else { 1.0 };
-                g[3] = if big == 0.0 { p[1] - w.x2[1] } else { -1.0 };
-                let f = field_at(tt, p);
-                g[4] = norm(f) - rest;
-                match &m {
-                    Mode::Signs(_) => {
-                        let s = sys.switching(p);
-                        for (k, v) in s.iter().enumerate() {
-                            g[5 + k] = *v;
-                        }
-                    }
-                    Mode::Sliding { signs, k } => {
-                        let (fp, fm) = one_sided(sys, signs, *k, tt, p);
-                        let n = sys.switching_gradient(*k, p);
-                        let tol = tangency(n, fp, fm);
-                        g[5] = dirn * dot(n, fp) - tol;
-                        g[6] = dirn * dot(n, fm) + tol;
-                        g[7] = dot(f, v0);
-                    }
-                }
-            },
-            &mut |step| {
-                let mut xs = [0.0; 2];
-                for k in 1..=nsamp {
-                    let tt = step.t0 + (step.t1 - step.t0) * k as f64 / nsamp as f64;
-                    step.eval(tt, &mut xs);
-                    pts.push((tt, xs));
-                }
-            },
-        );
-        let out = match out {
-            Ok(o) => o,
-            Err(lure_ode::OdeError::Diverged { .. }) if opts.stop_at_window => {
-                tr.end = End::Window;
-                return Ok(tr);
-            }
-            Err(e) => return Err(e.into()),
-        };
-        for (tt, p) in pts {
+        st.v0 = field(self.sys, &st.mode, t, x);
+        st.last.set((f64::NAN, [f64::NAN; 2], [0.0f64; 2]));
+        self.pts.clear();
+        Ok(Some(Segment { t_end: self.t_end, directions: dirs }))
+    }
+
+    fn step(&mut self, _st: &Segmented, step: &Step) {
+        let nsamp = self.opts.samples_per_step.max(1);
+        let mut xs = [0.0; 2];
+        for k in 1..=nsamp {
+            let tt = step.t0 + (step.t1 - step.t0) * k as f64 / nsamp as f64;
+            step.eval(tt, &mut xs);
+            self.pts.push((tt, xs));
+        }
+    }
+
+    fn event(&mut self, st: &mut Segmented, t: f64, xv: &mut Vec<f64>, stop: &Stop) -> Result<Action, PhaseError> {
+        let tr = &mut self.tr;
+        for (tt, p) in self.pts.drain(..) {
             tr.t.push(tt);
             tr.x.push(p);
         }
-        t = out.t;
-        x = [out.x[0], out.x[1]];
+        let x = [xv[0], xv[1]];
         if tr.t.last() != Some(&t) {
             tr.t.push(t);
             tr.x.push(x);
         }
-        match out.stop {
+        let sys = self.sys;
+        match *stop {
             Stop::End => {
                 tr.end = End::Time;
-                break;
+                return Ok(Action::Stop);
             }
             Stop::Event { index, .. } if index < 4 => {
                 tr.end = End::Window;
-                break;
+                return Ok(Action::Stop);
             }
             Stop::Event { index: 4, .. } => {
                 tr.end = End::Equilibrium;
-                break;
+                return Ok(Action::Stop);
             }
-            Stop::Event { index: 7, .. } if matches!(mode, Mode::Sliding { .. }) => {
+            Stop::Event { index: 7, .. } if matches!(st.mode, Mode::Sliding { .. }) => {
                 // The sliding velocity turned against its direction at the segment's start.
                 // Abruptly (it jumps: the fields on the curve change branch, as at the origin
                 // of time-optimal control) the point is a Filippov (pseudo-)equilibrium where
                 // the motion ends; smoothly (sliding around a bend) it goes on.
-                let fe = field(sys, &mode, t, x);
+                let v0 = st.v0;
+                let fe = field(sys, &st.mode, t, x);
                 let (nf, nv) = (fe[0].hypot(fe[1]), v0[0].hypot(v0[1]));
                 if dot(fe, v0).abs() > 0.5 * nf * nv {
                     tr.end = End::Equilibrium;
-                    break;
+                    return Ok(Action::Stop);
                 }
             }
             Stop::Event { index, .. } => {
-                switches += 1;
+                self.switches += 1;
                 // Zeno: 200 switches within a vanishing time window (relative to the time and the
                 // horizon, so that a field's time scale does not matter).
-                recent.push_back(t);
-                if recent.len() > 200 {
-                    recent.pop_front();
-                    let span = (recent[recent.len() - 1] - recent[0]).abs();
-                    if span <= 1e-9 * (t.abs() + opts.duration.abs()) {
+                self.recent.push_back(t);
+                if self.recent.len() > 200 {
+                    self.recent.pop_front();
+                    let span = (self.recent[self.recent.len() - 1] - self.recent[0]).abs();
+                    if span <= 1e-9 * (t.abs() + self.opts.duration.abs()) {
                         tr.end = End::Zeno;
-                        break;
+                        return Ok(Action::Stop);
                     }
                 }
-                mode = match mode {
+                let dirn = self.dirn;
+                let mode = std::mem::replace(&mut st.mode, Mode::Signs(Vec::new()));
+                st.mode = match mode {
                     Mode::Signs(mut signs) => {
                         let k = index - 5;
                         let (fp, fm) = one_sided(sys, &signs, k, t, x);
@@ -312,7 +358,7 @@ pub fn trajectory(
                         // (the switching curve of time-optimal control is such a curve).
                         let tol = tangency(n, fp, fm);
                         if (a < 0.0 && b > 0.0) || (a < -tol && b.abs() <= tol) || (b > tol && a.abs() <= tol) {
-                            slide_start = Some(t);
+                            self.slide_start = Some(t);
                             Mode::Sliding { signs, k }
                         } else {
                             signs[k] = -signs[k];
@@ -320,7 +366,7 @@ pub fn trajectory(
                         }
                     }
                     Mode::Sliding { mut signs, k } => {
-                        if let Some(s0) = slide_start.take() {
+                        if let Some(s0) = self.slide_start.take() {
                             tr.sliding.push([s0, t]);
                         }
                         // Exit to the side whose field now points away from the curve.
@@ -328,11 +374,13 @@ pub fn trajectory(
                         Mode::Signs(signs)
                     }
                 };
+                // The switch budget: a run past it ends as Zeno behaviour.
+                if self.switches > self.opts.max_switches {
+                    tr.end = End::Zeno;
+                    return Ok(Action::Stop);
+                }
             }
         }
+        Ok(Action::Continue)
     }
-    if let Some(s0) = slide_start {
-        tr.sliding.push([s0, t]);
-    }
-    Ok(tr)
 }
