@@ -34,7 +34,7 @@
 //!
 //! Truncation: $H = 16, 32, 64, 128$ in turn, each started from the last, until the amplitude
 //! changes by less than $10^{-9}$; the last change is reported as the truncation estimate.
-//! Check: the loop is run by the method of steps (the exact simulator of [`crate::delay`])
+//! Check: the loop is run by the method of steps (the exact simulator of [`lure_sim::delay`])
 //! from the orbit's own past, and its deviation from the harmonic-balance waveform over the
 //! first period is reported as the orbit's residual; stability is decided by that run continued
 //! (the deviation's growth), as for the relay orbits of [`crate::delay_relay`].

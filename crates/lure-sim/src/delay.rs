@@ -12,7 +12,7 @@ use crate::switched::{SwitchedLoop, SwitchedOptions};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
 use lure_nonlinearities::{Direction, Guard, State};
-use lure_ode::{Crossing, Step};
+use lure_ode::{drive, Action, Crossing, Segment, Step, Stop};
 
 /// A simulation of a loop with dead time by the method of steps, with the instants where $e$
 /// crosses zero (located events).
@@ -196,7 +196,7 @@ fn run_delayed_scaled(
     let e0 = -y0;
     let rest = move |_s: f64, rate: bool| if rate { 0.0 } else { e0 };
     let level = start.map_or(0.0, |st| st.level);
-    let (mut x, past, mut estate): (Vec<f64>, PastError<'_>, State) = match start {
+    let (x, past, estate): (Vec<f64>, PastError<'_>, State) = match start {
         None => (crate::lure_loop::initial_state(&ss, y0)?, &rest, e.initial_state(e0)),
         Some(st) => {
             if st.x0.len() != n {
@@ -208,9 +208,8 @@ fn run_delayed_scaled(
     let size = x.iter().fold(y0.abs(), |a, v| a.max(v.abs()));
     // The breakpoints within `reach` of zero, extended when e goes beyond a quarter of it; each
     // segment watches only the nearest one below and above e (e meets one of them first).
-    let mut reach = 100.0 * (1.0 + size + e.threshold().abs());
-    let mut bps = e.breakpoints(reach);
-    const MAX_BREAKPOINTS: usize = 1_000_000;
+    let reach = 100.0 * (1.0 + size + e.threshold().abs());
+    let bps = e.breakpoints(reach);
     let discontinuous = e.is_discontinuous();
     let memory = e.has_memory();
     // The past's own switches and breakpoint crossings take effect one delay later.
@@ -226,118 +225,219 @@ fn run_delayed_scaled(
         divergence_bound: defaults.divergence_bound * unit,
         ..defaults
     };
-    let mut history: Vec<Step> = Vec::new();
-    let mut kinks: std::collections::VecDeque<f64> = start.map_or_else(Default::default, |st| {
+    let kinks: std::collections::VecDeque<f64> = start.map_or_else(Default::default, |st| {
         let mut k: Vec<f64> = st.crossings.iter().map(|s| s + tau).filter(|t| *t > 0.0).collect();
         k.sort_by(f64::total_cmp);
         k.into()
     });
-    let mut run = DelayedRun {
-        trace: crate::Trace::default(),
-        states: Vec::new(),
-        zero_crossings: Vec::new(),
-        input_jumps: Vec::new(),
+    let mut ctl = Steps {
+        e,
+        c: &c,
+        past,
+        tau,
+        level,
+        t_end,
+        dt,
+        e_bound,
+        memory,
+        discontinuous,
+        reach,
+        bps,
+        estate,
+        pending,
+        kinks,
+        run: DelayedRun {
+            trace: crate::Trace::default(),
+            states: Vec::new(),
+            zero_crossings: Vec::new(),
+            input_jumps: Vec::new(),
+        },
+        buf: vec![0.0; n],
+        next_k: 0,
+        n_samples: (t_end / dt).floor() as u64,
+        segments: 0,
+        element_event: None,
+        new_steps: Vec::new(),
+        samples: Vec::new(),
     };
-    let err_of = |x: &[f64]| -c.iter().zip(x).map(|(ci, xi)| ci * xi).sum::<f64>();
-    let mut buf = vec![0.0; n];
-    let mut t = 0.0;
-    let mut next_k = 0u64;
-    let n_samples = (t_end / dt).floor() as u64;
-    let mut segments = 0usize;
-    while t < t_end {
-        segments += 1;
-        if segments > 20_000_000 {
+    let mut st = Segmented { history: Vec::new(), at: 0.0, state: estate, near: Vec::new() };
+    let mut hbuf = vec![0.0; n];
+    let done = drive(
+        &mut st,
+        (0.0, x),
+        &ode,
+        usize::MAX,
+        &mut |st, tt, xx, dx| {
+            let ed = delayed_error(&st.history, &c, past, tt - tau, &mut hbuf);
+            let u = element_output(e, memory, &st.state, st.at, ed);
+            linear_rate(&ss.a, &ss.b, xx, u, dx);
+        },
+        &mut |st, _tt, xx, out| {
+            let ev = error_of(&c, xx);
+            out[0] = ev - level;
+            for (k, b) in st.near.iter().enumerate() {
+                out[k + 1] = ev - b;
+            }
+        },
+        &mut ctl,
+    )?;
+    let mut run = ctl.run;
+    run.trace.final_state = done.x;
+    run.input_jumps.sort_by(f64::total_cmp);
+    Ok(run)
+}
+
+/// $e = -Cx$.
+fn error_of(c: &[f64], x: &[f64]) -> f64 {
+    -c.iter().zip(x).map(|(ci, xi)| ci * xi).sum::<f64>()
+}
+
+/// The element's output for the delayed input `ed`: in its state for an element with memory,
+/// on the smooth piece of the region of `at` for a memoryless one.
+fn element_output(e: &Element, memory: bool, state: &State, at: f64, ed: f64) -> f64 {
+    if memory {
+        e.output(state, ed)
+    } else {
+        e.branch(at, ed)
+    }
+}
+
+/// The state of the method of steps between segments: the stored dense output (the delayed
+/// input's source), the element's region (`at`, a delayed input inside the segment) and state,
+/// and the breakpoints watched.
+struct Segmented {
+    history: Vec<Step>,
+    at: f64,
+    state: State,
+    near: Vec<f64>,
+}
+
+/// The control of the method of steps: where each segment ends (one delay, the next kink of
+/// the applied input, the next switch of the past or of the element), what happens there.
+struct Steps<'a, 'p> {
+    e: &'a Element,
+    c: &'a [f64],
+    past: PastError<'p>,
+    tau: f64,
+    level: f64,
+    t_end: f64,
+    dt: f64,
+    e_bound: f64,
+    memory: bool,
+    discontinuous: bool,
+    reach: f64,
+    bps: Vec<f64>,
+    estate: State,
+    pending: std::collections::VecDeque<(f64, State)>,
+    kinks: std::collections::VecDeque<f64>,
+    run: DelayedRun,
+    buf: Vec<f64>,
+    next_k: u64,
+    n_samples: u64,
+    segments: usize,
+    element_event: Option<(f64, Guard)>,
+    new_steps: Vec<Step>,
+    samples: Vec<(f64, Vec<f64>)>,
+}
+
+/// Most breakpoints an element may have within the reach of the run.
+const MAX_BREAKPOINTS: usize = 1_000_000;
+
+impl lure_ode::Control<Segmented> for Steps<'_, '_> {
+    type Error = SimError;
+
+    fn segment(&mut self, st: &mut Segmented, t: f64, x: &[f64]) -> Result<Option<Segment>, SimError> {
+        if !(t < self.t_end) {
+            return Ok(None);
+        }
+        let (e, c, past, tau) = (self.e, self.c, self.past, self.tau);
+        self.segments += 1;
+        if self.segments > 20_000_000 {
             return Err(SimError::TooManySwitches { max_switches: 20_000_000, time: t });
         }
-        while kinks.front().is_some_and(|&k| k <= t) {
-            kinks.pop_front();
+        while self.kinks.front().is_some_and(|&k| k <= t) {
+            self.kinks.pop_front();
         }
         let mut seg_end = (t + tau)
-            .min(kinks.front().copied().unwrap_or(f64::INFINITY))
-            .min(pending.front().map_or(f64::INFINITY, |p| p.0))
-            .min(t_end);
+            .min(self.kinks.front().copied().unwrap_or(f64::INFINITY))
+            .min(self.pending.front().map_or(f64::INFINITY, |p| p.0))
+            .min(self.t_end);
         // An element with memory switches when its delayed input meets a guard: the segment
         // ends there (one delay after the input did), and the switch is applied then.
-        let mut element_event: Option<(f64, Guard)> = None;
-        if memory {
-            let gs = e.guards(&estate);
-            if let Some((s_ev, gd)) = first_element_event(&history, &c, past, t - tau, seg_end - tau, &gs, &mut buf) {
+        self.element_event = None;
+        if self.memory {
+            let gs = e.guards(&self.estate);
+            if let Some((s_ev, gd)) =
+                first_element_event(&st.history, c, past, t - tau, seg_end - tau, &gs, &mut self.buf)
+            {
                 if s_ev + tau < seg_end {
                     seg_end = (s_ev + tau).max(t);
                 }
                 if s_ev + tau <= seg_end {
-                    element_event = Some((s_ev, gd));
+                    self.element_event = Some((s_ev, gd));
                 }
             }
         }
         // The element's region for this segment, from the delayed input at its midpoint.
-        let at = delayed_error(&history, &c, past, 0.5 * (t + seg_end) - tau, &mut buf);
-        let hist = &history;
-        let mut hbuf = vec![0.0; n];
-        let seg_state = estate;
-        let out_of = |at: f64, ed: f64| if memory { e.output(&seg_state, ed) } else { e.branch(at, ed) };
-        let mut f = |tt: f64, xx: &[f64], dx: &mut [f64]| {
-            let ed = delayed_error(hist, &c, past, tt - tau, &mut hbuf);
-            let u = out_of(at, ed);
-            linear_rate(&ss.a, &ss.b, xx, u, dx);
-        };
+        st.at = delayed_error(&st.history, c, past, 0.5 * (t + seg_end) - tau, &mut self.buf);
+        st.state = self.estate;
         let mut dirs = vec![Crossing::Both];
-        let e_now = err_of(&x);
-        if e_now.abs() > e_bound {
-            return Err(SimError::diverged(t, e_bound));
+        let e_now = error_of(c, x);
+        if e_now.abs() > self.e_bound {
+            return Err(SimError::diverged(t, self.e_bound));
         }
-        if e_now.abs() > 0.25 * reach {
-            reach = 4.0 * e_now.abs();
-            bps = e.breakpoints(reach);
+        if e_now.abs() > 0.25 * self.reach {
+            self.reach = 4.0 * e_now.abs();
+            self.bps = e.breakpoints(self.reach);
         }
-        if bps.len() > MAX_BREAKPOINTS {
-            return Err(SimError::diverged(t, reach));
+        if self.bps.len() > MAX_BREAKPOINTS {
+            return Err(SimError::diverged(t, self.reach));
         }
-        let i_up = bps.partition_point(|b| *b <= e_now);
-        let near: Vec<f64> = bps[i_up.saturating_sub(2)..(i_up + 1).min(bps.len())].to_vec();
-        dirs.extend(std::iter::repeat_n(Crossing::Both, near.len()));
-        let mut guards = |_tt: f64, xx: &[f64], out: &mut [f64]| {
-            let ev = err_of(xx);
-            out[0] = ev - level;
-            for (k, b) in near.iter().enumerate() {
-                out[k + 1] = ev - b;
-            }
-        };
-        let mut new_steps: Vec<Step> = Vec::new();
-        let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
-        let mut on_step = |s: &Step| {
-            new_steps.push(s.clone());
-            let mut b = vec![0.0; n];
-            while next_k <= n_samples && (next_k as f64) * dt <= s.t1 {
-                let ts = (next_k as f64) * dt;
-                s.eval(ts.max(s.t0), &mut b);
-                samples.push((ts, b.clone()));
-                next_k += 1;
-            }
-        };
-        let out = lure_ode::integrate(&mut f, t, &x, seg_end, &ode, &dirs, &mut guards, &mut on_step)?;
-        history.append(&mut new_steps);
-        for (ts, xs) in samples {
-            let ev = err_of(&xs);
-            let ed = delayed_error(&history, &c, past, ts - tau, &mut buf);
+        let i_up = self.bps.partition_point(|b| *b <= e_now);
+        st.near = self.bps[i_up.saturating_sub(2)..(i_up + 1).min(self.bps.len())].to_vec();
+        dirs.extend(std::iter::repeat_n(Crossing::Both, st.near.len()));
+        self.new_steps.clear();
+        self.samples.clear();
+        Ok(Some(Segment { t_end: seg_end, directions: dirs }))
+    }
+
+    fn step(&mut self, _st: &Segmented, s: &Step) {
+        self.new_steps.push(s.clone());
+        let mut b = vec![0.0; s.r_len()];
+        while self.next_k <= self.n_samples && (self.next_k as f64) * self.dt <= s.t1 {
+            let ts = (self.next_k as f64) * self.dt;
+            s.eval(ts.max(s.t0), &mut b);
+            self.samples.push((ts, b.clone()));
+            self.next_k += 1;
+        }
+    }
+
+    fn event(&mut self, st: &mut Segmented, t: f64, x: &mut Vec<f64>, stop: &Stop) -> Result<Action, SimError> {
+        let (e, c, past, tau) = (self.e, self.c, self.past, self.tau);
+        let (memory, discontinuous) = (self.memory, self.discontinuous);
+        st.history.append(&mut self.new_steps);
+        let run = &mut self.run;
+        for (ts, xs) in std::mem::take(&mut self.samples) {
+            let ev = error_of(c, &xs);
+            let ed = delayed_error(&st.history, c, past, ts - tau, &mut self.buf);
             run.trace.t.push(ts);
             run.trace.e.push(ev);
-            run.trace.u.push(out_of(at, ed));
+            run.trace.u.push(element_output(e, memory, &st.state, st.at, ed));
             run.trace.y.push(-ev);
             run.states.push(xs);
         }
-        t = out.t;
-        x = out.x;
-        if let lure_ode::Stop::Event { index, .. } = out.stop {
+        if let Stop::Event { index, .. } = *stop {
             if index == 0 {
                 run.zero_crossings.push(t);
             }
             // Zero may also be a breakpoint (a relay's): then it is both.
-            let ev = err_of(&x);
-            if index > 0 || (level == 0.0 && near.iter().any(|b| *b == 0.0 && ev.abs() <= 1e-12 * (1.0 + ev.abs()))) {
+            let ev = error_of(c, x);
+            if index > 0
+                || (self.level == 0.0 && st.near.iter().any(|b| *b == 0.0 && ev.abs() <= 1e-12 * (1.0 + ev.abs())))
+            {
                 let kt = t + tau;
-                let pos = kinks.partition_point(|k| *k < kt);
-                kinks.insert(pos, kt);
+                let pos = self.kinks.partition_point(|k| *k < kt);
+                self.kinks.insert(pos, kt);
                 run.trace.switches += 1;
                 if discontinuous {
                     run.input_jumps.push(kt);
@@ -346,18 +446,19 @@ fn run_delayed_scaled(
             // Sample the event itself.
             run.trace.t.push(t);
             run.trace.e.push(ev);
-            run.trace.u.push(out_of(at, delayed_error(&history, &c, past, t - tau, &mut buf)));
+            let ed = delayed_error(&st.history, c, past, t - tau, &mut self.buf);
+            run.trace.u.push(element_output(e, memory, &st.state, st.at, ed));
             run.trace.y.push(-ev);
             run.states.push(x.clone());
         }
         // The element's switch, when the segment ran to it.
-        if let (lure_ode::Stop::End, Some((s_ev, gd))) = (&out.stop, element_event) {
+        if let (Stop::End, Some((s_ev, gd))) = (stop, self.element_event) {
             if t >= s_ev + tau {
                 match gd {
-                    Guard::Level { direction, .. } => e.cross(&mut estate, direction),
+                    Guard::Level { direction, .. } => e.cross(&mut self.estate, direction),
                     Guard::Reversal { .. } => {
-                        let xv = delayed_error(&history, &c, past, s_ev, &mut buf);
-                        e.reverse(&mut estate, xv);
+                        let xv = delayed_error(&st.history, c, past, s_ev, &mut self.buf);
+                        e.reverse(&mut self.estate, xv);
                     }
                 }
                 run.trace.switches += 1;
@@ -367,9 +468,9 @@ fn run_delayed_scaled(
             }
         }
         // A switch of the past's, when the segment ran to it.
-        if pending.front().is_some_and(|p| t >= p.0) {
-            if let Some((_, q)) = pending.pop_front() {
-                estate = q;
+        if self.pending.front().is_some_and(|p| t >= p.0) {
+            if let Some((_, q)) = self.pending.pop_front() {
+                self.estate = q;
                 run.trace.switches += 1;
                 if discontinuous {
                     run.input_jumps.push(t);
@@ -378,14 +479,12 @@ fn run_delayed_scaled(
         }
         // Keep the history to the last delay (plus a margin of steps).
         let keep_from = t - 2.0 * tau;
-        let drop = history.partition_point(|st| st.t1 < keep_from);
+        let drop = st.history.partition_point(|s| s.t1 < keep_from);
         if drop > 4096 {
-            history.drain(..drop);
+            st.history.drain(..drop);
         }
+        Ok(Action::Continue)
     }
-    run.trace.final_state = x;
-    run.input_jumps.sort_by(f64::total_cmp);
-    Ok(run)
 }
 
 /// Simulates a loop whose plant has dead time ([`crate::simulate`] dispatches here): a
