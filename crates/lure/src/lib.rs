@@ -51,7 +51,9 @@
 //! | [`lti`] | $G(s) = N(s)/D(s)\,e^{-sT}$, exact crossings of the real axis |
 //! | [`nonlinearities`] | the catalogue, sectors $k_1x^2 \le xf(x) \le k_2x^2$, memory and guards |
 //! | [`descfn`] | $N(A)$ and the solutions of $1 + N(A)G(j\omega) = 0$ |
-//! | [`sim`] | event-exact simulation, exact periodic orbits and Floquet multipliers |
+//! | [`ode`] | Dormand–Prince 5(4) with dense output and events, the hybrid event engine |
+//! | [`sim`] | event-exact simulation of the loop (sliding, Zeno detection, dead time) and of switched loops |
+//! | [`orbit`] | exact periodic orbits and Floquet multipliers, paired with the predictions |
 //! | [`phaseplane`] | equilibria, portraits, limit cycles |
 //! | [`lyapunov`] | $A^TP + PA = -Q$, $\dot V$, certified regions of attraction |
 //! | [`sector`] | circle and Popov criteria |
@@ -144,6 +146,8 @@ pub use lure_lti as lti;
 pub use lure_lyapunov as lyapunov;
 pub use lure_lyapunov::nalgebra_reexport as nalgebra;
 pub use lure_nonlinearities as nonlinearities;
+pub use lure_ode as ode;
+pub use lure_orbit as orbit;
 pub use lure_phaseplane as phaseplane;
 pub use lure_plot as plot;
 pub use lure_sector as sector;
@@ -172,9 +176,12 @@ pub enum LoopError {
     /// Describing-function analysis.
     #[error(transparent)]
     Df(#[from] lure_descfn::DfError),
-    /// Simulation and orbits.
+    /// Simulation.
     #[error(transparent)]
     Sim(#[from] lure_sim::SimError),
+    /// A periodic-orbit computation failed.
+    #[error(transparent)]
+    Orbit(#[from] lure_orbit::OrbitError),
     /// Sector criteria.
     #[error(transparent)]
     Sector(#[from] lure_sector::SectorError),
@@ -208,7 +215,7 @@ pub struct LoopReport {
 
 impl LoopReport {
     /// The exact orbit paired with predicted cycle `i`, if any.
-    pub fn paired(&self, i: usize) -> Option<&lure_sim::ExactOrbit> {
+    pub fn paired(&self, i: usize) -> Option<&lure_orbit::ExactOrbit> {
         self.cycles.get(i)?.paired()
     }
 }

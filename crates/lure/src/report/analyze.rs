@@ -8,7 +8,7 @@ use crate::report::Figure;
 use lure_descfn::{predict, GainInterval, Harmonics, LimitCycle, Prediction};
 use lure_lti::{Complex64, Tf};
 use lure_nonlinearities::Element;
-use lure_sim::{Continuation, Predicted};
+use lure_orbit::{Continuation, Predicted};
 use std::fmt;
 
 /// A predicted limit cycle and the exact periodic orbit that continues it, or why there is none.
@@ -23,7 +23,7 @@ pub struct Cycle {
 
 impl Cycle {
     /// The exact orbit, if one is paired.
-    pub fn paired(&self) -> Option<&lure_sim::ExactOrbit> {
+    pub fn paired(&self) -> Option<&lure_orbit::ExactOrbit> {
         match &self.exact {
             Continuation::Paired(o) => Some(o),
             Continuation::Missing(_) => None,
@@ -60,7 +60,7 @@ pub fn predict_with_orbits(g: &Tf, e: &Element, mut prediction: Prediction) -> (
     let exact: Vec<Continuation> = (0..preds.len())
         .into_par_iter()
         .map(|i| {
-            lure_sim::continue_prediction_within_budget(g, e, &preds, i)
+            lure_orbit::continue_prediction_within_budget(g, e, &preds, i)
                 .unwrap_or_else(|err| Continuation::Missing(err.to_string()))
         })
         .collect();
@@ -193,7 +193,7 @@ impl AnalyzeReport {
                 ),
             ]))
         };
-        let exact_json = |o: &lure_sim::ExactOrbit| -> Result<Value> {
+        let exact_json = |o: &lure_orbit::ExactOrbit| -> Result<Value> {
             let orbit = &o.orbit;
             let errors = match o.errors {
                 None => Value::Null,
