@@ -106,7 +106,7 @@ pub fn schur(data: &[u8]) {
     let s = match RealSchur::new(&a) {
         Ok(s) => s,
         // Entries near the largest double: T (whose norm is A's) may not be representable.
-        Err(lure_lti::LtiError::SchurOverflow { .. }) if a.iter().any(|v| v.abs() > 1e300) => return,
+        Err(lure_lti::schur::SchurError::Overflow { .. }) if a.iter().any(|v| v.abs() > 1e300) => return,
         Err(e) => panic!("{n}x{n}: {e}"),
     };
     let amax = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));

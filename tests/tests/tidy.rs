@@ -48,7 +48,7 @@ fn the_detector_finds_what_it_looks_for() {
     assert_eq!(offences("let a = 1;\n#[cfg(test)]\nmod tests { fn t() { x.unwrap(); } }").len(), 0);
     assert_eq!(offences("if bad { panic!(\"no\") }").len(), 1);
     assert_eq!(offences("x.unwrap_or(0.0)").len(), 0);
-    let schur = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/lure-lti/src/schur");
+    let schur = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/lure-numerics/src/schur");
     assert!(is_test_module_file(&schur.join("tests.rs")));
     assert!(!is_test_module_file(&schur.join("aed.rs")));
 }

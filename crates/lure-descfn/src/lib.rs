@@ -31,9 +31,11 @@ pub mod dual;
 pub mod error;
 pub mod numeric;
 pub mod predict;
-pub mod quadrature;
 mod scale;
 pub mod solve;
+
+/// Gauss–Legendre quadrature, from lure-numerics (the rules behind [`numeric`]).
+pub use lure_numerics::quadrature;
 
 pub use dual::{dual_input, DualInput};
 pub use error::DfError;

@@ -1,98 +1,27 @@
 //! Scalar root finding and maximisation with tolerances relative to the argument.
 //!
 //! Brent's method (Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4, the
-//! `zeroin` algorithm) on a sign-changing bracket, stopped when the bracket is a few units in
-//! the last place of the root wide — never by the size of $f$, whose scale is unknown to the
-//! caller (a describing function of an element with breakpoint $10^{15}$ has $N \approx 0.5$,
-//! so an absolute tolerance of $10^{15}\varepsilon$ on $f$ would accept any point). Golden
-//! section (Kiefer 1953) for the maximum of a unimodal function, stopped on the same relative
-//! width.
+//! `zeroin` algorithm, as [`lure_numerics::roots`]) on a sign-changing bracket, stopped when the
+//! bracket is a few units in the last place of the root wide — never by the size of $f$, whose
+//! scale is unknown to the caller (a describing function of an element with breakpoint $10^{15}$
+//! has $N \approx 0.5$, so an absolute tolerance of $10^{15}\varepsilon$ on $f$ would accept any
+//! point). Golden section (Kiefer 1953) for the maximum of a unimodal function, stopped on the
+//! same relative width.
 
-/// Iterations of [`brent`] at most (a bracket halves at least every three).
-const BRENT_ITERATIONS: usize = 300;
+use lure_numerics::roots::{self, Tolerance};
 
 /// A root of `f` in the bracket $[a, b]$ with $f(a)f(b) \le 0$, to a relative width of
-/// $4\varepsilon$ (plus the smallest normal number, for a root at 0). `None` when the values
-/// do not bracket a root, or `f` returns NaN on the way.
+/// $4\varepsilon$ (plus the smallest normal number, for a root at 0): lure-numerics'
+/// [`roots::brent_bracket`] with [`Tolerance::LAST_PLACE`] (at most 300 iterations; at the bound
+/// the best iterate). `None` when the values do not bracket a root, or `f` returns NaN on the
+/// way.
 pub fn brent(f: &mut dyn FnMut(f64) -> f64, a: f64, b: f64) -> Option<f64> {
-    let (fa, fb) = (f(a), f(b));
-    brent_with(f, (a, fa), (b, fb))
+    roots::brent_bracket(f, a, b, Tolerance::LAST_PLACE).ok().map(|r| r.x)
 }
 
 /// [`brent`] with the end values already known.
-pub fn brent_with(
-    f: &mut dyn FnMut(f64) -> f64,
-    (mut a, mut fa): (f64, f64),
-    (mut b, mut fb): (f64, f64),
-) -> Option<f64> {
-    if fa.is_nan() || fb.is_nan() {
-        return None;
-    }
-    if fa == 0.0 {
-        return Some(a);
-    }
-    if fb == 0.0 {
-        return Some(b);
-    }
-    if (fa < 0.0) == (fb < 0.0) {
-        return None;
-    }
-    let (mut c, mut fc) = (a, fa);
-    let mut d = b - a;
-    let mut e = d;
-    for _ in 0..BRENT_ITERATIONS {
-        if (fb < 0.0) == (fc < 0.0) {
-            (c, fc) = (a, fa);
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            (a, fa) = (b, fb);
-            (b, fb) = (c, fc);
-            (c, fc) = (a, fa);
-        }
-        let tol = 2.0 * f64::EPSILON * b.abs() + f64::MIN_POSITIVE;
-        let m = 0.5 * (c - b);
-        if m.abs() <= tol || fb == 0.0 {
-            return Some(b);
-        }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
-            // Inverse quadratic interpolation, or the secant when only two points are distinct.
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * m * s;
-                q = 1.0 - s;
-            } else {
-                let qa = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * m * qa * (qa - r) - (b - a) * (r - 1.0));
-                q = (qa - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            } else {
-                p = -p;
-            }
-            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
-                e = d;
-                d = p / q;
-            } else {
-                d = m;
-                e = m;
-            }
-        } else {
-            d = m;
-            e = m;
-        }
-        (a, fa) = (b, fb);
-        b += if d.abs() > tol { d } else { tol.copysign(m) };
-        fb = f(b);
-        if fb.is_nan() {
-            return None;
-        }
-    }
-    Some(b)
+pub fn brent_with(f: &mut dyn FnMut(f64) -> f64, (a, fa): (f64, f64), (b, fb): (f64, f64)) -> Option<f64> {
+    roots::brent(f, a, b, fa, fb, Tolerance::LAST_PLACE).ok().map(|r| r.x)
 }
 
 /// The maximum of `f` on $[a, b]$ by golden section, assuming one maximum there: the largest
@@ -134,16 +63,17 @@ pub fn golden_max(f: &mut dyn FnMut(f64) -> f64, mut a: f64, mut b: f64) -> (f64
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     #[test]
     fn roots_to_the_last_place_at_any_scale() {
         for scale in [1e-300, 1e-12, 1.0, 1e15, 1e300] {
             // f = x/scale - sqrt 2 has its root at sqrt(2) scale; |f| is O(1) everywhere.
             let r = brent(&mut |x| x / scale - 2f64.sqrt(), 0.5 * scale, 3.0 * scale).unwrap();
-            assert!((r / scale - 2f64.sqrt()).abs() <= 8.0 * f64::EPSILON, "{scale}: {r}");
+            assert!(abs_diff_eq!(r / scale, 2f64.sqrt(), epsilon = 8.0 * f64::EPSILON), "{scale}: {r}");
             // A flat function near its root: the width, not |f|, decides.
             let r = brent(&mut |x| 1e-30 * (x / scale - 1.5), 0.0, 2.0 * scale).unwrap();
-            assert!((r / scale - 1.5).abs() <= 8.0 * f64::EPSILON, "{scale}: {r}");
+            assert!(abs_diff_eq!(r / scale, 1.5, epsilon = 8.0 * f64::EPSILON), "{scale}: {r}");
         }
         assert!(brent(&mut |x| x * x + 1.0, -1.0, 1.0).is_none());
         assert!(brent(&mut |_| f64::NAN, -1.0, 1.0).is_none());
@@ -153,6 +83,7 @@ mod tests {
     #[test]
     fn golden_section_finds_a_maximum() {
         let (x, v) = golden_max(&mut |x: f64| -(x - 0.3).powi(2) + 2.0, 0.0, 1.0);
-        assert!((x - 0.3).abs() < 1e-7 && (v - 2.0).abs() < 1e-14);
+        assert_abs_diff_eq!(x, 0.3, epsilon = 1e-7);
+        assert_abs_diff_eq!(v, 2.0, epsilon = 1e-14);
     }
 }

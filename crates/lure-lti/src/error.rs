@@ -1,5 +1,6 @@
 //! Errors of the `lure-lti` crate.
 
+use lure_numerics::schur::SchurError;
 use thiserror::Error;
 
 /// Everything that can go wrong when building or analysing a linear plant.
@@ -66,31 +67,12 @@ pub enum LtiError {
         /// Its value.
         value: f64,
     },
-    /// A matrix given to [`crate::schur`] is not square.
-    #[error("{field} must be square (got {rows} x {cols})")]
-    NotSquare {
-        /// The matrix.
-        field: &'static str,
-        /// Its rows.
-        rows: usize,
-        /// Its columns.
-        cols: usize,
-    },
-    /// The real Schur iteration hit its bound ($30\max(10, n)$ sweeps and deflation windows).
-    #[error("the real Schur iteration did not converge (order {order})")]
-    SchurNotConverged {
-        /// Order of the matrix.
-        order: usize,
-    },
-    /// The Schur form of a matrix with entries near the largest double is not representable
-    /// ($\|T\|_F = \|A\|_F$ can exceed it).
-    #[error(
-        "the real Schur form of the {order}x{order} matrix overflows (its entries are too close to the largest double)"
-    )]
-    SchurOverflow {
-        /// Order of the matrix.
-        order: usize,
-    },
+    /// The real Schur form ([`crate::schur`], from lure-numerics) failed: a non-square or
+    /// non-finite matrix, the iteration reached its bound ($30\max(10, n)$ sweeps and deflation
+    /// windows, [`crate::schur::iteration_bound`]), or the form overflows; the message is the
+    /// [`SchurError`]'s.
+    #[error(transparent)]
+    Schur(#[from] SchurError),
     /// The eigenvalue iteration behind a root computation hit its iteration bound.
     #[error("polynomial root finding did not converge (degree {degree})")]
     RootsNotConverged {

@@ -42,12 +42,13 @@ pub mod nyquist;
 mod phase;
 pub mod poly;
 pub mod roots;
-pub mod schur;
 pub mod ss;
 pub mod tf;
 
 pub use crossings::{Crossing, Crossings};
 pub use error::LtiError;
+/// The real Schur form, from lure-numerics (kept here so that `lure_lti::schur` paths stay valid).
+pub use lure_numerics::schur;
 pub use num_complex::Complex64;
 pub use nyquist::{NyquistOptions, NyquistPoint};
 pub use poly::Poly;

@@ -32,6 +32,7 @@
 //! condition numbers; [`crate::certify`] proves what is claimed about $P$ separately.)
 
 use crate::error::LyapunovError;
+use lure_numerics::schur;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
@@ -214,14 +215,14 @@ pub(crate) fn prepare(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<
         d = vec![1.0; n];
         b = a.clone();
     }
-    let lure_lti::schur::RealSchur { u, t } = lure_lti::schur::RealSchur::new(&b).map_err(|e| match e {
-        lure_lti::LtiError::SchurNotConverged { order } => {
-            LyapunovError::NotConverged { what: "the real Schur iteration", iterations: 30 * order.max(10) }
+    let schur::RealSchur { u, t } = schur::RealSchur::new(&b).map_err(|e| match e {
+        schur::SchurError::NotConverged { order } => {
+            LyapunovError::NotConverged { what: "the real Schur iteration", iterations: schur::iteration_bound(order) }
         }
         // (a is checked square and finite above; any other error is reported as it is.)
         other => LyapunovError::Invalid { field: "a", reason: other.to_string() },
     })?;
-    let eig = lure_lti::schur::eigenvalues(&t);
+    let eig = schur::eigenvalues(&t);
     // Accuracy of the computed eigenvalues: the backward error of the Schur form (zero when the
     // form is exact), plus the rounding of the 2x2 blocks' formula.
     let ut = u.transpose();

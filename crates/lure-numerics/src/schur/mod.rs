@@ -1,8 +1,16 @@
 //! The real Schur form $A = UTU^T$ with a bounded iteration, and the eigenvalues from its
-//! diagonal blocks: [`RealSchur::new`], [`eigenvalues`].
+//! diagonal blocks: [`RealSchur::new`], [`eigenvalues`], [`eigenvalues_of`]; the bound is
+//! [`iteration_bound`].
+//!
+//! $U$ is orthogonal and $T$ quasi-upper-triangular: $1\times1$ diagonal blocks for the real
+//! eigenvalues, standardised $2\times2$ blocks $\begin{bmatrix}a&b\\c&a\end{bmatrix}$, $bc<0$,
+//! for the complex pairs $a \pm j\sqrt{-bc}$. The computed factors satisfy
+//! $\|UTU^T - A\|_F \le c\,n\,\varepsilon\|A\|_F$ and $\|U^TU - I\|_F \le c\,n\,\varepsilon$ with
+//! a modest $c$ (backward stability of Householder and Givens transformations, Golub & Van Loan,
+//! *Matrix Computations*, 4th ed., 2013, §7.5).
 //!
 //! ```
-//! use lure_lti::schur::RealSchur;
+//! use lure_numerics::schur::RealSchur;
 //! use nalgebra::DMatrix;
 //! // Eigenvalues -1 and -2 (the chapter's Example 6).
 //! let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -3.0]);
@@ -11,16 +19,18 @@
 //! let mut ev: Vec<f64> = s.eigenvalues().iter().map(|z| z.re).collect();
 //! ev.sort_by(f64::total_cmp);
 //! assert!((ev[0] + 2.0).abs() < 1e-14 && (ev[1] + 1.0).abs() < 1e-14);
-//! # Ok::<(), lure_lti::LtiError>(())
+//! # Ok::<(), lure_numerics::schur::SchurError>(())
 //! ```
 //!
-//! Blocked Householder reduction to Hessenberg form, then the small-bulge multishift QR
-//! algorithm with aggressive early deflation of Braman, Byers and Mathias ("The multishift QR
-//! algorithm. Part I: maintaining well-focused shifts and level 3 performance", and "Part II:
-//! aggressive early deflation", SIAM J. Matrix Anal. Appl. 23(4), 2002), in the organisation of
-//! LAPACK's `xLAQR0`/`xLAQR3`/`xLAQR5`: chains of $3\times3$ bulges are chased inside a window
-//! whose orthogonal transformation is accumulated and then applied to the rest of $H$ and to $U$
-//! by matrix products. Small matrices, deflation windows and shift computations use the
+//! The algorithm is the Francis double-shift QR iteration (Francis, "The QR transformation",
+//! Comput. J. 4, 1961–62; Golub & Van Loan §7.5) in its multishift form: blocked Householder
+//! reduction to Hessenberg form, then the small-bulge multishift QR algorithm with aggressive
+//! early deflation of Braman, Byers and Mathias ("The multishift QR algorithm. Part I:
+//! maintaining well-focused shifts and level 3 performance", and "Part II: aggressive early
+//! deflation", SIAM J. Matrix Anal. Appl. 23(4), 2002), in the organisation of LAPACK's
+//! `xLAQR0`/`xLAQR3`/`xLAQR5`: chains of $3\times3$ bulges are chased inside a window whose
+//! orthogonal transformation is accumulated and then applied to the rest of $H$ and to $U$ by
+//! matrix products. Small matrices, deflation windows and shift computations use the
 //! double-shift Francis iteration of `xLAHQR` with the Ahues–Kressner deflation test. Every loop
 //! has an explicit bound; failing it is an error, never a hang.
 
@@ -29,9 +39,54 @@ mod hessenberg;
 mod lahqr;
 mod sweep;
 
-use crate::error::LtiError;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
+use thiserror::Error;
+
+/// Why a real Schur form could not be computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SchurError {
+    /// The matrix is not square.
+    #[error("a must be square (got {rows} x {cols})")]
+    NotSquare {
+        /// Its rows.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+    },
+    /// An entry is NaN or infinite.
+    #[error("a[{index}] is not a finite number ({value})")]
+    NotFinite {
+        /// The column-major index of the entry.
+        index: usize,
+        /// The entry.
+        value: f64,
+    },
+    /// The iteration reached its bound ([`iteration_bound`] sweeps and deflation windows).
+    #[error("the real Schur iteration did not converge (order {order})")]
+    NotConverged {
+        /// Order of the matrix.
+        order: usize,
+    },
+    /// The Schur form of a matrix with entries near the largest double is not representable
+    /// ($\|T\|_F = \|A\|_F$ can exceed it).
+    #[error(
+        "the real Schur form of the {order}x{order} matrix overflows (its entries are too close to the largest double)"
+    )]
+    Overflow {
+        /// Order of the matrix.
+        order: usize,
+    },
+}
+
+/// The bound on the iteration for an active block of order $n$: $30\max(10, n)$ QR sweeps and
+/// deflation windows (LAPACK's `ITMAX` in `xLAHQR` and `xLAQR0`). The multishift iteration
+/// counts them over the whole matrix of order $n$, the double-shift iteration (small
+/// matrices, windows) per deflation over its active block; reaching the bound is
+/// [`SchurError::NotConverged`].
+pub const fn iteration_bound(order: usize) -> usize {
+    30 * if order > 10 { order } else { 10 }
+}
 
 /// From this order on the blocked Hessenberg reduction is used.
 const BLOCKED_HESSENBERG: usize = 96;
@@ -54,16 +109,16 @@ impl RealSchur {
     /// The decomposition of the square, finite `a`.
     ///
     /// # Errors
-    /// [`LtiError::NotSquare`], [`LtiError::NonFinite`] (field `a`, the column-major index),
-    /// [`LtiError::SchurNotConverged`] when the iteration reaches its bound, or
-    /// [`LtiError::SchurOverflow`] when $T$ is not representable (entries near the largest
+    /// [`SchurError::NotSquare`], [`SchurError::NotFinite`] (with the column-major index),
+    /// [`SchurError::NotConverged`] when the iteration reaches its bound, or
+    /// [`SchurError::Overflow`] when $T$ is not representable (entries near the largest
     /// double).
-    pub fn new(a: &DMatrix<f64>) -> Result<Self, LtiError> {
+    pub fn new(a: &DMatrix<f64>) -> Result<Self, SchurError> {
         if a.nrows() != a.ncols() {
-            return Err(LtiError::NotSquare { field: "a", rows: a.nrows(), cols: a.ncols() });
+            return Err(SchurError::NotSquare { rows: a.nrows(), cols: a.ncols() });
         }
         if let Some((index, &value)) = a.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(LtiError::NonFinite { field: "a", index, value });
+            return Err(SchurError::NotFinite { index, value });
         }
         let (u, t) = real_schur(a)?;
         Ok(RealSchur { u, t })
@@ -79,13 +134,13 @@ impl RealSchur {
 ///
 /// # Errors
 /// As [`RealSchur::new`].
-pub fn eigenvalues_of(a: &DMatrix<f64>) -> Result<Vec<Complex64>, LtiError> {
+pub fn eigenvalues_of(a: &DMatrix<f64>) -> Result<Vec<Complex64>, SchurError> {
     Ok(RealSchur::new(a)?.eigenvalues())
 }
 
 /// $U$ (orthogonal) and $T$ (quasi-upper-triangular, with $2\times2$ blocks only for complex
 /// pairs, in the standard form of [`lanv2`]) with $A = UTU^T$; `a` square and finite.
-fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError> {
+fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), SchurError> {
     let n = a.nrows();
     if n == 0 {
         return Ok((DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)));
@@ -127,7 +182,7 @@ fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError
         multishift_qr(&mut t, &mut u, &mut wr, &mut wi)
     };
     if result.is_err() {
-        return Err(LtiError::SchurNotConverged { order: n });
+        return Err(SchurError::NotConverged { order: n });
     }
     // Entries below the first subdiagonal are rounding debris of the bulges.
     for j in 0..n {
@@ -139,7 +194,7 @@ fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError
         t *= 2f64.powi(-exponent);
     }
     if t.iter().any(|v| !v.is_finite()) {
-        return Err(LtiError::SchurOverflow { order: n });
+        return Err(SchurError::Overflow { order: n });
     }
     Ok((u, t))
 }
@@ -229,7 +284,7 @@ fn multishift_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>, wr: &mut [f64], wi:
     let accumulate = nsr0 >= 14;
     let mut ndfl = 1usize;
     let mut ndec: isize = -1;
-    let itmax = 30 * n.max(10);
+    let itmax = iteration_bound(n);
     let mut kbot = ihi as isize;
     for _ in 0..itmax {
         if kbot < ilo as isize {

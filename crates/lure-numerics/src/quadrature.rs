@@ -1,6 +1,28 @@
-//! Gauss–Legendre quadrature (Golub & Welsch 1969; nodes by Newton on $P_n$).
+//! Gauss–Legendre quadrature: the fixed table [`GL8`], the rules [`GaussLegendre::new`],
+//! [`gl12`], [`gl24`], and [`adaptive`] integration.
+//!
+//! The $n$-point rule $\int_{-1}^1 f \approx \sum_i w_i f(x_i)$ has the zeros of the Legendre
+//! polynomial $P_n$ as nodes and the weights $w_i = 2/\big((1 - x_i^2)P_n'(x_i)^2\big)$; it is
+//! exact for polynomials of degree $2n - 1$ (Golub & Welsch, "Calculation of Gauss quadrature
+//! rules", Math. Comp. 23, 1969; Abramowitz & Stegun 25.4.29). The nodes are computed by Newton's
+//! method on $P_n$.
 
 use std::sync::OnceLock;
+
+/// The 8-point Gauss–Legendre rule on $[-1, 1]$ as (node, weight) pairs, nodes ascending
+/// (exact for polynomials of degree 15). The nodes are the doubles nearest the zeros of $P_8$,
+/// the weights within one unit in the last place of the exact ones (the third and sixth are one
+/// unit above the nearest double, as in the table lure's orbit measurements were computed with).
+pub const GL8: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+];
 
 /// Nodes and weights of the $n$-point Gauss–Legendre rule on $[-1, 1]$.
 #[derive(Debug)]
@@ -100,26 +122,57 @@ pub fn adaptive(
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
+    use approx::{assert_abs_diff_eq, assert_relative_eq};
 
     #[test]
     fn rules_integrate_polynomials_exactly() {
-        for n in [1, 2, 5, 12, 24] {
+        for n in [1, 2, 5, 8, 12, 24] {
             let r = GaussLegendre::new(n);
-            assert!((r.weights.iter().sum::<f64>() - 2.0).abs() < 1e-14);
+            assert_abs_diff_eq!(r.weights.iter().sum::<f64>(), 2.0, epsilon = 1e-14);
             let deg = 2 * n - 1;
             let exact = if deg % 2 == 0 { 2.0 / (deg as f64 + 1.0) } else { 0.0 };
             let got = r.integrate(-1.0, 1.0, |x| x.powi(deg as i32));
-            assert!((got - exact).abs() < 1e-14, "n = {n}");
+            assert_abs_diff_eq!(got, exact, epsilon = 1e-14);
             let even = 2 * n - 2;
             let got = r.integrate(0.0, 1.0, |x| x.powi(even as i32));
-            assert!((got - 1.0 / (even as f64 + 1.0)).abs() < 1e-14, "n = {n}");
+            assert_abs_diff_eq!(got, 1.0 / (even as f64 + 1.0), epsilon = 1e-14);
         }
+    }
+
+    #[test]
+    #[allow(clippy::excessive_precision)]
+    fn the_8_point_table_is_correctly_rounded() {
+        // The zeros of P_8 and their weights to 25 digits (mpmath 1.3, 40-digit findroot on
+        // legendre(8, x), weights 2 / ((1 - x^2) P_8'(x)^2)).
+        let exact = [
+            (0.960_289_856_497_536_231_683_560_9, 0.101_228_536_290_376_259_152_531_4),
+            (0.796_666_477_413_626_739_591_553_9, 0.222_381_034_453_374_470_544_356),
+            (0.525_532_409_916_328_985_817_739, 0.313_706_645_877_887_287_337_962_2),
+            (0.183_434_642_495_649_804_939_476_1, 0.362_683_783_378_361_982_965_150_4),
+        ];
+        for (k, &(x, w)) in exact.iter().enumerate() {
+            // The nodes are the nearest doubles; the weights within one unit in the last place.
+            assert_eq!((GL8[7 - k].0, GL8[k].0), (x, -x), "node {k}");
+            assert_eq!(GL8[7 - k].1, GL8[k].1, "weight {k}");
+            assert_relative_eq!(GL8[k].1, w, max_relative = f64::EPSILON);
+        }
+        // The Newton-computed rule agrees to rounding.
+        let r = GaussLegendre::new(8);
+        for (i, &(x, w)) in GL8.iter().enumerate() {
+            assert_abs_diff_eq!(r.nodes[i], x, epsilon = 4.0 * f64::EPSILON);
+            assert_abs_diff_eq!(r.weights[i], w, epsilon = 4.0 * f64::EPSILON);
+        }
+        // Degree 15 exactly, degree 16 not: the integral of x^16 over [-1, 1] is 2/17.
+        let q = |f: &dyn Fn(f64) -> f64| GL8.iter().map(|&(x, w)| w * f(x)).sum::<f64>();
+        assert_abs_diff_eq!(q(&|x| x.powi(14) + x.powi(15)), 2.0 / 15.0, epsilon = 1e-15);
+        assert!((q(&|x| x.powi(16)) - 2.0 / 17.0).abs() > 1e-6);
     }
 
     #[test]
     fn adaptive_handles_a_kink() {
         let got = adaptive(-1.0, 2.0, &mut |x: f64| x.abs(), 1e-14, 40, &mut 100_000).unwrap();
-        assert!((got - 2.5).abs() < 1e-13);
+        assert_abs_diff_eq!(got, 2.5, epsilon = 1e-13);
     }
 }

@@ -306,15 +306,15 @@ fn hessenberg_reductions_are_scale_invariant() {
 #[test]
 fn public_entry_points_check_their_input() {
     let r = RealSchur::new(&DMatrix::zeros(2, 3));
-    assert!(matches!(r, Err(LtiError::NotSquare { field: "a", rows: 2, cols: 3 })));
+    assert!(matches!(r, Err(SchurError::NotSquare { rows: 2, cols: 3 })));
     let mut a = DMatrix::identity(3, 3);
     a[(1, 2)] = f64::NAN;
-    assert!(matches!(RealSchur::new(&a), Err(LtiError::NonFinite { field: "a", index: 7, .. })));
+    assert!(matches!(RealSchur::new(&a), Err(SchurError::NotFinite { index: 7, .. })));
     a[(1, 2)] = f64::INFINITY;
-    assert!(matches!(eigenvalues_of(&a), Err(LtiError::NonFinite { field: "a", .. })));
+    assert!(matches!(eigenvalues_of(&a), Err(SchurError::NotFinite { .. })));
     // Entries at the largest double: the eigenvalue 2 * 1.5e308 overflows.
     let big = DMatrix::from_element(2, 2, 1.5e308);
-    assert!(matches!(RealSchur::new(&big), Err(LtiError::SchurOverflow { order: 2 })));
+    assert!(matches!(RealSchur::new(&big), Err(SchurError::Overflow { order: 2 })));
     // One subnormal entry: scaled up, factorised, scaled back exactly.
     let mut tiny = DMatrix::zeros(46, 46);
     tiny[(3, 7)] = 9.098847323849e-311;

@@ -1,6 +1,6 @@
 //! The double-shift Francis QR iteration on a Hessenberg matrix (LAPACK's `xLAHQR`).
 
-use super::{larfg, reflect3_left, reflect3_right, standardize_block};
+use super::{iteration_bound, larfg, reflect3_left, reflect3_right, standardize_block};
 use nalgebra::DMatrix;
 
 /// Exceptional shifts every `KEXSH` iterations without deflation.
@@ -13,7 +13,7 @@ const DAT2: f64 = -0.4375;
 /// transformed (the full Schur form), otherwise only the active block; the transformations are
 /// accumulated into the columns of `z` when given.
 ///
-/// `Err(k)`: the iteration bound ($30\max(10, n_h)$ per deflation) was reached; the eigenvalues
+/// `Err(k)`: the iteration bound ([`iteration_bound`] of $n_h$ per deflation) was reached; the eigenvalues
 /// from index `k` on have converged.
 pub(super) fn lahqr(
     wantt: bool,
@@ -41,7 +41,7 @@ pub(super) fn lahqr(
     let ulp = f64::EPSILON;
     let smlnum = f64::MIN_POSITIVE * (nh as f64 / ulp);
     let (mut i1, mut i2) = (0usize, n - 1);
-    let itmax = 30 * nh.max(10);
+    let itmax = iteration_bound(nh);
     let mut kdefl = 0usize;
     let mut i = ihi as isize;
     while i >= ilo as isize {
