@@ -194,6 +194,7 @@ pub fn dual_input(e: &Element, a: f64, b: f64) -> Result<DualInput, DfError> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+    use approx::abs_diff_eq;
 
     /// At zero bias an odd element's dual-input gain is its describing function and its mean
     /// vanishes; a biased linear element passes the bias and the amplitude through.
@@ -208,12 +209,13 @@ mod tests {
             for a in [0.2, 0.9, 3.0, 40.0] {
                 let d = dual_input(&e, a, 0.0).unwrap();
                 let n = crate::analytic::eval(&e, a).unwrap().re;
-                assert!((d.n1 - n).abs() <= 1e-13 * (1.0 + n.abs()), "{e:?} at {a}: {} vs {n}", d.n1);
+                assert!(abs_diff_eq!(d.n1, n, epsilon = 1e-13 * (1.0 + n.abs())), "{e:?} at {a}: {} vs {n}", d.n1);
                 assert!(d.mean.abs() <= 1e-14, "{e:?} at {a}: mean {}", d.mean);
             }
         }
         let lin = Element::custom("2*x + 1").unwrap();
         let d = dual_input(&lin, 0.7, 0.3).unwrap();
-        assert!((d.mean - 1.6).abs() < 1e-14 && (d.n1 - 2.0).abs() < 1e-14, "{d:?}");
+        assert!(abs_diff_eq!(d.mean, 1.6, epsilon = 1e-14), "{d:?}");
+        assert!(abs_diff_eq!(d.n1, 2.0, epsilon = 1e-14), "{d:?}");
     }
 }

@@ -1,6 +1,7 @@
 //! Closed forms against the numeric engine, identities, limits and bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_descfn::{describing_function, numeric, DfError, Method};
 use lure_nonlinearities::Element;
 use num_complex::Complex64;
@@ -64,7 +65,7 @@ fn deadzone_and_saturation_sum_to_the_slope() {
         for a in [d * (1.0 + 1e-10), d * (1.0 + 1e-5), d * 1.5, d * 10.0, d * 1e4, d * 0.5] {
             let sum = describing_function(&dz, a, Method::Analytic).unwrap()
                 + describing_function(&sat, a, Method::Analytic).unwrap();
-            assert!((sum.re - k).abs() <= 2e-16 * k * 4.0, "A = {a}: {sum}");
+            assert!(abs_diff_eq!(sum.re, k, epsilon = 2e-16 * k * 4.0), "A = {a}: {sum}");
         }
     }
 }
@@ -79,9 +80,9 @@ fn deadzone_just_above_threshold_keeps_its_digits() {
     let r = r2.sqrt();
     let series = 2.0 / PI * 2.0 * (r2 * r / 3.0 + r2 * r2 * r / 10.0 + 3.0 * r2 * r2 * r2 * r / 56.0);
     let got = describing_function(&e, a, Method::Analytic).unwrap().re;
-    assert!((got - series).abs() <= 1e-13 * series, "{got} vs {series}");
+    assert!(abs_diff_eq!(got, series, epsilon = 1e-13 * series), "{got} vs {series}");
     let num = numeric::eval(&e, a).unwrap().re;
-    assert!((got - num).abs() <= 1e-12 * got);
+    assert_abs_diff_eq!(got, num, epsilon = 1e-12 * got);
 }
 
 #[test]
@@ -92,11 +93,11 @@ fn limits_at_thresholds_and_infinity() {
     assert_eq!(describing_function(&sat, 1.0, Method::Analytic).unwrap(), c(2.0, 0.0));
     let big = 1e8;
     let n = describing_function(&sat, big, Method::Analytic).unwrap().re;
-    assert!((n - 4.0 * 2.0 / (PI * big)).abs() < 1e-12 * n);
+    assert_abs_diff_eq!(n, 4.0 * 2.0 / (PI * big), epsilon = 1e-12 * n);
     // Dead zone: 0 at delta, -> K.
     let dz = Element::deadzone(2.0, 1.0).unwrap();
     assert_eq!(describing_function(&dz, 1.0, Method::Analytic).unwrap(), c(0.0, 0.0));
-    assert!((describing_function(&dz, 1e9, Method::Analytic).unwrap().re - 2.0).abs() < 1e-8);
+    assert_abs_diff_eq!(describing_function(&dz, 1e9, Method::Analytic).unwrap().re, 2.0, epsilon = 1e-8);
     // Relay with hysteresis at A = h: limit from above, 4M/(pi h) at -90 degrees.
     let r = Element::relay(1.0, 0.0, 0.2).unwrap();
     for m in [Method::Analytic, Method::Numeric] {
@@ -106,11 +107,11 @@ fn limits_at_thresholds_and_infinity() {
     }
     // Ideal relay.
     let ideal = Element::relay(1.0, 0.0, 0.0).unwrap();
-    assert!((describing_function(&ideal, 0.5, Method::Analytic).unwrap().re - 8.0 / PI).abs() < 1e-15);
+    assert_abs_diff_eq!(describing_function(&ideal, 0.5, Method::Analytic).unwrap().re, 8.0 / PI, epsilon = 1e-15);
     // Relay with dead zone: maximum 2M/(pi delta) at A = sqrt(2) delta.
     let rd = Element::relay(1.0, 0.5, 0.0).unwrap();
     let peak = describing_function(&rd, 0.5 * 2f64.sqrt(), Method::Analytic).unwrap().re;
-    assert!((peak - 2.0 / (PI * 0.5)).abs() < 1e-15);
+    assert_abs_diff_eq!(peak, 2.0 / (PI * 0.5), epsilon = 1e-15);
     // Backlash: 0 at the half gap, -> K with vanishing phase.
     let bl = Element::backlash(1.0, 0.4).unwrap();
     assert_eq!(describing_function(&bl, 0.2, Method::Analytic).unwrap(), c(0.0, 0.0));
@@ -125,14 +126,15 @@ fn textbook_problems() {
     // Problem 3: ideal relay of output 4 at A = 2: N = 8/pi, -1/N = -pi/8.
     let r = Element::relay(4.0, 0.0, 0.0).unwrap();
     let n = describing_function(&r, 2.0, Method::Analytic).unwrap();
-    assert!((n.re - 8.0 / PI).abs() < 1e-15 && (-1.0 / n.re + PI / 8.0).abs() < 1e-15);
+    assert_abs_diff_eq!(n.re, 8.0 / PI, epsilon = 1e-15);
+    assert_abs_diff_eq!(-1.0 / n.re, -(PI / 8.0), epsilon = 1e-15);
     // Problem 4: saturation slope 2, limit 3 (S = 1.5) at A = 6: N/K = (2/pi)(asin(1/4) + (1/4) sqrt(15/16)).
     let s = Element::saturation(2.0, 1.5).unwrap();
     let n = describing_function(&s, 6.0, Method::Analytic).unwrap().re;
     let frac: f64 = 2.0 / PI * ((0.25f64).asin() + 0.25 * (15.0f64 / 16.0).sqrt());
-    assert!((n / 2.0 - frac).abs() < 1e-15);
+    assert_abs_diff_eq!(n / 2.0, frac, epsilon = 1e-15);
     // Independent value (Python math): 0.31496235752570745.
-    assert!((frac - 0.314_962_357_525_707).abs() < 1e-14);
+    assert_abs_diff_eq!(frac, 0.314_962_357_525_707, epsilon = 1e-14);
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! symmetry (Gelb & Vander Velde 1968, ch. 6).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_descfn::{dual_input, predict, Harmonics};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
@@ -22,8 +23,8 @@ fn ideal_relay_dual_input_has_its_closed_form() {
         let r: f64 = b / a;
         let f0 = 2.0 * m / PI * r.asin();
         let n1 = 4.0 * m / (PI * a) * (1.0 - r * r).sqrt();
-        assert!((d.mean - f0).abs() <= 1e-13 * m, "({a}, {b}): mean {} vs {f0}", d.mean);
-        assert!((d.n1 - n1).abs() <= 1e-13 * n1.abs().max(m / a), "({a}, {b}): N1 {} vs {n1}", d.n1);
+        assert!(abs_diff_eq!(d.mean, f0, epsilon = 1e-13 * m), "({a}, {b}): mean {} vs {f0}", d.mean);
+        assert!(abs_diff_eq!(d.n1, n1, epsilon = 1e-13 * n1.abs().max(m / a)), "({a}, {b}): N1 {} vs {n1}", d.n1);
     }
     let d = dual_input(&e, 1.0, 1.5).unwrap();
     assert!((d.mean - m).abs() < 1e-14 && d.n1.abs() < 1e-14, "{d:?}");
@@ -43,8 +44,8 @@ fn clamp_dual_input_matches_an_independent_quadrature() {
     assert!(!e.is_odd());
     for (a, b, f0, n1) in refs {
         let d = dual_input(&e, a, b).unwrap();
-        assert!((d.mean - f0).abs() < 1e-13, "({a}, {b}): {} vs {f0}", d.mean);
-        assert!((d.n1 - n1).abs() < 1e-13, "({a}, {b}): {} vs {n1}", d.n1);
+        assert!(abs_diff_eq!(d.mean, f0, epsilon = 1e-13), "({a}, {b}): {} vs {f0}", d.mean);
+        assert!(abs_diff_eq!(d.n1, n1, epsilon = 1e-13), "({a}, {b}): {} vs {n1}", d.n1);
     }
     // Memory has no dual-input form here; bad amplitudes are refused.
     assert!(dual_input(&Element::relay(1.0, 0.0, 0.2).unwrap(), 1.0, 0.0).is_err());
@@ -70,9 +71,9 @@ fn clamp_before_an_integrator_balances_its_bias() {
     let p = predict(&g_ex3(), &Element::custom(CLAMP).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
     let lc = &p.limit_cycles[0];
-    assert!((lc.amplitude - 1.561_590_075_992_816).abs() < 1e-10, "{}", lc.amplitude);
-    assert!((lc.bias + 0.483_732_298_145_316_2).abs() < 1e-10, "{}", lc.bias);
-    assert!((lc.frequency - 2f64.sqrt()).abs() < 1e-12);
+    assert!(abs_diff_eq!(lc.amplitude, 1.561_590_075_992_816, epsilon = 1e-10), "{}", lc.amplitude);
+    assert!(abs_diff_eq!(lc.bias, -0.483_732_298_145_316_2, epsilon = 1e-10), "{}", lc.bias);
+    assert_abs_diff_eq!(lc.frequency, 2f64.sqrt(), epsilon = 1e-12);
     assert!((lc.n.re - 0.5).abs() < 1e-12 && lc.n.im == 0.0);
     // The unbiased answer (A = 1.8358, mean output 0.183) would drive the integrator.
     let unbiased = dual_input(&Element::custom(CLAMP).unwrap(), 1.8358, 0.0).unwrap();
@@ -100,12 +101,12 @@ fn clamp_before_a_plant_with_finite_dc_gain() {
     let p = predict(&g, &Element::custom(CLAMP).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
     let lc = &p.limit_cycles[0];
-    assert!((lc.amplitude - 1.118_934_955_939_889).abs() < 1e-10, "{}", lc.amplitude);
-    assert!((lc.bias + 0.203_558_229_587_929).abs() < 1e-10, "{}", lc.bias);
-    assert!((lc.frequency - 3f64.sqrt()).abs() < 1e-12);
+    assert!(abs_diff_eq!(lc.amplitude, 1.118_934_955_939_889, epsilon = 1e-10), "{}", lc.amplitude);
+    assert!(abs_diff_eq!(lc.bias, -0.203_558_229_587_929, epsilon = 1e-10), "{}", lc.bias);
+    assert_abs_diff_eq!(lc.frequency, 3f64.sqrt(), epsilon = 1e-12);
     // Small amplitudes stay in the linear piece, N1 = 1 with B = 0: the gain kG meets the
     // locus from k = 1/(1 * 3/2) on.
-    assert!((p.critical_gain.unwrap() - 2.0 / 3.0).abs() < 1e-9, "{:?}", p.critical_gain);
+    assert!(abs_diff_eq!(p.critical_gain.unwrap(), 2.0 / 3.0, epsilon = 1e-9), "{:?}", p.critical_gain);
 }
 
 #[test]
@@ -115,7 +116,7 @@ fn odd_custom_elements_keep_zero_bias() {
     let p = predict(&g_ex3(), &Element::custom("sat(x)").unwrap()).unwrap();
     let lc = &p.limit_cycles[0];
     assert_eq!((lc.bias, lc.harmonics), (0.0, Harmonics::Odd));
-    assert!((lc.amplitude - 2.475_414_472_467_084).abs() < 1e-9);
+    assert_abs_diff_eq!(lc.amplitude, 2.475_414_472_467_084, epsilon = 1e-9);
 }
 
 #[test]

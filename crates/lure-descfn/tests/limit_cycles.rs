@@ -1,6 +1,7 @@
 //! Limit-cycle prediction on the chapter's worked examples and on harder loops.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_descfn::{predict, DfError};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
@@ -18,14 +19,14 @@ fn example3_saturation() {
     let p = predict(&plant(&[12.0], &[1.0, 3.0, 2.0, 0.0]), &Element::saturation(1.0, 1.0).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1);
     let lc = &p.limit_cycles[0];
-    assert!((lc.amplitude - 2.475_414_472_467_084).abs() < 1e-12, "{}", lc.amplitude);
-    assert!((lc.frequency - 2f64.sqrt()).abs() < 1e-12);
+    assert!(abs_diff_eq!(lc.amplitude, 2.475_414_472_467_084, epsilon = 1e-12), "{}", lc.amplitude);
+    assert_abs_diff_eq!(lc.frequency, 2f64.sqrt(), epsilon = 1e-12);
     assert!(lc.stable && lc.loeb > 0.0 && lc.other_roots_stable == Some(true));
-    assert!((p.critical_gain.unwrap() - 0.5).abs() < 1e-12);
+    assert_abs_diff_eq!(p.critical_gain.unwrap(), 0.5, epsilon = 1e-12);
     // |G(3jw)|/|G(jw)| for this plant at sqrt(2).
     let g = plant(&[12.0], &[1.0, 3.0, 2.0, 0.0]);
     let w = 2f64.sqrt();
-    assert!((lc.harmonic_ratio - g.freq(3.0 * w).norm() / g.freq(w).norm()).abs() < 1e-15);
+    assert_abs_diff_eq!(lc.harmonic_ratio, g.freq(3.0 * w).norm() / g.freq(w).norm(), epsilon = 1e-15);
 }
 
 #[test]
@@ -39,9 +40,10 @@ fn example4_relay_with_hysteresis() {
     // Independent: w from the exact crossing of the horizontal locus, A from the real part.
     let c = g.level_crossings(-PI * 0.2 / 4.0, 100.0).unwrap().crossings[0];
     let a = ((4.0 * -c.g.re / PI).powi(2) + 0.04).sqrt();
-    assert!((lc.frequency - c.frequency).abs() < 1e-10, "{} vs {}", lc.frequency, c.frequency);
-    assert!((lc.amplitude - a).abs() < 1e-10, "{} vs {a}", lc.amplitude);
-    assert!((lc.frequency - 1.241_777).abs() < 1e-6 && (lc.amplitude - 1.639_063).abs() < 1e-6);
+    assert!(abs_diff_eq!(lc.frequency, c.frequency, epsilon = 1e-10), "{} vs {}", lc.frequency, c.frequency);
+    assert!(abs_diff_eq!(lc.amplitude, a, epsilon = 1e-10), "{} vs {a}", lc.amplitude);
+    assert_abs_diff_eq!(lc.frequency, 1.241_777, epsilon = 1e-6);
+    assert_abs_diff_eq!(lc.amplitude, 1.639_063, epsilon = 1e-6);
     assert!(lc.stable);
     // The locus starts at -j pi h / 4 (A = h), the direction in which the integrator sends
     // G(jw) to infinity as w -> 0: arbitrarily small gains meet it.
@@ -49,8 +51,8 @@ fn example4_relay_with_hysteresis() {
     // The ideal relay on the same plant: w = sqrt(2), A = 4/pi.
     let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1);
-    assert!((p.limit_cycles[0].frequency - 2f64.sqrt()).abs() < 1e-12);
-    assert!((p.limit_cycles[0].amplitude - 4.0 / PI).abs() < 1e-12);
+    assert_abs_diff_eq!(p.limit_cycles[0].frequency, 2f64.sqrt(), epsilon = 1e-12);
+    assert_abs_diff_eq!(p.limit_cycles[0].amplitude, 4.0 / PI, epsilon = 1e-12);
     assert!(p.limit_cycles[0].stable);
     assert_eq!(p.critical_gain, Some(0.0));
 }
@@ -61,14 +63,14 @@ fn problem5_relay_and_problem7_dead_zone_threshold() {
     let g = plant(&[10.0], &[1.0, 7.0, 10.0, 0.0]);
     let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1);
-    assert!((p.limit_cycles[0].amplitude - 4.0 / (7.0 * PI)).abs() < 1e-13);
+    assert_abs_diff_eq!(p.limit_cycles[0].amplitude, 4.0 / (7.0 * PI), epsilon = 1e-13);
     assert!(p.limit_cycles[0].stable);
     // Problem 7: a dead zone of 0.5 needs loop gain above a threshold. kappa G(j sqrt10) = -kappa/7
     // must reach -1/N_max = -pi delta / (2M): kappa > 7 pi / 4.
     let rd = Element::relay(1.0, 0.5, 0.0).unwrap();
     let p = predict(&g, &rd).unwrap();
     assert!(p.limit_cycles.is_empty());
-    assert!((p.critical_gain.unwrap() - 7.0 * PI / 4.0).abs() < 1e-9, "{:?}", p.critical_gain);
+    assert!(abs_diff_eq!(p.critical_gain.unwrap(), 7.0 * PI / 4.0, epsilon = 1e-9), "{:?}", p.critical_gain);
 }
 
 #[test]
@@ -84,7 +86,7 @@ fn relay_with_dead_zone_above_threshold_has_two_cycles() {
     // Each solves N(A) = 7/k: (4/(pi A)) sqrt(1 - 0.25/A^2) = 7/k.
     for lc in [small, large] {
         let n = 4.0 / (PI * lc.amplitude) * (1.0 - 0.25 / lc.amplitude.powi(2)).sqrt();
-        assert!((n - 7.0 / k).abs() < 1e-13);
+        assert_abs_diff_eq!(n, 7.0 / k, epsilon = 1e-13);
     }
 }
 
@@ -94,7 +96,7 @@ fn stable_linear_loop_has_no_cycle() {
     let g = plant(&[1.0], &[1.0, 3.0, 3.0, 1.0]);
     let p = predict(&g, &Element::saturation(1.0, 1.0).unwrap()).unwrap();
     assert!(p.limit_cycles.is_empty());
-    assert!((p.critical_gain.unwrap() - 8.0).abs() < 1e-12);
+    assert_abs_diff_eq!(p.critical_gain.unwrap(), 8.0, epsilon = 1e-12);
     // No phase crossover at all: no cycle and no critical gain.
     let g = plant(&[1.0], &[1.0, 1.0]);
     let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
@@ -108,7 +110,7 @@ fn quantizer_gives_several_cycles_on_one_crossover() {
     let p = predict(&g, &Element::quantizer(1.0).unwrap()).unwrap();
     assert!(p.limit_cycles.len() >= 2, "{:?}", p.limit_cycles);
     for lc in &p.limit_cycles {
-        assert!((lc.n.re - 1.0 / 1.05).abs() < 1e-12);
+        assert_abs_diff_eq!(lc.n.re, 1.0 / 1.05, epsilon = 1e-12);
     }
 }
 
@@ -133,8 +135,8 @@ fn delay_plant_with_saturation() {
     let p = predict(&g, &Element::saturation(1.0, 1.0).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
     let lc = &p.limit_cycles[0];
-    assert!((lc.frequency - 2.028_757_838_110_434).abs() < 1e-9);
-    assert!((lc.n.re + 1.0 / lc.g.re).abs() < 1e-12);
+    assert_abs_diff_eq!(lc.frequency, 2.028_757_838_110_434, epsilon = 1e-9);
+    assert_abs_diff_eq!(lc.n.re, -(1.0 / lc.g.re), epsilon = 1e-12);
     assert!(lc.stable && lc.other_roots_stable.is_none());
 }
 
@@ -159,8 +161,8 @@ fn dead_zone_loop_has_one_unstable_cycle_and_exact_critical_gain() {
     let p = predict(&g, &Element::deadzone(1.0, 0.2).unwrap()).unwrap();
     assert_eq!(p.limit_cycles.len(), 1);
     assert!(!p.limit_cycles[0].stable);
-    assert!((p.limit_cycles[0].n.re - 0.6).abs() < 1e-12);
-    assert!((p.critical_gain.unwrap() - 0.6).abs() < 1e-12);
+    assert_abs_diff_eq!(p.limit_cycles[0].n.re, 0.6, epsilon = 1e-12);
+    assert_abs_diff_eq!(p.critical_gain.unwrap(), 0.6, epsilon = 1e-12);
 }
 
 #[test]
@@ -201,7 +203,7 @@ fn conditionally_stable_loop_hunting_ranges() {
     assert_eq!(p.hunting_range.len(), 1, "{:?}", p.hunting_range);
     assert!((p.hunting_range[0].from - 1.0 / g1).abs() < 1e-12 && p.hunting_range[0].to.is_none());
     assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
-    assert!((p.limit_cycles[0].frequency - 1.298_437_881_283_575_7).abs() < 1e-10);
+    assert_abs_diff_eq!(p.limit_cycles[0].frequency, 1.298_437_881_283_575_7, epsilon = 1e-10);
     // x + 0.5 sat(x): N = 1 + N_sat/2 in (1, 1.5], so each crossing gives k in
     // [1/(1.5 |g|), 1/|g|): two disjoint intervals, the loop as given (k = 1) between them.
     let p = predict(&g, &Element::custom("x + 0.5*sat(x)").unwrap()).unwrap();
@@ -210,8 +212,8 @@ fn conditionally_stable_loop_hunting_ranges() {
     for (got, (lo, hi)) in p.hunting_range.iter().zip(want) {
         // The upper ends are N's limit 1 at infinite amplitude, approached at the end of the
         // searched range (1 + 2/(pi 10^6) there).
-        assert!((got.from - lo).abs() < 1e-12 * lo, "{got:?} vs {lo}");
-        assert!((got.to.unwrap() - hi).abs() < 1e-5 * hi, "{got:?} vs {hi}");
+        assert!(abs_diff_eq!(got.from, lo, epsilon = 1e-12 * lo), "{got:?} vs {lo}");
+        assert!(abs_diff_eq!(got.to.unwrap(), hi, epsilon = 1e-5 * hi), "{got:?} vs {hi}");
     }
     assert!(p.limit_cycles.is_empty() && !p.search.exhaustive);
 }

@@ -806,6 +806,7 @@ impl fmt::Display for Printer<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     fn f(s: &str) -> Function {
         Function::parse(s, &["x1", "x2", "t"]).unwrap()
@@ -849,7 +850,7 @@ mod tests {
         assert_eq!(f("sat(2.5)").eval(&[]), 1.0);
         assert_eq!(f("sat(-0.25)").eval(&[]), -0.25);
         assert_eq!(f("abs(-2) + sqrt(4) + ln(e) + exp(0)").eval(&[]), 6.0);
-        assert!((f("sin(x1)^2 + cos(x1)^2").eval(&[0.7]) - 1.0).abs() < 1e-15);
+        assert_abs_diff_eq!(f("sin(x1)^2 + cos(x1)^2").eval(&[0.7]), 1.0, epsilon = 1e-15);
         assert!((f("tan(x1)").eval(&[0.3]) - 0.3f64.tan()).abs() == 0.0);
     }
 
@@ -872,7 +873,7 @@ mod tests {
         let d1 = g.derivative(0);
         let d2 = g.derivative(1);
         assert_eq!(d2.eval(&[0.3, 0.1]), -1.0);
-        assert!((d1.eval(&[0.3, 0.1]) + 10.0 * 0.3f64.cos()).abs() < 1e-15);
+        assert_abs_diff_eq!(d1.eval(&[0.3, 0.1]), -(10.0 * 0.3f64.cos()), epsilon = 1e-15);
         assert_eq!(d1.to_string(), "-(10*cos(x1))");
     }
 
@@ -899,7 +900,7 @@ mod tests {
                     let exact = g.derivative(i).eval(&p);
                     if !exact.is_nan() {
                         assert!(
-                            (fd - exact).abs() < 1e-7 * (1.0 + exact.abs()),
+                            abs_diff_eq!(fd, exact, epsilon = 1e-7 * (1.0 + exact.abs())),
                             "{src} d/dx{i} at {p:?}: {fd} vs {exact}"
                         );
                     }

@@ -437,6 +437,7 @@ fn dedupe(mut v: Vec<Crossing>) -> Vec<Crossing> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     fn crossover(g: &Tf) -> Vec<Crossing> {
         g.phase_crossovers(g.default_max_frequency().unwrap()).unwrap()
@@ -447,8 +448,8 @@ mod tests {
         let g = Tf::new(&[12.0], &[1.0, 3.0, 2.0, 0.0]).unwrap();
         let pc = crossover(&g);
         assert_eq!(pc.len(), 1);
-        assert!((pc[0].frequency - 2f64.sqrt()).abs() < 1e-12);
-        assert!((pc[0].g.re + 2.0).abs() < 1e-12);
+        assert_abs_diff_eq!(pc[0].frequency, 2f64.sqrt(), epsilon = 1e-12);
+        assert_abs_diff_eq!(pc[0].g.re, -2.0, epsilon = 1e-12);
     }
 
     #[test]
@@ -456,8 +457,8 @@ mod tests {
         let g = Tf::new(&[10.0], &[1.0, 7.0, 10.0, 0.0]).unwrap();
         let pc = crossover(&g);
         assert_eq!(pc.len(), 1);
-        assert!((pc[0].frequency - 10f64.sqrt()).abs() < 1e-12);
-        assert!((pc[0].g.re + 1.0 / 7.0).abs() < 1e-13);
+        assert_abs_diff_eq!(pc[0].frequency, 10f64.sqrt(), epsilon = 1e-12);
+        assert_abs_diff_eq!(pc[0].g.re, -(1.0 / 7.0), epsilon = 1e-13);
     }
 
     #[test]
@@ -466,13 +467,13 @@ mod tests {
         let g = Tf::new(&[1.0], &[1.0, 1.0]).unwrap().with_delay(1.0).unwrap();
         let all = g.real_axis_crossings(g.default_max_frequency().unwrap()).unwrap();
         let pc = all.negative_real();
-        assert!((pc[0].frequency - 2.028_757_838_110_434).abs() < 1e-9);
-        assert!((pc[0].g.re + 0.442_121).abs() < 1e-6);
-        assert!((pc[1].frequency - 7.978_665_712_413_241).abs() < 1e-9);
-        assert!((pc[1].g.re + 0.124_361).abs() < 1e-6);
+        assert_abs_diff_eq!(pc[0].frequency, 2.028_757_838_110_434, epsilon = 1e-9);
+        assert_abs_diff_eq!(pc[0].g.re, -0.442_121, epsilon = 1e-6);
+        assert_abs_diff_eq!(pc[1].frequency, 7.978_665_712_413_241, epsilon = 1e-9);
+        assert_abs_diff_eq!(pc[1].g.re, -0.124_361, epsilon = 1e-6);
         let positive: Vec<_> = all.crossings.iter().filter(|c| c.g.re > 0.0).collect();
-        assert!((positive[0].frequency - 4.913_180_439_434_884).abs() < 1e-9);
-        assert!((positive[0].g.re - 0.199_445).abs() < 1e-6);
+        assert_abs_diff_eq!(positive[0].frequency, 4.913_180_439_434_884, epsilon = 1e-9);
+        assert_abs_diff_eq!(positive[0].g.re, 0.199_445, epsilon = 1e-6);
         // Interleaved: negative, positive, negative.
         assert!(pc[0].frequency < positive[0].frequency && positive[0].frequency < pc[1].frequency);
     }
@@ -502,7 +503,7 @@ mod tests {
         let c = g.level_crossings(level, 100.0).unwrap();
         assert_eq!(c.crossings.len(), 1);
         let x = c.crossings[0];
-        assert!((x.frequency - 1.241_777).abs() < 1e-6);
-        assert!((x.g.im - level).abs() < 1e-14);
+        assert_abs_diff_eq!(x.frequency, 1.241_777, epsilon = 1e-6);
+        assert_abs_diff_eq!(x.g.im, level, epsilon = 1e-14);
     }
 }

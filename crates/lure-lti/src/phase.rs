@@ -538,6 +538,7 @@ fn icos((lo, hi): (f64, f64)) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     #[test]
     fn interval_sine_contains_extrema() {
@@ -553,6 +554,6 @@ mod tests {
     fn locate_converges_to_the_last_bits() {
         let f = |x: f64| x * x - 2.0;
         let r = locate(&f, 1.0, 2.0, -1.0, 2.0);
-        assert!((r - 2f64.sqrt()).abs() <= 4.0 * f64::EPSILON);
+        assert_abs_diff_eq!(r, 2f64.sqrt(), epsilon = 4.0 * f64::EPSILON);
     }
 }

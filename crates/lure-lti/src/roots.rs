@@ -464,6 +464,7 @@ fn refine(p: &Poly, raw: Vec<Complex64>) -> Vec<Complex64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     fn c(re: f64, im: f64) -> Complex64 {
         Complex64::new(re, im)
@@ -478,7 +479,7 @@ mod tests {
         let real: Vec<_> = r.iter().filter(|z| z.im == 0.0).collect();
         assert_eq!(real.len(), 1);
         assert!((p.eval(real[0].re)).abs() < 1e-14);
-        assert!((real[0].re + 1.275_682_203_650_985).abs() < 1e-13);
+        assert_abs_diff_eq!(real[0].re, -1.275_682_203_650_985, epsilon = 1e-13);
     }
 
     #[test]
@@ -503,7 +504,8 @@ mod tests {
         // (s - 1)(s - 1.001)(s + 2): the two near roots are distinct.
         let p = Poly::from_roots(&[c(1.0, 0.0), c(1.001, 0.0), c(-2.0, 0.0)]);
         let r = roots(&p).unwrap();
-        assert!((r[1].re - 1.0).abs() < 1e-10 && (r[2].re - 1.001).abs() < 1e-10, "{r:?}");
+        assert!(abs_diff_eq!(r[1].re, 1.0, epsilon = 1e-10), "{r:?}");
+        assert!(abs_diff_eq!(r[2].re, 1.001, epsilon = 1e-10), "{r:?}");
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! mpmath at 60 digits (the script is quoted where used).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_lti::{Complex64, LtiError, Tf};
 use proptest::prelude::*;
 use std::f64::consts::PI;
@@ -287,7 +288,7 @@ fn level_crossings_in_both_forms_and_scales() {
     let level = -0.05 * PI;
     let im = |w: f64| -6.0 * (2.0 - w * w) / (w * (9.0 * w * w + (2.0 - w * w).powi(2)));
     let want = bisect(|w| im(w) - level, 1.0, 1.4);
-    assert!((want - 1.241_777).abs() < 1e-6, "the chapter's value");
+    assert!(abs_diff_eq!(want, 1.241_777, epsilon = 1e-6), "the chapter's value");
     for a in SCALES {
         let by_coefficients = Tf::new(&[6.0 * a * a * a], &[1.0, 3.0 * a, 2.0 * a * a, 0.0]).unwrap();
         let by_factors = Tf::from_zpk(&[], &[c(0.0, 0.0), c(-a, 0.0), c(-2.0 * a, 0.0)], 6.0 * a * a * a).unwrap();
@@ -295,7 +296,7 @@ fn level_crossings_in_both_forms_and_scales() {
             let r = g.level_crossings(level, 200.0 * a).unwrap();
             assert_eq!(r.crossings.len(), 1, "a = {a}: {:?}", r.crossings);
             assert!(rel(r.crossings[0].frequency, want * a) < 1e-12, "a = {a}");
-            assert!((r.crossings[0].g.im - level).abs() < 1e-13);
+            assert_abs_diff_eq!(r.crossings[0].g.im, level, epsilon = 1e-13);
         }
     }
     // A level far out on an integrator's asymptote: Im G(jw) = -1/(w (1 + w^2)) for 1/(s(s+1))

@@ -229,6 +229,7 @@ pub fn interval_negative_definite(a: Interval, b: Interval, d: Interval) -> bool
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::abs_diff_eq;
 
     #[test]
     fn badly_scaled_positive_definite_matrix() {
@@ -240,7 +241,7 @@ mod tests {
         assert!(d.positive_definite && d.decided);
         // det = b^2/16 + 1/4, lambda_max ~ b^2/4 + 1/2 + 1/(4 b^2)...: lambda_min = det / lambda_max.
         let want = (b * b / 16.0 + 0.25) / (b * b / 4.0 + 0.5);
-        assert!((d.min_eigenvalue - want).abs() < 1e-12 * want, "{} vs {want}", d.min_eigenvalue);
+        assert!(abs_diff_eq!(d.min_eigenvalue, want, epsilon = 1e-12 * want), "{} vs {want}", d.min_eigenvalue);
         // Indefinite and singular matrices.
         let d = definiteness(&DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0])).unwrap();
         assert!(!d.positive_definite && d.decided);

@@ -9,6 +9,7 @@
 //! exact rational arithmetic.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_lyapunov::{definiteness, solve_continuous, solve_continuous_certified, LyapunovError};
 use nalgebra::DMatrix;
 use num_rational::BigRational;
@@ -236,8 +237,8 @@ fn balancing_maps_answers_back_exactly() {
         for j in 0..3 {
             let want = exact[i][j].to_f64().unwrap();
             let scale = (exact[i][i].to_f64().unwrap() * exact[j][j].to_f64().unwrap()).sqrt();
-            assert!((pb[(i, j)] - want).abs() <= 1e-14 * scale);
-            assert!((pa[(i, j)] / (d[i] * d[j]) - want).abs() <= 1e-14 * scale, "({i}, {j})");
+            assert_abs_diff_eq!(pb[(i, j)], want, epsilon = 1e-14 * scale);
+            assert!(abs_diff_eq!(pa[(i, j)] / (d[i] * d[j]), want, epsilon = 1e-14 * scale), "({i}, {j})");
         }
     }
 }

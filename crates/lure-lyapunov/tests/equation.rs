@@ -1,6 +1,7 @@
 //! Lyapunov solutions against residuals, closed forms and the chapter's Example 6.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::assert_abs_diff_eq;
 use lure_lyapunov::{definiteness, solve_continuous, solve_discrete, LyapunovError};
 use nalgebra::DMatrix;
 
@@ -29,11 +30,12 @@ fn example6() {
     let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -3.0]);
     let s = solve_continuous(&a, &DMatrix::identity(2, 2)).unwrap();
     for (got, want) in s.p.iter().zip([1.25, 0.25, 0.25, 0.25]) {
-        assert!((got - want).abs() < 1e-14);
+        assert_abs_diff_eq!(*got, want, epsilon = 1e-14);
     }
     let d = definiteness(&s.p).unwrap();
     assert!(d.positive_definite);
-    assert!((d.leading_minors[0] - 1.25).abs() < 1e-14 && (d.leading_minors[1] - 0.25).abs() < 1e-14);
+    assert_abs_diff_eq!(d.leading_minors[0], 1.25, epsilon = 1e-14);
+    assert_abs_diff_eq!(d.leading_minors[1], 0.25, epsilon = 1e-14);
     assert!(s.a_stable && s.residual < 1e-15);
 }
 
@@ -43,7 +45,7 @@ fn problem8() {
     let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, -2.0]);
     let s = solve_continuous(&a, &DMatrix::identity(2, 2)).unwrap();
     for (got, want) in s.p.iter().zip([1.5, 0.5, 0.5, 0.5]) {
-        assert!((got - want).abs() < 1e-14);
+        assert_abs_diff_eq!(*got, want, epsilon = 1e-14);
     }
 }
 
@@ -53,7 +55,7 @@ fn diagonal_and_complex_block_closed_forms() {
     let a = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![-1.0, -2.0, -5.0]));
     let s = solve_continuous(&a, &DMatrix::identity(3, 3)).unwrap();
     for (i, d) in [-1.0, -2.0, -5.0].iter().enumerate() {
-        assert!((s.p[(i, i)] - 1.0 / (-2.0 * d)).abs() < 1e-15);
+        assert_abs_diff_eq!(s.p[(i, i)], 1.0 / (-2.0 * d), epsilon = 1e-15);
     }
     // A = [[-s, w], [-w, -s]] (eigenvalues -s +- jw): P = I / (2 s).
     let (sg, w) = (0.3, 4.0);
@@ -81,7 +83,7 @@ fn discrete_equation() {
     // Scalar: a^2 p - p = -q  =>  p = q / (1 - a^2).
     let a = DMatrix::from_element(1, 1, 0.5);
     let s = solve_discrete(&a, &DMatrix::from_element(1, 1, 3.0)).unwrap();
-    assert!((s.p[(0, 0)] - 4.0).abs() < 1e-15);
+    assert_abs_diff_eq!(s.p[(0, 0)], 4.0, epsilon = 1e-15);
     for n in [2usize, 7, 30] {
         let mut a = stable(n, 7 + n as u64, 0.5);
         let rho = a
@@ -198,5 +200,5 @@ fn definiteness_rejects_bad_shapes() {
     let d = definiteness(&DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 3.0])).expect("valid");
     assert!(d.positive_definite && d.decided);
     assert_eq!(d.leading_minors.len(), 2);
-    assert!((d.leading_minors[1] - 6.0).abs() < 1e-12);
+    assert_abs_diff_eq!(d.leading_minors[1], 6.0, epsilon = 1e-12);
 }

@@ -1,6 +1,7 @@
 //! dV/dt and region-of-attraction estimates.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_expr::Function;
 use lure_lyapunov::{check_negative, roa, vdot, LimitedBy, LyapunovError};
 
@@ -18,7 +19,7 @@ fn example5_vdot_is_negative_definite() {
     // dV/dt = -2 (x1^2 + x2^2)^2 at sample points.
     for p in [[0.3f64, -0.7], [1.5, 2.0], [-3.0, 0.1]] {
         let want = -2.0 * (p[0] * p[0] + p[1] * p[1]).powi(2);
-        assert!((vd.eval(&[p[0], p[1], 0.0]) - want).abs() < 1e-12 * want.abs());
+        assert_abs_diff_eq!(vd.eval(&[p[0], p[1], 0.0]), want, epsilon = 1e-12 * want.abs());
     }
     let s = check_negative(&vd, [-2.0, 2.0], [-2.0, 2.0]).unwrap();
     assert!(s.negative_definite && s.counterexample.is_none());
@@ -35,7 +36,7 @@ fn problem9_vdot() {
     // x1' = -x1 + x1 x2, x2' = -x2 - x1^2, V = x1^2 + x2^2: dV/dt = -2 x1^2 - 2 x2^2.
     let vd = vdot(&f("x1^2 + x2^2"), [&f("-x1 + x1*x2"), &f("-x2 - x1^2")]);
     for p in [[0.3, -0.7], [1.5, 2.0]] {
-        assert!((vd.eval(&[p[0], p[1], 0.0]) + 2.0 * (p[0] * p[0] + p[1] * p[1])).abs() < 1e-12);
+        assert_abs_diff_eq!(vd.eval(&[p[0], p[1], 0.0]), -(2.0 * (p[0] * p[0] + p[1] * p[1])), epsilon = 1e-12);
     }
 }
 
@@ -79,9 +80,9 @@ fn reversed_van_der_pol_region_of_attraction() {
     let f2 = f("x1 + (x1^2 - 1)*x2");
     let est = roa([&f1, &f2], None, [-3.0, 3.0], [-3.0, 3.0]).unwrap();
     // P from A = [[0, -1], [1, -1]]: [[1.5, -0.5], [-0.5, 1]].
-    assert!(
-        (est.p[0][0] - 1.5).abs() < 1e-12 && (est.p[0][1] + 0.5).abs() < 1e-12 && (est.p[1][1] - 1.0).abs() < 1e-12
-    );
+    assert_abs_diff_eq!(est.p[0][0], 1.5, epsilon = 1e-12);
+    assert_abs_diff_eq!(est.p[0][1], -0.5, epsilon = 1e-12);
+    assert_abs_diff_eq!(est.p[1][1], 1.0, epsilon = 1e-12);
     let vd = vdot(&lure_expr::Function::parse("1.5*x1^2 - x1*x2 + x2^2", &V).unwrap(), [&f1, &f2]);
     let truth = true_c(&vd, est.p);
     assert!(est.certified, "{}", est.method);
@@ -90,7 +91,7 @@ fn reversed_van_der_pol_region_of_attraction() {
     assert!(est.c >= 0.99 * truth, "c = {} more than 1% below {truth}", est.c);
     // The candidate from the ray search approaches the same minimum (from above, up to the
     // angular resolution of the reference search).
-    assert!((est.candidate - truth).abs() <= 1e-6 * truth, "candidate {} vs {truth}", est.candidate);
+    assert!(abs_diff_eq!(est.candidate, truth, epsilon = 1e-6 * truth), "candidate {} vs {truth}", est.candidate);
     eprintln!("c = {}, candidate = {}, reference = {truth}, boxes = {}", est.c, est.candidate, est.boxes);
 }
 

@@ -9,6 +9,7 @@
 //! reversed Van der Pol oscillator (the same reference as tests/nonlinear.rs).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_expr::Function;
 use lure_lyapunov::{check_negative, roa, vdot, vdot_exact, LimitedBy};
 use num_rational::BigRational;
@@ -59,7 +60,7 @@ fn example5_tiny_windows_have_no_false_counterexample() {
     assert!(shown.eval(&[x[0], x[1], 0.0]) >= 0.0);
     let exact = example5_vdot_exact(x, true);
     assert!(exact < BigRational::zero());
-    assert!((exact.to_f64().unwrap() / -5e-33 - 1.0).abs() < 1e-12);
+    assert_abs_diff_eq!(exact.to_f64().unwrap() / -5e-33, 1.0, epsilon = 1e-12);
     let vd = vdot_exact(&v, [&fs[0], &fs[1]]);
     for h in [1e-6, 2e-9, 2e-4, 2.0, 2e4, 2e12] {
         let s = check_negative(&vd, [-h, h], [-h, h]).unwrap();
@@ -176,7 +177,12 @@ fn van_der_pol_region_of_attraction_scales_as_theory_says() {
         let f2 = f(&format!("x1 + (x1^2/{:e} - 1)*x2", b * b));
         let est = roa([&f("-x2"), &f2], None, [-3.0 * b, 3.0 * b], [-3.0 * b, 3.0 * b]).unwrap();
         assert!(est.certified, "b = {b}: {}", est.method);
-        assert!((est.c / (b * b * base.c) - 1.0).abs() < 1e-8, "b = {b}: c = {} vs {}", est.c, b * b * base.c);
+        assert!(
+            abs_diff_eq!(est.c / (b * b * base.c), 1.0, epsilon = 1e-8),
+            "b = {b}: c = {} vs {}",
+            est.c,
+            b * b * base.c
+        );
         assert!(est.c <= b * b * truth * (1.0 + 1e-12), "b = {b}");
     }
     for a in A_SCALES {
@@ -188,10 +194,10 @@ fn van_der_pol_region_of_attraction_scales_as_theory_says() {
         )
         .unwrap();
         assert!(est.certified, "a = {a}: {}", est.method);
-        assert!((est.c * a / base.c - 1.0).abs() < 1e-8, "a = {a}: c = {} vs {}", est.c, base.c / a);
+        assert!(abs_diff_eq!(est.c * a / base.c, 1.0, epsilon = 1e-8), "a = {a}: c = {} vs {}", est.c, base.c / a);
         for i in 0..2 {
             for j in 0..2 {
-                assert!((est.p[i][j] * a - base.p[i][j]).abs() <= 1e-12 * base.p[i][j].abs().max(1.0));
+                assert_abs_diff_eq!(est.p[i][j] * a, base.p[i][j], epsilon = 1e-12 * base.p[i][j].abs().max(1.0));
             }
         }
     }
@@ -207,13 +213,18 @@ fn pendulum_region_of_attraction_scales_as_theory_says() {
         let f2 = f(&format!("-x2 - 10*{b:e}*sin(x1/{b:e})"));
         let est = roa([&f("x2"), &f2], None, [-7.0 * b, 7.0 * b], [-6.0 * b, 6.0 * b]).unwrap();
         assert!(est.certified, "b = {b}: {}", est.method);
-        assert!((est.c / (b * b * base.c) - 1.0).abs() < 1e-8, "b = {b}: c = {} vs {}", est.c, b * b * base.c);
+        assert!(
+            abs_diff_eq!(est.c / (b * b * base.c), 1.0, epsilon = 1e-8),
+            "b = {b}: c = {} vs {}",
+            est.c,
+            b * b * base.c
+        );
     }
     for a in A_SCALES {
         let est =
             roa([&f(&format!("{a:e}*x2")), &f(&format!("{a:e}*(-x2 - 10*sin(x1))"))], None, [-7.0, 7.0], [-6.0, 6.0])
                 .unwrap();
         assert!(est.certified, "a = {a}: {}", est.method);
-        assert!((est.c * a / base.c - 1.0).abs() < 1e-8, "a = {a}: c = {} vs {}", est.c, base.c / a);
+        assert!(abs_diff_eq!(est.c * a / base.c, 1.0, epsilon = 1e-8), "a = {a}: c = {} vs {}", est.c, base.c / a);
     }
 }

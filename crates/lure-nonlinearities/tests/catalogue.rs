@@ -1,6 +1,7 @@
 //! The catalogue's characteristics, loops traced by triangle waves, sectors and bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_nonlinearities::{Direction, Element, Guard, Kind, NlError, ParamValue, State};
 use proptest::prelude::*;
 
@@ -135,10 +136,10 @@ fn backlash_loop() {
         let ((x0, y0), (x1, y1)) = (w[0], w[1]);
         if y1 != y0 {
             if x1 > x0 {
-                assert!((y1 - (x1 - 0.2)).abs() < 1e-12);
+                assert_abs_diff_eq!(y1, (x1 - 0.2), epsilon = 1e-12);
                 rising_contact += 1;
             } else {
-                assert!((y1 - (x1 + 0.2)).abs() < 1e-12);
+                assert_abs_diff_eq!(y1, (x1 + 0.2), epsilon = 1e-12);
                 falling_contact += 1;
             }
         }
@@ -148,7 +149,7 @@ fn backlash_loop() {
     // After the first rise (to x = 1, output 0.8) the input falls: at x = 0.7 the output still
     // holds 0.8 (it holds for 0.4 of travel, down to x = 0.6).
     let top = tr.iter().skip(4000).find(|(x, _)| (*x - 0.7).abs() < 1e-9).unwrap();
-    assert!((top.1 - 0.8).abs() < 1e-12, "{top:?}");
+    assert!(abs_diff_eq!(top.1, 0.8, epsilon = 1e-12), "{top:?}");
     assert!(b.sector().is_none());
 }
 
@@ -242,7 +243,7 @@ proptest! {
     #[test]
     fn deadzone_plus_saturation_is_linear(k in 0.01..10.0f64, d in 0.01..10.0f64, x in -100.0..100.0f64) {
         let sum = Element::deadzone(k, d).unwrap().eval(x).unwrap() + Element::saturation(k, d).unwrap().eval(x).unwrap();
-        prop_assert!((sum - k * x).abs() <= 1e-12 * (k * x).abs().max(k * d));
+        prop_assert!(abs_diff_eq!(sum, k * x, epsilon = 1e-12 * (k * x).abs().max(k * d)));
     }
 
     #[test]
@@ -275,8 +276,8 @@ fn custom_jumps_and_branches() {
     let c = el("custom(expr=\"sgn(x - 0.5) + 0.1*x\")");
     assert_eq!(c.breakpoints(10.0), vec![0.5]);
     // The branch at a point above the jump, continued below it, keeps sgn = +1.
-    assert!((c.branch(1.0, 0.4) - (1.0 + 0.04)).abs() < 1e-15);
-    assert!((c.branch(0.0, 0.6) - (-1.0 + 0.06)).abs() < 1e-15);
+    assert_abs_diff_eq!(c.branch(1.0, 0.4), (1.0 + 0.04), epsilon = 1e-15);
+    assert_abs_diff_eq!(c.branch(0.0, 0.6), (-1.0 + 0.06), epsilon = 1e-15);
     let r = el("custom(expr=\"sgn(x)\")");
     assert_eq!(r.breakpoints(1.0), vec![0.0]);
 }
@@ -297,7 +298,8 @@ fn custom_kinks_are_located_from_the_expression() {
     let c = el("custom(expr=\"abs(x - 0.3) + sqrt(x^2 + 1) - 1 + abs(x + 2)^1.5\")");
     let b = c.breakpoints(10.0);
     assert_eq!(b.len(), 2, "{b:?}");
-    assert!((b[0] + 2.0).abs() < 1e-12 && (b[1] - 0.3).abs() < 1e-12, "{b:?}");
+    assert!(abs_diff_eq!(b[0], -2.0, epsilon = 1e-12), "{b:?}");
+    assert!(abs_diff_eq!(b[1], 0.3, epsilon = 1e-12), "{b:?}");
     // Smooth expressions have none; kinks beyond the amplitude are left out.
     assert!(el("custom(expr=\"x - x^3/3\")").breakpoints(10.0).is_empty());
     assert_eq!(el("custom(expr=\"sat(x/4)\")").breakpoints(3.0), Vec::<f64>::new());
@@ -326,7 +328,7 @@ fn initial_states_of_non_finite_inputs() {
     // Backlash at rest with input 0.3 and gap 0.4 (half-width 0.2): the output nearest 0 in
     // [slope (x - 0.2), slope (x + 0.2)] = [0.1, 0.5] is 0.1.
     match elements[0].initial_state(0.3) {
-        lure_nonlinearities::State::Backlash { y, .. } => assert!((y - 0.1).abs() < 1e-15, "{y}"),
+        lure_nonlinearities::State::Backlash { y, .. } => assert!(abs_diff_eq!(y, 0.1, epsilon = 1e-15), "{y}"),
         other => panic!("{other:?}"),
     }
 }

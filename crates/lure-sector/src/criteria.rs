@@ -819,6 +819,7 @@ pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Result<(Vec<PopovPoint>, PopovLine)
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use approx::abs_diff_eq;
 
     fn p3() -> SectorPlant {
         // 24/((s+1)(s+2)(s+3)): stabilising constant gains (-0.25, 2.5) (Routh).
@@ -845,7 +846,7 @@ mod tests {
         let c = falsify_circle(&p, s, &h, wrong.clone());
         assert!(!c.proved && c.max_k2 == 0.0, "{c:?}");
         // The boundary gain 2.5 (roots +-j sqrt 11) lies in the claimed sector.
-        assert!((c.falsified_by.unwrap() - 2.5).abs() < 1e-9, "{c:?}");
+        assert!(abs_diff_eq!(c.falsified_by.unwrap(), 2.5, epsilon = 1e-9), "{c:?}");
         assert!(c.note.contains("verdict withheld"));
         // A max_k2 beyond the Hurwitz end alone is refuted too.
         let c = falsify_circle(

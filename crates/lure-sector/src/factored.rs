@@ -357,6 +357,7 @@ impl Factored {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     #[test]
     fn crossings_of_a_repeated_pole() {
@@ -368,7 +369,7 @@ mod tests {
                 (1..).map(|k| k as f64 * PI / n as f64).take_while(|t| *t < FRAC_PI_2 - 1e-12).map(f64::tan).collect();
             assert_eq!(c.frequencies.len(), want.len(), "n = {n}: {:?}", c.frequencies);
             for (a, b) in c.frequencies.iter().zip(&want) {
-                assert!((a / b - 1.0).abs() < 1e-12, "n = {n}: {a} vs {b}");
+                assert!(abs_diff_eq!(a / b, 1.0, epsilon = 1e-12), "n = {n}: {a} vs {b}");
             }
             assert!(c.resolved_below.is_infinite());
         }
@@ -384,6 +385,6 @@ mod tests {
         // G(jw) = (jw + 2)/(jw (jw - 1)) = (jw + 2)/(-w^2 - jw); real when
         // Im[(jw + 2)(-w^2 + jw)] = -w^3 + 2w = 0: w = sqrt 2.
         assert_eq!(c.frequencies.len(), 1, "{:?}", c.frequencies);
-        assert!((c.frequencies[0] - 2f64.sqrt()).abs() < 1e-13);
+        assert_abs_diff_eq!(c.frequencies[0], 2f64.sqrt(), epsilon = 1e-13);
     }
 }

@@ -1,6 +1,7 @@
 //! The sector criteria on cases with known answers.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_lti::Tf;
 use lure_sector::{circle, hurwitz_sector, popov, SectorBounds};
 
@@ -14,14 +15,14 @@ fn third_order_lag() {
     // with k1 = 0 proves up to 4 (min Re G = -1/4 at w = 1/sqrt 3... Re G = (1 - 3w^2)/(1+w^2)^3);
     // Popov reaches the Hurwitz sector.
     let g = tf(&[1.0], &[1.0, 3.0, 3.0, 1.0]);
-    assert!((hurwitz_sector(&g).unwrap() - 8.0).abs() < 1e-12);
+    assert_abs_diff_eq!(hurwitz_sector(&g).unwrap(), 8.0, epsilon = 1e-12);
     let c = circle(&g, SectorBounds::new(0.0, 3.9).unwrap()).unwrap();
     assert!(c.applicable && c.proved);
-    assert!((c.max_k2 - 4.0).abs() < 1e-9, "{}", c.max_k2);
+    assert!(abs_diff_eq!(c.max_k2, 4.0, epsilon = 1e-9), "{}", c.max_k2);
     assert!(!circle(&g, SectorBounds::new(0.0, 4.0).unwrap()).unwrap().proved);
     let p = popov(&g, SectorBounds::new(0.0, 7.9).unwrap()).unwrap();
     assert!(p.applicable && p.proved && p.q.is_some());
-    assert!((p.max_k2 - 8.0).abs() < 1e-6, "{}", p.max_k2);
+    assert!(abs_diff_eq!(p.max_k2, 8.0, epsilon = 1e-6), "{}", p.max_k2);
     assert!(!popov(&g, SectorBounds::new(0.0, 8.0).unwrap()).unwrap().proved);
 }
 
@@ -34,7 +35,7 @@ fn popov_unbounded_for_a_second_order_lag() {
     assert!(hurwitz_sector(&g).unwrap().is_infinite());
     // The circle criterion is finite here: min Re G = -1/8 (at w = sqrt 3), max k2 = 8.
     let c = circle(&g, SectorBounds::new(0.0, 1.0).unwrap()).unwrap();
-    assert!((c.max_k2 - 8.0).abs() < 1e-9, "{}", c.max_k2);
+    assert!(abs_diff_eq!(c.max_k2, 8.0, epsilon = 1e-9), "{}", c.max_k2);
 }
 
 #[test]

@@ -9,6 +9,7 @@
 //! at most the given number); `LURE_SHOW=1` prints every withheld or undecided verdict.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::abs_diff_eq;
 use lure_lti::{Complex64, Poly, Tf};
 use lure_sector::{analyse, SectorBounds, SectorPlant};
 
@@ -170,7 +171,7 @@ fn every_claim_survives_an_independent_routh_check() {
                                 }
                             }
                             assert!(
-                                (end - a).abs() <= 1e-7 * a.abs().max(1e-9),
+                                abs_diff_eq!(end, a, epsilon = 1e-7 * a.abs().max(1e-9)),
                                 "{what}: Hurwitz end {end} vs Routh {a}"
                             );
                         }
