@@ -18,6 +18,8 @@
 
 use crate::error::DfError;
 use lure_nonlinearities::Element;
+// The 15-point Kronrod nodes and weights and the embedded 7-point Gauss weights.
+use lure_numerics::quadrature::{GK15_GAUSS_WEIGHTS as WG, GK15_NODES as XGK, GK15_WEIGHTS as WGK};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Mean and fundamental of the output for a biased sinusoidal input.
@@ -28,31 +30,6 @@ pub struct DualInput {
     /// $N_1(A, B)$, the fundamental gain (real for a static element).
     pub n1: f64,
 }
-
-/// Kronrod nodes on $[0, 1]$ (the symmetric half, descending) and weights.
-const XGK: [f64; 8] = [
-    0.991_455_371_120_812_6,
-    0.949_107_912_342_758_5,
-    0.864_864_423_359_769_1,
-    0.741_531_185_599_394_4,
-    0.586_087_235_467_691_1,
-    0.405_845_151_377_397_2,
-    0.207_784_955_007_898_5,
-    0.0,
-];
-const WGK: [f64; 8] = [
-    0.022_935_322_010_529_22,
-    0.063_092_092_629_978_55,
-    0.104_790_010_322_250_2,
-    0.140_653_259_715_525_9,
-    0.169_004_726_639_267_9,
-    0.190_350_578_064_785_4,
-    0.204_432_940_075_298_9,
-    0.209_482_141_084_727_8,
-];
-/// Gauss weights of the 7-point rule, on the Kronrod nodes 1, 3, 5, 7.
-const WG: [f64; 4] =
-    [0.129_484_966_168_869_7, 0.279_705_391_489_276_7, 0.381_830_050_505_118_9, 0.417_959_183_673_469_4];
 
 /// Panels the adaptive quadrature may use for one evaluation.
 const BUDGET: usize = 4000;

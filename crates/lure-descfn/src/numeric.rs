@@ -17,8 +17,8 @@
 //!   switches, is integrated piecewise.
 
 use crate::error::DfError;
-use crate::quadrature::{adaptive, gl12};
 use lure_nonlinearities::{Direction, Element};
+use lure_numerics::quadrature::{adaptive, gl12};
 use num_complex::Complex64;
 use std::f64::consts::{FRAC_PI_2, PI};
 

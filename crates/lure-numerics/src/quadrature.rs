@@ -1,5 +1,6 @@
 //! Gauss–Legendre quadrature: the fixed table [`GL8`], the rules [`GaussLegendre::new`],
-//! [`gl12`], [`gl24`], and [`adaptive`] integration.
+//! [`gl12`], [`gl24`], [`adaptive`] integration, and the 15-point Gauss–Kronrod table
+//! ([`GK15_NODES`]).
 //!
 //! The $n$-point rule $\int_{-1}^1 f \approx \sum_i w_i f(x_i)$ has the zeros of the Legendre
 //! polynomial $P_n$ as nodes and the weights $w_i = 2/\big((1 - x_i^2)P_n'(x_i)^2\big)$; it is
@@ -23,6 +24,36 @@ pub const GL8: [(f64, f64); 8] = [
     (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
     (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
 ];
+
+/// The 15-point Gauss–Kronrod rule on $[-1, 1]$ (QUADPACK's `qk15`; Piessens et al.,
+/// *QUADPACK*, 1983; Kronrod, *Nodes and Weights of Quadrature Formulas*, 1965): the nodes
+/// $\pm x_i$ of the symmetric half, descending to $x_7 = 0$ (the odd-indexed ones are the
+/// 7-point Gauss–Legendre nodes). Exact for polynomials of degree 22.
+pub const GK15_NODES: [f64; 8] = [
+    0.991_455_371_120_812_6,
+    0.949_107_912_342_758_5,
+    0.864_864_423_359_769_1,
+    0.741_531_185_599_394_4,
+    0.586_087_235_467_691_1,
+    0.405_845_151_377_397_2,
+    0.207_784_955_007_898_5,
+    0.0,
+];
+/// The Kronrod weights of [`GK15_NODES`] (each for both $\pm x_i$).
+pub const GK15_WEIGHTS: [f64; 8] = [
+    0.022_935_322_010_529_22,
+    0.063_092_092_629_978_55,
+    0.104_790_010_322_250_2,
+    0.140_653_259_715_525_9,
+    0.169_004_726_639_267_9,
+    0.190_350_578_064_785_4,
+    0.204_432_940_075_298_9,
+    0.209_482_141_084_727_8,
+];
+/// The weights of the embedded 7-point Gauss–Legendre rule, on [`GK15_NODES`] 1, 3, 5 and 7
+/// (exact for degree 13; the difference from the Kronrod sum is QUADPACK's error estimate).
+pub const GK15_GAUSS_WEIGHTS: [f64; 4] =
+    [0.129_484_966_168_869_7, 0.279_705_391_489_276_7, 0.381_830_050_505_118_9, 0.417_959_183_673_469_4];
 
 /// Nodes and weights of the $n$-point Gauss–Legendre rule on $[-1, 1]$.
 #[derive(Debug)]
@@ -168,6 +199,29 @@ mod tests {
         let q = |f: &dyn Fn(f64) -> f64| GL8.iter().map(|&(x, w)| w * f(x)).sum::<f64>();
         assert_abs_diff_eq!(q(&|x| x.powi(14) + x.powi(15)), 2.0 / 15.0, epsilon = 1e-15);
         assert!((q(&|x| x.powi(16)) - 2.0 / 17.0).abs() > 1e-6);
+    }
+
+    #[test]
+    fn the_kronrod_table_extends_the_7_point_rule() {
+        let g7 = GaussLegendre::new(7);
+        for (j, &w) in GK15_GAUSS_WEIGHTS.iter().enumerate() {
+            // Kronrod nodes 1, 3, 5, 7 are the 7-point nodes x = 0.949..., 0.741..., 0.405..., 0.
+            assert_abs_diff_eq!(GK15_NODES[2 * j + 1], g7.nodes[6 - j], epsilon = 4.0 * f64::EPSILON);
+            assert_abs_diff_eq!(w, g7.weights[6 - j], epsilon = 4.0 * f64::EPSILON);
+        }
+        let rule = |f: &dyn Fn(f64) -> f64, w: &[f64], nodes: &mut dyn Iterator<Item = f64>| {
+            nodes.zip(w).map(|(x, w)| if x == 0.0 { w * f(0.0) } else { w * (f(x) + f(-x)) }).sum::<f64>()
+        };
+        let kronrod = |f: &dyn Fn(f64) -> f64| rule(f, &GK15_WEIGHTS, &mut GK15_NODES.iter().copied());
+        let gauss =
+            |f: &dyn Fn(f64) -> f64| rule(f, &GK15_GAUSS_WEIGHTS, &mut GK15_NODES.iter().copied().skip(1).step_by(2));
+        // Closed forms: the integral of x^k over [-1, 1] is 2/(k + 1) for even k.
+        assert_abs_diff_eq!(kronrod(&|_| 1.0), 2.0, epsilon = 1e-15);
+        assert_abs_diff_eq!(kronrod(&|x| x.powi(22)), 2.0 / 23.0, epsilon = 1e-15);
+        assert_abs_diff_eq!(gauss(&|x| x.powi(12)), 2.0 / 13.0, epsilon = 1e-15);
+        // Beyond their degrees both rules err (the Gauss rule by much more).
+        assert!((kronrod(&|x| x.powi(24)) - 2.0 / 25.0).abs() > 1e-12);
+        assert!((gauss(&|x| x.powi(14)) - 2.0 / 15.0).abs() > 1e-6);
     }
 
     #[test]

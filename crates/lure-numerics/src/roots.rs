@@ -12,6 +12,10 @@
 //! near its root still has its root located to the last place). Every run is bounded by
 //! [`Tolerance::max_iterations`] evaluations of $f$.
 //!
+//! The [`Root`] carries the final bracket: an event locator that needs the first point past a
+//! sign change of $g$ from $g(a)$ takes [`Root::x`] when $g(x) = 0$ or $g(x)$ has the sign
+//! opposite to $g(a)$, and [`Root::other`] otherwise.
+//!
 //! ```
 //! use lure_numerics::roots::{brent_bracket, Tolerance};
 //! let r = brent_bracket(&mut |x| x * x - 2.0, 1.0, 2.0, Tolerance::LAST_PLACE)?;
