@@ -116,7 +116,9 @@ fn limits_at_thresholds_and_infinity() {
     let bl = Element::backlash(1.0, 0.4).unwrap();
     assert_eq!(describing_function(&bl, 0.2, Method::Analytic).unwrap(), c(0.0, 0.0));
     let n = describing_function(&bl, 1e6, Method::Analytic).unwrap();
-    assert!((n.re - 1.0).abs() < 1e-6 && n.im < 0.0 && n.im > -1e-6);
+    assert_abs_diff_eq!(n.re, 1.0, epsilon = 1e-6);
+    assert!(n.im < 0.0);
+    assert!(n.im > -1e-6);
     // Hysteresis and backlash lag.
     assert!(describing_function(&bl, 1.0, Method::Analytic).unwrap().im < 0.0);
 }
@@ -171,7 +173,8 @@ fn custom_elements_match_their_catalogue_twins() {
     // A non-odd element still has a real N (a static characteristic has no phase).
     let c = Element::custom("x + 0.3*x^2").unwrap();
     let n = describing_function(&c, 1.7, Method::Numeric).unwrap();
-    assert!(n.im.abs() < 1e-14 && (n.re - 1.0).abs() < 1e-14);
+    assert!(n.im.abs() < 1e-14);
+    assert_abs_diff_eq!(n.re, 1.0, epsilon = 1e-14);
     assert!(matches!(describing_function(&c, 1.0, Method::Analytic), Err(DfError::NoClosedForm("custom"))));
 }
 

@@ -27,7 +27,8 @@ fn ideal_relay_dual_input_has_its_closed_form() {
         assert!(abs_diff_eq!(d.n1, n1, epsilon = 1e-13 * n1.abs().max(m / a)), "({a}, {b}): N1 {} vs {n1}", d.n1);
     }
     let d = dual_input(&e, 1.0, 1.5).unwrap();
-    assert!((d.mean - m).abs() < 1e-14 && d.n1.abs() < 1e-14, "{d:?}");
+    assert!(abs_diff_eq!(d.mean, m, epsilon = 1e-14), "{d:?}");
+    assert!(d.n1.abs() < 1e-14, "{d:?}");
 }
 
 #[test]
@@ -74,7 +75,8 @@ fn clamp_before_an_integrator_balances_its_bias() {
     assert!(abs_diff_eq!(lc.amplitude, 1.561_590_075_992_816, epsilon = 1e-10), "{}", lc.amplitude);
     assert!(abs_diff_eq!(lc.bias, -0.483_732_298_145_316_2, epsilon = 1e-10), "{}", lc.bias);
     assert_abs_diff_eq!(lc.frequency, 2f64.sqrt(), epsilon = 1e-12);
-    assert!((lc.n.re - 0.5).abs() < 1e-12 && lc.n.im == 0.0);
+    assert_abs_diff_eq!(lc.n.re, 0.5, epsilon = 1e-12);
+    assert!(lc.n.im == 0.0);
     // The unbiased answer (A = 1.8358, mean output 0.183) would drive the integrator.
     let unbiased = dual_input(&Element::custom(CLAMP).unwrap(), 1.8358, 0.0).unwrap();
     assert!(unbiased.mean > 0.18, "{unbiased:?}");
@@ -83,7 +85,8 @@ fn clamp_before_an_integrator_balances_its_bias() {
     assert_eq!(lc.harmonics, Harmonics::All);
     let w = 2f64.sqrt();
     let ratio = [2.0, 3.0, 4.0, 5.0].iter().map(|n| mag_ex3(n * w)).fold(0.0, f64::max) / mag_ex3(w);
-    assert!((lc.harmonic_ratio - ratio).abs() < 1e-12 && ratio > 0.2, "{} vs {ratio}", lc.harmonic_ratio);
+    assert!(abs_diff_eq!(lc.harmonic_ratio, ratio, epsilon = 1e-12), "{} vs {ratio}", lc.harmonic_ratio);
+    assert!(ratio > 0.2, "{} vs {ratio}", lc.harmonic_ratio);
     // The averaged bias is stable on its own (G ~ 6/s, K0 dF0/dB = 6 * 0.4024 > 0), Loeb with
     // the bias following the amplitude is positive, and the cycle is stable.
     assert_eq!(lc.bias_loop_stable, Some(true));

@@ -183,7 +183,8 @@ fn hunting_ranges_say_which_gains_meet_the_locus() {
     // Problem 7's relay with dead zone: N peaks at 2M/(pi delta), so k >= 7 pi/4.
     let p = predict(&plant(&[10.0], &[1.0, 7.0, 10.0, 0.0]), &Element::relay(1.0, 0.5, 0.0).unwrap()).unwrap();
     assert_eq!(p.hunting_range.len(), 1);
-    assert!((p.hunting_range[0].from - 7.0 * PI / 4.0).abs() < 1e-12 && p.hunting_range[0].to.is_none());
+    assert_abs_diff_eq!(p.hunting_range[0].from, 7.0 * PI / 4.0, epsilon = 1e-12);
+    assert!(p.hunting_range[0].to.is_none());
     // No crossing: no gain.
     let p = predict(&plant(&[1.0], &[1.0, 1.0]), &Element::saturation(1.0, 1.0).unwrap()).unwrap();
     assert!(p.hunting_range.is_empty() && p.critical_gain.is_none());
@@ -201,7 +202,8 @@ fn conditionally_stable_loop_hunting_ranges() {
     // gain is the lower end of the hunting range, 1/|g1|, not a stability margin.
     let p = predict(&g, &Element::saturation(1.0, 1.0).unwrap()).unwrap();
     assert_eq!(p.hunting_range.len(), 1, "{:?}", p.hunting_range);
-    assert!((p.hunting_range[0].from - 1.0 / g1).abs() < 1e-12 && p.hunting_range[0].to.is_none());
+    assert_abs_diff_eq!(p.hunting_range[0].from, 1.0 / g1, epsilon = 1e-12);
+    assert!(p.hunting_range[0].to.is_none());
     assert_eq!(p.limit_cycles.len(), 1, "{:?}", p.limit_cycles);
     assert_abs_diff_eq!(p.limit_cycles[0].frequency, 1.298_437_881_283_575_7, epsilon = 1e-10);
     // x + 0.5 sat(x): N = 1 + N_sat/2 in (1, 1.5], so each crossing gives k in

@@ -62,7 +62,8 @@ fn example3_time_scaled_crosses_at_sqrt2_a() {
             // Poles 0, -a, -2a (exact roots of s(s+a)(s+2a)).
             let p = g.poles().unwrap();
             for (z, want) in p.iter().zip([-2.0 * a, -a, 0.0]) {
-                assert!((z.re - want).abs() <= 1e-14 * a && z.im == 0.0, "a = {a}: {p:?}");
+                assert!(abs_diff_eq!(z.re, want, epsilon = 1e-14 * a), "a = {a}: {p:?}");
+                assert!(z.im == 0.0, "a = {a}: {p:?}");
             }
         }
     }
@@ -76,7 +77,8 @@ fn slow_plant_crossing_and_poles() {
     let g = Tf::new(&[0.01], &[1250.0, 75.0, 1.0, 0.0]).unwrap();
     let p = g.poles().unwrap();
     for (z, want) in p.iter().zip([-0.04, -0.02, 0.0]) {
-        assert!((z.re - want).abs() <= 1e-16 && z.im == 0.0, "{p:?}");
+        assert!(abs_diff_eq!(z.re, want, epsilon = 1e-16), "{p:?}");
+        assert!(z.im == 0.0, "{p:?}");
     }
     let wmax = g.default_max_frequency().unwrap();
     assert_eq!(wmax, 100.0, "100 x 0.04 = 4 rad/s is widened to the contract's 100 rad/s");

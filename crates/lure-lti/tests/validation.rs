@@ -1,6 +1,7 @@
 //! Bad input to the constructors and random input to everything: typed errors, never a panic.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::assert_abs_diff_eq;
 use lure_lti::{Complex64, LtiError, Poly, Tf};
 use proptest::prelude::*;
 use std::time::{Duration, Instant};
@@ -73,7 +74,8 @@ fn repeated_and_clustered_roots_within_their_conditioning() {
     // s (s+1)(s+2): well conditioned, exact to rounding.
     let r = Poly::try_from_descending("p", &[1.0, 3.0, 2.0, 0.0]).unwrap().roots().unwrap();
     for (z, want) in r.iter().zip([-2.0, -1.0, 0.0]) {
-        assert!((z.re - want).abs() < 1e-15 && z.im == 0.0);
+        assert_abs_diff_eq!(z.re, want, epsilon = 1e-15);
+        assert!(z.im == 0.0);
     }
     // (s+1)^5 expanded: recovered as one multiple root.
     let r = Poly::try_from_descending("p", &[1.0, 5.0, 10.0, 10.0, 5.0, 1.0]).unwrap().roots().unwrap();

@@ -101,7 +101,8 @@ fn window_limited_estimate() {
     let est = roa([&f("-x1"), &f("-x2 + 0*x1")], None, [-1.0, 2.0], [-3.0, 3.0]).unwrap();
     assert_eq!(est.limited_by, LimitedBy::Window);
     // P = I/2: V = (x1^2 + x2^2)/2, window edge x1 = -1 gives c = 1/2.
-    assert!((est.c - 0.5).abs() < 1e-12 && est.certified);
+    assert_abs_diff_eq!(est.c, 0.5, epsilon = 1e-12);
+    assert!(est.certified);
 }
 
 #[test]
