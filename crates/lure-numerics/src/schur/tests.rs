@@ -1,5 +1,6 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 use super::*;
+use approx::assert_abs_diff_eq;
 
 fn rng(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
@@ -322,13 +323,20 @@ fn public_entry_points_check_their_input() {
     assert_eq!((&s.u * &s.t * s.u.transpose())[(3, 7)], 9.098847323849e-311);
     // A tiny rotation block: the imaginary parts survive (b c underflows).
     let ev = eigenvalues_of(&DMatrix::from_row_slice(2, 2, &[0.0, 1e-200, -1e-170, 0.0])).unwrap();
-    assert!(ev.iter().all(|z| (z.im.abs() - 1e-185).abs() < 1e-199), "{ev:?}");
+    assert_eq!(ev.len(), 2);
+    for z in &ev {
+        assert_abs_diff_eq!(z.im.abs(), 1e-185, epsilon = 1e-199);
+    }
     // The empty matrix has an empty decomposition.
     let e = RealSchur::new(&DMatrix::zeros(0, 0)).unwrap();
     assert!(e.u.is_empty() && e.t.is_empty() && e.eigenvalues().is_empty());
     // A rotation generator: the pair +-2j.
     let ev = eigenvalues_of(&DMatrix::from_row_slice(2, 2, &[0.0, 2.0, -2.0, 0.0])).unwrap();
-    assert!(ev.iter().all(|z| z.re.abs() < 1e-15 && (z.im.abs() - 2.0).abs() < 1e-15), "{ev:?}");
+    assert_eq!(ev.len(), 2);
+    for z in &ev {
+        assert_abs_diff_eq!(z.re, 0.0, epsilon = 1e-15);
+        assert_abs_diff_eq!(z.im.abs(), 2.0, epsilon = 1e-15);
+    }
 }
 
 /// Found by fuzzing: entries from 1e-4 to 1e268. The conservative deflation test refused every
