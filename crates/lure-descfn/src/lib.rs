@@ -35,11 +35,13 @@ pub mod error;
 pub mod forced;
 pub mod numeric;
 pub mod predict;
-pub mod quadrature;
 mod scale;
 pub mod solve;
 
 pub use branch::{gain_branches, BranchCycle, GainBranches, GainFold, GainPoint};
+/// Gauss–Legendre quadrature, from lure-numerics (the rules behind [`numeric`]).
+pub use lure_numerics::quadrature;
+
 pub use dual::{dual_input, DualInput};
 pub use error::DfError;
 pub use forced::{

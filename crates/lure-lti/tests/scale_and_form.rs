@@ -5,6 +5,7 @@
 //! mpmath at 60 digits (the script is quoted where used).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use lure_lti::{Complex64, LtiError, Tf};
 use proptest::prelude::*;
 use std::f64::consts::PI;
@@ -61,7 +62,8 @@ fn example3_time_scaled_crosses_at_sqrt2_a() {
             // Poles 0, -a, -2a (exact roots of s(s+a)(s+2a)).
             let p = g.poles().unwrap();
             for (z, want) in p.iter().zip([-2.0 * a, -a, 0.0]) {
-                assert!((z.re - want).abs() <= 1e-14 * a && z.im == 0.0, "a = {a}: {p:?}");
+                assert!(abs_diff_eq!(z.re, want, epsilon = 1e-14 * a), "a = {a}: {p:?}");
+                assert!(z.im == 0.0, "a = {a}: {p:?}");
             }
         }
     }
@@ -75,7 +77,8 @@ fn slow_plant_crossing_and_poles() {
     let g = Tf::new(&[0.01], &[1250.0, 75.0, 1.0, 0.0]).unwrap();
     let p = g.poles().unwrap();
     for (z, want) in p.iter().zip([-0.04, -0.02, 0.0]) {
-        assert!((z.re - want).abs() <= 1e-16 && z.im == 0.0, "{p:?}");
+        assert!(abs_diff_eq!(z.re, want, epsilon = 1e-16), "{p:?}");
+        assert!(z.im == 0.0, "{p:?}");
     }
     let wmax = g.default_max_frequency().unwrap();
     assert_eq!(wmax, 100.0, "100 x 0.04 = 4 rad/s is widened to the contract's 100 rad/s");
@@ -287,7 +290,7 @@ fn level_crossings_in_both_forms_and_scales() {
     let level = -0.05 * PI;
     let im = |w: f64| -6.0 * (2.0 - w * w) / (w * (9.0 * w * w + (2.0 - w * w).powi(2)));
     let want = bisect(|w| im(w) - level, 1.0, 1.4);
-    assert!((want - 1.241_777).abs() < 1e-6, "the chapter's value");
+    assert!(abs_diff_eq!(want, 1.241_777, epsilon = 1e-6), "the chapter's value");
     for a in SCALES {
         let by_coefficients = Tf::new(&[6.0 * a * a * a], &[1.0, 3.0 * a, 2.0 * a * a, 0.0]).unwrap();
         let by_factors = Tf::from_zpk(&[], &[c(0.0, 0.0), c(-a, 0.0), c(-2.0 * a, 0.0)], 6.0 * a * a * a).unwrap();
@@ -295,7 +298,7 @@ fn level_crossings_in_both_forms_and_scales() {
             let r = g.level_crossings(level, 200.0 * a).unwrap();
             assert_eq!(r.crossings.len(), 1, "a = {a}: {:?}", r.crossings);
             assert!(rel(r.crossings[0].frequency, want * a) < 1e-12, "a = {a}");
-            assert!((r.crossings[0].g.im - level).abs() < 1e-13);
+            assert_abs_diff_eq!(r.crossings[0].g.im, level, epsilon = 1e-13);
         }
     }
     // A level far out on an integrator's asymptote: Im G(jw) = -1/(w (1 + w^2)) for 1/(s(s+1))

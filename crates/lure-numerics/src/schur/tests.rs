@@ -1,5 +1,6 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 use super::*;
+use approx::assert_abs_diff_eq;
 
 fn rng(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
@@ -306,15 +307,15 @@ fn hessenberg_reductions_are_scale_invariant() {
 #[test]
 fn public_entry_points_check_their_input() {
     let r = RealSchur::new(&DMatrix::zeros(2, 3));
-    assert!(matches!(r, Err(LtiError::NotSquare { field: "a", rows: 2, cols: 3 })));
+    assert!(matches!(r, Err(SchurError::NotSquare { rows: 2, cols: 3 })));
     let mut a = DMatrix::identity(3, 3);
     a[(1, 2)] = f64::NAN;
-    assert!(matches!(RealSchur::new(&a), Err(LtiError::NonFinite { field: "a", index: 7, .. })));
+    assert!(matches!(RealSchur::new(&a), Err(SchurError::NotFinite { index: 7, .. })));
     a[(1, 2)] = f64::INFINITY;
-    assert!(matches!(eigenvalues_of(&a), Err(LtiError::NonFinite { field: "a", .. })));
+    assert!(matches!(eigenvalues_of(&a), Err(SchurError::NotFinite { .. })));
     // Entries at the largest double: the eigenvalue 2 * 1.5e308 overflows.
     let big = DMatrix::from_element(2, 2, 1.5e308);
-    assert!(matches!(RealSchur::new(&big), Err(LtiError::SchurOverflow { order: 2 })));
+    assert!(matches!(RealSchur::new(&big), Err(SchurError::Overflow { order: 2 })));
     // One subnormal entry: scaled up, factorised, scaled back exactly.
     let mut tiny = DMatrix::zeros(46, 46);
     tiny[(3, 7)] = 9.098847323849e-311;
@@ -322,13 +323,20 @@ fn public_entry_points_check_their_input() {
     assert_eq!((&s.u * &s.t * s.u.transpose())[(3, 7)], 9.098847323849e-311);
     // A tiny rotation block: the imaginary parts survive (b c underflows).
     let ev = eigenvalues_of(&DMatrix::from_row_slice(2, 2, &[0.0, 1e-200, -1e-170, 0.0])).unwrap();
-    assert!(ev.iter().all(|z| (z.im.abs() - 1e-185).abs() < 1e-199), "{ev:?}");
+    assert_eq!(ev.len(), 2);
+    for z in &ev {
+        assert_abs_diff_eq!(z.im.abs(), 1e-185, epsilon = 1e-199);
+    }
     // The empty matrix has an empty decomposition.
     let e = RealSchur::new(&DMatrix::zeros(0, 0)).unwrap();
     assert!(e.u.is_empty() && e.t.is_empty() && e.eigenvalues().is_empty());
     // A rotation generator: the pair +-2j.
     let ev = eigenvalues_of(&DMatrix::from_row_slice(2, 2, &[0.0, 2.0, -2.0, 0.0])).unwrap();
-    assert!(ev.iter().all(|z| z.re.abs() < 1e-15 && (z.im.abs() - 2.0).abs() < 1e-15), "{ev:?}");
+    assert_eq!(ev.len(), 2);
+    for z in &ev {
+        assert_abs_diff_eq!(z.re, 0.0, epsilon = 1e-15);
+        assert_abs_diff_eq!(z.im.abs(), 2.0, epsilon = 1e-15);
+    }
 }
 
 /// Found by fuzzing: entries from 1e-4 to 1e268. The conservative deflation test refused every
