@@ -216,7 +216,7 @@ fn monodromy_multipliers(
     };
     let mono = &s1 * &phi * &s2 * &phi;
     let mut ev: Vec<num_complex::Complex64> =
-        lure_lti::schur::eigenvalues_of(&mono).map_err(|_| OrbitError::MonodromyEigenvalues)?;
+        lure_numerics::schur::eigenvalues_of(&mono).map_err(|_| OrbitError::MonodromyEigenvalues)?;
     // Remove the trivial multiplier (the one closest to 1).
     if let Some((i, _)) = ev.iter().enumerate().min_by(|a, b| (a.1 - 1.0).norm().total_cmp(&(b.1 - 1.0).norm())) {
         ev.remove(i);

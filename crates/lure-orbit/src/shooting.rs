@@ -484,7 +484,7 @@ impl<'a> Shooter<'a> {
         let floquet: Vec<Complex64> = if dim == 0 {
             Vec::new()
         } else {
-            lure_lti::schur::eigenvalues_of(&shot.jac).map_err(|_| OrbitError::MonodromyEigenvalues)?
+            lure_numerics::schur::eigenvalues_of(&shot.jac).map_err(|_| OrbitError::MonodromyEigenvalues)?
         };
         let stable = floquet.iter().all(|m| m.norm() < 1.0);
         // The same orbit at a looser tolerance: the differences bound the errors.
@@ -503,7 +503,7 @@ impl<'a> Shooter<'a> {
             let err = |a: f64, b: f64, scale: f64| (a - b).abs() + 1e-12 * scale.abs() + rel * scale.abs();
             // Each multiplier against the nearest of the looser solution's (the finite-difference
             // steps are 1e-6 of the orbit's size, so at least 1e-9).
-            let other = if dim == 0 { Ok(Vec::new()) } else { lure_lti::schur::eigenvalues_of(&cs.jac) };
+            let other = if dim == 0 { Ok(Vec::new()) } else { lure_numerics::schur::eigenvalues_of(&cs.jac) };
             let floquet_err = match other {
                 Ok(o) if o.len() == floquet.len() => floquet
                     .iter()
