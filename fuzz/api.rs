@@ -46,7 +46,7 @@ impl<'a> Bytes<'a> {
             1 => f64::from(self.byte() as i8) / 8.0,
             2 => {
                 let e = i32::from(self.byte() as i8) * 3;
-                let s = if self.byte() % 2 == 0 { 1.0 } else { -1.0 };
+                let s = if self.byte().is_multiple_of(2) { 1.0 } else { -1.0 };
                 s * 10f64.powi(e)
             }
             3 => [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, f64::MIN_POSITIVE, f64::MAX, 5e-324]
@@ -76,7 +76,7 @@ pub fn plant(b: &mut Bytes<'_>) -> Option<lure_lti::Tf> {
     let num = b.vec(4);
     let den = b.vec(8);
     let g = lure_lti::Tf::new(&num, &den).ok()?;
-    if b.byte() % 4 == 0 {
+    if b.byte().is_multiple_of(4) {
         g.with_delay(b.f64()).ok()
     } else {
         Some(g)
@@ -160,7 +160,7 @@ pub fn api_nonlinearities(data: &[u8]) {
                 assert!(!y.is_nan(), "output at {x} is NaN");
             }
             let _ = e.guards(&s);
-            let dir = if b.byte() % 2 == 0 {
+            let dir = if b.byte().is_multiple_of(2) {
                 lure_nonlinearities::Direction::Rising
             } else {
                 lure_nonlinearities::Direction::Falling
@@ -232,7 +232,16 @@ fn matrix(b: &mut Bytes<'_>, max: usize) -> nalgebra::DMatrix<f64> {
 
 /// A planar vector field of expressions from the bytes.
 fn field(b: &mut Bytes<'_>) -> Option<[lure_expr::Function; 2]> {
-    const F: [&str; 8] = ["x2", "-x1 - x2", "-x1 + x1^3 - x2", "-sin(x1) - 0.5*x2", "x1*x2 - x1", "-sgn(x1)", "-x2^3 - x1", "(1 - x1^2)*x2 - x1"];
+    const F: [&str; 8] = [
+        "x2",
+        "-x1 - x2",
+        "-x1 + x1^3 - x2",
+        "-sin(x1) - 0.5*x2",
+        "x1*x2 - x1",
+        "-sgn(x1)",
+        "-x2^3 - x1",
+        "(1 - x1^2)*x2 - x1",
+    ];
     let v = ["x1", "x2"];
     Some([lure_expr::Function::parse(F[b.below(8)], &v).ok()?, lure_expr::Function::parse(F[b.below(8)], &v).ok()?])
 }
@@ -247,7 +256,8 @@ fn range(b: &mut Bytes<'_>) -> [f64; 2] {
 pub fn api_lyapunov(data: &[u8]) {
     let mut b = Bytes::new(data);
     let a = matrix(&mut b, 12);
-    let q = if b.byte() % 2 == 0 { nalgebra::DMatrix::identity(a.nrows(), a.ncols()) } else { matrix(&mut b, 12) };
+    let q =
+        if b.byte().is_multiple_of(2) { nalgebra::DMatrix::identity(a.nrows(), a.ncols()) } else { matrix(&mut b, 12) };
     if let Ok(s) = lure_lyapunov::solve_continuous(&a, &q) {
         assert!(s.p.iter().all(|v| v.is_finite()), "P not finite");
     }
@@ -256,13 +266,16 @@ pub fn api_lyapunov(data: &[u8]) {
     let _ = lure_lyapunov::definiteness(&q);
     let _ = lure_lyapunov::certify_pd(&q);
     let Some(f) = field(&mut b) else { return };
-    let v = lure_expr::Function::parse(["x1^2 + x2^2", "x1^2 + x1*x2 + 2*x2^2", "1 - cos(x1) + x2^2/2"][b.below(3)], &["x1", "x2"]);
+    let v = lure_expr::Function::parse(
+        ["x1^2 + x2^2", "x1^2 + x1*x2 + 2*x2^2", "1 - cos(x1) + x2^2/2"][b.below(3)],
+        &["x1", "x2"],
+    );
     let Ok(v) = v else { return };
     let vd = lure_lyapunov::vdot(&v, [&f[0], &f[1]]);
     let (x1, x2) = (range(&mut b), range(&mut b));
     let _ = lure_lyapunov::check_negative(&vd, x1, x2);
     let p = [[b.f64(), b.f64()], [b.f64(), b.f64()]];
-    let _ = lure_lyapunov::roa([&f[0], &f[1]], if b.byte() % 2 == 0 { None } else { Some(p) }, x1, x2);
+    let _ = lure_lyapunov::roa([&f[0], &f[1]], if b.byte().is_multiple_of(2) { None } else { Some(p) }, x1, x2);
     let _ = lure_lyapunov::krasovskii([&f[0], &f[1]], p, x1, x2);
 }
 
@@ -292,7 +305,7 @@ pub fn api_design(data: &[u8]) {
     let _ = lure_design::optimal::time_optimal(x0, v0, umax);
     let Some(g) = plant(&mut b) else { return };
     let _ = exact_ultimate(&g);
-    let t_end = if b.byte() % 2 == 0 { None } else { Some(b.f64()) };
+    let t_end = if b.byte().is_multiple_of(2) { None } else { Some(b.f64()) };
     let test = RelayTest { amplitude: b.f64(), hysteresis: b.f64(), t_end };
     let _ = autotune(&g, &test);
     if let Some(e) = element(&mut b) {
@@ -342,4 +355,107 @@ pub fn api_interval(data: &[u8]) {
     if v.is_finite() && r.lo.is_finite() && r.hi.is_finite() {
         assert!(r.lo <= v && v <= r.hi, "{f:?}({x}) = {v} outside [{}, {}]", r.lo, r.hi);
     }
+}
+
+/// lure-sim: the event-exact loop simulation of a plant and an element from the bytes, with
+/// options from the bytes (horizon, sampling, initial output, reference).
+pub fn api_sim(data: &[u8]) {
+    let mut b = Bytes::new(data);
+    let Some(g) = plant(&mut b) else { return };
+    let Some(e) = element(&mut b) else { return };
+    let t_end = b.f64();
+    let dt = if b.byte().is_multiple_of(2) { None } else { Some(b.f64()) };
+    let opts = lure_sim::SimOptions { t_end, dt, y0: b.f64(), reference: b.f64(), ..Default::default() };
+    if let Ok(tr) = lure_sim::simulate(&g, &e, &opts) {
+        for v in tr.y.iter().chain(&tr.e) {
+            assert!(!v.is_nan(), "NaN in the trace");
+        }
+        let _ = tr.oscillation(b.f64());
+    }
+}
+
+/// lure-orbit: the exact periodic orbit near a guess from the bytes.
+pub fn api_orbit(data: &[u8]) {
+    let mut b = Bytes::new(data);
+    let Some(g) = plant(&mut b) else { return };
+    let Some(e) = element(&mut b) else { return };
+    let (a, w) = (b.f64(), b.f64());
+    let n = Complex64::new(b.f64(), b.f64());
+    if let Ok(Some(o)) = lure_orbit::exact_orbit(&g, &e, a, w, n, b.byte().is_multiple_of(2)) {
+        finite("orbit amplitude", o.amplitude);
+        finite("orbit period", o.period);
+    }
+}
+
+/// lure-numerics: the bracketed root finder on polynomials from the bytes, with tolerances and
+/// brackets anywhere.
+pub fn api_numerics(data: &[u8]) {
+    use lure_numerics::roots::{brent, Tolerance};
+    let mut b = Bytes::new(data);
+    let c = b.vec(5);
+    let mut f = |x: f64| c.iter().fold(0.0, |acc, k| acc * x + k);
+    let (lo, hi) = (b.f64(), b.f64());
+    let (flo, fhi) = (f(lo), f(hi));
+    let tol = Tolerance { relative: b.f64(), absolute: b.f64(), max_iterations: b.below(400) };
+    if let Ok(r) = brent(&mut f, lo, hi, flo, fhi, tol) {
+        assert!(!r.x.is_nan(), "root is NaN");
+    }
+}
+
+/// lure-continuation: a curve of a small polynomial system from the bytes, followed with
+/// options from the bytes.
+pub fn api_continuation(data: &[u8]) {
+    use lure_continuation::{continue_curve, FnSystem, Options};
+    use nalgebra::DVector;
+    let mut b = Bytes::new(data);
+    let c = [b.f64(), b.f64(), b.f64(), b.f64()];
+    let mut sys = FnSystem::new(1, move |u: &DVector<f64>, l: f64| {
+        DVector::from_element(1, c[0] * u[0].powi(3) + c[1] * u[0] + c[2] * l + c[3] * l * l)
+    });
+    let opts = Options {
+        initial_step: b.f64(),
+        max_step: b.f64().abs(),
+        max_steps: b.below(2000),
+        lambda_range: (b.f64(), b.f64()),
+        ..Default::default()
+    };
+    if let Ok(br) = continue_curve(&mut sys, &DVector::from_element(1, b.f64()), b.f64(), &opts) {
+        for p in &br.points {
+            finite("branch parameter", p.lambda);
+        }
+    }
+}
+
+/// lure-system: an n-state system of expressions from the bytes, its certified equilibria in a
+/// box and a linearisation.
+pub fn api_system(data: &[u8]) {
+    const F: [&str; 10] = [
+        "x2",
+        "-x1",
+        "x1*x2 - 1",
+        "x3 - x1^2",
+        "sin(x1) + x2",
+        "-x3",
+        "x1^3 - x1",
+        "sgn(x2) - x1",
+        "sqrt(x1)",
+        "x1/x2",
+    ];
+    let mut b = Bytes::new(data);
+    let n = 1 + b.below(3);
+    let exprs: Vec<&str> = (0..n).map(|_| F[b.below(F.len())]).collect();
+    let Ok(sys) = lure_system::System::parse(&exprs) else { return };
+    let sides: Vec<(f64, f64)> = (0..n).map(|_| (b.f64(), b.f64())).collect();
+    if let Ok(w) = lure_system::Window::new(&sides) {
+        let opts = lure_system::EquilibriumOptions { max_boxes: 1 + b.below(5000), ..Default::default() };
+        if let Ok(r) = sys.equilibria(&w, &opts) {
+            for e in &r.equilibria {
+                for v in &e.x {
+                    finite("equilibrium", *v);
+                }
+            }
+        }
+    }
+    let x: Vec<f64> = (0..n).map(|_| b.f64()).collect();
+    let _ = sys.linearise(&x, None);
 }

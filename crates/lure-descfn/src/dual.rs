@@ -132,7 +132,8 @@ fn cuts(e: &Element, a: f64, b: f64) -> Vec<f64> {
 /// [`DfError::InvalidAmplitude`] for $A \le 0$ or non-finite $A$ or $B$;
 /// [`DfError::NotMemoryless`] for an element with memory; [`DfError::NotConverged`] when the
 /// quadrature exhausts its budget (an unbounded characteristic); [`DfError::NonFinite`] when the
-/// characteristic returns a non-finite value on the way.
+/// characteristic returns a non-finite value on the way; [`DfError::TooManyPieces`] for a
+/// quantiser whose input crosses more than [`crate::numeric::MAX_PIECES`] levels.
 pub fn dual_input(e: &Element, a: f64, b: f64) -> Result<DualInput, DfError> {
     if !(a.is_finite() && a > 0.0) {
         return Err(DfError::InvalidAmplitude(a));
@@ -142,6 +143,13 @@ pub fn dual_input(e: &Element, a: f64, b: f64) -> Result<DualInput, DfError> {
     }
     if e.has_memory() {
         return Err(DfError::NotMemoryless(e.kind().name()));
+    }
+    // The quadrature runs piece by piece between the breakpoints the input crosses.
+    if let Element::Quantizer { step } = e {
+        let pieces = ((b.abs() + a) / step + 0.5).floor();
+        if pieces > crate::numeric::MAX_PIECES as f64 {
+            return Err(DfError::TooManyPieces { pieces, limit: crate::numeric::MAX_PIECES });
+        }
     }
     let mut f = |t: f64| e.characteristic(b + a * t.sin());
     let cut = cuts(e, a, b);

@@ -41,3 +41,18 @@ fn a_quantizer_with_1e322_levels_answers_at_once() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn the_dual_input_function_of_a_1e322_level_quantizer_is_refused_at_once() {
+    // Found by fuzzing: the quadrature ran piece by piece over a million clamped levels.
+    let e = Element::quantizer(5e-324).unwrap();
+    match lure_descfn::dual_input(&e, 0.125, 0.0) {
+        Err(DfError::TooManyPieces { .. }) => {}
+        other => panic!("{other:?}"),
+    }
+    // A quantiser of 40 levels below B + A still works: with B = 0 the fundamental is N(A).
+    let q = Element::quantizer(0.05).unwrap();
+    let d = lure_descfn::dual_input(&q, 2.0, 0.0).unwrap();
+    let n = describing_function(&q, 2.0, Method::Analytic).unwrap().re;
+    assert!((d.n1 - n).abs() < 1e-12 && d.mean.abs() < 1e-15, "{d:?} vs {n}");
+}

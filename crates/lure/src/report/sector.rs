@@ -4,6 +4,7 @@ use crate::error::{Error, Result};
 use crate::io::LoopFile;
 use crate::report::Figure;
 use lure_lti::Tf;
+use lure_nonlinearities::{Classified, Nonlinearity, StaticNonlinearity};
 use lure_sector::{analyse, SectorBounds, SectorPlant, SectorReport};
 use std::fmt;
 
@@ -64,12 +65,16 @@ pub fn absolute_stability(file: &LoopFile, sector: Option<(f64, f64)>) -> Result
     let g = &file.plant;
     let (k1, k2) = match (sector, &file.element) {
         (Some(s), _) => s,
-        (None, Some(el)) => match el.sector() {
-            Some(s) => (s.k1, s.k2),
-            None => {
+        // The type split: only a memoryless element has a sector.
+        (None, Some(el)) => match el.clone().classify() {
+            Classified::Memoryless(m) => {
+                let s = m.sector();
+                (s.k1, s.k2)
+            }
+            Classified::WithMemory(w) => {
                 return Err(Error::input(format!(
                     "nonlinearity: a {} element has memory and no sector; the circle and Popov criteria need a memoryless element (give --sector K1,K2)",
-                    el.kind().name()
+                    w.element().kind().name()
                 )))
             }
         },
