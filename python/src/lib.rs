@@ -15,7 +15,8 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 
-use lure::descfn::{default_method, describing_function as df_at, dual_input, predict, Harmonics, Method, Prediction};
+use lure::descfn::{default_method, Harmonics};
+use lure::io::{Factors, LoopFile};
 use lure::lti::{Complex64, Poly, Tf};
 use lure::nalgebra::DMatrix;
 use lure::nonlinearities::{Element, ParamValue};
@@ -168,6 +169,51 @@ fn guard_big_stack<T: Send + 'static>(py: Python<'_>, f: impl FnOnce() -> Out<T>
         }
     })
     .map_err(PyErr::from)
+}
+
+/// A failure of a facade report function: refused input (ValueError) or a failed computation
+/// (LureError). The facade's messages name the command line's options (`--t-end`, `--a`,
+/// `ELEMENT`); here they name the Python arguments (`t_end`, `A`, `element`).
+fn facade(e: lure::Error) -> Fail {
+    let msg = python_names(&e.to_string());
+    if e.is_input() {
+        Fail::Input(msg)
+    } else {
+        Fail::Internal(msg)
+    }
+}
+
+/// `msg` with each option `--name` (at the start, or after a space, a parenthesis or a
+/// backquote) written as the Python argument, and a leading `ELEMENT` as `element`.
+fn python_names(msg: &str) -> String {
+    let msg = match msg.strip_prefix("ELEMENT") {
+        Some(rest) => format!("element{rest}"),
+        None => msg.to_string(),
+    };
+    let bytes = msg.as_bytes();
+    let mut out = String::with_capacity(msg.len());
+    let mut i = 0;
+    while i < msg.len() {
+        let starts_option = msg[i..].starts_with("--")
+            && (i == 0 || matches!(bytes[i - 1], b' ' | b'(' | b'`'))
+            && bytes.get(i + 2).is_some_and(|c| c.is_ascii_lowercase());
+        if starts_option {
+            let name_len =
+                msg[i + 2..].bytes().take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == b'-').count();
+            let name = &msg[i + 2..i + 2 + name_len];
+            match name {
+                "a" => out.push('A'),
+                "q" => out.push('Q'),
+                other => out.push_str(&other.replace('-', "_")),
+            }
+            i += 2 + name_len;
+        } else {
+            let c = msg[i..].chars().next().unwrap_or(' ');
+            out.push(c);
+            i += c.len_utf8();
+        }
+    }
+    out
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -356,6 +402,16 @@ fn plant(spec: PlantSpec) -> Out<Plant> {
     Ok(Plant { tf, zpk })
 }
 
+/// The loop as the facade's report functions take it (the file form, built in code).
+fn loop_file(p: Plant, element: Option<Element>) -> LoopFile {
+    LoopFile {
+        plant: p.tf,
+        factors: p.zpk.map(|(zeros, poles, gain)| Factors { zeros, poles, gain }),
+        element,
+        simulation: Default::default(),
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Elements and describing functions
 
@@ -389,8 +445,19 @@ fn element_eval(py: Python<'_>, spec: ElementSpec, x: Vec<f64>) -> PyResult<Vec<
     })
 }
 
+/// Refuses an amplitude that is not finite and > 0, naming its index.
+fn check_amplitudes(amplitudes: &[f64]) -> Out<()> {
+    for (i, a) in amplitudes.iter().enumerate() {
+        if !(a.is_finite() && *a > 0.0) {
+            return input(format!("amplitudes[{i}]: every amplitude must be a finite number > 0 (got {a})"));
+        }
+    }
+    Ok(())
+}
+
 /// $N(A)$ at every amplitude: real parts, imaginary parts, and the output's mean for an
-/// element that is not odd (else None); with `bias`, the dual-input describing function.
+/// element that is not odd (else None); with `bias`, the dual-input describing function
+/// (`lure df`).
 #[pyfunction]
 #[pyo3(signature = (spec, amplitudes, method=None, bias=None))]
 #[allow(clippy::type_complexity)]
@@ -403,61 +470,18 @@ fn describing_function(
 ) -> PyResult<(Vec<f64>, Vec<f64>, Option<Vec<f64>>)> {
     guard_big_stack(py, move || {
         let e = element(spec)?;
-        for (i, a) in amplitudes.iter().enumerate() {
-            if !(a.is_finite() && *a > 0.0) {
-                return input(format!("amplitudes[{i}]: every amplitude must be a finite number > 0 (got {a})"));
+        check_amplitudes(&amplitudes)?;
+        Ok(match lure::df(&e, &amplitudes, method.as_deref(), bias).map_err(facade)? {
+            lure::DfReport::Sinusoidal { points, .. } => {
+                let mean = points.iter().map(|p| p.mean).collect::<Option<Vec<f64>>>();
+                (points.iter().map(|p| p.n.re).collect(), points.iter().map(|p| p.n.im).collect(), mean)
             }
-        }
-        let dual = |a: f64, b: f64| {
-            dual_input(&e, a, b).map_err(|err| match err {
-                lure::descfn::DfError::NotConverged { .. } => Fail::Input(format!("element: {err}")),
-                other => Fail::Internal(other.to_string()),
-            })
-        };
-        if let Some(b) = bias {
-            if !b.is_finite() {
-                return input(format!("bias must be a finite number (got {b})"));
-            }
-            if e.has_memory() {
-                return input(
-                    "bias: the dual-input describing function needs a memoryless element (this one has memory)",
-                );
-            }
-            let mut re = Vec::with_capacity(amplitudes.len());
-            let mut mean = Vec::with_capacity(amplitudes.len());
-            for &a in &amplitudes {
-                let d = dual(a, b)?;
-                re.push(d.n1);
-                mean.push(d.mean);
-            }
-            let im = vec![0.0; re.len()];
-            return Ok((re, im, Some(mean)));
-        }
-        let m = match method.as_deref() {
-            None => default_method(&e),
-            Some("analytic") => Method::Analytic,
-            Some("numeric") => Method::Numeric,
-            Some(other) => return input(format!("method must be 'analytic' or 'numeric' (got '{other}')")),
-        };
-        let mut re = Vec::with_capacity(amplitudes.len());
-        let mut im = Vec::with_capacity(amplitudes.len());
-        for &a in &amplitudes {
-            let n = df_at(&e, a, m).map_err(|err| match err {
-                lure::descfn::DfError::NoClosedForm(_) | lure::descfn::DfError::InvalidAmplitude(_) => {
-                    Fail::Input(format!("method: {err}"))
-                }
-                lure::descfn::DfError::NotConverged { .. } => Fail::Input(format!("element: {err}")),
-                other => Fail::Internal(other.to_string()),
-            })?;
-            re.push(n.re);
-            im.push(n.im);
-        }
-        let mean = if !e.is_odd() && !e.has_memory() {
-            Some(amplitudes.iter().map(|&a| dual(a, 0.0).map(|d| d.mean)).collect::<Out<Vec<_>>>()?)
-        } else {
-            None
-        };
-        Ok((re, im, mean))
+            lure::DfReport::DualInput { points, .. } => (
+                points.iter().map(|(_, d)| d.n1).collect(),
+                vec![0.0; points.len()],
+                Some(points.iter().map(|(_, d)| d.mean).collect()),
+            ),
+        })
     })
 }
 
@@ -486,26 +510,17 @@ fn describing_function_bytes(
     };
     let work = move || -> Out<Vec<u8>> {
         let e = element(spec)?;
-        let m = match method.as_deref() {
-            None => default_method(&e),
-            Some("analytic") => Method::Analytic,
-            Some("numeric") => Method::Numeric,
-            Some(other) => return input(format!("method must be 'analytic' or 'numeric' (got '{other}')")),
+        check_amplitudes(&amps)?;
+        let lure::DfReport::Sinusoidal { points, .. } = lure::df(&e, &amps, method.as_deref(), None).map_err(facade)?
+        else {
+            return Err(Fail::Internal(
+                "internal error: a describing function without bias came back dual-input".into(),
+            ));
         };
-        let mut out = Vec::with_capacity(16 * amps.len());
-        for (i, &a) in amps.iter().enumerate() {
-            if !(a.is_finite() && a > 0.0) {
-                return input(format!("amplitudes[{i}]: every amplitude must be a finite number > 0 (got {a})"));
-            }
-            let n = df_at(&e, a, m).map_err(|err| match err {
-                lure::descfn::DfError::NoClosedForm(_) | lure::descfn::DfError::InvalidAmplitude(_) => {
-                    Fail::Input(format!("method: {err}"))
-                }
-                lure::descfn::DfError::NotConverged { .. } => Fail::Input(format!("element: {err}")),
-                other => Fail::Internal(other.to_string()),
-            })?;
-            out.extend_from_slice(&n.re.to_ne_bytes());
-            out.extend_from_slice(&n.im.to_ne_bytes());
+        let mut out = Vec::with_capacity(16 * points.len());
+        for p in &points {
+            out.extend_from_slice(&p.n.re.to_ne_bytes());
+            out.extend_from_slice(&p.n.im.to_ne_bytes());
         }
         Ok(out)
     };
@@ -521,22 +536,8 @@ fn describing_function_bytes(
 #[pyo3(signature = (spec, max_frequency=None))]
 fn plant_info(py: Python<'_>, spec: PlantSpec, max_frequency: Option<f64>) -> PyResult<PyObject> {
     let v = guard(py, move || {
-        let p = plant(spec)?;
-        let g = &p.tf;
-        let wmax = match max_frequency {
-            Some(w) if w.is_finite() && w > 0.0 => w,
-            Some(w) => return input(format!("max_frequency must be a finite number > 0 (got {w})")),
-            None => g.default_max_frequency().map_err(|e| Fail::Internal(e.to_string()))?,
-        };
-        let internal = |e: lure::lti::LtiError| Fail::Internal(e.to_string());
-        let poles = g.poles().map_err(internal)?;
-        let zeros = g.zeros().map_err(internal)?;
-        let all = g.real_axis_crossings(wmax).map_err(|e| match e {
-            lure::lti::LtiError::TooManyCrossings { .. } => {
-                Fail::Input(format!("max_frequency: {e} (the default is {wmax:e} rad/s)"))
-            }
-            other => internal(other),
-        })?;
+        let r = lure::plant(&loop_file(plant(spec)?, None), max_frequency).map_err(facade)?;
+        let (g, wmax, poles, zeros, all) = (&r.plant, r.max_frequency, &r.poles, &r.zeros, &r.crossings);
         let cross = |list: &[lure::lti::Crossing]| -> Out<V> {
             Ok(V::List(
                 list.iter()
@@ -547,8 +548,8 @@ fn plant_info(py: Python<'_>, spec: PlantSpec, max_frequency: Option<f64>) -> Py
             ))
         };
         Ok(V::Dict(vec![
-            ("poles", complexes(&poles, "a pole")?),
-            ("zeros", complexes(&zeros, "a zero")?),
+            ("poles", complexes(poles, "a pole")?),
+            ("zeros", complexes(zeros, "a zero")?),
             ("phase_crossovers", cross(&all.negative_real())?),
             ("real_axis_crossings", cross(&all.crossings)?),
             ("real_axis_degenerate", V::Bool(all.degenerate)),
@@ -605,14 +606,14 @@ fn exact_v(o: &lure::sim::ExactOrbit) -> Out<V> {
 /// How an orbit with dead time was found, and what it lacks (the `lure analyze` note).
 const DELAY_NOTE: &str = "with the dead time: exact switching conditions (relays), event-exact simulation or harmonic balance checked by it (other elements), stability from a simulated perturbation; a delay loop's Floquet multipliers are not computed";
 
-fn prediction_v(p: &Prediction, e: &Element, exact: &[lure::sim::Continuation], rational: bool) -> Out<V> {
+fn prediction_v(r: &lure::AnalyzeReport) -> Out<V> {
+    let (p, e, rational) = (&r.prediction, &r.element, r.plant.is_rational());
     let mut cycles = Vec::new();
-    for (lc, ex) in p.limit_cycles.iter().zip(exact) {
-        let (exact_json, note, missing) = match ex {
-            lure::sim::Continuation::Paired(o) => {
-                (exact_v(o)?, if rational { V::Null } else { V::Str(DELAY_NOTE.into()) }, V::Null)
-            }
-            lure::sim::Continuation::Missing(why) => (V::Null, V::Str(why.clone()), V::Str(why.clone())),
+    for c in &r.cycles {
+        let lc = &c.predicted;
+        let (exact_json, note, missing) = match (c.paired(), c.missing_reason()) {
+            (Some(o), _) => (exact_v(o)?, if rational { V::Null } else { V::Str(DELAY_NOTE.into()) }, V::Null),
+            (None, why) => (V::Null, opt_str(why), opt_str(why)),
         };
         cycles.push(V::Dict(vec![
             ("amplitude", num(lc.amplitude, "a limit-cycle amplitude")?),
@@ -673,40 +674,15 @@ fn prediction_v(p: &Prediction, e: &Element, exact: &[lure::sim::Continuation], 
 #[pyfunction]
 fn analyze(py: Python<'_>, plant_spec: PlantSpec, element_spec: ElementSpec) -> PyResult<PyObject> {
     let v = guard_big_stack(py, move || {
-        let p = plant(plant_spec)?;
-        let e = element(element_spec)?;
-        let g = &p.tf;
-        let pr = predict(g, &e).map_err(|err| Fail::Internal(err.to_string()))?;
-        let preds: Vec<lure::sim::Predicted> = pr
-            .limit_cycles
-            .iter()
-            .map(|lc| lure::sim::Predicted {
-                amplitude: lc.amplitude,
-                frequency: lc.frequency,
-                n: lc.n,
-                bias: lc.bias,
-                stable: lc.stable,
-            })
-            .collect();
-        // One exact orbit per cycle; a cycle whose orbit cannot be computed keeps the reason.
-        let exact: Vec<lure::sim::Continuation> = (0..preds.len())
-            .map(|i| {
-                lure::sim::continue_prediction_within_budget(g, &e, &preds, i)
-                    .unwrap_or_else(|err| lure::sim::Continuation::Missing(err.to_string()))
-            })
-            .collect();
-        prediction_v(&pr, &e, &exact, g.is_rational())
+        let file = loop_file(plant(plant_spec)?, Some(element(element_spec)?));
+        // Each predicted cycle with its exact orbit, or the reason there is none.
+        prediction_v(&lure::analyze(&file).map_err(facade)?)
     })?;
     to_py(py, v)
 }
 
 // ---------------------------------------------------------------------------------------------
 // simulate
-
-/// Most samples a run may hold (the `lure simulate` limit).
-const MAX_SAMPLES: f64 = 1e6;
-/// Most switching instants a run may cross (the `lure simulate` limit).
-const MAX_SWITCHES: usize = 100_000;
 
 /// Closed-loop response with $r = 0$ (`lure simulate`).
 #[pyfunction]
@@ -720,38 +696,9 @@ fn simulate(
     dt: Option<f64>,
 ) -> PyResult<PyObject> {
     let v = guard_big_stack(py, move || {
-        let p = plant(plant_spec)?;
-        let e = element(element_spec)?;
-        if !(t_end.is_finite() && t_end > 0.0) {
-            return input(format!("t_end must be a finite number > 0 (got {t_end})"));
-        }
-        if dt.is_none() && !(t_end / 2000.0).is_normal() {
-            return input(format!(
-                "t_end = {t_end:e} is too small to sample: its default spacing t_end/2000 is not a normal number"
-            ));
-        }
-        if let Some(d) = dt {
-            if !(d.is_finite() && d > 0.0) {
-                return input(format!("dt must be a finite number > 0 (got {d})"));
-            }
-            let samples = t_end / d;
-            if samples > MAX_SAMPLES {
-                return input(format!(
-                    "dt: t_end/dt = {samples:.3e} samples, more than the limit of {MAX_SAMPLES:.0e} (raise dt or lower t_end)"
-                ));
-            }
-        }
-        if !y0.is_finite() {
-            return input(format!("y0 must be finite (got {y0})"));
-        }
-        let opts = lure::sim::SimOptions { t_end, dt, y0, max_switches: MAX_SWITCHES, ..Default::default() };
-        let tr = lure::sim::simulate(&p.tf, &e, &opts).map_err(|err| match err {
-            lure::sim::SimError::InvalidOption { .. } | lure::sim::SimError::Plant(_) => {
-                Fail::Input(format!("simulate: {err}"))
-            }
-            other => Fail::Internal(format!("simulate: {other}")),
-        })?;
-        let tail = tr.tail(0.25);
+        let file = loop_file(plant(plant_spec)?, Some(element(element_spec)?));
+        let r = lure::simulate(&file, Some(t_end), Some(y0), dt).map_err(facade)?;
+        let (tr, tail) = (&r.trace, &r.tail);
         let kind = match tail {
             lure::sim::Tail::Constant { .. } => "constant",
             lure::sim::Tail::Monotone { .. } => "monotone",
@@ -786,21 +733,53 @@ fn simulate(
 // ---------------------------------------------------------------------------------------------
 // Planar systems: portrait, vdot, roa
 
-fn system(
+/// A TOML basic string holding `text` exactly.
+fn toml_string(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 2);
+    out.push('"');
+    for c in text.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// A TOML number holding `x` exactly (`{:?}` prints the shortest text that reads back as `x`).
+fn toml_number(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// The planar system as the facade's report functions take it: the system file that says
+/// the same (`[system]`, `[window]`, `[lyapunov] p`), read by `lure::io::system_text`, which
+/// checks it as it checks a file.
+fn system_file(
     x1: &str,
     x2: &str,
     window: Option<([f64; 2], [f64; 2])>,
-) -> Out<(lure::phaseplane::ExprSystem, lure::phaseplane::Window)> {
-    expression_budget(x1, &["x1", "x2"], "x1")?;
-    expression_budget(x2, &["x1", "x2"], "x2")?;
-    let sys = lure::phaseplane::ExprSystem::parse(x1, x2).map_err(|e| Fail::Input(e.to_string()))?;
-    let (w1, w2) = window.unwrap_or(([-5.0, 5.0], [-5.0, 5.0]));
-    let w = lure::phaseplane::Window::new(w1, w2).map_err(|e| Fail::Input(format!("window: {e}")))?;
-    Ok((sys, w))
+    p: Option<[[f64; 2]; 2]>,
+) -> Out<lure::io::SystemFile> {
+    let mut text = format!("[system]\nx1 = {}\nx2 = {}\n", toml_string(x1), toml_string(x2));
+    if let Some((w1, w2)) = window {
+        let range = |r: [f64; 2]| format!("[{}, {}]", toml_number(r[0]), toml_number(r[1]));
+        text.push_str(&format!("[window]\nx1 = {}\nx2 = {}\n", range(w1), range(w2)));
+    }
+    if let Some(p) = p {
+        let row = |r: [f64; 2]| format!("[{}, {}]", toml_number(r[0]), toml_number(r[1]));
+        text.push_str(&format!("[lyapunov]\np = [{}, {}]\n", row(p[0]), row(p[1])));
+    }
+    lure::io::system_text(&text, "the system").map_err(|e| facade(e.into()))
 }
-
-/// Most trajectories of a portrait (the `lure portrait` limit).
-const MAX_TRAJECTORIES: usize = 4000;
 
 fn trajectory_v(t: &lure::phaseplane::Trajectory) -> Out<V> {
     let x1: Vec<f64> = t.x.iter().map(|x| x[0]).collect();
@@ -820,16 +799,8 @@ fn portrait(
 ) -> PyResult<PyObject> {
     use lure::phaseplane::Nature;
     let v = guard_big_stack(py, move || {
-        if trajectories > MAX_TRAJECTORIES {
-            return input(format!("trajectories must be at most {MAX_TRAJECTORIES} (got {trajectories})"));
-        }
-        let (sys, w) = system(&x1, &x2, window)?;
-        let opts = lure::phaseplane::PortraitOptions { trajectories, ..Default::default() };
-        let p = lure::phaseplane::portrait(&sys, &w, &opts).map_err(|e| match e {
-            lure::phaseplane::PhaseError::NotFinite { .. } => Fail::Input(e.to_string()),
-            other => Fail::Internal(other.to_string()),
-        })?;
-        let switching: Vec<String> = sys.switching_functions().iter().map(|f| f.to_string()).collect();
+        let r = lure::portrait(&system_file(&x1, &x2, window, None)?, trajectories).map_err(facade)?;
+        let (p, switching) = (&r.portrait, &r.switching);
         let mut eq = Vec::new();
         for e in &p.equilibria.points {
             let linearisation = match (&e.nature, e.kind.is_hyperbolic()) {
@@ -923,16 +894,9 @@ fn portrait(
 #[pyo3(signature = (x1, x2, v, window=None))]
 fn vdot(py: Python<'_>, x1: String, x2: String, v: String, window: Option<([f64; 2], [f64; 2])>) -> PyResult<PyObject> {
     let out = guard_big_stack(py, move || {
-        let (sys, w) = system(&x1, &x2, window)?;
         expression_budget(&v, &["x1", "x2", "t"], "v")?;
-        let vf = lure::expr::Function::parse(&v, &["x1", "x2", "t"]).map_err(|e| Fail::Input(format!("v: {e}")))?;
-        let fs = sys.functions();
-        let shown = lure::lyapunov::vdot(&vf, [&fs[0], &fs[1]]);
-        let vd = lure::lyapunov::vdot_exact(&vf, [&fs[0], &fs[1]]);
-        let s = lure::lyapunov::check_negative(&vd, w.x1, w.x2).map_err(|e| Fail::Input(e.to_string()))?;
-        if !s.max_vdot.is_finite() && s.counterexample.is_none() && !s.certified {
-            return input("dV/dt is not finite on the window");
-        }
+        let r = lure::vdot(&system_file(&x1, &x2, window, None)?, &v).map_err(facade)?;
+        let (shown, s) = (&r.vdot, &r.check);
         Ok(V::Dict(vec![
             ("vdot", V::Str(shown.to_string())),
             ("negative_definite", V::Bool(s.negative_definite)),
@@ -955,7 +919,6 @@ fn roa(
     p: Option<[[f64; 2]; 2]>,
 ) -> PyResult<PyObject> {
     let out = guard_big_stack(py, move || {
-        let (sys, w) = system(&x1, &x2, window)?;
         if let Some(p) = p {
             for (i, r) in p.iter().enumerate() {
                 for (j, x) in r.iter().enumerate() {
@@ -965,11 +928,8 @@ fn roa(
                 }
             }
         }
-        let fs = sys.functions();
-        let est = lure::lyapunov::roa([&fs[0], &fs[1]], p, w.x1, w.x2).map_err(|e| match e {
-            lure::lyapunov::LyapunovError::Invalid { .. } => Fail::Input(e.to_string()),
-            other => Fail::Internal(other.to_string()),
-        })?;
+        let r = lure::roa(&system_file(&x1, &x2, window, p)?).map_err(facade)?;
+        let est = &r.estimate;
         Ok(V::Dict(vec![
             ("p", V::List(vec![pair(est.p[0], "P")?, pair(est.p[1], "P")?])),
             ("c", num(est.c, "c")?),
@@ -986,9 +946,6 @@ fn roa(
 // ---------------------------------------------------------------------------------------------
 // lyap
 
-/// Largest order of A (the `lure lyap` limit: the certified solve is $O(n^3)$).
-const MAX_ORDER: usize = 200;
-
 fn matrix_v(p: &DMatrix<f64>, what: &str) -> Out<V> {
     Ok(V::List(
         (0..p.nrows())
@@ -1004,9 +961,7 @@ fn lyap(py: Python<'_>, a: Vec<Vec<f64>>, q: Option<Vec<Vec<f64>>>, certify: boo
     use lure::lyapunov::LyapunovError;
     let out = guard(py, move || {
         let a = square(&a, "A")?;
-        if a.nrows() > MAX_ORDER {
-            return input(format!("A: order {}, more than the limit of {MAX_ORDER}", a.nrows()));
-        }
+        lure::check_order(&a).map_err(facade)?;
         let q = match q {
             Some(q) => square(&q, "Q")?,
             None => DMatrix::identity(a.nrows(), a.nrows()),
@@ -1054,22 +1009,9 @@ fn lyap(py: Python<'_>, a: Vec<Vec<f64>>, q: Option<Vec<Vec<f64>>>, certify: boo
                 Err(e) => Err(Fail::Internal(e.to_string())),
             };
         }
-        match lure::lyapunov::solve_continuous_certified(&a, &q) {
-            Ok(cs) => {
-                let s = &cs.solution;
-                let c = &cs.certificate;
-                let d = lure::lyapunov::definiteness(&s.p).map_err(|e| Fail::Internal(e.to_string()))?;
-                let note = match (c.hurwitz, c.positive_definite) {
-                    (Some(true), Some(true)) => "P is positive definite: A is Hurwitz and V = x'Px is a Lyapunov function",
-                    (Some(true), Some(false)) => "A is Hurwitz, but P is not positive definite (Q is not): V = x'Px is not a strict Lyapunov function",
-                    (Some(true), None) => "A is Hurwitz; whether P is positive definite is undecided within its error bound",
-                    (Some(false), _) => "A is not Hurwitz (an eigenvalue has real part >= 0): P is not a Lyapunov function",
-                    (None, _) => "undecided: the computed P could not be certified, so neither its definiteness nor whether A is Hurwitz is decided",
-                };
-                let (error_bound, certified) = match c.error_bound {
-                    Some(e) => (e, true),
-                    None => (s.error_bound, false),
-                };
+        match lure::lyap(&a, Some(&q)).map_err(facade)? {
+            lure::LyapReport::Solved { solved, definiteness: d, note, error_bound, bound_certified, .. } => {
+                let (s, c) = (&solved.solution, &solved.certificate);
                 Ok(V::Dict(vec![
                     ("p", matrix_v(&s.p, "an entry of P")?),
                     ("positive_definite", V::Bool(c.positive_definite == Some(true))),
@@ -1078,43 +1020,26 @@ fn lyap(py: Python<'_>, a: Vec<Vec<f64>>, q: Option<Vec<Vec<f64>>>, certify: boo
                     ("residual", num(s.residual, "the residual")?),
                     ("sep", num(s.sep, "sep")?),
                     ("error_bound", num(error_bound, "the error bound")?),
-                    ("error_bound_certified", V::Bool(certified)),
+                    ("error_bound_certified", V::Bool(bound_certified)),
                     ("asymptotically_stable", V::Bool(c.hurwitz == Some(true))),
                     ("stability_decided", V::Bool(c.hurwitz.is_some())),
                     ("min_eigenvalue", num(d.min_eigenvalue, "an eigenvalue of P")?),
                     ("max_eigenvalue", num(d.max_eigenvalue, "an eigenvalue of P")?),
                     ("certificate", V::Str(c.method.clone())),
-                    ("note", V::Str(note.into())),
-                ]))
-            }
-            Err(LyapunovError::Singular { lambda_i, lambda_j, relation, distance }) => {
-                let proof = lure::lyapunov::certify::not_hurwitz_certificate(&a);
-                let note = format!(
-                    "no unique solution: eigenvalues {lambda_i} and {lambda_j} of A satisfy {relation} to within their accuracy (|distance| = {distance:.3e}); {}",
-                    match &proof {
-                        Some(why) => format!("{why}, so A is not asymptotically stable"),
-                        None => "whether A is Hurwitz is not decided".to_string(),
-                    }
-                );
-                Ok(V::Dict(vec![
-                    ("p", V::Null),
-                    ("positive_definite", V::Bool(false)),
-                    ("definiteness_decided", V::Bool(false)),
-                    ("leading_minors", V::List(vec![])),
-                    ("residual", V::Null),
-                    ("sep", V::Num(0.0)),
-                    ("asymptotically_stable", V::Bool(false)),
-                    ("stability_decided", V::Bool(proof.is_some())),
                     ("note", V::Str(note)),
                 ]))
             }
-            Err(
-                e @ (LyapunovError::NotSymmetric { .. }
-                | LyapunovError::NonFinite { .. }
-                | LyapunovError::Shape { .. }
-                | LyapunovError::Empty { .. }),
-            ) => input(e.to_string()),
-            Err(e) => Err(Fail::Internal(e.to_string())),
+            lure::LyapReport::Singular { decided, note } => Ok(V::Dict(vec![
+                ("p", V::Null),
+                ("positive_definite", V::Bool(false)),
+                ("definiteness_decided", V::Bool(false)),
+                ("leading_minors", V::List(vec![])),
+                ("residual", V::Null),
+                ("sep", V::Num(0.0)),
+                ("asymptotically_stable", V::Bool(false)),
+                ("stability_decided", V::Bool(decided)),
+                ("note", V::Str(note)),
+            ])),
         }
     })?;
     to_py(py, out)
@@ -1128,13 +1053,8 @@ fn lyap(py: Python<'_>, a: Vec<Vec<f64>>, q: Option<Vec<Vec<f64>>>, certify: boo
 fn sector(py: Python<'_>, plant_spec: PlantSpec, k1: f64, k2: f64) -> PyResult<PyObject> {
     let out = guard(py, move || {
         let p = plant(plant_spec)?;
-        let s = lure::sector::SectorBounds::new(k1, k2).map_err(|e| Fail::Input(e.to_string()))?;
-        let bad = |e: lure::sector::SectorError| Fail::Input(format!("plant: {e}"));
-        let sp = match &p.zpk {
-            Some((z, poles, k)) => lure::sector::SectorPlant::from_zpk(z, poles, *k).map_err(bad)?,
-            None => lure::sector::SectorPlant::from_tf(&p.tf).map_err(bad)?,
-        };
-        let r = lure::sector::analyse(&sp, s).map_err(|e| Fail::Internal(e.to_string()))?;
+        let report = lure::absolute_stability(&loop_file(p, None), Some((k1, k2))).map_err(facade)?;
+        let r = &report.report;
         let (c, po, h) = (&r.circle, &r.popov, &r.hurwitz);
         let interval = |i: &lure::sector::GainInterval, what: &str| -> Out<V> {
             Ok(V::Dict(vec![("k1", num_inf(i.k1, what)?), ("k2", num_inf(i.k2, what)?)]))
@@ -1215,9 +1135,8 @@ fn design_sliding(
     x0: Option<Vec<f64>>,
     t_end: f64,
 ) -> PyResult<PyObject> {
-    use lure::design::sliding::{SlidingMode, SlidingOptions, Surface};
+    use lure::design::sliding::{SlidingMode, Surface};
     use lure::design::DesignError;
-    use lure::sim::SimError;
     let out = guard_big_stack(py, move || {
         let p = plant(plant_spec)?;
         let g = &p.tf;
@@ -1262,28 +1181,28 @@ fn design_sliding(
                 Some(lure::expr::Function::parse(s, &["t"]).map_err(|e| Fail::Input(format!("disturbance: {e}")))?)
             }
         };
-        let dfun = dist.as_ref().map(|f| move |tt: f64| f.eval(&[tt]));
-        let dref: Option<&dyn Fn(f64) -> f64> = dfun.as_ref().map(|f| f as &dyn Fn(f64) -> f64);
-        let stopped = |key: &'static str, fields: Vec<(&'static str, V)>, head: String| -> Out<V> {
-            Ok(V::Dict(vec![(key, V::Dict(fields)), ("note", V::Str(head))]))
+        let file = lure::io::SlidingFile {
+            plant: g.clone(),
+            mode: sm,
+            amplitude,
+            boundary_layer,
+            actuator,
+            x0,
+            t_end,
+            disturbance: dist,
         };
-        let r = match sm.simulate(&SlidingOptions { x0, t_end, dt: None, disturbance: dref }) {
-            Ok(r) => r,
-            Err(DesignError::Sim(SimError::Zeno { time, count, .. })) => {
-                return stopped(
-                    "zeno",
-                    vec![("time", num(time, "Zeno time")?)],
-                    format!("the switching instants accumulate near t = {time} (the intervals between the last {count} switches shrink geometrically): Zeno behaviour"),
-                )
+        let (sm, r) = match lure::sliding(&file).map_err(facade)? {
+            lure::SlidingReport::Ran { file, run } => (file.mode, run),
+            lure::SlidingReport::Stopped { stop, note, .. } => {
+                let (key, fields) = match stop {
+                    lure::SlidingStop::Zeno { time, .. } => ("zeno", vec![("time", num(time, "Zeno time")?)]),
+                    lure::SlidingStop::SwitchBudget { max_switches, time } => (
+                        "switch_budget",
+                        vec![("max_switches", V::Int(max_switches as i64)), ("time", num(time, "budget time")?)],
+                    ),
+                };
+                return Ok(V::Dict(vec![(key, V::Dict(fields)), ("note", V::Str(note))]));
             }
-            Err(DesignError::Sim(SimError::TooManySwitches { max_switches, time })) => {
-                return stopped(
-                    "switch_budget",
-                    vec![("max_switches", V::Int(max_switches as i64)), ("time", num(time, "budget time")?)],
-                    format!("switch budget exhausted: the relay switched more than {max_switches} times before t = {time} (of {t_end} s)"),
-                )
-            }
-            Err(e) => return Err(fail(e)),
         };
         let ch = match &r.chattering {
             None => V::Null,
@@ -1350,12 +1269,17 @@ fn design_antiwindup(
     t_end: f64,
     tracking_time: Option<f64>,
 ) -> PyResult<PyObject> {
-    use lure::design::antiwindup::{AntiWindup, Experiment, Pid};
+    use lure::design::antiwindup::{AntiWindup, Pid};
     let out = guard_big_stack(py, move || {
-        let p = plant(plant_spec)?;
-        let fail = |e| design_failure("antiwindup", e);
-        let ex = Experiment::new(&p.tf, Pid { kp, ti, td, n }, (u_min, u_max), step, t_end).map_err(fail)?;
-        let runs = ex.compare(tracking_time).map_err(fail)?;
+        let file = lure::io::AntiwindupFile {
+            plant: plant(plant_spec)?.tf,
+            pid: Pid { kp, ti, td, n },
+            limits: (u_min, u_max),
+            step,
+            t_end,
+            tracking_time,
+        };
+        let runs = lure::antiwindup(&file).map_err(facade)?.runs;
         let mut rows = Vec::new();
         for r in &runs {
             let m = &r.metrics;
@@ -1396,7 +1320,7 @@ fn design_autotune(
     hysteresis: f64,
     t_end: Option<f64>,
 ) -> PyResult<PyObject> {
-    use lure::design::autotune::{autotune, RelayTest, Tuning, Ultimate};
+    use lure::design::autotune::{RelayTest, Tuning, Ultimate};
     let out = guard_big_stack(py, move || {
         let p = plant(plant_spec)?;
         if amplitude.abs() < 1e-150 || amplitude.abs() > 1e150 {
@@ -1404,8 +1328,8 @@ fn design_autotune(
                 "amplitude = {amplitude:e} is outside [1e-150, 1e150], where the analysis keeps double precision (rescale the loop's units)"
             ));
         }
-        let r =
-            autotune(&p.tf, &RelayTest { amplitude, hysteresis, t_end }).map_err(|e| design_failure("autotune", e))?;
+        let file = lure::io::AutotuneFile { plant: p.tf, test: RelayTest { amplitude, hysteresis, t_end } };
+        let r = lure::autotune(&file).map_err(facade)?.result;
         let ult = |u: &Ultimate| -> Out<V> {
             Ok(V::Dict(vec![
                 ("gain", num(u.gain, "ultimate gain")?),
@@ -1474,14 +1398,10 @@ fn design_compensate(
     element_spec: ElementSpec,
     margin: f64,
 ) -> PyResult<PyObject> {
-    use lure::design::compensate::{compensate, Candidate, Compensator};
+    use lure::design::compensate::{Candidate, Compensator};
     let out = guard_big_stack(py, move || {
-        let p = plant(plant_spec)?;
-        let e = element(element_spec)?;
-        let c = compensate(&p.tf, &e, margin).map_err(|err| match err {
-            lure::design::DesignError::NoOscillation(m) => Fail::Input(format!("compensate: {m}")),
-            other => design_failure("compensate", other),
-        })?;
+        let file = lure::io::CompensateFile { plant: plant(plant_spec)?.tf, element: element(element_spec)?, margin };
+        let c = lure::compensate(&file).map_err(facade)?.result;
         let verification = |v: Option<lure::design::compensate::Verification>| -> Out<V> {
             Ok(match v {
                 None => V::Null,
