@@ -6,6 +6,19 @@
 //! these functions take, and their results (dicts of numbers, lists and strings, with the
 //! field names of the command-line JSON reports) into NumPy arrays and frozen objects.
 //!
+//! The computations are the facade's report functions, the same ones the `lure` command
+//! prints: [`lure::analyze`] (each predicted cycle paired with its exact orbit, or the reason
+//! there is none), [`lure::plant`], [`lure::df`], [`lure::simulate`], [`lure::portrait`],
+//! [`lure::vdot`], [`lure::roa`], [`lure::lyap`], [`lure::absolute_stability`],
+//! [`lure::sliding`], [`lure::antiwindup`], [`lure::autotune`] and [`lure::compensate`]. A loop
+//! or design is given to them as the file structure the facade reads ([`LoopFile`],
+//! `lure::io::SlidingFile`, ...), built here from the Python arguments; a planar system as the
+//! text of its system file (`lure::io::system_text`), since a `SystemFile` cannot be built in
+//! code. What stays here: checks that name the Python arguments (an amplitude's index, a
+//! matrix entry), the conversion of a state-space plant to a transfer function (the facade
+//! has none), the uncertified Lyapunov solve (`certify=False`; the facade's report is the
+//! certified one), $G(j\omega)$ at given frequencies, and the element's characteristic.
+//!
 //! Every function runs its computation inside [`guard`] or [`guard_big_stack`]: a panic is
 //! caught and becomes `LureError`, never a Python-level `PanicException`. Bad input is a
 //! `ValueError` whose message names the field; a numerical failure is `LureError`.

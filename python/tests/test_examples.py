@@ -161,6 +161,21 @@ def test_portrait_vdot_roa_of_the_damped_pendulum():
     assert roa.c > 0 and roa.p.shape == (2, 2)
 
 
+def test_system_text_reaches_the_expression_parser_verbatim():
+    # A system reaches the analysis as the text of a system file: quotes, backslashes and
+    # control characters in an expression must reach the expression parser unchanged.
+    # x1' = x2, x2' = -x1 - x2 (written over two lines): eigenvalues (-1 ± j sqrt(3))/2 (the
+    # roots of s^2 + s + 1), a stable focus at the origin.
+    p = lure.portrait(("x2", "-x1\n\t- x2"), trajectories=0)
+    assert [e.kind for e in p.equilibria] == ["stable_focus"]
+    np.testing.assert_allclose(sorted(p.equilibria[0].eigenvalues.imag), [-math.sqrt(3) / 2, math.sqrt(3) / 2],
+                               rtol=1e-12)
+    np.testing.assert_allclose(p.equilibria[0].eigenvalues.real, -0.5, rtol=1e-12)
+    for bad in ('-x1 + "x2"', "-x1 + \\x2", 'x1"\n[window]\nx1 = [0, 1]\n"'):
+        with pytest.raises(ValueError, match="system.x2: cannot parse"):
+            lure.portrait(("x2", bad))
+
+
 def test_design_autotune_of_a_first_order_plant_with_dead_time():
     # Relay output 1 before e^{-s}/(s + 1): the exact oscillation amplitude is 1 - e^{-1}
     # (the output rises for one dead time after each switch).
