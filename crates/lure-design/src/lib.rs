@@ -45,7 +45,7 @@ pub mod linearise;
 pub mod optimal;
 pub mod sliding;
 
-pub use error::DesignError;
+pub use error::{DesignError, MAX_HORIZON_RADIANS};
 
 /// $G/k$ and $k$, with $k$ a power of two near the size of $|G(j\omega)|$ about the plant's
 /// frequency scale ([`lure_sim::switched::median_gain`]; 1 when that is undefined).
