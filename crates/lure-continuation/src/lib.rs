@@ -21,12 +21,12 @@
 //! With $w_k$ on the curve and its unit tangent $t_k$ (the null vector of the $n\times(n+1)$
 //! Jacobian $J = [F_u \mid F_\lambda]$, oriented by $t_k^\top t_{k-1} > 0$):
 //!
-//! 1. **Predictor** (tangent, Euler): $v = w_k + h\,t_k$.
+//! 1. **Predictor** (tangent, Euler): $v = w_k + h\\,t_k$.
 //! 2. **Corrector** (Keller's pseudo-arclength condition): Newton's method on the square system
-//!    $$H(w) = \begin{pmatrix} F(w) \\ t_k^\top (w - v)\end{pmatrix} = 0,\qquad
-//!    H'(w) = \begin{pmatrix} J(w) \\ t_k^\top \end{pmatrix},$$
+//!    $$H(w) = \begin{pmatrix} F(w) \\\\ t_k^\top (w - v)\end{pmatrix} = 0,\qquad
+//!    H'(w) = \begin{pmatrix} J(w) \\\\ t_k^\top \end{pmatrix},$$
 //!    whose Jacobian is nonsingular at every regular point of the curve, folds included. It
-//!    stops when the Newton step is below `tolerance` $\cdot (1 + \|w\|_\infty)$; it fails when
+//!    stops when the Newton step is below `tolerance` $\cdot (1 + \\|w\\|_\infty)$; it fails when
 //!    it needs more than `corrector_iterations` steps, when a step grows (no contraction), or
 //!    when the bordered matrix is singular.
 //! 3. **New tangent**: $t_{k+1}$ solves $\begin{pmatrix} J(w_{k+1}) \\ t_k^\top\end{pmatrix} t =

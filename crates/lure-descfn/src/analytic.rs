@@ -1,7 +1,7 @@
 //! Closed-form describing functions.
 //!
 //! For $x = A\sin\theta$ the fundamental of the output is $b_1\sin\theta + a_1\cos\theta$ with
-//! $b_1 = \frac1\pi\int_0^{2\pi} y\sin\theta\,d\theta$, $a_1 = \frac1\pi\int_0^{2\pi} y\cos\theta\,d\theta$,
+//! $b_1 = \frac1\pi\int_0^{2\pi} y\sin\theta\\,d\theta$, $a_1 = \frac1\pi\int_0^{2\pi} y\cos\theta\\,d\theta$,
 //! and $N(A) = (b_1 + j a_1)/A$. The forms below are the classical ones (Gelb & Vander Velde,
 //! *Multiple-Input Describing Functions and Nonlinear System Design*, 1968, ch. 2; Slotine &
 //! Li, *Applied Nonlinear Control*, 1991, §5.3), rewritten so that none cancels
@@ -93,7 +93,7 @@ pub fn deadzone(k: f64, d: f64, a: f64) -> f64 {
 
 /// Relay of output $M$, dead zone $\delta$ and hysteresis $h$; for $A \ge \delta + h$ it
 /// switches on at $A\sin\theta = \delta + h$ and off at $A\sin\theta = \delta - h$:
-/// $$N(A) = \frac{2M}{\pi A}\left[\sqrt{1 - \left(\tfrac{\delta+h}{A}\right)^2} + \sqrt{1 - \left(\tfrac{\delta-h}{A}\right)^2}\right] - j\,\frac{4Mh}{\pi A^2}.$$
+/// $$N(A) = \frac{2M}{\pi A}\left[\sqrt{1 - \left(\tfrac{\delta+h}{A}\right)^2} + \sqrt{1 - \left(\tfrac{\delta-h}{A}\right)^2}\right] - j\\,\frac{4Mh}{\pi A^2}.$$
 /// Special cases: ideal relay $4M/(\pi A)$; dead zone $\frac{4M}{\pi A}\sqrt{1 - \delta^2/A^2}$;
 /// hysteresis $\frac{4M}{\pi A}e^{-j\sin^{-1}(h/A)}$. $N = 0$ below $\delta + h$.
 pub fn relay(m: f64, d: f64, h: f64, a: f64) -> Complex64 {
@@ -136,7 +136,7 @@ pub fn coulomb(f: f64, c: f64, a: f64) -> f64 {
 /// output $q$: $$N(A) = \frac{4q}{\pi A}\sum_{k=1}^{n}\sqrt{1 - \left(\frac{(2k-1)q}{2A}\right)^2},\quad n = \left\lfloor \frac Aq + \frac12\right\rfloor.$$
 ///
 /// Above [`QUANTIZER_DIRECT_LEVELS`] levels the sum, a midpoint rule for
-/// $\frac4\pi\int_0^1\sqrt{1-x^2}\,dx = 1$ with $h = q/A$, is evaluated in constant time: the
+/// $\frac4\pi\int_0^1\sqrt{1-x^2}\\,dx = 1$ with $h = q/A$, is evaluated in constant time: the
 /// 1024 terms next to the square-root end are summed and the rest replaced by the integral and
 /// the midpoint rule's Euler–Maclaurin corrections $\frac{B_{2k}(1/2)}{(2k)!}h^{2k}f^{(2k-1)}$,
 /// $k = 1, 2$ (Abramowitz & Stegun 23.1.32 with the Bernoulli polynomials at $1/2$), so that any
@@ -192,7 +192,7 @@ pub const QUANTIZER_DIRECT_LEVELS: f64 = 4096.0;
 /// form for the others.
 const QUANTIZER_TAIL: u32 = 1024;
 
-/// Square law $c\,x|x|$: $N(A) = \dfrac{8cA}{3\pi}$.
+/// Square law $c\\,x|x|$: $N(A) = \dfrac{8cA}{3\pi}$.
 pub fn square_law(c: f64, a: f64) -> f64 {
     8.0 * c * a / (3.0 * PI)
 }

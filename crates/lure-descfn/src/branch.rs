@@ -1,7 +1,7 @@
 //! Describing-function limit cycles as the loop gain varies: branches, folds and onset.
 //!
 //! For the loop $K G$ with the element $f$, a predicted cycle solves
-//! $$1 + K\,N(A)\,G(j\omega) = 0.$$
+//! $$1 + K\\,N(A)\\,G(j\omega) = 0.$$
 //!
 //! | entry point | what it gives |
 //! |---|---|
@@ -15,7 +15,7 @@
 //!   at $A = \delta\sqrt2$). Wherever the number of cycles changes between two grid gains, each
 //!   cycle at the end with more cycles is continued towards the other end by
 //!   [`lure_continuation`] (pseudo-arclength, Keller 1977) on
-//!   $$F(\ln A, \ln\omega;\ \lambda = \ln K) = N(A)\,G(j\omega) + e^{-\lambda} = 0 \in \mathbb C \cong \mathbb R^2$$
+//!   $$F(\ln A, \ln\omega;\ \lambda = \ln K) = N(A)\\,G(j\omega) + e^{-\lambda} = 0 \in \mathbb C \cong \mathbb R^2$$
 //!   with the exact Jacobian ($\partial_{\ln A} = A N'(A) G$, $\partial_{\ln\omega} = N\,\omega\,
 //!   dG/d\omega$, $\partial_\lambda = -e^{-\lambda}$); a fold is a sign change of the tangent's
 //!   $\lambda$-component, located by Brent on the arclength with every trial point corrected onto
@@ -23,7 +23,7 @@
 //!   (memory), where $\omega$ moves along the branch. A count change not explained by a fold (a
 //!   cycle leaving through the element's threshold or to $A \to \infty$) is left as such; a
 //!   pair born and dying within one grid cell is not seen (refine the grid).
-//! * **Critical gain**: $\inf\{K > 0: KG \text{ meets } -1/N\}$, the onset of the first cycle
+//! * **Critical gain**: $\inf\\{K > 0: KG \text{ meets } -1/N\\}$, the onset of the first cycle
 //!   ([`crate::Prediction::critical_gain`] of the plant $G$), independent of the grid.
 
 use crate::forced::{dn_da, grid, ForcedError};
@@ -72,7 +72,7 @@ pub struct GainBranches {
     pub df: Vec<GainPoint>,
     /// The folds located in $[K_1, K_2]$, ascending gain.
     pub folds: Vec<GainFold>,
-    /// The onset gain $\inf\{K > 0 : KG \text{ meets } -1/N\}$ (`None`: no gain gives a cycle).
+    /// The onset gain $\inf\\{K > 0 : KG \text{ meets } -1/N\\}$ (`None`: no gain gives a cycle).
     pub critical_gain: Option<f64>,
     /// Remarks (folds that could not be located, warnings of the predictions).
     pub warnings: Vec<String>,
@@ -88,7 +88,7 @@ fn scaled(g: &Tf, k: f64) -> Result<Tf, ForcedError> {
 ///
 /// # Errors
 /// [`ForcedError::InvalidInput`] naming `gain` ($0 < K_1 < K_2$, finite) or `points`
-/// ($2 \le N \le 100\,000$); failures of the predictions; a continuation error.
+/// ($2 \le N \le 100\\,000$); failures of the predictions; a continuation error.
 pub fn gain_branches(g: &Tf, e: &Element, k1: f64, k2: f64, n: usize) -> Result<GainBranches, ForcedError> {
     let ks = grid("gain", k1, k2, n)?;
     let opts = PredictOptions::default();

@@ -1,12 +1,12 @@
 //! The dual-input describing function of a memoryless element: bias plus sinusoid.
 //!
 //! For the input $x = B + A\sin\theta$ the output $f(B + A\sin\theta)$ has the mean
-//! $$F_0(A, B) = \frac{1}{2\pi}\int_0^{2\pi} f(B + A\sin\theta)\,d\theta$$
-//! and the fundamental $N_1(A, B)\,A\sin\theta$ with
-//! $$N_1(A, B) = \frac{1}{\pi A}\int_0^{2\pi} f(B + A\sin\theta)\sin\theta\,d\theta$$
+//! $$F_0(A, B) = \frac{1}{2\pi}\int_0^{2\pi} f(B + A\sin\theta)\\,d\theta$$
+//! and the fundamental $N_1(A, B)\\,A\sin\theta$ with
+//! $$N_1(A, B) = \frac{1}{\pi A}\int_0^{2\pi} f(B + A\sin\theta)\sin\theta\\,d\theta$$
 //! (Gelb & Vander Velde, *Multiple-Input Describing Functions and Nonlinear System Design*,
 //! 1968, ch. 6). For a static characteristic the quadrature component
-//! $\frac{1}{\pi A}\int f\cos\theta\,d\theta$ vanishes identically (the integrand is the
+//! $\frac{1}{\pi A}\int f\cos\theta\\,d\theta$ vanishes identically (the integrand is the
 //! derivative of $F(B + A\sin\theta)/A$ with $F' = f$), so $N_1$ is real. For an odd element
 //! $F_0(A, 0) = 0$ and $N_1(A, 0) = N(A)$, the single-input describing function.
 //!

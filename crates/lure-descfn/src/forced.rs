@@ -3,12 +3,12 @@
 //! The loop is driven at the summing junction by $r = R\sin\omega t$: $e = r - y$, $u = f(e)$,
 //! $y = G u$ ($G$'s frequency response includes its dead time). With $e \approx E\sin(\omega t +
 //! \psi)$ and the fundamental of $u$ equal to $N(E)$ times that of $e$, the phasors satisfy
-//! $\varepsilon\,(1 + N(E)G(j\omega)) = R$, $E = |\varepsilon|$, so every amplitude $E > 0$
+//! $\varepsilon\\,(1 + N(E)G(j\omega)) = R$, $E = |\varepsilon|$, so every amplitude $E > 0$
 //! of the error solves
-//! $$\mathcal R(E, \omega) := E\,\lvert 1 + N(E)\,G(j\omega)\rvert = R$$
+//! $$\mathcal R(E, \omega) := E\\,\lvert 1 + N(E)\\,G(j\omega)\rvert = R$$
 //! (Gelb & Vander Velde, *Multiple-Input Describing Functions and Nonlinear System Design*,
 //! 1968, ch. 5, forced response and jump resonance; $N$ complex for elements with memory). The
-//! output is $Y = |N(E)\,E\,G(j\omega)|$ with phase $\arg\frac{NG}{1+NG}$ relative to $r$.
+//! output is $Y = |N(E)\\,E\\,G(j\omega)|$ with phase $\arg\frac{NG}{1+NG}$ relative to $r$.
 //!
 //! | entry point | what it gives |
 //! |---|---|
@@ -19,7 +19,7 @@
 //! ## Every root, with an argument
 //! At fixed $\omega$ the roots of $\mathcal R(E) = R$ are found from the **extrema** of
 //! $\mathcal R$: between two consecutive zeros of
-//! $$\mathcal R_E = \frac{\operatorname{Re}\big(\bar h\,(1 + m'(E)\,G)\big)}{|h|},\qquad h = E + m(E)G,\quad m = EN(E),$$
+//! $$\mathcal R_E = \frac{\operatorname{Re}\big(\bar h\\,(1 + m'(E)\\,G)\big)}{|h|},\qquad h = E + m(E)G,\quad m = EN(E),$$
 //! $\mathcal R$ is monotone, so each such piece holds at most one root, which Brent's method
 //! finds when the piece's ends bracket $R$. The zeros of $\mathcal R_E$ are bracketed by its sign
 //! changes on a logarithmic grid of $E$ (`points_per_decade`, plus the element's breakpoints)
@@ -45,11 +45,11 @@
 //!
 //! ## Stability
 //! A perturbation $\eta$ of the error phasor changes the element's output phasor by
-//! $N_1\eta + N_2\bar\eta$ with $N_1 = N + \tfrac E2N'(E)$, $N_2 = \tfrac E2N'(E)\,e^{2j\psi}$ (the
+//! $N_1\eta + N_2\bar\eta$ with $N_1 = N + \tfrac E2N'(E)$, $N_2 = \tfrac E2N'(E)\\,e^{2j\psi}$ (the
 //! incremental-input describing function of Gelb & Vander Velde 1968, ch. 5, with the
 //! conjugate term kept). A perturbation $\propto e^{\lambda t}$ then obeys
-//! $$\Delta(\lambda) = \big(1 + N_1G(\lambda + j\omega)\big)\big(1 + \bar N_1G(\lambda - j\omega)\big) - |N_2|^2\,G(\lambda + j\omega)\,G(\lambda - j\omega) = 0,$$
-//! and $\Delta(0) = |1 + G N_1|^2 - |G N_2|^2 = \operatorname{Re}\big(\overline{(1 + NG)}\,(1 + NG + EN'G)\big) = |1 + NG|\,\mathcal R_E$:
+//! $$\Delta(\lambda) = \big(1 + N_1G(\lambda + j\omega)\big)\big(1 + \bar N_1G(\lambda - j\omega)\big) - |N_2|^2\\,G(\lambda + j\omega)\\,G(\lambda - j\omega) = 0,$$
+//! and $\Delta(0) = |1 + G N_1|^2 - |G N_2|^2 = \operatorname{Re}\big(\overline{(1 + NG)}\\,(1 + NG + EN'G)\big) = |1 + NG|\\,\mathcal R_E$:
 //! $\Delta(0)$ has the sign of $d\mathcal R/dE$. Hence
 //!
 //! * **fold criterion** (Gelb & Vander Velde 1968, ch. 5; the jump-resonance condition of
@@ -132,7 +132,7 @@ pub enum StabilityBasis {
 pub struct ForcedSolution {
     /// $E$, the amplitude of the error $e = r - y$ at the element's input.
     pub error_amplitude: f64,
-    /// $Y = |N(E)\,E\,G(j\omega)|$.
+    /// $Y = |N(E)\\,E\\,G(j\omega)|$.
     pub output_amplitude: f64,
     /// $\arg\big(NG/(1 + NG)\big)$, the phase of $y$ relative to $r$, in $(-\pi, \pi]$ (0 when $Y = 0$).
     pub output_phase: f64,

@@ -7,9 +7,9 @@
 //! | [`numeric`] | Gauss–Legendre on pieces split at breakpoints / switching angles |
 //! | [`locus`] | the critical locus $-1/N(A)$ |
 //! | [`dual_input`] | $F_0(A, B)$ and $N_1(A, B)$, mean and fundamental for the input $B + A\sin\theta$ |
-//! | [`forced_response`] | the forced response to $R\sin\omega t$: every solution of $E\,\lvert 1 + N(E)G(j\omega)\rvert = R$, stability, jumps (folds located exactly), bands of three solutions |
+//! | [`forced_response`] | the forced response to $R\sin\omega t$: every solution of $E\\,\lvert 1 + N(E)G(j\omega)\rvert = R$, stability, jumps (folds located exactly), bands of three solutions |
 //! | [`gain_branches`] | the cycles of $1 + KN(A)G(j\omega) = 0$ over a grid of gains $K$, the folds in $K$ (by [`lure_continuation`]), the onset gain |
-//! | [`predict()`] | all solutions of $1 + N(A)\,G(j\omega) = 0$ (with a bias for an element that is not odd), Loeb stability, harmonic check, critical gain, hunting range |
+//! | [`predict()`] | all solutions of $1 + N(A)\\,G(j\omega) = 0$ (with a bias for an element that is not odd), Loeb stability, harmonic check, critical gain, hunting range |
 //!
 //! ```
 //! use lure_descfn::predict;

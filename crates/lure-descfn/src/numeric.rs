@@ -6,7 +6,7 @@
 //!
 //! * memoryless elements: at $\theta = \sin^{-1}(p/A)$ and $\pi - \sin^{-1}(p/A)$ for every
 //!   breakpoint $|p| < A$ of the characteristic; odd elements use quarter-wave symmetry,
-//!   $b_1 = \frac4\pi\int_0^{\pi/2} f(A\sin\theta)\sin\theta\,d\theta$, $a_1 = 0$; custom
+//!   $b_1 = \frac4\pi\int_0^{\pi/2} f(A\sin\theta)\sin\theta\\,d\theta$, $a_1 = 0$; custom
 //!   expressions are integrated adaptively on the pieces between the angles of their jumps
 //!   and kinks (located from the expression: the zeros of the arguments of `sgn`, `abs` and
 //!   `sqrt`, where those of `sat` are ±1).

@@ -1,4 +1,4 @@
-//! Limit-cycle prediction: every solution of $1 + N(A)\,G(j\omega) = 0$, and of its biased
+//! Limit-cycle prediction: every solution of $1 + N(A)\\,G(j\omega) = 0$, and of its biased
 //! form for an element without odd symmetry.
 //!
 //! * Real $N$ (memoryless odd elements): $G(j\omega)$ must be real, so $\omega$ is a real-axis
@@ -26,14 +26,14 @@
 //! $$\frac{\partial U}{\partial A}\frac{\partial V}{\partial \omega} - \frac{\partial U}{\partial \omega}\frac{\partial V}{\partial A} > 0,$$
 //! the analytic form of the chapter's rule (the locus, followed towards larger $A$, leaves the
 //! region encircled by $G$); the sign is fixed on Example 3 (stable). It is combined with the
-//! requirement that the other roots of the quasi-linear loop $D(s) + N(A)\,N_G(s) = 0$ lie in
+//! requirement that the other roots of the quasi-linear loop $D(s) + N(A)\\,N_G(s) = 0$ lie in
 //! the left half-plane (checked for rational $G$), so that plants with integrators, unstable
 //! poles or complex $N$ are judged correctly. With a bias the judgment is made on the averaged
 //! (slowly varying) dynamics of amplitude and bias (Gelb & Vander Velde 1968, ch. 6; the same
 //! perturbation as Loeb's). A perturbation $\delta A, \delta B$ changes $1 + N_1G$ by
 //! $G(N_{1,A}\delta A + N_{1,B}\delta B)$, which Loeb's argument turns into the amplitude rate
 //! $\dot{\delta A} = -\frac{A}{|F_\omega|^2}(L_A\delta A + L_B\delta B)$ with
-//! $L_X = \operatorname{Im}(\overline{GN_{1,X}}F_\omega)$, $F_\omega = N_1\,dG/d\omega$; the bias moves
+//! $L_X = \operatorname{Im}(\overline{GN_{1,X}}F_\omega)$, $F_\omega = N_1\\,dG/d\omega$; the bias moves
 //! through the plant's DC behaviour. With one integrator, $G \approx K_0/s$:
 //! $\dot{\delta B} = -K_0(F_{0,A}\delta A + F_{0,B}\delta B)$, and the cycle is stable when this
 //! $2\times2$ system is (negative trace, positive determinant). With a finite $G(0)$ the bias
@@ -91,7 +91,7 @@ pub struct LimitCycle {
     /// Loeb's determinant $U_A V_\omega - U_\omega V_A$ (positive: stable); with a bias, with
     /// the bias following the amplitude through its balance.
     pub loeb: f64,
-    /// Whether the remaining roots of $D + N\,N_G$ are in the open left half-plane (`None` for
+    /// Whether the remaining roots of $D + N\\,N_G$ are in the open left half-plane (`None` for
     /// a plant with dead time, where it is not checked).
     pub other_roots_stable: Option<bool>,
     /// The verdict: Loeb positive (with a bias: the averaged amplitude-and-bias dynamics
@@ -145,7 +145,7 @@ pub struct AmplitudeSearch {
 pub struct Prediction {
     /// Predicted limit cycles, ascending amplitude.
     pub limit_cycles: Vec<LimitCycle>,
-    /// $\inf\{\kappa > 0 : \kappa G \text{ meets } -1/N\}$; `None` when no $\kappa$ does.
+    /// $\inf\\{\kappa > 0 : \kappa G \text{ meets } -1/N\\}$; `None` when no $\kappa$ does.
     pub critical_gain: Option<f64>,
     /// Every $\kappa > 0$ for which $\kappa G$ meets the locus (a cycle is predicted for the
     /// loop $\kappa G$), as disjoint intervals, ascending; empty when no gain does.
@@ -551,7 +551,7 @@ fn assess(g: &Tf, e: &Element, a: f64, w: f64) -> Result<LimitCycle, DfError> {
     })
 }
 
-/// Roots of $D(s) + n\,N_G(s)$ other than those at $\pm j\omega$ ($+j\omega$ only for complex
+/// Roots of $D(s) + n\\,N_G(s)$ other than those at $\pm j\omega$ ($+j\omega$ only for complex
 /// $n$) all have negative real part.
 fn other_roots_stable(g: &Tf, n: Complex64, w: f64) -> Result<bool, DfError> {
     let mut r = loop_roots(g, n)?;
@@ -567,7 +567,7 @@ fn other_roots_stable(g: &Tf, n: Complex64, w: f64) -> Result<bool, DfError> {
     Ok(r.iter().all(|z| z.re < -1e-9 * (1.0 + z.norm())))
 }
 
-/// The roots of $D(s) + n\,N_G(s)$.
+/// The roots of $D(s) + n\\,N_G(s)$.
 fn loop_roots(g: &Tf, n: Complex64) -> Result<Vec<Complex64>, DfError> {
     let d = g.den().coeffs();
     let num = g.num().coeffs();
@@ -1430,7 +1430,7 @@ fn locus_start_meets_low_frequency_asymptote(g: &Tf, e: &Element) -> Result<bool
     Ok(angle <= 1e-9)
 }
 
-/// Frequencies $\omega \in (0, \omega_{\max}]$ where $n\,G(j\omega)$ is real.
+/// Frequencies $\omega \in (0, \omega_{\max}]$ where $n\\,G(j\omega)$ is real.
 fn real_product_frequencies(g: &Tf, n: Complex64, wmax: f64) -> Result<Vec<f64>, DfError> {
     if g.is_rational() {
         let (nr, ni) = g.num().split_imaginary_axis();

@@ -10,7 +10,7 @@
 //!   $f(x) = kx + d(x)$ with $|d| \le D$ (a relay: $k = 0$, $D = M$; a dead zone: $k = K$,
 //!   $D = K\delta$; the quantiser: $k = 1$, $D = q/2$; backlash on its output: $k = K$,
 //!   $D = Kb/2$), so
-//!   $$|N(A) - k| \le \frac{1}{\pi A}\int_0^{2\pi} |d|\,|\sin\theta|\,d\theta \le \frac{4D}{\pi A}$$
+//!   $$|N(A) - k| \le \frac{1}{\pi A}\int_0^{2\pi} |d|\\,|\sin\theta|\\,d\theta \le \frac{4D}{\pi A}$$
 //!   (for an element with memory the same bound holds for $|N - k|$ with $N$ complex). Hence
 //!   $N(A) = n^*$ has no root beyond $A = 4D/(\pi|n^* - k|)$: the amplitude search is cut
 //!   there, wherever the loop puts its target $n^* = -1/G(j\omega)$.

@@ -3,7 +3,7 @@
 //! The controller (Åström & Hägglund, *Advanced PID Control*, 2006, §3.5 and §6.3): with
 //! $e = r - y$,
 //! $$v = K_p e + I + D,\qquad \dot I = \frac{K_p}{T_i}e + \frac{u - v}{T_t}\ \text{(back-calculation)},
-//! \qquad D = -\frac{K_pT_ds}{1 + sT_d/N}\,y,\qquad u = \operatorname{sat}(v),$$
+//! \qquad D = -\frac{K_pT_ds}{1 + sT_d/N}\\,y,\qquad u = \operatorname{sat}(v),$$
 //! (derivative on the measurement, filtered). Three integrator rules are compared:
 //!
 //! * [`AntiWindup::None`]: $\dot I = K_pe/T_i$ — the integral winds up while $u$ is saturated;
@@ -94,9 +94,9 @@ pub struct StepMetrics {
     pub peak_time: f64,
     /// First time $y$ reaches 90 % of the step (`None` if never).
     pub rise_time: Option<f64>,
-    /// Last time $|y - r| > 2\,\%$ of the step (`None` when it never settles in the run).
+    /// Last time $|y - r| > 2\\,\\%$ of the step (`None` when it never settles in the run).
     pub settling_time: Option<f64>,
-    /// $\int_0^T |e|\,dt$ (trapezoidal on the samples).
+    /// $\int_0^T |e|\\,dt$ (trapezoidal on the samples).
     pub iae: f64,
     /// Fraction of the run with the actuator saturated: $v$ at or beyond a limit (to $10^{-9}$ of
     /// the actuator's range) at two consecutive samples.

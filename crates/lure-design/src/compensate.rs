@@ -11,8 +11,8 @@
 //!   $\omega_z = \omega_h/10$: unit gain at low frequency (the steady-state accuracy is kept),
 //!   the largest $\beta$ that achieves the margin (found by bisection);
 //! * a lead $C = (1 + s/\omega_z)/(1 + s/\omega_p)$, $\omega_p = \alpha\omega_z$, centred at
-//!   $\sqrt{\omega_z\omega_p} \in \{\omega_h/2, \omega_h, 2\omega_h\}$ with
-//!   $\alpha \in \{2, 4, 8, 16\}$: the best of the grid, reported when it meets the margin.
+//!   $\sqrt{\omega_z\omega_p} \in \\{\omega_h/2, \omega_h, 2\omega_h\\}$ with
+//!   $\alpha \in \\{2, 4, 8, 16\\}$: the best of the grid, reported when it meets the margin.
 //!
 //! The describing function is an approximation, so each candidate is verified by an
 //! event-exact simulation of the compensated loop started on the predicted cycle's amplitude:

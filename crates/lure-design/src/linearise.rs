@@ -1,11 +1,11 @@
 //! Feedback linearisation of the pendulum
-//! $\ddot\theta = -a\sin\theta - c\,\dot\theta + b\,u$ ($a = g/l$, $c$ the damping per unit
+//! $\ddot\theta = -a\sin\theta - c\\,\dot\theta + b\\,u$ ($a = g/l$, $c$ the damping per unit
 //! inertia, $b = 1/(ml^2)$).
 //!
 //! The control cancels the nonlinearity with the controller's model $(\hat a, \hat c, \hat b)$
 //! and places the poles of the remaining double integrator (Isidori, *Nonlinear Control
 //! Systems*, 1995, §4.2; Slotine & Li 1991, §6.1):
-//! $$u = \frac{1}{\hat b}\big(\hat a\sin\theta + \hat c\,\dot\theta - k_1\theta - k_2\dot\theta\big),
+//! $$u = \frac{1}{\hat b}\big(\hat a\sin\theta + \hat c\\,\dot\theta - k_1\theta - k_2\dot\theta\big),
 //! \qquad k_1 = \omega_n^2,\ k_2 = 2\zeta\omega_n .$$
 //! With an exact model the closed loop is the linear $\ddot\theta + k_2\dot\theta + k_1\theta = 0$
 //! globally — the pendulum's saddles at $\theta = \pm\pi$ disappear. With a wrong model the

@@ -3,7 +3,7 @@
 //! By Pontryagin's maximum principle the optimal control takes only the values $\pm U$ and
 //! switches at most once, on the switching curve $x = -\dot x|\dot x|/(2U)$ (Pontryagin et al.
 //! 1962; Athans & Falb, *Optimal Control*, 1966, §7.2): in feedback form
-//! $$u = -U\operatorname{sgn}\!\Big(x + \frac{\dot x|\dot x|}{2U}\Big),$$
+//! $$u = -U\operatorname{sgn}\\!\Big(x + \frac{\dot x|\dot x|}{2U}\Big),$$
 //! with $u = -U\operatorname{sgn}\dot x$ on the curve itself. From a point above the curve
 //! ($\sigma > 0$) the minimum time is
 //! $$t^* = \frac{\dot x_0 + 2\sqrt{U x_0 + \dot x_0^2/2}}{U},$$

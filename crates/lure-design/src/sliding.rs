@@ -1,9 +1,9 @@
 //! Sliding-mode control of a plant in controllable canonical form.
 //!
-//! The plant $y^{(n)} + a_{n-1}y^{(n-1)} + \dots + a_0y = b_0\,(u + d(t))$ — the transfer
+//! The plant $y^{(n)} + a_{n-1}y^{(n-1)} + \dots + a_0y = b_0\\,(u + d(t))$ — the transfer
 //! function $b_0/P(s)$ — with state $x = (y, \dot y, \dots, y^{(n-1)})$. The switching function
 //! is a Hurwitz polynomial in $d/dt$,
-//! $$s = c(\tfrac{d}{dt})\,y = c_0y + c_1\dot y + \dots + c_{n-1}y^{(n-1)},\qquad c_{n-1} > 0,$$
+//! $$s = c(\tfrac{d}{dt})\\,y = c_0y + c_1\dot y + \dots + c_{n-1}y^{(n-1)},\qquad c_{n-1} > 0,$$
 //! and the control $u = -M\operatorname{sgn}(s)$ (or $-M\operatorname{sat}(s/\varphi)$ with a
 //! boundary layer). Two first-order conventions are in use and both are supported:
 //!
@@ -13,7 +13,7 @@
 //!   $\lambda$.
 //!
 //! Higher orders use $c(p) = (p + \lambda)^{n-1}$ or any Hurwitz coefficients. Once on the
-//! surface the motion obeys $c(d/dt)\,y = 0$ whatever the plant coefficients and the matched
+//! surface the motion obeys $c(d/dt)\\,y = 0$ whatever the plant coefficients and the matched
 //! disturbance (the invariance of sliding modes; Utkin 1977, Slotine & Li 1991, §7.1), as long
 //! as the equivalent control $u_{eq} = -k^TAx/(k^Tb) - d$ stays inside $[-M, M]$.
 //!
@@ -79,7 +79,7 @@ impl Surface {
         Ok(Surface { coeffs: c, description })
     }
 
-    /// $s = (1 + \lambda\,d/dt)^{m}y$: for a second-order plant $s = y + \lambda\dot y$
+    /// $s = (1 + \lambda\\,d/dt)^{m}y$: for a second-order plant $s = y + \lambda\dot y$
     /// (Problem 10), time constant $\lambda$.
     ///
     /// # Errors
@@ -231,7 +231,7 @@ pub struct SlidingReport {
     /// The same deviation, absolute (in the units of $y$).
     pub sliding_deviation_abs: Option<f64>,
     /// The scale the relative deviation is taken against: the largest
-    /// $\|(y, \dots, y^{(n-2)})\|_\infty$ (for a first-order plant $|y|$) from $t = 0$ to the end
+    /// $\\|(y, \dots, y^{(n-2)})\\|_\infty$ (for a first-order plant $|y|$) from $t = 0$ to the end
     /// of the first sliding interval. It does not vanish when the motion comes to rest on the
     /// surface, as the state at the sliding point may.
     pub deviation_scale: Option<f64>,
@@ -239,7 +239,7 @@ pub struct SlidingReport {
     pub equivalent_control_margin: Option<f64>,
     /// Largest $|s|$ after the reaching time.
     pub max_s_after_reaching: Option<f64>,
-    /// With a boundary layer: the bound $\varphi\,\|h\|_1$ on $|y|$ once inside the layer.
+    /// With a boundary layer: the bound $\varphi\\,\\|h\\|_1$ on $|y|$ once inside the layer.
     pub layer_output_bound: Option<f64>,
     /// The steady chattering, when the run ends oscillating steadily.
     pub chattering: Option<Chattering>,

@@ -81,7 +81,7 @@ impl Interval {
         Interval { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
     }
 
-    /// $\{x^2\}$ (tighter than $x \cdot x$).
+    /// $\\{x^2\\}$ (tighter than $x \cdot x$).
     pub fn sqr(self) -> Interval {
         let (a, c) = (self.lo * self.lo, self.hi * self.hi);
         if self.lo <= 0.0 && self.hi >= 0.0 {

@@ -20,12 +20,12 @@
 //!
 //! *Rational plants given by coefficients*: write $N(j\omega_0\sigma) = N_r + jN_i$ and
 //! $D(j\omega_0\sigma) = D_r + jD_i$ (real polynomials in $\sigma$). Then
-//! $$\operatorname{Im}\big(e^{j\alpha}G\big) = c \iff P_c(\sigma) = \cos\alpha\,(N_iD_r - N_rD_i) + \sin\alpha\,(N_rD_r + N_iD_i) - c\,(D_r^2 + D_i^2) = 0,$$
+//! $$\operatorname{Im}\big(e^{j\alpha}G\big) = c \iff P_c(\sigma) = \cos\alpha\\,(N_iD_r - N_rD_i) + \sin\alpha\\,(N_rD_r + N_iD_i) - c\\,(D_r^2 + D_i^2) = 0,$$
 //! a real polynomial whose positive roots are found exactly (companion eigenvalues, Newton
 //! polish) rather than by scanning a grid. A coefficient of $P_c$ is taken as zero when it is
 //! below the rounding level of the terms that formed *that* coefficient (so no legitimate
 //! coefficient is lost however widely the coefficients spread). For $c = 0$, $\alpha = 0$,
-//! $P_0$ is odd, $P_0(\sigma) = \sigma\,Q(\sigma^2)$, and the roots are taken from $Q$. Roots where
+//! $P_0$ is odd, $P_0(\sigma) = \sigma\\,Q(\sigma^2)$, and the roots are taken from $Q$. Roots where
 //! $D(j\omega) = 0$ (poles on the imaginary axis) are not crossings. When $P_c$ vanishes
 //! identically (for instance $G = 1/s^2$, whose response is real at every frequency) the result
 //! is flagged as degenerate. From order 7 on, a logarithmic scan of the directly evaluated
@@ -120,7 +120,7 @@ impl Tf {
     /// Every $\omega \in (0, \omega_{\max}]$ where $\operatorname{Im}\big(e^{j\alpha}G(j\omega)\big)
     /// = c$ ($\alpha$ = `rotation` in radians). With $c = 0$ these are the frequencies where
     /// $e^{j\alpha}G$ is real, i.e. where $\arg G \equiv -\alpha \pmod\pi$ — for instance where
-    /// $N\,G$ is real for a complex describing function $N = |N|e^{j\alpha}$. The crossings
+    /// $N\\,G$ is real for a complex describing function $N = |N|e^{j\alpha}$. The crossings
     /// report $G$ itself (not rotated).
     ///
     /// # Errors

@@ -3,11 +3,11 @@
 //! | item | defining relation |
 //! |---|---|
 //! | [`Poly`] | $p(s) = \sum_k c_k s^k$; roots by companion-matrix eigenvalues ([`roots`]) |
-//! | [`Tf`] | $G(s) = \dfrac{N(s)}{D(s)}\,e^{-sT}$, $\deg N \le \deg D$, $T \ge 0$ |
+//! | [`Tf`] | $G(s) = \dfrac{N(s)}{D(s)}\\,e^{-sT}$, $\deg N \le \deg D$, $T \ge 0$ |
 //! | [`Factors`] | $k\prod(s - z_i)/\prod(s - p_i)$, kept by a plant given in that form |
 //! | [`roots::RootDisc`] | a disc holding a known number of roots of every nearby polynomial (Pellet) |
 //! | [`StateSpace`] | $\dot x = Ax + Bu,\ y = Cx + Du$ (controllable canonical form) |
-//! | [`Crossings`] | $\{\omega > 0 : \operatorname{Im} G(j\omega) = c\}$, exact for rational $G$ |
+//! | [`Crossings`] | $\\{\omega > 0 : \operatorname{Im} G(j\omega) = c\\}$, exact for rational $G$ |
 //! | [`NyquistPoint`] | samples of $G(j\omega)$ refined where the plot bends |
 //! | [`schur::RealSchur`] | $A = UTU^T$, $U$ orthogonal, $T$ quasi-triangular (multishift QR) |
 //!

@@ -1,5 +1,5 @@
 //! Crossings of $\operatorname{Im}\big(e^{j\alpha}G(j\omega)\big) = c$ for a plant in factored
-//! form $G(s) = k\prod(s - z_i)/\prod(s - p_i)\,e^{-sT}$, by a certified subdivision of the
+//! form $G(s) = k\prod(s - z_i)/\prod(s - p_i)\\,e^{-sT}$, by a certified subdivision of the
 //! frequency axis.
 //!
 //! # Method

@@ -111,7 +111,7 @@ impl Poly {
         Poly::from_ascending(self.c.iter().enumerate().skip(1).map(|(k, ck)| k as f64 * ck).collect())
     }
 
-    /// $p(s)\,q(s)$.
+    /// $p(s)\\,q(s)$.
     pub fn mul(&self, q: &Poly) -> Poly {
         if self.is_zero() || q.is_zero() {
             return Poly::default();
@@ -133,7 +133,7 @@ impl Poly {
         )
     }
 
-    /// $a\,p(s)$.
+    /// $a\\,p(s)$.
     pub fn scale(&self, a: f64) -> Poly {
         Poly::from_ascending(self.c.iter().map(|ck| a * ck).collect())
     }
@@ -143,7 +143,7 @@ impl Poly {
         self.add(&q.scale(-1.0))
     }
 
-    /// Splits $p(j\omega) = R(\omega) + j\,I(\omega)$ into two real polynomials in $\omega$.
+    /// Splits $p(j\omega) = R(\omega) + j\\,I(\omega)$ into two real polynomials in $\omega$.
     ///
     /// With $j^k$ cycling through $1, j, -1, -j$: $R$ takes the even powers with alternating
     /// signs and $I$ the odd ones.
@@ -166,7 +166,7 @@ impl Poly {
         crate::roots::roots(self)
     }
 
-    /// The polynomial $|p|(x) = \sum_k |c_k|\,x^k$ of the coefficients' magnitudes: the
+    /// The polynomial $|p|(x) = \sum_k |c_k|\\,x^k$ of the coefficients' magnitudes: the
     /// coefficient-wise scale of the terms that make up $p$ (rounding errors of sums and
     /// products are small multiples of $\varepsilon$ times it).
     pub fn abs(&self) -> Poly {
@@ -174,7 +174,7 @@ impl Poly {
     }
 
     /// The polynomial in the non-dimensional variable $\sigma = s/2^e$:
-    /// returns $(\hat p, E)$ with $p(2^e\sigma) = 2^E\,\hat p(\sigma)$ and the largest
+    /// returns $(\hat p, E)$ with $p(2^e\sigma) = 2^E\\,\hat p(\sigma)$ and the largest
     /// coefficient of $\hat p$ in $[1, 2)$.
     ///
     /// Scaling by a power of two is exact (no rounding) unless a coefficient of $\hat p$ falls
@@ -223,7 +223,7 @@ pub(crate) fn exponent(x: f64) -> i32 {
     }
 }
 
-/// $x\,2^k$, exact whenever the result is a normal double, in steps that never overflow an
+/// $x\\,2^k$, exact whenever the result is a normal double, in steps that never overflow an
 /// intermediate.
 pub(crate) fn ldexp(x: f64, k: i32) -> f64 {
     let mut x = x;

@@ -76,7 +76,7 @@ pub struct RootDisc {
 
 /// Inclusion discs for the computed `roots` of `p`: discs that each hold exactly `count` roots of
 /// $p$ and of every polynomial whose coefficients differ from those of $p$ by at most
-/// $\delta = (4n + 5)\,\varepsilon$ relative to each (the rounding of the coefficients plus that
+/// $\delta = (4n + 5)\\,\varepsilon$ relative to each (the rounding of the coefficients plus that
 /// of this computation), and the flag `complete`: the discs are pairwise disjoint and their counts
 /// add up to the degree, so that every root lies in one of them.
 ///

@@ -21,7 +21,7 @@ impl StateSpace {
     /// Controllable canonical form of a rational $G = N/D$ with monic
     /// $D = s^n + a_{n-1}s^{n-1} + \dots + a_0$ and $N = b_n s^n + \dots + b_0$:
     ///
-    /// $$A = \begin{bmatrix} 0 & 1 & & \\ & \ddots & \ddots & \\ & & 0 & 1 \\ -a_0 & -a_1 & \cdots & -a_{n-1}\end{bmatrix},\quad
+    /// $$A = \begin{bmatrix} 0 & 1 & & \\\\ & \ddots & \ddots & \\\\ & & 0 & 1 \\\\ -a_0 & -a_1 & \cdots & -a_{n-1}\end{bmatrix},\quad
     /// B = e_n,\quad C_k = b_k - b_n a_k,\quad D = b_n .$$
     ///
     /// # Errors

@@ -1,4 +1,4 @@
-//! Transfer functions $G(s) = \dfrac{N(s)}{D(s)}\,e^{-sT}$.
+//! Transfer functions $G(s) = \dfrac{N(s)}{D(s)}\\,e^{-sT}$.
 //!
 //! # Form and scale
 //! A plant keeps the form it was given in. Built from coefficients ([`Tf::new`]) it is the ratio
@@ -20,7 +20,7 @@ use crate::ss::StateSpace;
 use num_complex::Complex64;
 
 /// Relative distance from the imaginary axis below which a pole counts as on the axis:
-/// $|\operatorname{Re} p| \le 10^{-10}\,|p|$.
+/// $|\operatorname{Re} p| \le 10^{-10}\\,|p|$.
 pub const AXIS_TOLERANCE: f64 = 1e-10;
 
 /// Relative error bound above which a root of an expanded polynomial counts as not determined
@@ -331,7 +331,7 @@ impl Tf {
         self.eval(Complex64::new(0.0, w))
     }
 
-    /// $dG(j\omega)/d\omega = j\,G'(j\omega)$ with $G' = (N'D - ND')/D^2 - T\,G$.
+    /// $dG(j\omega)/d\omega = j\\,G'(j\omega)$ with $G' = (N'D - ND')/D^2 - T\\,G$.
     pub fn freq_derivative(&self, w: f64) -> Complex64 {
         let s = Complex64::new(0.0, w);
         if let Some(f) = &self.factors {
@@ -632,7 +632,7 @@ fn relative_worst(roots: &[Complex64], bounds: &[f64]) -> f64 {
 }
 
 /// $N(z)/D(z)$ by Horner's rule, or, when that overflows, as
-/// $z^{n_N - n_D}\,\tilde N(1/z)/\tilde D(1/z)$ with $\tilde p(w) = w^{\deg p}p(1/w)$ (the
+/// $z^{n_N - n_D}\\,\tilde N(1/z)/\tilde D(1/z)$ with $\tilde p(w) = w^{\deg p}p(1/w)$ (the
 /// reversed coefficients), whose values stay bounded for large $|z|$.
 fn ratio(num: &Poly, den: &Poly, z: Complex64) -> Complex64 {
     let r = num.eval_complex(z) / den.eval_complex(z);

@@ -52,7 +52,7 @@ pub struct Certificate {
     pub hurwitz: Option<bool>,
     /// The exact solution $P$ proved positive definite, or proved not.
     pub positive_definite: Option<bool>,
-    /// A rigorous bound on $\|P - P_{\text{reported}}\|_F$ for the exact $P$ (when $A$ is
+    /// A rigorous bound on $\\|P - P_{\text{reported}}\\|_F$ for the exact $P$ (when $A$ is
     /// proved Hurwitz and the bound is finite).
     pub error_bound: Option<f64>,
     /// The proved $\beta$ of the refined residual of the matrix used for the Hurwitz proof,

@@ -7,7 +7,7 @@
 //! pivot enclosure $\le 0$ after positive ones proves that a leading minor is $\le 0$. A
 //! rounding-level ambiguity is reported as undecided, never as a yes or no. The test is
 //! invariant under diagonal scaling by powers of two, so a matrix such as
-//! $\begin{bmatrix}1/2 & 2.5\cdot10^9\\ 2.5\cdot10^9 & 2.5\cdot10^{19}\end{bmatrix}$, positive
+//! $\begin{bmatrix}1/2 & 2.5\cdot10^9\\\\ 2.5\cdot10^9 & 2.5\cdot10^{19}\end{bmatrix}$, positive
 //! definite with condition number $10^{20}$, is decided.
 //!
 //! The eigenvalues come from the cyclic Jacobi method with the relative off-diagonal test
@@ -218,7 +218,7 @@ pub fn jacobi_eigenvalues(p: &DMatrix<f64>) -> Option<Vec<f64>> {
     None
 }
 
-/// Whether every symmetric matrix $\begin{bmatrix}a & b\\ b & d\end{bmatrix}$ with entries in the
+/// Whether every symmetric matrix $\begin{bmatrix}a & b\\\\ b & d\end{bmatrix}$ with entries in the
 /// given intervals is negative definite: $a^{hi} < 0$, $d^{hi} < 0$ and
 /// $a^{hi}d^{hi} > \max b^2$ (then $ad - b^2 > 0$ for every choice, since $|a| \ge |a^{hi}|$),
 /// with the product and the square rounded in the safe direction.

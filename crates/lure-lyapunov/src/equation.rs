@@ -23,7 +23,7 @@
 //! $A$ (discrete: $\lambda_i\lambda_j \ne 1$). The closest pair is compared, before solving,
 //! with the accuracy of the computed eigenvalues themselves: $\delta_i = \eta$ plus the
 //! rounding of a $2\times2$ block's eigenvalue formula, where $\eta$ estimates the backward error
-//! of the Schur form, $2nu\|B\|_F$ ($u$ the unit roundoff), and is $0$ when the Schur form is
+//! of the Schur form, $2nu\\|B\\|_F$ ($u$ the unit roundoff), and is $0$ when the Schur form is
 //! exact (a triangular or diagonal $B$, for which $U$ is a signed permutation and $T$ holds $B$'s
 //! entries). A pair with $|\lambda_i + \lambda_j| \le \delta_i + \delta_j$ is reported as
 //! [`LyapunovError::Singular`]; the decision is relative to the eigenvalues' own accuracy, so
@@ -50,14 +50,14 @@ pub enum Kind {
 pub struct LyapunovSolution {
     /// $P$ (symmetric).
     pub p: DMatrix<f64>,
-    /// Normalised residual $\|A^TP + PA + Q\|_F / (2\|A\|_F\|P\|_F + \|Q\|_F)$ (discrete:
-    /// $\|A^TPA - P + Q\|_F / (\|A\|_F^2\|P\|_F + \|P\|_F + \|Q\|_F)$).
+    /// Normalised residual $\\|A^TP + PA + Q\\|_F / (2\\|A\\|_F\\|P\\|_F + \\|Q\\|_F)$ (discrete:
+    /// $\\|A^TPA - P + Q\\|_F / (\\|A\\|_F^2\\|P\\|_F + \\|P\\|_F + \\|Q\\|_F)$).
     pub residual: f64,
-    /// Estimate of $\operatorname{sep}(A^T, -A) = \min_{\|X\|_F=1}\|A^TX + XA\|_F$: the smaller of
-    /// $\min|\lambda_i + \lambda_j|$ and $\|Q\|_F/\|P\|_F$ (both upper bounds of sep).
+    /// Estimate of $\operatorname{sep}(A^T, -A) = \min_{\\|X\\|_F=1}\\|A^TX + XA\\|_F$: the smaller of
+    /// $\min|\lambda_i + \lambda_j|$ and $\\|Q\\|_F/\\|P\\|_F$ (both upper bounds of sep).
     pub sep: f64,
     /// First-order estimate of the absolute error of $P$ in the Frobenius norm,
-    /// $\|R\|_F/\operatorname{sep}$ with $R$ the unnormalised residual (not a bound: `sep` is
+    /// $\\|R\\|_F/\operatorname{sep}$ with $R$ the unnormalised residual (not a bound: `sep` is
     /// estimated from above; [`crate::certify`] gives a rigorous bound).
     pub error_bound: f64,
     /// Eigenvalues of $A$.
@@ -497,7 +497,7 @@ fn sylvester_base(
 }
 
 /// Solves $T^TX + XT = R$ on the diagonal range `(r0, m)` of $T$ in place of the symmetric `c`,
-/// recursively: with $T = \begin{bmatrix}T_{11} & T_{12}\\ 0 & T_{22}\end{bmatrix}$,
+/// recursively: with $T = \begin{bmatrix}T_{11} & T_{12}\\\\ 0 & T_{22}\end{bmatrix}$,
 /// $T_{11}^TX_{11} + X_{11}T_{11} = R_{11}$, then the Sylvester equation
 /// $T_{11}^TX_{12} + X_{12}T_{22} = R_{12} - X_{11}T_{12}$, then
 /// $T_{22}^TX_{22} + X_{22}T_{22} = R_{22} - W - W^T$ with $W = T_{12}^TX_{12}$ (Jonsson &

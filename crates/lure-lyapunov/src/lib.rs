@@ -8,7 +8,7 @@
 //! | [`definiteness`] | interval $LDL^T$ (proved $P \succ 0$ or not, else undecided); Sylvester's minors $\det P_{1:k,1:k}$ |
 //! | [`vdot()`] | $\dot V = \nabla V\cdot f$ and its sign on a region: certified counterexamples, interval proofs |
 //! | [`krasovskii()`] | $V = f^TPf$: $J^TP + PJ \prec 0$ on a region, proved by interval arithmetic |
-//! | [`roa()`] | the largest $c$ with $\{V \le c\} \subset \{\dot V < 0\}\cup\{0\}$, proved by interval arithmetic |
+//! | [`roa()`] | the largest $c$ with $\\{V \le c\\} \subset \\{\dot V < 0\\}\cup\\{0\\}$, proved by interval arithmetic |
 
 //!
 //! ```

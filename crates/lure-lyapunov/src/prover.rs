@@ -1,7 +1,7 @@
 //! Proofs of $\dot V(x) < 0$ for every $x \ne 0$ of a region, by interval branch and bound in
 //! "square polar" coordinates, and certified counterexamples.
 //!
-//! Every $x \ne 0$ is $x = su$ with $s = \|x\|_\infty > 0$ and $u$ on the boundary of the unit
+//! Every $x \ne 0$ is $x = su$ with $s = \\|x\\|_\infty > 0$ and $u$ on the boundary of the unit
 //! square (four edges, $u = (\pm1, \tau)$ or $(\tau, \pm1)$, $\tau \in [-1, 1]$). Boxes in
 //! $(s, \tau)$ are tested, bisected, and discarded when outside the region. The sign of
 //! $\dot V$ on a box is decided by the first of these that succeeds:
@@ -9,7 +9,7 @@
 //! * **Polynomial $\dot V$** (an exact expansion, [`crate::rigor::Poly`]): with $m$ the lowest
 //!   degree present, $\dot V(su) = s^m\sum_k s^{k-m}H_k(u)$, and the sum is enclosed over the
 //!   box, $s = 0$ included. This decides degenerate minima at the origin of any order (Example
-//!   5's $\dot V = -2\|x\|^4$) at every scale, since nothing of the size of $s^m$ is ever
+//!   5's $\dot V = -2\\|x\\|^4$) at every scale, since nothing of the size of $s^m$ is ever
 //!   formed.
 //! * **Direct enclosure** of $\dot V$ over the box's $x$-range (for $s > 0$), and for smooth
 //!   $\dot V$ the mean-value form $\dot V(m) + \nabla\dot V(X)\cdot(X - m)$ about the box's

@@ -212,7 +212,7 @@ pub fn mul(x: Interval, y: Interval) -> Interval {
     }
 }
 
-/// $\{v^2 : v \in x\}$.
+/// $\\{v^2 : v \in x\\}$.
 pub fn sqr(x: Interval) -> Interval {
     if x.is_nan() {
         return nan();
@@ -409,7 +409,7 @@ pub fn smooth(e: &Expr) -> bool {
     }
 }
 
-/// $\dot V = \partial_1V\,f_1 + \partial_2V\,f_2$ as an exact tree (see [`deriv`]).
+/// $\dot V = \partial_1V\\,f_1 + \partial_2V\\,f_2$ as an exact tree (see [`deriv`]).
 pub fn vdot_exact(v: &Expr, f: [&Expr; 2]) -> Expr {
     tidy(Expr::Add(b(Expr::Mul(b(deriv(v, 0)), b(f[0].clone()))), b(Expr::Mul(b(deriv(v, 1)), b(f[1].clone())))))
 }

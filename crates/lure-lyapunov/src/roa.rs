@@ -1,18 +1,18 @@
-//! Region-of-attraction estimates $\{V \le c\}$ for planar systems with $V = x^TPx$.
+//! Region-of-attraction estimates $\\{V \le c\\}$ for planar systems with $V = x^TPx$.
 //!
-//! The true bound is $c^* = \min\{V(x) : \dot V(x) = 0,\ x \ne 0\}$ (and the level set must fit
+//! The true bound is $c^* = \min\\{V(x) : \dot V(x) = 0,\ x \ne 0\\}$ (and the level set must fit
 //! in the window). A search along rays approaches $c^*$ from above (a ray stops at the first
 //! point where $\dot V \ge 0$ is *proved*, so rounding noise near the origin does not stop it),
 //! so its result is only a candidate; the inclusion $\{V \le c\} \subset \{\dot V < 0\} \cup
 //! \{0\}$ is then **proved** by interval branch and bound ([`crate::prover`]: boxes in
-//! $x = su$, $s = \|x\|_\infty$, discarded when $V > c$ on them, accepted when $\dot V < 0$ on
+//! $x = su$, $s = \\|x\\|_\infty$, discarded when $V > c$ on them, accepted when $\dot V < 0$ on
 //! them — through the exact polynomial expansion of $\dot V$ when it is a polynomial, so that
-//! degenerate minima such as Example 5's $\dot V = -2\|x\|^4$ are decided at every scale, or
+//! degenerate minima such as Example 5's $\dot V = -2\\|x\\|^4$ are decided at every scale, or
 //! through the second-order mean-value form near the origin for smooth systems). The inclusion
 //! in the window is proved by $c \le$ a rigorous lower bound of the window's own level (the
 //! minimum of $V$ on the window's edge lines, $a^2\det P/p_{22}$ and $b^2\det P/p_{11}$, in
 //! interval arithmetic). When the proof fails, $c$ is backed off and the proof repeated; a
-//! proof that finds a certified point with $\dot V \ge 0$ inside $\{V \le c\}$ backs $c$ off to
+//! proof that finds a certified point with $\dot V \ge 0$ inside $\\{V \le c\\}$ backs $c$ off to
 //! below that point's level at once. The estimate is planar.
 
 use crate::certify::solve_continuous_certified;
@@ -27,9 +27,9 @@ use nalgebra::DMatrix;
 /// Which constraint binds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LimitedBy {
-    /// $\{V \le c\}$ touches $\{\dot V \ge 0\}$.
+    /// $\\{V \le c\\}$ touches $\\{\dot V \ge 0\\}$.
     Vdot,
-    /// $\{V \le c\}$ touches the window's edge.
+    /// $\\{V \le c\\}$ touches the window's edge.
     Window,
 }
 
@@ -296,7 +296,7 @@ fn ray_candidate(prover: &Prover, p: [[f64; 2]; 2], cap: f64) -> f64 {
     best
 }
 
-/// Interval branch and bound: $\dot V < 0$ on $\{V \le c\}\setminus\{0\}$, at most 400 000
+/// Interval branch and bound: $\dot V < 0$ on $\\{V \le c\\}\setminus\\{0\\}$, at most 400 000
 /// boxes. Returns the outcome and the number of boxes examined.
 fn prove(prover: &Prover, p: [[f64; 2]; 2], det: Interval, c: f64) -> (Outcome, usize) {
     // The level set lies in |x1| <= sqrt(c p22/det), |x2| <= sqrt(c p11/det) (upper bounds).
@@ -307,7 +307,7 @@ fn prove(prover: &Prover, p: [[f64; 2]; 2], det: Interval, c: f64) -> (Outcome, 
     prover.run(smax, keep, inside, 400_000)
 }
 
-/// Dense sampling of $\{V \le c\}$ (polar grid, 720 angles x 400 radii).
+/// Dense sampling of $\\{V \le c\\}$ (polar grid, 720 angles x 400 radii).
 fn sampled(vd: &Function, p: [[f64; 2]; 2], c: f64) -> bool {
     for k in 0..720 {
         let th = 2.0 * std::f64::consts::PI * k as f64 / 720.0;

@@ -187,7 +187,7 @@ impl Custom {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Element {
     /// Saturation (amplifier or actuator limit):
-    /// $y = Kx$ for $|x| \le S$, $y = KS\,\operatorname{sgn} x$ beyond. Sector $[0, K]$.
+    /// $y = Kx$ for $|x| \le S$, $y = KS\\,\operatorname{sgn} x$ beyond. Sector $[0, K]$.
     Saturation {
         /// Slope $K > 0$.
         slope: f64,
@@ -203,7 +203,7 @@ pub enum Element {
         half_width: f64,
     },
     /// Relay with output $M$, dead zone $\delta$ and hysteresis $h$ (on–off thrusters,
-    /// thermostats): output in $\{-M, 0, M\}$; it goes to $+M$ when $x$ rises to $\delta + h$,
+    /// thermostats): output in $\\{-M, 0, M\\}$; it goes to $+M$ when $x$ rises to $\delta + h$,
     /// leaves $+M$ when $x$ falls to $\delta - h$ (to $0$, or to $-M$ if $x$ also reaches
     /// $-(\delta + h)$), symmetrically for $-M$. With $h = 0$ it is memoryless,
     /// $y = M\operatorname{sgn}x$ for $|x| \ge \delta$ ($\operatorname{sgn}0 = 0$), sector
@@ -233,13 +233,13 @@ pub enum Element {
         /// Viscous coefficient $c \ge 0$.
         viscous: f64,
     },
-    /// Midtread quantiser (A/D converter, stepper): $y = q\,\operatorname{round}(x/q)$, levels
+    /// Midtread quantiser (A/D converter, stepper): $y = q\\,\operatorname{round}(x/q)$, levels
     /// switching at odd multiples of $q/2$ (halves round away from zero). Sector $[0, 2]$.
     Quantizer {
         /// Step $q > 0$.
         step: f64,
     },
-    /// Square law (turbulent flow, aerodynamic drag): $y = c\,x|x|$. Sector $[0, \infty)$.
+    /// Square law (turbulent flow, aerodynamic drag): $y = c\\,x|x|$. Sector $[0, \infty)$.
     SquareLaw {
         /// Gain $c > 0$.
         gain: f64,
@@ -352,7 +352,7 @@ impl Element {
         Ok(Element::Quantizer { step: positive(Kind::Quantizer, "step", step)? })
     }
 
-    /// Square law $c\,x|x|$.
+    /// Square law $c\\,x|x|$.
     ///
     /// # Errors
     /// $c$ not finite and positive.

@@ -2,13 +2,13 @@
 //!
 //! | kind | characteristic | sector |
 //! |---|---|---|
-//! | `saturation` | $y = K\,\operatorname{clamp}(x, -S, S)$ | $[0, K]$ |
+//! | `saturation` | $y = K\\,\operatorname{clamp}(x, -S, S)$ | $[0, K]$ |
 //! | `deadzone` | $y = K(x - \delta\operatorname{sgn}x)$ for $\lvert x\rvert > \delta$, else 0 | $[0, K]$ |
-//! | `relay` | $y \in \{-M, 0, M\}$, dead zone $\delta$, hysteresis $h$ | $[0, M/\delta]$ for $h = 0$; none for $h > 0$ |
+//! | `relay` | $y \in \\{-M, 0, M\\}$, dead zone $\delta$, hysteresis $h$ | $[0, M/\delta]$ for $h = 0$; none for $h > 0$ |
 //! | `backlash` | play operator of total gap $b$ and slope $K$ | none (memory) |
 //! | `coulomb` | $y = F\operatorname{sgn}x + cx$ | $[c, \infty)$ |
 //! | `quantizer` | $y = q\operatorname{round}(x/q)$ | $[0, 2]$ |
-//! | `square_law` | $y = c\,x\lvert x\rvert$ | $[0, \infty)$ |
+//! | `square_law` | $y = c\\,x\lvert x\rvert$ | $[0, \infty)$ |
 //! | `cubic` | $y = cx^3$ | $[0, \infty)$ |
 //! | `custom` | an expression in `x` | estimated |
 //!

@@ -15,7 +15,7 @@ pub enum State {
     Memoryless,
     /// A relay with hysteresis: the current level, $-1$, $0$ or $+1$ (times $M$).
     Relay {
-        /// Level in $\{-1, 0, 1\}$.
+        /// Level in $\\{-1, 0, 1\\}$.
         level: i8,
     },
     /// Backlash: the held output and the contact mode ($+1$ driving upward, $-1$ driving

@@ -7,7 +7,7 @@
 //! through the last three iterates (the secant through two), and falls back to bisection
 //! whenever the interpolated step would not shrink the bracket fast enough. It stops when the
 //! half-width satisfies
-//! $$\tfrac12|c - b| \le r\,|b| + t_{\mathrm{abs}},$$
+//! $$\tfrac12|c - b| \le r\\,|b| + t_{\mathrm{abs}},$$
 //! never on the size of $f$, whose scale the caller may not know (a function of order $10^{-30}$
 //! near its root still has its root located to the last place). Every run is bounded by
 //! [`Tolerance::max_iterations`] evaluations of $f$.

@@ -4,8 +4,8 @@
 //!
 //! On a periodic orbit every harmonic balances exactly: with $\theta = \omega t$ and the
 //! half-wave symmetry of an odd element, $e(\theta) = \operatorname{Re}\sum_{k\ \mathrm{odd}} E_k e^{ik\theta}$,
-//! $u = f(e)$ with coefficients $U_k = \frac1\pi\int_0^{2\pi} u\,e^{-ik\theta}\,d\theta$, and
-//! $$R_k = E_k + G(jk\omega)\,U_k = 0 \qquad (k = 1, 3, \dots, 2H - 1),$$
+//! $u = f(e)$ with coefficients $U_k = \frac1\pi\int_0^{2\pi} u\\,e^{-ik\theta}\\,d\theta$, and
+//! $$R_k = E_k + G(jk\omega)\\,U_k = 0 \qquad (k = 1, 3, \dots, 2H - 1),$$
 //! because the plant's periodic response to a periodic input is $G(jk\omega)$ times each
 //! harmonic, dead time included ($e^{-jk\omega L}$), whether or not $G$ is stable. The
 //! describing function is the case $H = 1$. The phase is fixed by $E_1 = a_1 > 0$ real; the
@@ -14,11 +14,11 @@
 //! $$\frac{\partial U_k}{\partial\operatorname{Re}E_m} = \tfrac12(F_{k-m} + F_{k+m}),\quad
 //! \frac{\partial U_k}{\partial\operatorname{Im}E_m} = \tfrac{j}{2}(F_{k-m} - F_{k+m}),$$
 //! where $F_p$ are the coefficients of $f'(e(\theta))$; a jump $J$ of $f$ at a breakpoint is
-//! the term $J\,\delta(e - b)$ of $f'$, i.e. $J/|e'(\theta_c)|$ at each crossing $\theta_c$
+//! the term $J\\,\delta(e - b)$ of $f'$, i.e. $J/|e'(\theta_c)|$ at each crossing $\theta_c$
 //! (the crossing moves, and the integral of $u$ with it). Backlash (slope $K$, gap $b$) on a
 //! waveform with one maximum $e_M$ per period holds $K(e_M - b/2)$ from the maximum until $e$
 //! has fallen by $b$, then follows $K(e + b/2)$: its local gain is $K$ on contact, and the hold
-//! adds the rank-one term $K\,\partial e(\theta_M)/\partial x$ times the hold's coefficients. The integrals are computed on the pieces between
+//! adds the rank-one term $K\\,\partial e(\theta_M)/\partial x$ times the hold's coefficients. The integrals are computed on the pieces between
 //! breakpoint crossings of $e(\theta)$, located by bisection, with 8-point Gauss–Legendre on
 //! subintervals short enough that the highest harmonic of $u$ turns by at most $\pi/4$ on each,
 //! so the coefficients are exact to rounding for the piecewise-polynomial elements. The truncation
@@ -121,7 +121,7 @@ fn eval(basis: Basis, c: &[Complex64], theta: f64) -> (f64, f64) {
 /// The Galerkin data of $u = f(e(\theta))$: the coefficients $U_k$ (odd $k < 2H$), the
 /// coefficients $F_p$ (even $p < 4H$) of the local gain $\partial u/\partial e$, and for
 /// backlash the hold term (the held output depends on $e$ at its maximum $\theta_M$):
-/// $\partial U_k/\partial x \mathrel{+}= \frac{\partial e(\theta_M)}{\partial x}\,KH_k$.
+/// $\partial U_k/\partial x \mathrel{+}= \frac{\partial e(\theta_M)}{\partial x}\\,KH_k$.
 struct Coeffs {
     u: Vec<Complex64>,
     fp: Vec<Complex64>,
@@ -138,7 +138,7 @@ fn coefficients(basis: Basis, el: &Element, bps: &[f64], c: &[Complex64]) -> Opt
     Some(Coeffs { u, fp, hold: None })
 }
 
-/// $\int_a^b e^{-ik\theta}\,d\theta$.
+/// $\int_a^b e^{-ik\theta}\\,d\theta$.
 fn exp_integral(k: f64, a: f64, b: f64) -> Complex64 {
     if k == 0.0 {
         return Complex64::new(b - a, 0.0);
@@ -380,8 +380,8 @@ fn unknowns(basis: Basis, h: usize) -> Vec<Var> {
 
 /// Newton's method on $R_k = E_k + G(jk\omega)U_k$ (for $k = 0$ with an integrating plant:
 /// $R_0 = U_0$, the input's mean must vanish) at the harmonics of `c` from `c` and `w`; at most
-/// `max_steps` steps, each halved (at most 12 times) until $\|R\|$ decreases. Returns the
-/// coefficients, the frequency and the final $\|R\|_\infty$.
+/// `max_steps` steps, each halved (at most 12 times) until $\\|R\\|$ decreases. Returns the
+/// coefficients, the frequency and the final $\\|R\\|_\infty$.
 fn newton(
     basis: Basis,
     (g, el, bps): (&Tf, &Element, &[f64]),
@@ -699,7 +699,7 @@ pub(crate) fn balance_state(
     Ok(x.iter().all(|v| v.is_finite()).then_some((x, w)))
 }
 
-/// The plant state at $\theta = 0$: $x = \operatorname{Re}\sum_k (jk\omega I - A)^{-1}B\,U_k e^{-jk\omega L}$
+/// The plant state at $\theta = 0$: $x = \operatorname{Re}\sum_k (jk\omega I - A)^{-1}B\\,U_k e^{-jk\omega L}$
 /// (the bias: $-A^{-1}BU_0/2$).
 fn plant_state(
     basis: Basis,

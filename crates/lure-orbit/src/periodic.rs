@@ -21,7 +21,7 @@ pub struct PeriodicOrbit {
     /// The plant state where the orbit crosses the section upwards (controllable canonical
     /// form of the plant).
     pub state: Vec<f64>,
-    /// Newton's final residual $\|\Phi(z) - z\|$.
+    /// Newton's final residual $\\|\Phi(z) - z\\|$.
     pub residual: f64,
 }
 

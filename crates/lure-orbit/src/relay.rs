@@ -3,7 +3,7 @@
 //!
 //! With $u = \pm M$ constant between switches, the state after holding $u$ for a time $\tau$ is
 //! $x(\tau) = \Phi(\tau)x_0 + \Gamma(\tau)u$, where
-//! $\exp\!\left(\begin{bmatrix}A & B\\ 0 & 0\end{bmatrix}\tau\right) = \begin{bmatrix}\Phi & \Gamma\\ 0 & 1\end{bmatrix}$
+//! $\exp\\!\left(\begin{bmatrix}A & B\\\\ 0 & 0\end{bmatrix}\tau\right) = \begin{bmatrix}\Phi & \Gamma\\\\ 0 & 1\end{bmatrix}$
 //! (the block form needs no inverse of $A$, so integrators are fine).
 //!
 //! *Two-level relay* (output $\pm M$, switching at $e = \pm h$): a symmetric orbit of half-period

@@ -1,7 +1,7 @@
 //! Exact periodic orbits of the Lur'e loop by shooting on a Poincaré section, and their
 //! pairing with describing-function predictions.
 //!
-//! The section is $\Sigma = \{x : e(x) = \bar e\}$ crossed upwards ($\bar e$ the predicted
+//! The section is $\Sigma = \\{x : e(x) = \bar e\\}$ crossed upwards ($\bar e$ the predicted
 //! bias of $e$, 0 for an odd element), parametrised by an orthonormal basis $N$ of the
 //! hyperplane $Cx = r - \bar e$: $x = x_p + Nz$. The return map
 //! $\Phi(z) = N^T(\Pi(x_p + Nz) - x_p)$, with $\Pi$ the hybrid flow (switches located as events)
@@ -235,7 +235,7 @@ fn record_step(lp: &Loop<'_>, m: &Mode, step: &Step, r: &mut Recorder) {
     }
 }
 
-/// Orthonormal basis of the hyperplane $\{x : c^Tx = 0\}$ and the particular point $x_p$ with
+/// Orthonormal basis of the hyperplane $\\{x : c^Tx = 0\\}$ and the particular point $x_p$ with
 /// $c^Tx_p = $ `rhs`.
 fn section_basis(c: &[f64], rhs: f64) -> (DVector<f64>, DMatrix<f64>) {
     let n = c.len();
@@ -540,7 +540,7 @@ impl<'a> Shooter<'a> {
 }
 
 /// The describing-function state of a guess in the normalised realisation: the fundamental
-/// $x_1 = \operatorname{Im}[(j\tilde\omega I - A)^{-1}B\,N A]$ (so that $e = B + A\sin\tilde\omega t$ at $t = 0$;
+/// $x_1 = \operatorname{Im}[(j\tilde\omega I - A)^{-1}B\\,N A]$ (so that $e = B + A\sin\tilde\omega t$ at $t = 0$;
 /// for backlash at $\tilde\omega t = -\pi/2$, its section), plus the steady state of the bias:
 /// $Ax_0 + Bu_0 = 0$, $-Cx_0 = B$.
 fn guess_state(s: &Shooter<'_>, p: &Predicted) -> Option<Vec<f64>> {

@@ -7,9 +7,9 @@
 //! $[-\tfrac12, \tfrac12]^2$, so tolerances mean the same at every scale) with the switching
 //! curves of a discontinuous field as events: at a transversal crossing the field switches
 //! sides; a crossing where the two sides' fields disagree in direction (sliding) ends the
-//! return. Along with the orbit the integration accumulates $\int \operatorname{div} f\,dt$:
+//! return. Along with the orbit the integration accumulates $\int \operatorname{div} f\\,dt$:
 //! by Liouville's formula the nontrivial Floquet multiplier of a planar closed orbit is
-//! $\mu = \exp\oint \operatorname{div} f\,dt$, times $\prod (\nabla s\cdot f^{\text{after}})
+//! $\mu = \exp\oint \operatorname{div} f\\,dt$, times $\prod (\nabla s\cdot f^{\text{after}})
 //! /(\nabla s\cdot f^{\text{before}})$ over its crossings of switching curves (the determinants
 //! of the saltation matrices; di Bernardo, Budd, Champneys & Kowalczyk, *Piecewise-smooth
 //! Dynamical Systems*, 2008, §2.5). This is far more accurate than differencing $P$: for a
@@ -18,10 +18,10 @@
 //! **Accuracy.** Every verdict compares a quantity with its own error, estimated by computing it
 //! twice, at relative tolerances $10^{-9}$ and $10^{-11}$ (the difference bounds the error of the
 //! cruder one). $\ln\mu$ is *decided* (the orbit is hyperbolic) only when
-//! $|\ln\mu| > \max(100\,\delta_{\ln\mu},\ 10^{-7}\oint|\operatorname{div} f|\,dt,\ 10^{-12})$.
+//! $|\ln\mu| > \max(100\\,\delta_{\ln\mu},\ 10^{-7}\oint|\operatorname{div} f|\\,dt,\ 10^{-12})$.
 //!
 //! **Limit cycles** (isolated closed orbits). Candidates are the end points of trajectories from
-//! a $6\times6$ grid after a transient of $60\,T$ forward (attracting cycles) and backward
+//! a $6\times6$ grid after a transient of $60\\,T$ forward (attracting cycles) and backward
 //! (repelling ones), $T$ the field's time scale; on the section through a candidate normal to
 //! the flow the secant method solves $P(z) = z$. The fixed point is reported as a limit cycle only
 //! when (1) $\ln\mu$ is decided; (2) the return map moves the neighbours $z^* \pm \delta$ (the
@@ -57,7 +57,7 @@ pub struct LimitCycle {
     pub stable: bool,
     /// The nontrivial Floquet multiplier (forward time), $\exp$ of [`LimitCycle::log_multiplier`].
     pub multiplier: f64,
-    /// $\ln\mu = \oint\operatorname{div} f\,dt$ (plus the saltation terms).
+    /// $\ln\mu = \oint\operatorname{div} f\\,dt$ (plus the saltation terms).
     pub log_multiplier: f64,
     /// The estimated error of `log_multiplier`.
     pub log_multiplier_error: f64,
@@ -138,7 +138,7 @@ struct Hit {
     t: f64,
     /// Forward-time $\ln\mu$ of the return (meaningful at a fixed point).
     log_mu: f64,
-    /// $\int|\operatorname{div} f|\,dt$ plus $\sum|\ln(\text{saltation})|$.
+    /// $\int|\operatorname{div} f|\\,dt$ plus $\sum|\ln(\text{saltation})|$.
     abs_div: f64,
     orbit: Vec<[f64; 2]>,
     /// Half-ranges of $x_1$, $x_2$ (with the orbit; extrema located on the dense output).
@@ -204,7 +204,7 @@ impl Engine<'_> {
         Some(signs)
     }
 
-    /// The first return to `sec` from $p + z\,d$ in direction `dir` (+1 forward, -1 backward).
+    /// The first return to `sec` from $p + z\\,d$ in direction `dir` (+1 forward, -1 backward).
     fn ret(&self, sec: &Section, z: f64, dir: f64, rtol: f64, want_orbit: bool) -> Ret {
         let y0 = [sec.p[0] + z * sec.d[0], sec.p[1] + z * sec.d[1]];
         let Some(mut signs) = self.initial_signs(self.x_of(y0), dir) else { return Ret::Sliding };

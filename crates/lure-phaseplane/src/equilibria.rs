@@ -3,16 +3,16 @@
 //! **Search.** Every cell of a $40 \times 40$ grid starts a damped Newton iteration (a
 //! least-squares step through the pseudo-inverse where the Jacobian is singular), at most 60
 //! iterations, then Newton steps while the residual keeps falling (at most 100). A limit point is
-//! accepted when it lies in the window and $\|f\| \le \tau = 10^{-9}\max_{\text{grid}}\|f\|$
-//! (never above the contract's $10^{-9}(1 + \max_{\text{grid}}\|f\|)$). A point whose Jacobian
+//! accepted when it lies in the window and $\\|f\\| \le \tau = 10^{-9}\max_{\text{grid}}\\|f\\|$
+//! (never above the contract's $10^{-9}(1 + \max_{\text{grid}}\\|f\\|)$). A point whose Jacobian
 //! is singular and whose null direction continues along $f = 0$ belongs to a curve of
 //! equilibria; such curves are traced by predictor–corrector continuation and reported as
 //! polylines instead of as points.
 //!
-//! **One equilibrium, once.** Near a degenerate root the set $\{\|f\| \le \tau\}$ is a blob, not
-//! a point ($\|x\|^3 \le \tau$ for $\dot x_2 = -x_1^3 - x_2$ is $|x_1| \lesssim 10^{-3}$), and
+//! **One equilibrium, once.** Near a degenerate root the set $\\{\\|f\\| \le \tau\\}$ is a blob, not
+//! a point ($\\|x\\|^3 \le \tau$ for $\dot x_2 = -x_1^3 - x_2$ is $|x_1| \lesssim 10^{-3}$), and
 //! Newton from different starts stops at different points of it. Two accepted points are one
-//! equilibrium when the segment between them stays in $\{\|f\| \le 4\tau\}$ (sampled at 17
+//! equilibrium when the segment between them stays in $\\{\\|f\\| \le 4\tau\\}$ (sampled at 17
 //! points); distances are measured in window coordinates (each side has length 1), so the test
 //! does not depend on the window's scale or aspect ratio. The point of least residual
 //! represents the cluster.
@@ -21,8 +21,8 @@
 //! equilibrium (Hartman–Grobman; Guckenheimer & Holmes, *Nonlinear Oscillations, Dynamical
 //! Systems, and Bifurcations of Vector Fields*, 1983, §1.3). A computed point is known only up
 //! to the blob above, so the Jacobian is known only up to its variation over the blob: it is
-//! evaluated at probes $x + s\,d$ in 8 directions, $s$ the largest (doubling) step with
-//! $\|f\| \le \tau$, and the eigenvalues' real parts are decided only when
+//! evaluated at probes $x + s\\,d$ in 8 directions, $s$ the largest (doubling) step with
+//! $\\|f\\| \le \tau$, and the eigenvalues' real parts are decided only when
 //! $|\operatorname{Re}\lambda_i| > 2\max_{\text{probes}}|\Delta\operatorname{Re}\lambda_i| +
 //! 10^{-9}\|J\|$. Otherwise a real eigenvalue is zero (`Degenerate`) or a complex pair is
 //! purely imaginary (`Centre`): the linearisation is inconclusive (Strogatz, *Nonlinear Dynamics
@@ -165,7 +165,7 @@ pub struct Equilibrium {
     pub eigenvectors: [[f64; 2]; 2],
     /// Kind.
     pub kind: Kind,
-    /// $\|f(x)\|$ there (for a Filippov point, the distance of $0$ from the convex hull of the
+    /// $\\|f(x)\\|$ there (for a Filippov point, the distance of $0$ from the convex hull of the
     /// one-sided fields).
     pub residual: f64,
     /// The Jacobian.
@@ -189,7 +189,7 @@ pub struct Equilibria {
     /// Curves of Filippov equilibria on switching curves (e.g. the stiction segment of Coulomb
     /// friction), as polylines.
     pub filippov_curves: Vec<Vec<[f64; 2]>>,
-    /// The field scale used in the residual test, $\max\|f\|$ on the coarse grid.
+    /// The field scale used in the residual test, $\max\\|f\\|$ on the coarse grid.
     pub field_scale: f64,
     /// The residual tolerance $\tau$.
     pub tolerance: f64,
@@ -393,7 +393,7 @@ fn newton(sys: &dyn Field, w: &Window, mut x: [f64; 2], tol: f64) -> Option<[f64
     (norm(fx) <= tol).then_some(x)
 }
 
-/// The largest $\|f\|$ on a $40 \times 40$ grid of the window (checking that $f$ is finite).
+/// The largest $\\|f\\|$ on a $40 \times 40$ grid of the window (checking that $f$ is finite).
 ///
 /// # Errors
 /// [`PhaseError::NotFinite`] at the first grid point where $f$ is NaN or infinite.
@@ -416,13 +416,13 @@ pub fn field_scale(sys: &dyn Field, w: &Window) -> Result<f64, PhaseError> {
     Ok(m)
 }
 
-/// The residual tolerance $\tau = 10^{-9}\max_{\text{grid}}\|f\|$ (at most the contract's
-/// $10^{-9}(1 + \max_{\text{grid}}\|f\|)$, and scale-free).
+/// The residual tolerance $\tau = 10^{-9}\max_{\text{grid}}\\|f\\|$ (at most the contract's
+/// $10^{-9}(1 + \max_{\text{grid}}\\|f\\|)$, and scale-free).
 pub fn residual_tolerance(field_scale: f64) -> f64 {
     (1e-9 * field_scale).max(f64::MIN_POSITIVE)
 }
 
-/// Whether `p` and `q` belong to one connected piece of $\{\|f\| \le 4\tau\}$ (the segment
+/// Whether `p` and `q` belong to one connected piece of $\\{\\|f\\| \le 4\tau\\}$ (the segment
 /// between them, sampled at 17 points, stays in it).
 fn same_blob(sys: &dyn Field, p: [f64; 2], q: [f64; 2], tau: f64) -> bool {
     (0..=16).all(|k| {
@@ -445,7 +445,7 @@ const PROBES: [[f64; 2]; 8] = [
 ];
 
 /// The largest step $s$ (window coordinates, doubling from $10^{-15}$ up to $10^{-2}$) with
-/// $\|f(x + s\,d)\| \le \tau$: how far the true root may be from `x` in direction `d`.
+/// $\\|f(x + s\\,d)\\| \le \tau$: how far the true root may be from `x` in direction `d`.
 fn probe_radius(sys: &dyn Field, w: &Window, x: [f64; 2], d: [f64; 2], tau: f64) -> f64 {
     let l = w.sides();
     let at = |s: f64| [x[0] + s * d[0] * l[0], x[1] + s * d[1] * l[1]];

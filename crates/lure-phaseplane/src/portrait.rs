@@ -2,7 +2,7 @@
 //!
 //! Every horizon and step bound is a multiple of the field's own time scale $T$
 //! ([`time_scale`]), and every distance is in window coordinates, so a portrait of
-//! $\dot x = c\,f(x)$ on any window is the portrait of $\dot x = f(x)$ with times divided by
+//! $\dot x = c\\,f(x)$ on any window is the portrait of $\dot x = f(x)$ with times divided by
 //! $c$, and that of $f$ rescaled in amplitude with the window is the same picture.
 
 use crate::cycles::{closed_orbits, LimitCycle, OrbitFamily, UnverifiedOrbit};
@@ -18,7 +18,7 @@ use rayon::prelude::*;
 pub struct PortraitOptions {
     /// Number of trajectories (started on a square grid, forward and backward).
     pub trajectories: usize,
-    /// Integration time of each, s; `None`: $20\,T$, $T$ the field's [`time_scale`].
+    /// Integration time of each, s; `None`: $20\\,T$, $T$ the field's [`time_scale`].
     pub duration: Option<f64>,
     /// Whether to search for closed orbits (limit cycles and families).
     pub cycles: bool,
@@ -57,9 +57,9 @@ pub struct Portrait {
 ///
 /// From the linearisations: the largest $1/|\operatorname{Re}\lambda|$ over the decided real
 /// parts and $1/|\lambda|$ over the purely imaginary pairs of the smooth equilibria (the slowest
-/// linear decay, growth or rotation); from the field: $T_f = 1/\operatorname{median}\|f\|$ over
+/// linear decay, growth or rotation); from the field: $T_f = 1/\operatorname{median}\\|f\\|$ over
 /// a $40\times40$ grid, $f$ in window coordinates (the time to cross the window at a typical
-/// speed). $T$ is the linear one clamped to $[T_f/10, 10\,T_f]$ (a nearly zero eigenvalue does
+/// speed). $T$ is the linear one clamped to $[T_f/10, 10\\,T_f]$ (a nearly zero eigenvalue does
 /// not make horizons unbounded), or $T_f$ without one. Both scale as $1/c$ under
 /// $f \to c f$ and are invariant under rescaling $x$ with the window. A field that vanishes on
 /// the grid has $T = 1$.

@@ -47,7 +47,7 @@ pub struct TrajectoryOptions {
     pub duration: f64,
     /// Integrator tolerances.
     pub ode: Options,
-    /// Field scale for the rest test ($\max\|f\|$ on the window).
+    /// Field scale for the rest test ($\max\\|f\\|$ on the window).
     pub field_scale: f64,
     /// Number of dense-output samples per step.
     pub samples_per_step: usize,

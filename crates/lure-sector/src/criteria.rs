@@ -46,7 +46,7 @@
 //! - the infimum is compared with $\operatorname{Re}G_t(j\omega)$ (or the Popov function) evaluated
 //!   directly at 2000 logarithmically spaced frequencies and at the reported minimiser — a
 //!   sample below it means the polynomial computation went wrong;
-//! - every gain range the criterion claims ($[k_1, k_2]$ when proved, $[k_1, \texttt{max\_k2})$
+//! - every gain range the criterion claims ($[k_1, k_2]$ when proved, $[k_1, \texttt{max\\_k2})$
 //!   always) must lie in one interval of stabilising constant gains ([`crate::gains`]), and
 //!   about seventy gains sampled across it (its ends, 31 linearly and 16 or 32 logarithmically
 //!   spaced interior points; up to $10^8\max(1, |k_1|)$ for an unbounded range) must each give a
@@ -454,7 +454,7 @@ fn popov_inf(pt: &Parts, q: f64) -> Result<(f64, Option<f64>), SectorError> {
 
 /// $\lim_{q\to\infty} m(q)$ for $Y = -\omega\operatorname{Im}G_t \ge 0$: the least
 /// $\operatorname{Re}G_t$ over the zeros of $Y$ — the real-axis crossings of $G_t$ ($Q = 0$,
-/// $Q(\omega) = \omega\,Q_2(\omega^2)$, exactly from the roots of $Q_2$) and $0^+$ or $\infty$ where
+/// $Q(\omega) = \omega\\,Q_2(\omega^2)$, exactly from the roots of $Q_2$) and $0^+$ or $\infty$ where
 /// $Y$ tends to 0.
 fn popov_limit(pt: &Parts, y: &Poly) -> Result<f64, SectorError> {
     let (r0, r_inf) = crate::rational::limits(&pt.p, &pt.m);
@@ -767,7 +767,7 @@ pub fn popov(g: &Tf, s: SectorBounds) -> Result<PopovVerdict, SectorError> {
 }
 
 /// The Hurwitz (Aizerman) sector's upper end:
-/// $\sup\{k > 0 : D + \kappa N \text{ Hurwitz for all } \kappa \in (0, k)\}$; `f64::INFINITY` when
+/// $\sup\\{k > 0 : D + \kappa N \text{ Hurwitz for all } \kappa \in (0, k)\\}$; `f64::INFINITY` when
 /// unbounded, 0 when even small gains are unstable. See [`hurwitz_interval`] for both ends.
 ///
 /// # Errors

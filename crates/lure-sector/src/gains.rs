@@ -1,4 +1,4 @@
-//! The constant gains that stabilise the loop: $\{\kappa \in \mathbb R : D + \kappa N \text{ Hurwitz}\}$,
+//! The constant gains that stabilise the loop: $\\{\kappa \in \mathbb R : D + \kappa N \text{ Hurwitz}\\}$,
 //! and the Hurwitz (Aizerman) sector, its interval at $0$.
 //!
 //! # Method
@@ -16,7 +16,7 @@
 //!
 //! The crossings come from the phase of a factored plant ([`crate::factored`]) or, for a plant
 //! given by polynomials, from the positive roots of
-//! $\operatorname{Im}[N(j\omega)\overline{D(j\omega)}] = \omega\,Q(\omega^2)$ in $x = \omega^2$; both in
+//! $\operatorname{Im}[N(j\omega)\overline{D(j\omega)}] = \omega\\,Q(\omega^2)$ in $x = \omega^2$; both in
 //! the plant's own time unit ([`crate::scale`]).
 //!
 //! For a Hurwitz $G$ this is the Nyquist criterion: the interval at $0$ is
@@ -50,7 +50,7 @@ impl GainInterval {
 pub struct HurwitzSector {
     /// Whether $G$ itself is Hurwitz (`None`: not decidable in double precision).
     pub plant_hurwitz: Option<bool>,
-    /// $\sup\{k > 0 : 1 + \kappa G \text{ Hurwitz } \forall\kappa \in (0, k)\}$ (0 when even small
+    /// $\sup\\{k > 0 : 1 + \kappa G \text{ Hurwitz } \forall\kappa \in (0, k)\\}$ (0 when even small
     /// positive gains do not stabilise, `INFINITY` when unbounded).
     pub k: f64,
     /// The interval of stabilising gains at $0$: containing $0$ when $G$ is Hurwitz, with $0$ as an

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | [`circle`] | $G_t = G/(1 + k_1G)$ Hurwitz and $1 + (k_2 - k_1)\operatorname{Re}G_t(j\omega) > 0$: for $0<k_1<k_2$, $G(j\omega)$ outside the disc on $[-1/k_1, -1/k_2]$ encircling it $P$ times; $k_1 = 0$: $\operatorname{Re}G > -1/k_2$, $G$ Hurwitz; $k_1 < 0 < k_2$: $G$ Hurwitz and inside the disc on $[-1/k_2, -1/k_1]$ (Zames 1966; Khalil, *Nonlinear Systems*, 3rd ed., Thm. 7.1) |
 //! | [`popov`] | $\exists q \ge 0$: $\operatorname{Re}[(1 + j\omega q)G_t(j\omega)] + 1/(k_2 - k_1) > 0$ $\forall\omega$ (Popov 1961; Khalil Thm. 7.3) |
-//! | [`hurwitz_interval`] | $\{\kappa : D + \kappa N \text{ Hurwitz}\}$ and its interval at 0, the Hurwitz (Aizerman) sector; [`hurwitz_sector`] its upper end |
+//! | [`hurwitz_interval`] | $\\{\kappa : D + \kappa N \text{ Hurwitz}\\}$ and its interval at 0, the Hurwitz (Aizerman) sector; [`hurwitz_sector`] its upper end |
 //!
 //! Every frequency-domain inequality is decided **exactly** for rational $G = N/D$: with
 //! $N(j\omega)\overline{D(j\omega)} = P(\omega) + jQ(\omega)$ and $M = |D(j\omega)|^2$, each test is the

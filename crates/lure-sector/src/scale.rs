@@ -36,7 +36,7 @@ pub(crate) fn ldexp(x: f64, k: i64) -> f64 {
 }
 
 /// The binary exponent $e$ of $\omega_0 = 2^e$ for the polynomial pair (see the module notes):
-/// from the nonzero roots of `den`, else of `num`, else from $|N/D| = 1$ for $G = c\,s^{m-n}$.
+/// from the nonzero roots of `den`, else of `num`, else from $|N/D| = 1$ for $G = c\\,s^{m-n}$.
 pub(crate) fn characteristic_exponent(num: &Poly, den: &Poly) -> i64 {
     let geometric = |p: &Poly| -> Option<f64> {
         let c = p.coeffs();
@@ -54,7 +54,7 @@ pub(crate) fn characteristic_exponent(num: &Poly, den: &Poly) -> i64 {
     }
 }
 
-/// $p(\omega_0\sigma)\,\omega_0^{-n}$ for $\omega_0 = 2^e$ (exact unless a coefficient leaves the
+/// $p(\omega_0\sigma)\\,\omega_0^{-n}$ for $\omega_0 = 2^e$ (exact unless a coefficient leaves the
 /// double range, which is reported).
 fn scale_poly(p: &Poly, e: i64, n: usize, field: &'static str) -> Result<Poly, SectorError> {
     let c: Vec<f64> = p.coeffs().iter().enumerate().map(|(j, v)| ldexp(*v, e * (j as i64 - n as i64))).collect();

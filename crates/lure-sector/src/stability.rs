@@ -5,9 +5,9 @@
 //! iteration $z_i \leftarrow z_i - \nu_i/(1 - \nu_i\sum_{j\ne i}(z_i - z_j)^{-1})$,
 //! $\nu_i = f(z_i)/f'(z_i)$ (Aberth, *Math. Comp.* 27, 1973). Then, with $c_n$ the leading
 //! coefficient, the Weierstrass corrections $W_i = f(z_i)/(c_n\prod_{j\ne i}(z_i - z_j))$ give an
-//! inclusion: by Lagrange interpolation $f/c_n = \prod_j(z - z_j)\,(1 + \sum_i W_i/(z - z_i))$, so the
+//! inclusion: by Lagrange interpolation $f/c_n = \prod_j(z - z_j)\\,(1 + \sum_i W_i/(z - z_i))$, so the
 //! roots of $f$ are the eigenvalues of $\operatorname{diag}(z_i) - W\mathbf 1^T$ and by Gerschgorin's
-//! theorem lie in $\bigcup_i \{|z - z_i| \le n|W_i|\}$, a connected component of $m$ discs holding
+//! theorem lie in $\bigcup_i \\{|z - z_i| \le n|W_i|\\}$, a connected component of $m$ discs holding
 //! exactly $m$ roots (Carstensen, *Linear Algebra Appl.* 151, 1991). Each $|W_i|$ is enlarged by a
 //! rigorous bound on the rounding error of the computed $f(z_i)$: $\gamma\sum_j|c_j||z_i|^j$ for
 //! Horner's rule (Higham, *Accuracy and Stability of Numerical Algorithms*, §5.1), with the

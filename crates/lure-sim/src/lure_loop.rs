@@ -296,7 +296,7 @@ pub fn element_scales(e: &Element) -> (f64, f64) {
 
 /// The amplitude scale $S$ of the loop's error $e$, the size that the simulator's tolerances,
 /// its divergence bound and the measures of its traces are relative to:
-/// $$S = \max\big(|y_0|,\ |r|,\ s_{in},\ s_{out}\,|G|_\rho\big),$$
+/// $$S = \max\big(|y_0|,\ |r|,\ s_{in},\ s_{out}\\,|G|_\rho\big),$$
 /// with $s_{in}$, $s_{out}$ the element's scales ([`element_scales`]) and $|G|_\rho$ the
 /// median of $|G(j\omega)|$ at five frequencies around the plant's frequency scale $\rho$
 /// (omitted when $\rho = 0$, pure integrators). When all of these vanish, $s_{out}$, or 1.

@@ -2,7 +2,7 @@
 //! with a matched disturbance and actuator dead time: the engine of `lure-design`'s sliding-mode
 //! control and relay-feedback experiment, and of the exact relay orbits of plants with dead time.
 //!
-//! $$\dot x = Ax + b\,\big(u_a(t) + d(t)\big),\qquad \sigma = k^Tx - \sigma_0,$$
+//! $$\dot x = Ax + b\\,\big(u_a(t) + d(t)\big),\qquad \sigma = k^Tx - \sigma_0,$$
 //! with the commanded input $u = -M\operatorname{sgn}\sigma$ (a relay, optionally with
 //! hysteresis $h$: it switches to $-M$ when $\sigma$ rises through $+h$ and to $+M$ when it
 //! falls through $-h$) or $u = -M\operatorname{sat}(\sigma/\varphi)$ (a boundary layer), and an
@@ -768,7 +768,7 @@ const GEOMETRIC_RATIO: f64 = 0.99;
 /// alternating intervals of an asymmetric oscillation compare like with like), the switches
 /// accumulate when every ratio $P_{i+1}/P_i$ over the window is at most $q \le 0.99$: the
 /// intervals then decrease at least geometrically, the remaining ones sum to at most
-/// $P_{last}\,q/(1 - q)$, and the limit point lies before that bound. Zeno behaviour is reported
+/// $P_{last}\\,q/(1 - q)$, and the limit point lies before that bound. Zeno behaviour is reported
 /// only when the bound lies before `t_end` (the run cannot pass the limit point), with the
 /// limit point estimated from the mean ratio $\bar q$ as $t_{last} + P_{last}\bar q^2/(1 - \bar q^2)$
 /// (exact for intervals in a geometric progression). A decrease that is not geometric (intervals
@@ -835,7 +835,7 @@ pub fn companion_balance(a: &DMatrix<f64>, rho: f64) -> Vec<f64> {
     d
 }
 
-/// The median of the finite values of `gain` at $\rho\,e^{k/2}$, $k = -2, \dots, 2$ (`None`
+/// The median of the finite values of `gain` at $\rho\\,e^{k/2}$, $k = -2, \dots, 2$ (`None`
 /// when none is finite): a size of the frequency response near $\rho$ that a resonance at one
 /// of the points cannot make infinite.
 pub fn median_gain(rho: f64, gain: impl Fn(f64) -> f64) -> Option<f64> {

@@ -111,7 +111,7 @@ pub struct EquilibriumSet {
     /// The midpoints of (up to 256 of) its boxes, sorted along the coordinate of largest
     /// extent: a polyline along a curve of equilibria.
     pub points: Vec<Vec<f64>>,
-    /// The largest $\|f\|_\infty$ at those midpoints.
+    /// The largest $\\|f\\|_\infty$ at those midpoints.
     pub max_residual: f64,
 }
 
@@ -306,7 +306,7 @@ impl Solver<'_> {
 }
 
 /// The point reported for an enclosure: Newton's method from its midpoint (at most 8 steps),
-/// kept while it stays inside the enclosure and lowers $\|f\|_\infty$.
+/// kept while it stays inside the enclosure and lowers $\\|f\\|_\infty$.
 fn polish(sys: &System, e: &[Interval]) -> Vec<f64> {
     let u = sys.nominal_inputs();
     let norm = |p: &[f64]| sys.eval(p, u, 0.0).iter().map(|v| v.abs()).fold(0.0, f64::max);

@@ -1,4 +1,4 @@
-//! Linearisation $\dot{\delta x} = A\,\delta x + B\,\delta u$, $\delta y = C\,\delta x + D\,\delta u$
+//! Linearisation $\dot{\delta x} = A\\,\delta x + B\\,\delta u$, $\delta y = C\\,\delta x + D\\,\delta u$
 //! at a point, with controllability, observability, their distances and the transfer function.
 
 use crate::error::SystemError;
@@ -13,7 +13,7 @@ use num_complex::Complex64;
 pub struct RankTest {
     /// The number of singular values above `tolerance`.
     pub rank: usize,
-    /// $\max(r, c)\,\varepsilon\,\sigma_{\max}$ for an $r \times c$ matrix (the convention of
+    /// $\max(r, c)\\,\varepsilon\\,\sigma_{\max}$ for an $r \times c$ matrix (the convention of
     /// LAPACK-based `rank` functions; Golub & Van Loan, *Matrix Computations*, 4th ed., §5.4.1).
     pub tolerance: f64,
     /// All singular values, descending.
@@ -67,9 +67,9 @@ pub struct Linearisation {
     pub distance_to_unobservability: Option<Distance>,
     /// $G(s) = C(sI - A)^{-1}B + D$ when $m = p = 1$.
     pub transfer_function: Option<Tf>,
-    /// $\|f(x^*, u^*, t)\|_\infty$.
+    /// $\\|f(x^*, u^*, t)\\|_\infty$.
     pub residual: f64,
-    /// The scale it is judged against: $\|A\|_\infty\|x^*\|_\infty + \|B\|_\infty\|u^*\|_\infty$.
+    /// The scale it is judged against: $\\|A\\|_\infty\\|x^*\\|_\infty + \\|B\\|_\infty\\|u^*\\|_\infty$.
     pub residual_scale: f64,
     /// Whether the point is an equilibrium: residual $\le 10^{-9}\cdot$ scale.
     pub is_equilibrium: bool,
@@ -123,7 +123,7 @@ pub fn controllability_matrix(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64
 /// step is below $10^{-7}(1 + |\lambda|)$. During the search $\sigma_{\min}^2$ is the smallest
 /// eigenvalue of $(A - \lambda I)(A - \lambda I)^H + BB^H$ by warm-started inverse iteration
 /// (a Cholesky factorisation per point); the value reported is recomputed at the minimiser by
-/// the one-sided Jacobi SVD of the pencil, accurate to about $\varepsilon\|[A, B]\|$.
+/// the one-sided Jacobi SVD of the pencil, accurate to about $\varepsilon\\|[A, B]\\|$.
 ///
 /// **Accuracy.** The value is $\sigma_{\min}$ at an actual $\lambda$, so it is an upper bound
 /// of the distance (to that rounding), and a local minimum: $\lambda$ to about
@@ -259,10 +259,10 @@ pub fn distance_to_uncontrollability(a: &DMatrix<f64>, b: &DMatrix<f64>, eigs: &
 }
 
 /// The transfer function $C(sI - A)^{-1}B + D$ of a single-input single-output model, from
-/// $\det(sI - A + BC) = \det(sI - A)\,(1 + C(sI - A)^{-1}B)$: numerator
+/// $\det(sI - A + BC) = \det(sI - A)\\,(1 + C(sI - A)^{-1}B)$: numerator
 /// $\det(sI - A + BC) - \det(sI - A) + D\det(sI - A)$ over $\det(sI - A)$, the
 /// characteristic polynomials from the eigenvalues. Numerator coefficients below
-/// $10^3\,n\,\varepsilon$ times the larger of the two characteristic polynomials'
+/// $10^3\\,n\\,\varepsilon$ times the larger of the two characteristic polynomials'
 /// coefficients at that power are rounding and are dropped. The ratio is not reduced: an
 /// uncontrollable or unobservable mode appears as a pole–zero cancellation.
 ///

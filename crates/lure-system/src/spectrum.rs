@@ -91,7 +91,7 @@ pub struct Hyperbolicity {
     /// Whether every matrix within `delta` of $A$ (2-norm) was proved free of eigenvalues on
     /// the imaginary axis.
     pub proved: bool,
-    /// The radius $\delta$ tested: the bound on $\|A_{\text{true}} - A\|_2$ plus the rounding
+    /// The radius $\delta$ tested: the bound on $\\|A_{\text{true}} - A\\|_2$ plus the rounding
     /// allowance of the singular value computation.
     pub delta: f64,
     /// A lower bound of $\min_\omega \sigma_{\min}(A - j\omega I)$ (of the balanced matrix)
@@ -101,20 +101,20 @@ pub struct Hyperbolicity {
     pub evaluations: usize,
 }
 
-/// Proves that no matrix $A + E$ with $\|E\|_2 \le \delta$ has an eigenvalue on the
-/// imaginary axis, where $\delta$ bounds $\|R\|_F$ for the entrywise radius matrix `radius`
+/// Proves that no matrix $A + E$ with $\\|E\\|_2 \le \delta$ has an eigenvalue on the
+/// imaginary axis, where $\delta$ bounds $\\|R\\|_F$ for the entrywise radius matrix `radius`
 /// (so that every $A_{\text{true}}$ with $|A_{\text{true}} - A| \le R$ is covered).
 ///
-/// $A + E$ has the eigenvalue $j\omega$ only if $\sigma_{\min}(A - j\omega I) \le \|E\|_2$, so it
+/// $A + E$ has the eigenvalue $j\omega$ only if $\sigma_{\min}(A - j\omega I) \le \\|E\\|_2$, so it
 /// suffices that $g(\omega) = \sigma_{\min}(A - j\omega I) > \delta$ for all $\omega$ (the
 /// complex stability radius of Hinrichsen and Pritchard, and the quantity bisected by Byers,
 /// "A bisection method for measuring the distance of a stable matrix to the unstable
 /// matrices", SIAM J. Sci. Stat. Comput. 9, 1988). $g$ is 1-Lipschitz, even in $\omega$ for a
-/// real $A$, and $g(\omega) \ge \omega - \|A\|_2$; so $[0, \|A\|_F + \delta]$ is covered by a
+/// real $A$, and $g(\omega) \ge \omega - \\|A\\|_2$; so $[0, \\|A\\|_F + \delta]$ is covered by a
 /// branch and bound on intervals $[a, b]$ with the lower bound $(g(a) + g(b) - (b - a))/2$,
 /// at most `budget` evaluations. The test runs on the balanced matrix (a similarity, which
 /// does not move eigenvalues), with the radius scaled alike; the rounding of each singular
-/// value, of order $\varepsilon \|A\|$, is added to $\delta$ ($16 n \varepsilon \|A\|_F$).
+/// value, of order $\varepsilon \\|A\\|$, is added to $\delta$ ($16 n \varepsilon \\|A\\|_F$).
 /// When it holds, the inertia of every such matrix equals that of $A$ (no eigenvalue crosses
 /// the axis along the segment from $A$).
 pub fn hyperbolicity(a: &DMatrix<f64>, radius: &DMatrix<f64>, budget: usize) -> Hyperbolicity {

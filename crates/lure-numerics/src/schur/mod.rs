@@ -3,9 +3,9 @@
 //! [`iteration_bound`].
 //!
 //! $U$ is orthogonal and $T$ quasi-upper-triangular: $1\times1$ diagonal blocks for the real
-//! eigenvalues, standardised $2\times2$ blocks $\begin{bmatrix}a&b\\c&a\end{bmatrix}$, $bc<0$,
+//! eigenvalues, standardised $2\times2$ blocks $\begin{bmatrix}a&b\\\\c&a\end{bmatrix}$, $bc<0$,
 //! for the complex pairs $a \pm j\sqrt{-bc}$. The computed factors satisfy
-//! $\|UTU^T - A\|_F \le c\,n\,\varepsilon\|A\|_F$ and $\|U^TU - I\|_F \le c\,n\,\varepsilon$ with
+//! $\\|UTU^T - A\\|_F \le c\\,n\\,\varepsilon\\|A\\|_F$ and $\\|U^TU - I\\|_F \le c\\,n\\,\varepsilon$ with
 //! a modest $c$ (backward stability of Householder and Givens transformations, Golub & Van Loan,
 //! *Matrix Computations*, 4th ed., 2013, §7.5).
 //!
@@ -69,7 +69,7 @@ pub enum SchurError {
         order: usize,
     },
     /// The Schur form of a matrix with entries near the largest double is not representable
-    /// ($\|T\|_F = \|A\|_F$ can exceed it).
+    /// ($\\|T\\|_F = \\|A\\|_F$ can exceed it).
     #[error(
         "the real Schur form of the {order}x{order} matrix overflows (its entries are too close to the largest double)"
     )]
@@ -100,7 +100,7 @@ pub struct RealSchur {
     /// The orthogonal $U$ (the Schur vectors).
     pub u: DMatrix<f64>,
     /// The quasi-upper-triangular $T$: $1\times1$ blocks for the real eigenvalues, $2\times2$
-    /// blocks $\begin{bmatrix}a&b\\c&a\end{bmatrix}$ with $bc < 0$ for the complex pairs
+    /// blocks $\begin{bmatrix}a&b\\\\c&a\end{bmatrix}$ with $bc < 0$ for the complex pairs
     /// $a \pm j\sqrt{-bc}$, zeros below.
     pub t: DMatrix<f64>,
 }
@@ -200,7 +200,7 @@ fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), SchurErr
 }
 
 /// The eigenvalues of a quasi-triangular $T$, from its diagonal blocks (a $2\times2$ block
-/// $\begin{bmatrix}a & b\\ c & d\end{bmatrix}$ has $\frac{a+d}{2} \pm \sqrt{(a-d)^2/4 + bc}$;
+/// $\begin{bmatrix}a & b\\\\ c & d\end{bmatrix}$ has $\frac{a+d}{2} \pm \sqrt{(a-d)^2/4 + bc}$;
 /// a standard one, $a = d$ and $bc < 0$, $a \pm j\sqrt{|b|}\sqrt{|c|}$).
 pub fn eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
     let n = t.nrows();
@@ -610,7 +610,7 @@ fn reflect_right(a: &mut DMatrix<f64>, rows: std::ops::Range<usize>, c0: usize, 
     }
 }
 
-/// A $3$-reflector $I - t\,[1, v_1, v_2][1, v_1, v_2]^T$ applied from the right to columns
+/// A $3$-reflector $I - t\\,[1, v_1, v_2][1, v_1, v_2]^T$ applied from the right to columns
 /// `c..c+3` of rows `rows` (the hot loop of the bulge chase).
 fn reflect3_right(a: &mut DMatrix<f64>, rows: std::ops::Range<usize>, c: usize, t: f64, v1: f64, v2: f64) {
     if rows.is_empty() {
