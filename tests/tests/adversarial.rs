@@ -99,7 +99,7 @@ fn order_thirty_with_widely_spread_time_constants() {
             assert!(err.abs() < 1e-12, "crossing {}: phase error {err:e}", k + 1);
         }
         let pc = g.phase_crossovers(g.default_max_frequency().unwrap()).unwrap();
-        assert!((phase(pc[0].frequency) - std::f64::consts::PI).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(phase(pc[0].frequency), std::f64::consts::PI, epsilon = 1e-12);
     });
 }
 
@@ -145,7 +145,7 @@ fn delay_with_many_crossovers() {
         for (k, c) in pc.iter().enumerate() {
             let phase = -10.0 * c.frequency - c.frequency.atan();
             let target = -((2 * k + 1) as f64) * std::f64::consts::PI;
-            assert!((phase - target).abs() < 1e-9, "crossover {k}: phase {phase} vs {target}");
+            assert!(approx::abs_diff_eq!(phase, target, epsilon = 1e-9), "crossover {k}: phase {phase} vs {target}");
         }
         let p = predict(&g, &Element::relay(1.0, 0.0, 0.0).unwrap()).unwrap();
         assert!(!p.limit_cycles.is_empty());

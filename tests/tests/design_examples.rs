@@ -29,15 +29,15 @@ fn bang_bang_example_reaches_the_origin_in_minimum_time() {
     for &(x0, v0) in &[(1.0, 0.0), (-1.5, 0.5), (0.5, 1.0)] {
         let plan = time_optimal(x0, v0, 1.0).unwrap();
         let flight = simulate_time_optimal(x0, v0, 1.0).unwrap();
-        assert!((flight.arrival_time - plan.final_time).abs() < 1e-9);
+        approx::assert_abs_diff_eq!(flight.arrival_time, plan.final_time, epsilon = 1e-9);
         let o = TrajectoryOptions { duration: plan.final_time + 1.0, stop_at_window: false, ..Default::default() };
         let tr = trajectory(&sys, &w, 0.0, [x0, v0], &o).unwrap();
         assert_eq!(tr.end, End::Equilibrium, "({x0}, {v0})");
         let (te, xe) = (*tr.t.last().unwrap(), *tr.x.last().unwrap());
         assert!(xe[0].hypot(xe[1]) < 1e-9, "({x0}, {v0}) ends at {xe:?}");
-        assert!((te - plan.final_time).abs() < 1e-6, "({x0}, {v0}): {te} vs {}", plan.final_time);
+        assert!(approx::abs_diff_eq!(te, plan.final_time, epsilon = 1e-6), "({x0}, {v0}): {te} vs {}", plan.final_time);
         // The sliding motion along the switching curve starts at the closed-form switch.
-        assert!((tr.sliding[0][0] - plan.switch_time).abs() < 1e-9);
+        approx::assert_abs_diff_eq!(tr.sliding[0][0], plan.switch_time, epsilon = 1e-9);
     }
 }
 

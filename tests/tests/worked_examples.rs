@@ -31,7 +31,7 @@ fn example4_prediction_and_exact_orbit() {
     let e = Element::relay(1.0, 0.0, 0.2).unwrap();
     let lc = predict(&g, &e).unwrap().limit_cycles.remove(0);
     let o = lure_orbit::find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().unwrap();
-    assert!((o.amplitude - 1.69).abs() < 0.005, "{}", o.amplitude);
+    assert!(approx::abs_diff_eq!(o.amplitude, 1.69, epsilon = 0.005), "{}", o.amplitude);
     assert!(o.stable);
     let da = (lc.amplitude - o.amplitude) / o.amplitude;
     assert!((-0.04..-0.02).contains(&da), "{da}");

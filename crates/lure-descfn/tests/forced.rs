@@ -118,7 +118,7 @@ fn compare_with_scan(
             let y = (n(e) * e * gw).norm();
             assert_relative_eq!(s.output_amplitude, y, max_relative = tol * 10.0);
             let ph = (n(e) * gw / (1.0 + n(e) * gw)).arg();
-            assert!((s.output_phase - ph).abs() < 1e-6, "{} vs {ph}", s.output_phase);
+            assert!(approx::abs_diff_eq!(s.output_phase, ph, epsilon = 1e-6), "{} vs {ph}", s.output_phase);
             if check_stability {
                 let d = (r(e * (1.0 + 1e-7)) - r(e * (1.0 - 1e-7))) / (2e-7 * e);
                 assert_eq!(s.stable, d > 0.0, "w = {}, E = {e}, dR/dE = {d}", p.frequency);

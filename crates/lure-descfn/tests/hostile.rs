@@ -25,7 +25,7 @@ fn many_level_quantizers_match_the_direct_sum() {
     for (q, a) in [(1.0, 4096.7), (1.0, 5000.3), (0.5, 12_345.6), (1e-3, 77.77), (3.0, 3.0e6 + 1.2)] {
         let want = quantizer_by_direct_sum(q, a);
         let got = describing_function(&Element::quantizer(q).unwrap(), a, Method::Analytic).unwrap().re;
-        assert!((got - want).abs() <= 1e-13 * want, "q = {q}, A = {a}: {got} vs {want}");
+        assert!(approx::abs_diff_eq!(got, want, epsilon = 1e-13 * want), "q = {q}, A = {a}: {got} vs {want}");
     }
 }
 

@@ -29,11 +29,11 @@ fn example2_reaching_point_and_sliding_with_time_constant_one_over_lambda() {
     let r = sm.simulate(&opts(vec![1.0, 0.0], 10.0)).unwrap();
     let tr = r.reaching_time.unwrap();
     let s3 = 3f64.sqrt() - 1.0;
-    assert!((tr - s3).abs() < 1e-10, "reaching time {tr}");
-    assert!((r.reaching_point.as_ref().unwrap()[0] - s3).abs() < 1e-10);
+    assert!(approx::abs_diff_eq!(tr, s3, epsilon = 1e-10), "reaching time {tr}");
+    approx::assert_abs_diff_eq!(r.reaching_point.as_ref().unwrap()[0], s3, epsilon = 1e-10);
     assert_eq!(r.sliding_start, Some(tr));
     assert_eq!(r.time_constants.len(), 1);
-    assert!((r.time_constants[0] - 1.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(r.time_constants[0], 1.0, epsilon = 1e-12);
     // x(t) = (sqrt 3 - 1) e^{-(t - tr)} on the surface, checked sample by sample.
     let mut worst = 0.0f64;
     for (t, x) in r.trace.t.iter().zip(&r.trace.x) {
@@ -66,7 +66,7 @@ fn sliding_motion_is_invariant_to_plant_parameters_and_matched_disturbance() {
         let i0 = r.trace.t.iter().position(|t| *t >= ts).unwrap();
         let x_s = r.trace.x[i0][0];
         for (t, x) in r.trace.t.iter().zip(&r.trace.x).skip(i0) {
-            assert!((x[0] - x_s * (-lambda * (t - ts)).exp()).abs() < 1e-8 * (1.0 + x_s.abs()));
+            approx::assert_abs_diff_eq!(x[0], x_s * (-lambda * (t - ts)).exp(), epsilon = 1e-8 * (1.0 + x_s.abs()));
         }
         assert!(r.final_abs_y < 1e-4, "{den:?}: {} {:?}", r.final_abs_y, r.trace.sliding);
     }
@@ -77,7 +77,7 @@ fn sliding_motion_is_invariant_to_plant_parameters_and_matched_disturbance() {
 fn position_form_has_time_constant_lambda() {
     let sf = Surface::position(2, 0.5).unwrap();
     assert_eq!(sf.coefficients(), &[1.0, 0.5]);
-    assert!((sf.time_constants().unwrap()[0] - 0.5).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(sf.time_constants().unwrap()[0], 0.5, epsilon = 1e-12);
     let sm = SlidingMode::new(&double_integrator(), sf, 2.0, None, Actuator::default()).unwrap();
     let r = sm.simulate(&opts(vec![1.0, 0.0], 5.0)).unwrap();
     assert!(r.sliding_deviation.unwrap() < 1e-8);
@@ -145,12 +145,15 @@ fn actuator_delay_chattering_measured_and_predicted() {
     let o = SlidingOptions { x0: vec![1.0, 0.0], t_end: 8.0, dt: Some(1e-5), disturbance: None };
     let r = sm.simulate(&o).unwrap();
     let ch = r.chattering.expect("chattering");
-    assert!((ch.amplitude_s / tau - 1.0).abs() < 0.05, "s amplitude {}", ch.amplitude_s);
+    assert!(approx::abs_diff_eq!(ch.amplitude_s / tau, 1.0, epsilon = 0.05), "s amplitude {}", ch.amplitude_s);
     let w0 = std::f64::consts::PI / (2.0 * tau);
-    assert!((ch.frequency / w0 - 1.0).abs() < 0.05, "frequency {}", ch.frequency);
+    assert!(approx::abs_diff_eq!(ch.frequency / w0, 1.0, epsilon = 0.05), "frequency {}", ch.frequency);
     let (pa, pw) = ch.predicted.unwrap();
-    assert!((pa / (8.0 * tau / std::f64::consts::PI.powi(2)) - 1.0).abs() < 0.03, "predicted {pa}");
-    assert!((pw / w0 - 1.0).abs() < 0.03, "predicted frequency {pw}");
+    assert!(
+        approx::abs_diff_eq!(pa / (8.0 * tau / std::f64::consts::PI.powi(2)), 1.0, epsilon = 0.03),
+        "predicted {pa}"
+    );
+    assert!(approx::abs_diff_eq!(pw / w0, 1.0, epsilon = 0.03), "predicted frequency {pw}");
 }
 
 /// One fast actuator pole on a surface of relative degree one leaves a loop of relative
@@ -182,11 +185,15 @@ fn single_fast_pole_switches_faster_and_faster_without_zeno() {
         (151, 1.1076315911108),
     ] {
         let interval = sw[k + 1] - sw[k];
-        assert!((sw[k] - want).abs() < 1e-3 * interval, "switch {k}: {} vs {want} (interval {interval})", sw[k]);
+        assert!(
+            approx::abs_diff_eq!(sw[k], want, epsilon = 1e-3 * interval),
+            "switch {k}: {} vs {want} (interval {interval})",
+            sw[k]
+        );
     }
     // Full periods halve when k doubles (1/k), they do not fall geometrically.
     let p = |k: usize| sw[k + 2] - sw[k];
-    assert!((p(100) / p(50) - 0.5).abs() < 0.02, "{}", p(100) / p(50));
+    assert!(approx::abs_diff_eq!(p(100) / p(50), 0.5, epsilon = 0.02), "{}", p(100) / p(50));
     let r = sm.simulate(&opts(vec![1.0, 0.0], 10.0));
     assert!(
         matches!(
@@ -210,8 +217,8 @@ fn two_fast_poles_chatter_and_a_boundary_layer_removes_it() {
         r.chattering.unwrap_or_else(|| panic!("no chattering: {:?} {}", r.trace.sliding, r.trace.switch_times.len()));
     let (pa, pw) = ch.predicted.unwrap();
     // Measured: |s| 0.01373 at 47.87 rad/s; predicted 0.01326 at 48.99 rad/s.
-    assert!((pa / ch.amplitude_s - 1.0).abs() < 0.1, "predicted {pa} vs {}", ch.amplitude_s);
-    assert!((pw / ch.frequency - 1.0).abs() < 0.05);
+    assert!(approx::abs_diff_eq!(pa / ch.amplitude_s, 1.0, epsilon = 0.1), "predicted {pa} vs {}", ch.amplitude_s);
+    approx::assert_abs_diff_eq!(pw / ch.frequency, 1.0, epsilon = 0.05);
     let bl = SlidingMode::new(&double_integrator(), sf(), 1.0, Some(0.2), act).unwrap();
     assert!(bl.predicted_chattering().unwrap().is_none());
     let r = bl.simulate(&opts(vec![1.0, 0.0], 10.0)).unwrap();
@@ -268,7 +275,7 @@ fn antiwindup_unsaturated_response_matches_closed_form() {
     for resp in ex.compare(None).unwrap() {
         for (t, y) in resp.t.iter().zip(&resp.y) {
             let exact = 1.0 - (-t).exp() + t * (-t).exp();
-            assert!((y - exact).abs() < 1e-8, "{} at t = {t}: {y} vs {exact}", resp.rule.name());
+            assert!(approx::abs_diff_eq!(*y, exact, epsilon = 1e-8), "{} at t = {t}: {y} vs {exact}", resp.rule.name());
         }
     }
 }
@@ -339,17 +346,17 @@ fn autotune_first_order_plus_dead_time_against_closed_forms() {
     let r = autotune(&g, &RelayTest { amplitude: 1.0, hysteresis: 0.0, t_end: None }).unwrap();
     let a = 1.0 - (-1.0f64).exp();
     let half = 1.0 + (2.0 - (-1.0f64).exp()).ln();
-    assert!((r.amplitude / a - 1.0).abs() < 1e-9, "a = {}", r.amplitude);
-    assert!((r.period / (2.0 * half) - 1.0).abs() < 1e-9, "T = {}", r.period);
+    assert!(approx::abs_diff_eq!(r.amplitude / a, 1.0, epsilon = 1e-9), "a = {}", r.amplitude);
+    assert!(approx::abs_diff_eq!(r.period / (2.0 * half), 1.0, epsilon = 1e-9), "T = {}", r.period);
     let ex = r.exact.unwrap();
-    assert!((ex.frequency + ex.frequency.atan() - std::f64::consts::PI).abs() < 1e-12);
-    assert!((ex.frequency - 2.028757838110434).abs() < 1e-9);
-    assert!((ex.gain - (1.0 + ex.frequency.powi(2)).sqrt()).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(ex.frequency + ex.frequency.atan(), std::f64::consts::PI, epsilon = 1e-12);
+    approx::assert_abs_diff_eq!(ex.frequency, 2.028757838110434, epsilon = 1e-9);
+    approx::assert_abs_diff_eq!(ex.gain, (1.0 + ex.frequency.powi(2)).sqrt(), epsilon = 1e-12);
     let ku_hat = 4.0 / (std::f64::consts::PI * a);
     let predicted_error = ku_hat / ex.gain - 1.0;
-    assert!((r.gain_error.unwrap() - predicted_error).abs() < 1e-8);
+    approx::assert_abs_diff_eq!(r.gain_error.unwrap(), predicted_error, epsilon = 1e-8);
     assert!((predicted_error + 0.1094).abs() < 5e-4, "{predicted_error}");
-    assert!((r.period_error.unwrap() - (2.0 * half / ex.period - 1.0)).abs() < 1e-8);
+    approx::assert_abs_diff_eq!(r.period_error.unwrap(), (2.0 * half / ex.period - 1.0), epsilon = 1e-8);
     // The describing-function prediction of the relay loop sits exactly on the ultimate point.
     let (pa, pw) = r.predicted.unwrap();
     assert!((pw - ex.frequency).abs() < 1e-9 && (pa - 4.0 / (std::f64::consts::PI * ex.gain)).abs() < 1e-9);
@@ -368,9 +375,13 @@ fn autotune_with_hysteresis_against_closed_form() {
     let e1 = (-1.0f64).exp();
     let a = 1.0 - (1.0 - eps) * e1;
     let half = 1.0 + ((1.0 + a) / (1.0 - eps)).ln();
-    assert!((r.amplitude / a - 1.0).abs() < 1e-9, "a = {} vs {a}", r.amplitude);
-    assert!((r.period / (2.0 * half) - 1.0).abs() < 1e-9);
-    assert!((r.estimate.gain - 4.0 / (std::f64::consts::PI * (a * a - eps * eps).sqrt())).abs() < 1e-8);
+    assert!(approx::abs_diff_eq!(r.amplitude / a, 1.0, epsilon = 1e-9), "a = {} vs {a}", r.amplitude);
+    approx::assert_abs_diff_eq!(r.period / (2.0 * half), 1.0, epsilon = 1e-9);
+    approx::assert_abs_diff_eq!(
+        r.estimate.gain,
+        4.0 / (std::f64::consts::PI * (a * a - eps * eps).sqrt()),
+        epsilon = 1e-8
+    );
 }
 
 /// 1/(s+1)^3 without delay: K_u = 8, w_u = sqrt 3. The relay oscillation is checked against
@@ -383,7 +394,7 @@ fn autotune_third_order_matches_exact_relay_orbit() {
     let r = autotune(&g, &RelayTest { amplitude: 1.0, hysteresis: 0.0, t_end: None }).unwrap();
     let relay = Element::relay(1.0, 0.0, 0.0).unwrap();
     let orbit = lure_orbit::relay_orbit(&g, &relay, 0.5 * r.period, 1.0).unwrap().unwrap();
-    assert!((r.period / orbit.period - 1.0).abs() < 1e-9, "{} vs {}", r.period, orbit.period);
+    assert!(approx::abs_diff_eq!(r.period / orbit.period, 1.0, epsilon = 1e-9), "{} vs {}", r.period, orbit.period);
     // The amplitude independently: y(t) = C(Phi(t) x0 + Gamma(t) M) over the exact orbit's
     // half-period from its state x0 at the switch (block matrix exponential), maximised on a
     // fine grid and refined by golden section.
@@ -412,12 +423,12 @@ fn autotune_third_order_matches_exact_relay_orbit() {
         }
     }
     let a = y_at(0.5 * (lo + hi)).abs();
-    assert!((r.amplitude / a - 1.0).abs() < 1e-8, "{} vs {a}", r.amplitude);
+    assert!(approx::abs_diff_eq!(r.amplitude / a, 1.0, epsilon = 1e-8), "{} vs {a}", r.amplitude);
     // So the estimate K_u = 4/(pi a) and its error against K_u = 8 follow: -2.4 % (T_u +1.4 %),
     // the harmonics being well filtered by the third-order lag, unlike the dead-time plant.
     let ku_hat = 4.0 / (std::f64::consts::PI * a);
-    assert!((r.gain_error.unwrap() - (ku_hat / 8.0 - 1.0)).abs() < 1e-7);
-    assert!((r.period_error.unwrap() - (orbit.period / ex.period - 1.0)).abs() < 1e-8);
+    approx::assert_abs_diff_eq!(r.gain_error.unwrap(), (ku_hat / 8.0 - 1.0), epsilon = 1e-7);
+    approx::assert_abs_diff_eq!(r.period_error.unwrap(), (orbit.period / ex.period - 1.0), epsilon = 1e-8);
     assert!((r.gain_error.unwrap() + 0.024).abs() < 1e-3);
 }
 
@@ -450,8 +461,8 @@ fn compensate_example3_gain_and_lag_stop_the_hunting() {
     assert!(!before.hunting_stops && (before.final_amplitude - 2.5265).abs() < 2e-3, "{before:?}");
     let gain = c.gain.unwrap();
     let Compensator::Gain(k) = gain.compensator else { panic!("not a gain") };
-    assert!((k - 0.25).abs() < 1e-12);
-    assert!((gain.critical_gain.unwrap() - 2.0).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(k, 0.25, epsilon = 1e-12);
+    approx::assert_abs_diff_eq!(gain.critical_gain.unwrap(), 2.0, epsilon = 1e-9);
     assert!(gain.verification.unwrap().hunting_stops);
     let lag = c.lag.unwrap();
     assert!(lag.meets_margin && lag.remaining_cycles == 0);
@@ -487,10 +498,15 @@ fn time_optimal_flight_matches_closed_form() {
     for &(x0, v0, u) in &[(1.0, 0.0, 1.0), (-2.0, 1.5, 0.5), (0.3, -2.0, 2.0), (-0.5, -0.5, 1.0), (0.0, 1.0, 1.0)] {
         let p = time_optimal(x0, v0, u).unwrap();
         let f = simulate_time_optimal(x0, v0, u).unwrap();
-        assert!((f.arrival_time - p.final_time).abs() < 1e-9, "{x0},{v0}: {} vs {}", f.arrival_time, p.final_time);
+        assert!(
+            approx::abs_diff_eq!(f.arrival_time, p.final_time, epsilon = 1e-9),
+            "{x0},{v0}: {} vs {}",
+            f.arrival_time,
+            p.final_time
+        );
         assert!(f.miss < 1e-9, "miss {}", f.miss);
         if let Some(ts) = f.switch_time {
-            assert!((ts - p.switch_time).abs() < 1e-9);
+            approx::assert_abs_diff_eq!(ts, p.switch_time, epsilon = 1e-9);
             assert!(switching_function(p.switch_point.0, p.switch_point.1, u).abs() < 1e-12);
         }
     }
@@ -521,7 +537,7 @@ fn feedback_linearised_pendulum_is_linear() {
     let tr = trajectory(&sys, &w, 0.0, [2.5, 0.0], &o).unwrap();
     for (t, x) in tr.t.iter().zip(&tr.x) {
         let exact = 2.5 / 3.0 * (4.0 * (-t).exp() - (-4.0 * t).exp());
-        assert!((x[0] - exact).abs() < 1e-6, "t = {t}: {} vs {exact}", x[0]);
+        assert!(approx::abs_diff_eq!(x[0], exact, epsilon = 1e-6), "t = {t}: {} vs {exact}", x[0]);
     }
     // The uncontrolled pendulum has saddles at +-pi.
     let open = lure_phaseplane::ExprSystem::parse("x2", "-9.81*sin(x1) - 0.1*x2").unwrap();
@@ -543,7 +559,7 @@ fn compensate_with_dead_time_is_verified_by_simulation() {
     assert!(!before.hunting_stops && (before.final_amplitude - 2.242653).abs() < 1e-4, "{before:?}");
     let gain = c.gain.unwrap();
     let Compensator::Gain(k) = gain.compensator else { panic!("not a gain") };
-    assert!((k - c.before.critical_gain.unwrap() / 2.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(k, c.before.critical_gain.unwrap() / 2.0, epsilon = 1e-12);
     assert!(gain.verification.unwrap().hunting_stops);
     assert!(c.notes.iter().all(|n| !n.contains("cannot be simulated")));
 }
@@ -588,7 +604,7 @@ fn antiwindup_with_dead_time() {
     }
     for (t, y) in lin.t.iter().zip(&lin.y) {
         let k = (t / h).round() as usize;
-        assert!((y - x[k]).abs() < 1e-6, "t = {t}: {y} vs {}", x[k]);
+        assert!(approx::abs_diff_eq!(*y, x[k], epsilon = 1e-6), "t = {t}: {y} vs {}", x[k]);
     }
     let tight = Pid { kp: 1.0, ti: 1.2, td: 0.0, n: 10.0 };
     let ex = Experiment::new(&g, tight, (0.0, 1.3), 1.0, 40.0).unwrap();
@@ -611,8 +627,8 @@ fn tuning_margins_against_brute_force() {
     let u = exact_ultimate(&g).unwrap().unwrap();
     let p = Tuning { rule: "P", kp: 0.5 * u.gain, ti: None, td: None };
     let m = margins(&g, &p).unwrap();
-    assert!((m.gain_margin.unwrap() - 2.0).abs() < 1e-9, "{m:?}");
-    assert!((m.phase_crossover.unwrap() - u.frequency).abs() < 1e-9);
+    assert!(approx::abs_diff_eq!(m.gain_margin.unwrap(), 2.0, epsilon = 1e-9), "{m:?}");
+    approx::assert_abs_diff_eq!(m.phase_crossover.unwrap(), u.frequency, epsilon = 1e-9);
     let zn = Tuning { rule: "ZN PID", kp: 0.6 * u.gain, ti: Some(0.5 * u.period), td: Some(0.125 * u.period) };
     let m = margins(&g, &zn).unwrap();
     // Brute force: phase = atan(w Td - 1/(w Ti)) - w - atan w; |L| = kp sqrt(1 + (w Td - 1/(w Ti))^2)/sqrt(1 + w^2).
@@ -632,7 +648,7 @@ fn tuning_margins_against_brute_force() {
         w = w2;
     }
     let (wc, w180) = (wc.unwrap(), w180.unwrap());
-    assert!((m.crossover.unwrap() / wc - 1.0).abs() < 2e-5);
-    assert!((m.phase_margin.unwrap() - (180.0 + ph(wc).to_degrees())).abs() < 1e-3, "{m:?}");
-    assert!((m.gain_margin.unwrap() - 1.0 / mag(w180)).abs() < 1e-4, "{m:?}");
+    approx::assert_abs_diff_eq!(m.crossover.unwrap() / wc, 1.0, epsilon = 2e-5);
+    assert!(approx::abs_diff_eq!(m.phase_margin.unwrap(), (180.0 + ph(wc).to_degrees()), epsilon = 1e-3), "{m:?}");
+    assert!(approx::abs_diff_eq!(m.gain_margin.unwrap(), 1.0 / mag(w180), epsilon = 1e-4), "{m:?}");
 }

@@ -53,7 +53,11 @@ fn plant(doc: &toml::Table, a: f64, g: f64) -> Tf {
 
 /// |x / want - 1| <= tol.
 fn close(x: f64, want: f64, tol: f64, what: &str) {
-    assert!((x / want - 1.0).abs() <= tol, "{what}: {x} vs {want} (relative {:e})", x / want - 1.0);
+    assert!(
+        approx::abs_diff_eq!(x / want, 1.0, epsilon = tol),
+        "{what}: {x} vs {want} (relative {:e})",
+        x / want - 1.0
+    );
 }
 
 /// examples/design-sliding.toml: x'' = u, s = x' + x, M = 1, from (1, 0). Closed forms: the
@@ -448,7 +452,7 @@ fn antiwindup_dead_time_example_transforms() {
                 let m = &run.metrics;
                 let what = |q: &str| format!("{} {q}, {at}", run.rule.name());
                 assert!(
-                    (m.overshoot_percent - w.0).abs() <= 1e-7,
+                    approx::abs_diff_eq!(m.overshoot_percent, w.0, epsilon = 1e-7),
                     "{}: {} vs {}",
                     what("overshoot"),
                     m.overshoot_percent,

@@ -14,5 +14,5 @@ fn an_overflowing_solution_is_an_error_not_infinity() {
     }
     // Just inside the range: a = 1e-300 gives P = -5e299 (closed form -q/(2a)).
     let p = solve_continuous(&DMatrix::from_element(1, 1, 1e-300), &DMatrix::identity(1, 1)).unwrap().p;
-    assert!((p[(0, 0)] / -5e299 - 1.0).abs() < 1e-15, "{}", p[(0, 0)]);
+    assert!(approx::abs_diff_eq!(p[(0, 0)] / -5e299, 1.0, epsilon = 1e-15), "{}", p[(0, 0)]);
 }

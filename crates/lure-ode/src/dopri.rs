@@ -523,7 +523,7 @@ mod tests {
             let (mut a, mut b) = ([0.0], [0.0]);
             s.eval(t, &mut a);
             sub.eval(t, &mut b);
-            assert!((a[0] - b[0]).abs() < 1e-14);
+            approx::assert_abs_diff_eq!(a[0], b[0], epsilon = 1e-14);
         }
     }
 }

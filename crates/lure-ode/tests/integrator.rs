@@ -33,15 +33,15 @@ fn harmonic_oscillator_over_100_periods() {
 fn nonlinear_problem_against_its_closed_form() {
     // y' = y cos t, y(0) = 1: y = exp(sin t). And the logistic y' = y (1 - y): y = 1/(1 + 9 e^{-t}).
     let x = run(&mut |t, x, d| d[0] = x[0] * t.cos(), &[1.0], 30.0, 1e-11);
-    assert!((x[0] - 30f64.sin().exp()).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(x[0], 30f64.sin().exp(), epsilon = 1e-9);
     let x = run(&mut |_, x, d| d[0] = x[0] * (1.0 - x[0]), &[0.1], 10.0, 1e-11);
-    assert!((x[0] - 1.0 / (1.0 + 9.0 * (-10f64).exp())).abs() < 1e-11);
+    approx::assert_abs_diff_eq!(x[0], 1.0 / (1.0 + 9.0 * (-10f64).exp()), epsilon = 1e-11);
     // Backwards in time.
     let opts = Options::default();
     let out =
         integrate(&mut |_, x, d| d[0] = -x[0], 2.0, &[(-2f64).exp()], 0.0, &opts, &[], &mut |_, _, _| {}, &mut |_| {})
             .unwrap();
-    assert!((out.x[0] - 1.0).abs() < 1e-10);
+    approx::assert_abs_diff_eq!(out.x[0], 1.0, epsilon = 1e-10);
 }
 
 #[test]
@@ -66,7 +66,7 @@ fn events_are_located_to_rounding() {
     )
     .unwrap();
     assert_eq!(out.stop, Stop::Event { index: 0, t: out.t });
-    assert!((out.t - std::f64::consts::FRAC_PI_2).abs() < 1e-11, "{}", out.t);
+    assert!(approx::abs_diff_eq!(out.t, std::f64::consts::FRAC_PI_2, epsilon = 1e-11), "{}", out.t);
     assert!(out.x[0].abs() < 1e-11);
 }
 

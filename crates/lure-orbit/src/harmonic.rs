@@ -964,7 +964,7 @@ mod tests {
         assert!(brute.len() > 12, "{}", brute.len());
         assert_eq!(start.crossings.len(), brute.len());
         for (a, b) in start.crossings.iter().zip(&brute) {
-            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+            assert!(approx::abs_diff_eq!(a, b, epsilon = 1e-12), "{a} vs {b}");
         }
     }
 }

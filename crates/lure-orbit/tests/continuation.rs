@@ -42,7 +42,7 @@ type ScaledCase<'a> = (&'a [f64], fn(f64) -> Element, f64, f64);
 /// `got` agrees with `want` within its own error estimate, and that estimate is below `rel`.
 fn within_estimate(what: &str, got: f64, err: f64, want: f64, rel: f64) {
     assert!(err <= rel * want.abs(), "{what}: error estimate {err:e} above {rel:e} relative");
-    assert!((got - want).abs() <= err, "{what}: {got} vs {want} (estimate {err:e})");
+    assert!(approx::abs_diff_eq!(got, want, epsilon = err), "{what}: {got} vs {want} (estimate {err:e})");
 }
 
 #[test]
@@ -88,7 +88,11 @@ fn a_stable_prediction_is_not_paired_with_an_unstable_orbit() {
                 // The lowest crossover's prediction is the largest amplitude.
                 assert_eq!(i, all.len() - 1, "only the lowest pairs");
                 assert!(o.orbit.stable);
-                assert!((o.orbit.amplitude - (1.0 - (-1f64).exp())).abs() < 1e-9, "{}", o.orbit.amplitude);
+                assert!(
+                    approx::abs_diff_eq!(o.orbit.amplitude, (1.0 - (-1f64).exp()), epsilon = 1e-9),
+                    "{}",
+                    o.orbit.amplitude
+                );
             }
             Continuation::Missing(why) => {
                 assert!(i + 1 < all.len());

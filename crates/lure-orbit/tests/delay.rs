@@ -18,8 +18,13 @@ fn first_order_plus_dead_time_relay_orbit_matches_the_closed_form() {
         let half = l + ((m + a) / (m - h)).ln();
         let w = std::f64::consts::PI / half;
         let o = delayed_relay_orbit(&g, &e, w, 300.0).unwrap().expect("an orbit");
-        assert!((o.amplitude / a - 1.0).abs() < 1e-9, "h = {h}: {} vs {a}", o.amplitude);
-        assert!((o.period / (2.0 * half) - 1.0).abs() < 1e-9, "h = {h}: {} vs {}", o.period, 2.0 * half);
+        assert!(approx::abs_diff_eq!(o.amplitude / a, 1.0, epsilon = 1e-9), "h = {h}: {} vs {a}", o.amplitude);
+        assert!(
+            approx::abs_diff_eq!(o.period / (2.0 * half), 1.0, epsilon = 1e-9),
+            "h = {h}: {} vs {}",
+            o.period,
+            2.0 * half
+        );
         assert!(o.stable && o.floquet.is_empty());
         // y(t) = M - (M + a) e^{-t} on [0, half] after the plant's switch to +M; e = -y, and
         // the second half mirrors the first.
@@ -41,7 +46,7 @@ fn first_order_plus_dead_time_relay_orbit_matches_the_closed_form() {
         let step = 2.0 * half / n as f64;
         let fundamental = (2.0 / (2.0 * half)) * (step / 3.0) * c.hypot(s);
         assert!(
-            (o.fundamental_amplitude / fundamental - 1.0).abs() < 1e-5,
+            approx::abs_diff_eq!(o.fundamental_amplitude / fundamental, 1.0, epsilon = 1e-5),
             "{} vs {fundamental}",
             o.fundamental_amplitude
         );
@@ -56,7 +61,7 @@ fn exact_orbit_dispatch_and_refusals() {
     // The fundamental (lowest-frequency) prediction has a stable orbit.
     let lowest = p.limit_cycles.iter().min_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
     let o = exact_orbit(&g, &relay, lowest.amplitude, lowest.frequency, lowest.n, lowest.stable).unwrap().unwrap();
-    assert!((o.amplitude - (1.0 - (-1.0f64).exp())).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(o.amplitude, (1.0 - (-1.0f64).exp()), epsilon = 1e-9);
     // The highest-frequency solution is a real orbit too, but unstable (see below).
     let highest = p.limit_cycles.iter().max_by(|a, b| a.frequency.total_cmp(&b.frequency)).unwrap();
     let oh = exact_orbit(&g, &relay, highest.amplitude, highest.frequency, highest.n, true).unwrap().unwrap();
@@ -147,8 +152,8 @@ fn saturation_with_dead_time_orbit_against_an_independent_integrator() {
     let h = 2e-4;
     let y = rk4_delay(4.0, 1.0, &|x: f64| x.clamp(-1.0, 1.0), 2.169187, 400.0, h);
     let (period, amp) = steady(&y, h);
-    assert!((o.period / period - 1.0).abs() < 1e-5, "{} vs {period}", o.period);
-    assert!((o.amplitude / amp - 1.0).abs() < 1e-5, "{} vs {amp}", o.amplitude);
+    assert!(approx::abs_diff_eq!(o.period / period, 1.0, epsilon = 1e-5), "{} vs {period}", o.period);
+    assert!(approx::abs_diff_eq!(o.amplitude / amp, 1.0, epsilon = 1e-5), "{} vs {amp}", o.amplitude);
     assert!((o.amplitude - 2.242653).abs() < 1e-5 && (o.frequency - 2.072201).abs() < 1e-5);
     // The simulation through lure_sim::simulate (which dispatches to the method of steps)
     // follows the same trajectory from y(0) = 1.
@@ -159,7 +164,7 @@ fn saturation_with_dead_time_orbit_against_an_independent_integrator() {
     // The regular samples (located events are sampled too, between the fixed steps).
     for (t, yv) in tr.t.iter().zip(&tr.y).filter(|(t, _)| ((*t / 0.5) - (*t / 0.5).round()).abs() < 1e-9) {
         let i = (t / h).round() as usize;
-        assert!((yv - yr[i]).abs() < 1e-5, "t = {t}: {yv} vs {}", yr[i]);
+        assert!(approx::abs_diff_eq!(*yv, yr[i], epsilon = 1e-5), "t = {t}: {yv} vs {}", yr[i]);
     }
 }
 
@@ -185,8 +190,8 @@ fn relay_with_dead_zone_and_dead_time_against_an_independent_integrator() {
     let y = rk4_delay(2.0, 0.5, &f, lc.amplitude, 150.0, h);
     let (period, amp) = steady(&y, h);
     // A jump at a sample of the fixed-step integrator costs it first order: 1e-4.
-    assert!((o.period / period - 1.0).abs() < 2e-4, "{} vs {period}", o.period);
-    assert!((o.amplitude / amp - 1.0).abs() < 2e-4, "{} vs {amp}", o.amplitude);
+    assert!(approx::abs_diff_eq!(o.period / period, 1.0, epsilon = 2e-4), "{} vs {period}", o.period);
+    assert!(approx::abs_diff_eq!(o.amplitude / amp, 1.0, epsilon = 2e-4), "{} vs {amp}", o.amplitude);
 }
 
 /// The exact switching conditions with the delay agree with the closed form (and so with the
@@ -199,11 +204,11 @@ fn delayed_relay_conditions_match_the_closed_form() {
         let a = 1.0 - (1.0 - h) * (-1.0f64).exp();
         let half = 1.0 + ((1.0 + a) / (1.0 - h)).ln();
         let o = lure_orbit::delayed_relay_conditions(&g, &e, std::f64::consts::PI / half * 1.05).unwrap().unwrap();
-        assert!((o.amplitude / a - 1.0).abs() < 1e-10, "{} vs {a}", o.amplitude);
-        assert!((o.period / (2.0 * half) - 1.0).abs() < 1e-12);
+        assert!(approx::abs_diff_eq!(o.amplitude / a, 1.0, epsilon = 1e-10), "{} vs {a}", o.amplitude);
+        approx::assert_abs_diff_eq!(o.period / (2.0 * half), 1.0, epsilon = 1e-12);
         assert!(o.stable);
         let s = delayed_relay_orbit(&g, &e, o.frequency, 300.0).unwrap().unwrap();
-        assert!((s.fundamental_amplitude / o.fundamental_amplitude - 1.0).abs() < 1e-5);
+        approx::assert_abs_diff_eq!(s.fundamental_amplitude / o.fundamental_amplitude, 1.0, epsilon = 1e-5);
     }
 }
 
@@ -223,7 +228,7 @@ fn higher_relay_delay_orbits_exist_and_are_unstable() {
     let o = lure_orbit::delayed_relay_conditions(&g, &e, second.frequency).unwrap().unwrap();
     assert!(!o.stable);
     // Near the describing function's second solution (w = 7.9787), as a true orbit should be.
-    assert!((o.frequency / second.frequency - 1.0).abs() < 0.01, "{}", o.frequency);
+    assert!(approx::abs_diff_eq!(o.frequency / second.frequency, 1.0, epsilon = 0.01), "{}", o.frequency);
     // Independent look: run the loop from the orbit itself.
     let tau = o.period / 2.0;
     let (lp, _) = lure_sim::switched::SwitchedLoop::relay_feedback(&g, 1.0, 0.0).unwrap();
@@ -252,11 +257,15 @@ fn higher_relay_delay_orbits_exist_and_are_unstable() {
         .unwrap();
     let sw = &tr.switch_times;
     for i in 1..6 {
-        assert!(((sw[i] - sw[i - 1]) - tau).abs() < 1e-8 * tau, "interval {i}: {}", sw[i] - sw[i - 1]);
+        assert!(
+            approx::abs_diff_eq!((sw[i] - sw[i - 1]), tau, epsilon = 1e-8 * tau),
+            "interval {i}: {}",
+            sw[i] - sw[i - 1]
+        );
     }
     let last = sw[sw.len() - 1] - sw[sw.len() - 2];
     let fundamental_half = 1.0 + (2.0 - (-1.0f64).exp()).ln();
-    assert!((last - fundamental_half).abs() < 1e-6, "ends with half-period {last}");
+    assert!(approx::abs_diff_eq!(last, fundamental_half, epsilon = 1e-6), "ends with half-period {last}");
 }
 
 /// RK4 on y'' = -y' + 2 B(e(t - 0.5)), e = -y, with the backlash as the play operator
@@ -312,8 +321,8 @@ fn backlash_with_dead_time_against_an_independent_integrator() {
     let (p1, a1) = steady(&z1, h1);
     let (p2, a2) = steady(&z2, h2);
     let (period, amp) = (2.0 * p2 - p1, 2.0 * a2 - a1);
-    assert!((o.period / period - 1.0).abs() < 2e-4, "{} vs {period}", o.period);
-    assert!((o.amplitude / amp - 1.0).abs() < 2e-4, "{} vs {amp}", o.amplitude);
+    assert!(approx::abs_diff_eq!(o.period / period, 1.0, epsilon = 2e-4), "{} vs {period}", o.period);
+    assert!(approx::abs_diff_eq!(o.amplitude / amp, 1.0, epsilon = 2e-4), "{} vs {amp}", o.amplitude);
 }
 
 /// An independent event-exact simulation of y' = -y + K v(t), v(t) = M * level(t - L), with a
@@ -443,8 +452,8 @@ fn three_level_relay_with_dead_time_stable_and_unstable_orbits() {
                 -v
             }
         };
-        assert!((-y_at(-l) - (d + h)).abs() < 1e-10, "{}", -y_at(-l));
-        assert!((-y_at(t1 - l) - (d - h)).abs() < 1e-10, "{}", -y_at(t1 - l));
+        assert!(approx::abs_diff_eq!(-y_at(-l), (d + h), epsilon = 1e-10), "{}", -y_at(-l));
+        assert!(approx::abs_diff_eq!(-y_at(t1 - l), (d - h), epsilon = 1e-10), "{}", -y_at(t1 - l));
         // The relay's switches over (-L, 0) reach the plant over (0, L).
         let mut queue = Vec::new();
         for k in 0..4 {
@@ -471,11 +480,15 @@ fn three_level_relay_with_dead_time_stable_and_unstable_orbits() {
         let (sw, _, _) = three_level_events((1.0, 1.0), (d, h, l), ys, (1.0, level_at(0.0)), &queue, 4.0 * tau);
         // On the orbit: relay switches every t1 or t2, repeating with the period.
         for i in 4..sw.len() {
-            assert!(((sw[i] - sw[i - 4]) - 2.0 * tau).abs() < 1e-9, "switch {i}: {}", sw[i] - sw[i - 4]);
+            assert!(
+                approx::abs_diff_eq!((sw[i] - sw[i - 4]), 2.0 * tau, epsilon = 1e-9),
+                "switch {i}: {}",
+                sw[i] - sw[i - 4]
+            );
         }
         let (sw_up, _, peak) =
             three_level_events((1.0, 1.0), (d, h, l), ys * (1.0 - 1e-6), (1.0, level_at(0.0)), &queue, 400.0);
-        assert!((peak / large.amplitude - 1.0).abs() < 1e-9, "{peak} vs {}", large.amplitude);
+        assert!(approx::abs_diff_eq!(peak / large.amplitude, 1.0, epsilon = 1e-9), "{peak} vs {}", large.amplitude);
         assert!(sw_up.len() > 200);
         let (sw_down, _, _) =
             three_level_events((1.0, 1.0), (d, h, l), ys * (1.0 + 1e-6), (1.0, level_at(0.0)), &queue, 400.0);
@@ -577,7 +590,7 @@ fn harmonic_balance_finds_the_unstable_dead_zone_cycle_with_dead_time() {
     // upwards from 1 % above.
     let tr = lure_orbit::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 200.0)).unwrap();
     for (t, ev) in tr.t.iter().zip(&tr.e) {
-        assert!((ev - waveform(&b.coefficients, w * t).0).abs() < 1e-6 * o.amplitude, "t = {t}");
+        assert!(approx::abs_diff_eq!(*ev, waveform(&b.coefficients, w * t).0, epsilon = 1e-6 * o.amplitude), "t = {t}");
     }
     let above = lure_orbit::run_from_balance(&g, &e, &b, 1.01, (8.0 * o.period, o.period / 200.0)).unwrap();
     assert!(above.e.iter().fold(0.0f64, |a, v| a.max(v.abs())) > 1.2 * o.amplitude);
@@ -604,10 +617,20 @@ fn harmonic_balance_agrees_with_the_method_of_steps_on_a_stable_cycle() {
     let b = lure_orbit::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
     let s = lure_orbit::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
     assert!(b.orbit.stable);
-    assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 2e-6, "{} vs {}", b.orbit.amplitude, s.amplitude);
-    assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 2e-6, "{} vs {}", b.orbit.frequency, s.frequency);
     assert!(
-        (b.orbit.fundamental_amplitude / s.fundamental_amplitude - 1.0).abs() < 1e-5,
+        approx::abs_diff_eq!(b.orbit.amplitude / s.amplitude, 1.0, epsilon = 2e-6),
+        "{} vs {}",
+        b.orbit.amplitude,
+        s.amplitude
+    );
+    assert!(
+        approx::abs_diff_eq!(b.orbit.frequency / s.frequency, 1.0, epsilon = 2e-6),
+        "{} vs {}",
+        b.orbit.frequency,
+        s.frequency
+    );
+    assert!(
+        approx::abs_diff_eq!(b.orbit.fundamental_amplitude / s.fundamental_amplitude, 1.0, epsilon = 1e-5),
         "{} vs {}",
         b.orbit.fundamental_amplitude,
         s.fundamental_amplitude
@@ -637,12 +660,12 @@ fn harmonic_balance_with_jumps_finds_the_unstable_quantiser_cycle() {
     assert!((small.orbit.amplitude - 0.260132).abs() < 1e-5 && (small.orbit.frequency - 1.751730).abs() < 1e-5);
     let sim = lure_orbit::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().unwrap();
     assert!(
-        (large.orbit.amplitude / sim.amplitude - 1.0).abs() < 1e-6,
+        approx::abs_diff_eq!(large.orbit.amplitude / sim.amplitude, 1.0, epsilon = 1e-6),
         "{} vs {}",
         large.orbit.amplitude,
         sim.amplitude
     );
-    assert!((large.orbit.frequency / sim.frequency - 1.0).abs() < 1e-6);
+    approx::assert_abs_diff_eq!(large.orbit.frequency / sim.frequency, 1.0, epsilon = 1e-6);
     let quant = move |x: f64| q * (x / q).round();
     let w = small.orbit.frequency;
     let h = 1e-4;
@@ -657,7 +680,12 @@ fn harmonic_balance_with_jumps_finds_the_unstable_quantiser_cycle() {
     let up = run(1.0 + 1e-3, t_end);
     let down = run(1.0 - 1e-3, t_end);
     // Fixed-step RK4 with jumps between its steps is first order: 1e-3 of the amplitude.
-    assert!((last_peak(&up) / sim.amplitude - 1.0).abs() < 1e-3, "above: {} vs {}", last_peak(&up), sim.amplitude);
+    assert!(
+        approx::abs_diff_eq!(last_peak(&up) / sim.amplitude, 1.0, epsilon = 1e-3),
+        "above: {} vs {}",
+        last_peak(&up),
+        sim.amplitude
+    );
     assert!(last_peak(&down) < 1e-3, "below: {}", last_peak(&down));
 }
 
@@ -679,7 +707,7 @@ fn method_of_steps_follows_a_quantiser_loop_beyond_its_first_breakpoints() {
     assert!(peak > 500.0, "{peak}");
     for (t, yv) in tr.t.iter().zip(&tr.y).filter(|(t, _)| ((*t / 0.5) - (*t / 0.5).round()).abs() < 1e-9) {
         let i = (t / h).round() as usize;
-        assert!((yv - y[i]).abs() < 1e-3 * peak, "t = {t}: {yv} vs {}", y[i]);
+        assert!(approx::abs_diff_eq!(*yv, y[i], epsilon = 1e-3 * peak), "t = {t}: {yv} vs {}", y[i]);
     }
     // The orbit search from the describing function's outer prediction finds none.
     assert!(lure_orbit::delayed_orbit(&g, &e, 1.2525587, 1.9203777, 300.0).unwrap().is_none());
@@ -702,8 +730,18 @@ fn harmonic_balance_with_backlash_agrees_with_the_method_of_steps() {
     let b = lure_orbit::harmonic_balance(&g, &e, lcs[1].amplitude, lcs[1].frequency).unwrap().expect("a balance");
     let s = lure_orbit::delayed_orbit(&g, &e, lcs[1].amplitude, lcs[1].frequency, 300.0).unwrap().expect("an orbit");
     assert!(b.orbit.stable);
-    assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.amplitude, s.amplitude);
-    assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.frequency, s.frequency);
+    assert!(
+        approx::abs_diff_eq!(b.orbit.amplitude / s.amplitude, 1.0, epsilon = 1e-8),
+        "{} vs {}",
+        b.orbit.amplitude,
+        s.amplitude
+    );
+    assert!(
+        approx::abs_diff_eq!(b.orbit.frequency / s.frequency, 1.0, epsilon = 1e-8),
+        "{} vs {}",
+        b.orbit.frequency,
+        s.frequency
+    );
     assert!((b.orbit.amplitude - 5.006269).abs() < 1e-6 && b.deviation < 1e-6);
     assert!(lure_orbit::harmonic_balance(&g, &e, lcs[0].amplitude, lcs[0].frequency).unwrap().is_none());
     assert!(exact_orbit(&g, &e, lcs[0].amplitude, lcs[0].frequency, lcs[0].n, false).unwrap().is_none());
@@ -722,8 +760,18 @@ fn harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry() {
     let b = lure_orbit::harmonic_balance(&g, &e, 2.169187, 2.028758).unwrap().expect("a balance");
     let s = lure_orbit::delayed_orbit(&g, &e, 2.169187, 2.028758, 300.0).unwrap().expect("an orbit");
     assert!(b.orbit.stable);
-    assert!((b.orbit.amplitude / s.amplitude - 1.0).abs() < 1e-6, "{} vs {}", b.orbit.amplitude, s.amplitude);
-    assert!((b.orbit.frequency / s.frequency - 1.0).abs() < 1e-8, "{} vs {}", b.orbit.frequency, s.frequency);
+    assert!(
+        approx::abs_diff_eq!(b.orbit.amplitude / s.amplitude, 1.0, epsilon = 1e-6),
+        "{} vs {}",
+        b.orbit.amplitude,
+        s.amplitude
+    );
+    assert!(
+        approx::abs_diff_eq!(b.orbit.frequency / s.frequency, 1.0, epsilon = 1e-8),
+        "{} vs {}",
+        b.orbit.frequency,
+        s.frequency
+    );
     assert!((0.5 * b.coefficients[0].re + 0.41216).abs() < 1e-4, "bias {}", 0.5 * b.coefficients[0].re);
     // The bias is the mean of e over the last period of a simulation from rest too
     // (trapezoidal on 4000 samples plus the located events).
@@ -743,7 +791,11 @@ fn harmonic_balance_with_a_bias_for_an_element_without_odd_symmetry() {
         tr.t.iter().zip(&tr.e).filter(|(t, _)| **t >= t_end - s.period - 1e-12).map(|(t, e)| (*t, *e)).collect();
     let integral: f64 = pts.windows(2).map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1)).sum();
     let mean = integral / (pts[pts.len() - 1].0 - pts[0].0);
-    assert!((mean - 0.5 * b.coefficients[0].re).abs() < 1e-4, "{mean} vs {}", 0.5 * b.coefficients[0].re);
+    assert!(
+        approx::abs_diff_eq!(mean, 0.5 * b.coefficients[0].re, epsilon = 1e-4),
+        "{mean} vs {}",
+        0.5 * b.coefficients[0].re
+    );
 }
 
 /// With a long delay a perturbation comes back only once per delay. e^{-5s}/(s+1) under a relay:
@@ -817,6 +869,9 @@ fn harmonic_balance_with_many_periods_inside_the_delay() {
     let o = &b.orbit;
     let tr = lure_orbit::run_from_balance(&g, &e, &b, 1.0, (o.period, o.period / 100.0)).unwrap();
     for (t, ev) in tr.t.iter().zip(&tr.e) {
-        assert!((ev - waveform(&b.coefficients, o.frequency * t).0).abs() < 1e-5 * o.amplitude, "t = {t}");
+        assert!(
+            approx::abs_diff_eq!(*ev, waveform(&b.coefficients, o.frequency * t).0, epsilon = 1e-5 * o.amplitude),
+            "t = {t}"
+        );
     }
 }

@@ -21,31 +21,31 @@ fn example3_exact_orbit() {
     let (lc, orbit, osc) = orbit_and_sim(12.0, Element::saturation(1.0, 1.0).unwrap());
     // The simulated steady state is the orbit (to the sampling of the trace).
     assert!(
-        (orbit.amplitude - osc.amplitude).abs() < 1e-4 * orbit.amplitude,
+        approx::abs_diff_eq!(orbit.amplitude, osc.amplitude, epsilon = 1e-4 * orbit.amplitude),
         "{} vs {}",
         orbit.amplitude,
         osc.amplitude
     );
-    assert!((orbit.frequency - osc.frequency).abs() < 1e-4 * orbit.frequency);
+    approx::assert_abs_diff_eq!(orbit.frequency, osc.frequency, epsilon = 1e-4 * orbit.frequency);
     assert!(orbit.stable && orbit.floquet.len() == 2 && orbit.floquet.iter().all(|m| m.norm() < 1.0));
     // The describing function is a few percent off (dropped harmonics).
     let da = (orbit.amplitude - lc.amplitude) / lc.amplitude;
     let dw = (orbit.frequency - lc.frequency) / lc.frequency;
     assert!(da.abs() > 1e-3 && da.abs() < 0.05, "amplitude difference {da}");
     assert!(dw.abs() < 0.02, "frequency difference {dw}");
-    assert!((orbit.fundamental_amplitude - orbit.amplitude).abs() < 0.05 * orbit.amplitude);
+    approx::assert_abs_diff_eq!(orbit.fundamental_amplitude, orbit.amplitude, epsilon = 0.05 * orbit.amplitude);
 }
 
 #[test]
 fn example4_exact_orbit() {
     let (lc, orbit, osc) = orbit_and_sim(6.0, Element::relay(1.0, 0.0, 0.2).unwrap());
     assert!(
-        (orbit.amplitude - osc.amplitude).abs() < 1e-4 * orbit.amplitude,
+        approx::abs_diff_eq!(orbit.amplitude, osc.amplitude, epsilon = 1e-4 * orbit.amplitude),
         "{} vs {}",
         orbit.amplitude,
         osc.amplitude
     );
-    assert!((orbit.frequency - osc.frequency).abs() < 1e-4 * orbit.frequency);
+    approx::assert_abs_diff_eq!(orbit.frequency, osc.frequency, epsilon = 1e-4 * orbit.frequency);
     assert!(orbit.stable);
     let da = (orbit.amplitude - lc.amplitude) / lc.amplitude;
     assert!(da.abs() > 1e-3 && da.abs() < 0.08, "amplitude difference {da}");
@@ -99,7 +99,12 @@ fn relay_conditions_agree_with_shooting() {
         };
         let exact =
             lure_orbit::relay_orbit(&g, &e, std::f64::consts::PI / lc.frequency, frac).unwrap().expect("relay orbit");
-        assert!((exact.period - shot.period).abs() < 1e-9 * shot.period, "{e:?}: {} vs {}", exact.period, shot.period);
+        assert!(
+            approx::abs_diff_eq!(exact.period, shot.period, epsilon = 1e-9 * shot.period),
+            "{e:?}: {} vs {}",
+            exact.period,
+            shot.period
+        );
         // Two ways to the Floquet multipliers: the explicit monodromy (flows and saltation
         // matrices) and the finite-difference Jacobian of the shooting's Poincare map.
         if d == 0.0 {
@@ -109,7 +114,7 @@ fn relay_conditions_agree_with_shooting() {
             b.sort_by(f64::total_cmp);
             assert_eq!(a.len(), b.len());
             for (x, y) in a.iter().zip(&b) {
-                assert!((x - y).abs() < 1e-5 * (1.0 + y), "{e:?}: multipliers {a:?} vs {b:?}");
+                assert!(approx::abs_diff_eq!(x, y, epsilon = 1e-5 * (1.0 + y)), "{e:?}: multipliers {a:?} vs {b:?}");
             }
         }
     }
@@ -126,7 +131,17 @@ fn backlash_servo_exact_orbit() {
     let o = find_orbit(&g, &e, lc.amplitude, lc.frequency, lc.n).unwrap().expect("backlash orbit");
     let tr = simulate(&g, &e, &SimOptions { t_end: 400.0, dt: Some(0.002), y0: 0.5, ..Default::default() }).unwrap();
     let osc = tr.oscillation(0.2).unwrap();
-    assert!((o.amplitude - osc.amplitude).abs() < 1e-3 * o.amplitude, "{} vs {}", o.amplitude, osc.amplitude);
-    assert!((o.frequency - osc.frequency).abs() < 1e-3 * o.frequency, "{} vs {}", o.frequency, osc.frequency);
+    assert!(
+        approx::abs_diff_eq!(o.amplitude, osc.amplitude, epsilon = 1e-3 * o.amplitude),
+        "{} vs {}",
+        o.amplitude,
+        osc.amplitude
+    );
+    assert!(
+        approx::abs_diff_eq!(o.frequency, osc.frequency, epsilon = 1e-3 * o.frequency),
+        "{} vs {}",
+        o.frequency,
+        osc.frequency
+    );
     assert!(o.stable);
 }

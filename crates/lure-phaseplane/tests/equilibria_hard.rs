@@ -117,7 +117,7 @@ fn kink_equilibrium_has_no_linearisation() {
     assert_eq!(eq.points[0].nature, Nature::Smooth);
     // Near x1 = 0: |x1 - 1| = 1 - x1, so x2' = -0.9 x1 - x2: lambda^2 + lambda + 0.9 = 0.
     assert_eq!(eq.points[0].kind, Kind::StableFocus);
-    assert!((eq.points[0].eigenvalues[1].im - (0.9f64 - 0.25).sqrt()).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(eq.points[0].eigenvalues[1].im, (0.9f64 - 0.25).sqrt(), epsilon = 1e-9);
 }
 
 #[test]
@@ -191,7 +191,7 @@ fn equilibria_on_kinks_and_curves_with_a_zero_jacobian() {
     assert_each_once(&eq, &win, 1e-3);
     for e in &eq.points {
         let k = (e.x[0] / std::f64::consts::PI).round();
-        assert!((e.x[0] - k * std::f64::consts::PI).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(e.x[0], k * std::f64::consts::PI, epsilon = 1e-12);
         if e.x[1].abs() < 1e-12 {
             assert!(matches!(e.nature, Nature::Nonsmooth { .. }) && e.kind == Kind::Degenerate);
         } else {
@@ -215,5 +215,5 @@ fn equilibria_on_kinks_and_curves_with_a_zero_jacobian() {
     let c = &eq.curves[0];
     assert!(c.iter().all(|p| (p[0].hypot(p[1]) - 1.0).abs() < 1e-12));
     let length: f64 = c.windows(2).map(|s| (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1])).sum();
-    assert!((length - std::f64::consts::TAU).abs() < 0.05, "{length}");
+    assert!(approx::abs_diff_eq!(length, std::f64::consts::TAU, epsilon = 0.05), "{length}");
 }

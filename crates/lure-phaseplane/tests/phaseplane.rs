@@ -25,8 +25,8 @@ fn example1_pendulum() {
         } else {
             // lambda^2 + lambda - 10 = 0: (-1 +- sqrt(41))/2 = 2.7016, -3.7016.
             assert_eq!(e.kind, Kind::Saddle);
-            assert!((e.eigenvalues[1].re - (-1.0 + 41f64.sqrt()) / 2.0).abs() < 1e-12);
-            assert!((e.eigenvalues[0].re - (-1.0 - 41f64.sqrt()) / 2.0).abs() < 1e-12);
+            approx::assert_abs_diff_eq!(e.eigenvalues[1].re, (-1.0 + 41f64.sqrt()) / 2.0, epsilon = 1e-12);
+            approx::assert_abs_diff_eq!(e.eigenvalues[0].re, (-1.0 - 41f64.sqrt()) / 2.0, epsilon = 1e-12);
         }
     }
 }
@@ -77,8 +77,8 @@ fn van_der_pol_limit_cycle() {
     assert_eq!(cycles.len(), 1, "{:?}", cycles.iter().map(|c| c.period).collect::<Vec<_>>());
     let c = &cycles[0];
     assert!(c.stable && c.multiplier.abs() < 1.0);
-    assert!((c.period - 6.663_286_859_323_13).abs() < 1e-7, "{}", c.period);
-    assert!((c.amplitude[0] - 2.008_619_860_874_843).abs() < 1e-4, "{}", c.amplitude[0]);
+    assert!(approx::abs_diff_eq!(c.period, 6.663_286_859_323_13, epsilon = 1e-7), "{}", c.period);
+    assert!(approx::abs_diff_eq!(c.amplitude[0], 2.008_619_860_874_843, epsilon = 1e-4), "{}", c.amplitude[0]);
     // Reversed time: the same orbit, unstable.
     let rev = ExprSystem::parse("-x2", "-((1 - x1^2)*x2 - x1)").unwrap();
     let eq_rev = equilibria(&rev, &win).unwrap();
@@ -101,7 +101,7 @@ fn example2_sliding_on_the_switching_line() {
     let tr = trajectory(&sys, &win, 0.0, [1.0, 0.0], &opts).unwrap();
     assert_eq!(tr.sliding.len(), 1, "{:?}", tr.sliding);
     let ts = tr.sliding[0][0];
-    assert!((ts - (3f64.sqrt() - 1.0)).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(ts, (3f64.sqrt() - 1.0), epsilon = 1e-9);
     let x_end = *tr.x.last().unwrap();
     let want = (3f64.sqrt() - 1.0) * (-(5.0 - ts)).exp();
     assert!((x_end[0] - want).abs() < 1e-8 && (x_end[1] + want).abs() < 1e-8, "{x_end:?} vs {want}");
@@ -110,7 +110,7 @@ fn example2_sliding_on_the_switching_line() {
     let tr = trajectory(&sys, &win, 0.0, [1.0, 0.0], &TrajectoryOptions { duration: 50.0 * 4.0 * 2f64.sqrt(), ..opts })
         .unwrap();
     let amp = tr.x.iter().map(|p| p[0].abs()).fold(0.0, f64::max);
-    assert!((amp - 1.0).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(amp, 1.0, epsilon = 1e-9);
     assert!(tr.sliding.is_empty());
 }
 

@@ -50,13 +50,21 @@ fn van_der_pol_at_every_time_and_amplitude_scale() {
         );
         let lc = &p.limit_cycles[0];
         assert!(lc.stable);
-        assert!((lc.period * c / T - 1.0).abs() < 1e-9, "c {c} s {s}: {}", lc.period);
-        assert!((lc.amplitude[0] / (s * A1) - 1.0).abs() < 1e-7, "c {c} s {s}: {:?}", lc.amplitude);
-        assert!((lc.amplitude[1] / (s * A2) - 1.0).abs() < 1e-7, "c {c} s {s}: {:?}", lc.amplitude);
-        assert!((lc.multiplier / MU - 1.0).abs() < 1e-7, "c {c} s {s}: {}", lc.multiplier);
+        assert!(approx::abs_diff_eq!(lc.period * c / T, 1.0, epsilon = 1e-9), "c {c} s {s}: {}", lc.period);
+        assert!(
+            approx::abs_diff_eq!(lc.amplitude[0] / (s * A1), 1.0, epsilon = 1e-7),
+            "c {c} s {s}: {:?}",
+            lc.amplitude
+        );
+        assert!(
+            approx::abs_diff_eq!(lc.amplitude[1] / (s * A2), 1.0, epsilon = 1e-7),
+            "c {c} s {s}: {:?}",
+            lc.amplitude
+        );
+        assert!(approx::abs_diff_eq!(lc.multiplier / MU, 1.0, epsilon = 1e-7), "c {c} s {s}: {}", lc.multiplier);
         // The same work at every scale: the drawn trajectories store about as many points (the
         // horizon is 20 time scales, not 20 s), and the run takes about as long.
-        assert!((p.time_scale * c - base.time_scale).abs() < 1e-9 * base.time_scale);
+        approx::assert_abs_diff_eq!(p.time_scale * c, base.time_scale, epsilon = 1e-9 * base.time_scale);
         let n = points(&p);
         assert!(n < 2 * n_base && 2 * n > n_base, "c {c} s {s}: {n} points, {n_base} unscaled");
         assert!(dt < 3.0 * t_base + 1.0, "c {c} s {s}: {dt} s, unscaled {t_base} s");

@@ -866,7 +866,7 @@ mod tests {
             Some(SimError::Zeno { time, count, .. }) => {
                 assert_eq!(count, ACCUMULATION_WINDOW);
                 // The remaining sum from t_120 is 2 * 0.9^120 exactly.
-                assert!((time - 2.0).abs() < 1e-9, "limit point {time}");
+                assert!(approx::abs_diff_eq!(time, 2.0, epsilon = 1e-9), "limit point {time}");
             }
             other => panic!("{other:?}"),
         }
@@ -885,7 +885,9 @@ mod tests {
         let limit = 0.4 / (1.0 - 0.8);
         let recent = &t[t.len() - ACCUMULATION_WINDOW..];
         match accumulation(recent, 10.0) {
-            Some(SimError::Zeno { time, .. }) => assert!((time - limit).abs() < 1e-3 * limit, "{time} vs {limit}"),
+            Some(SimError::Zeno { time, .. }) => {
+                assert!(approx::abs_diff_eq!(time, limit, epsilon = 1e-3 * limit), "{time} vs {limit}")
+            }
             other => panic!("{other:?}"),
         }
     }

@@ -17,13 +17,13 @@ fn example2_position_feedback_is_a_closed_orbit() {
     let opts = SimOptions { t_end: 50.0 * period, y0: 1.0, dt: Some(period / 400.0), ..Default::default() };
     let tr = simulate(&g, &relay, &opts).unwrap();
     let amp = tr.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!((amp - 1.0).abs() < 1e-9, "amplitude after 50 periods {amp}");
+    assert!(approx::abs_diff_eq!(amp, 1.0, epsilon = 1e-9), "amplitude after 50 periods {amp}");
     // Switching instants at odd multiples of sqrt 2.
     let switch_times: Vec<f64> =
         tr.t.windows(2).zip(tr.u.windows(2)).filter(|(_, u)| u[0] != u[1]).map(|(t, _)| t[1]).collect();
     assert_eq!(tr.switches, 100);
     for (k, ts) in switch_times.iter().enumerate() {
-        assert!((ts - (2 * k + 1) as f64 * 2f64.sqrt()).abs() < 1e-8, "switch {k} at {ts}");
+        assert!(approx::abs_diff_eq!(*ts, (2 * k + 1) as f64 * 2f64.sqrt(), epsilon = 1e-8), "switch {k} at {ts}");
     }
 }
 
@@ -39,13 +39,13 @@ fn example2_rate_feedback_slides_to_the_origin() {
     assert_eq!(tr.sliding_starts.len(), 1);
     let ts = tr.sliding_starts[0];
     // Reaching time: x = 1 - t^2/2, x' = -t, x + x' = 0 at t = sqrt(3) - 1.
-    assert!((ts - (3f64.sqrt() - 1.0)).abs() < 1e-9, "{ts}");
+    assert!(approx::abs_diff_eq!(ts, (3f64.sqrt() - 1.0), epsilon = 1e-9), "{ts}");
     let x_s = 1.0 - ts * ts / 2.0;
-    assert!((x_s - (3f64.sqrt() - 1.0)).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(x_s, (3f64.sqrt() - 1.0), epsilon = 1e-9);
     // On the line x(t) = x_s exp(-(t - ts)); x = y - x' ... use the final state (x1 = x).
     let t_end = 6.0;
     let want = x_s * (-(t_end - ts)).exp();
-    assert!((tr.final_state[0] - want).abs() < 1e-8, "{} vs {want}", tr.final_state[0]);
+    assert!(approx::abs_diff_eq!(tr.final_state[0], want, epsilon = 1e-8), "{} vs {want}", tr.final_state[0]);
     assert!(tr.switches <= 3, "chattering: {} switches", tr.switches);
 }
 
@@ -173,7 +173,7 @@ fn examples_3_and_4_transform_under_rescaling_of_time_and_amplitude() {
         let da = base.amplitude / c.amplitude - 1.0;
         assert!(da <= 1e-9 && -da <= sampling + 1e-8, "{}: amplitude {} vs {}", c.name, base.amplitude, c.amplitude);
         assert!(
-            (base.frequency / c.omega - 1.0).abs() < 1e-6,
+            approx::abs_diff_eq!(base.frequency / c.omega, 1.0, epsilon = 1e-6),
             "{}: frequency {} vs {}",
             c.name,
             base.frequency,
@@ -190,15 +190,20 @@ fn examples_3_and_4_transform_under_rescaling_of_time_and_amplitude() {
                     c.name,
                     c.amplitude
                 );
-                assert!((w / c.omega - 1.0).abs() < 1e-6, "{} a = {a} b = {b}: frequency*a {w} vs {}", c.name, c.omega);
                 assert!(
-                    (amp / base.amplitude - 1.0).abs() < 1e-8,
+                    approx::abs_diff_eq!(w / c.omega, 1.0, epsilon = 1e-6),
+                    "{} a = {a} b = {b}: frequency*a {w} vs {}",
+                    c.name,
+                    c.omega
+                );
+                assert!(
+                    approx::abs_diff_eq!(amp / base.amplitude, 1.0, epsilon = 1e-8),
                     "{} a = {a} b = {b}: {amp} vs {}",
                     c.name,
                     base.amplitude
                 );
                 assert!(
-                    (w / base.frequency - 1.0).abs() < 1e-8,
+                    approx::abs_diff_eq!(w / base.frequency, 1.0, epsilon = 1e-8),
                     "{} a = {a} b = {b}: {w} vs {}",
                     c.name,
                     base.frequency
@@ -230,7 +235,7 @@ fn long_runs_spend_the_switch_budget_and_are_not_called_zeno() {
         Err(SimError::TooManySwitches { max_switches: 1000, time }) => {
             // 1000 switches of half-period 1.48988 s (closed form L + T ln(2 - e^{-L/T})).
             let half = 1.0 + (2.0 - (-1.0f64).exp()).ln();
-            assert!((time / (1000.0 * half) - 1.0).abs() < 0.01, "{time}");
+            assert!(approx::abs_diff_eq!(time / (1000.0 * half), 1.0, epsilon = 0.01), "{time}");
         }
         other => panic!("{other:?}"),
     }
@@ -249,7 +254,7 @@ fn divergence_is_relative_to_the_loop_scale() {
     let y_end = *tr.y.last().unwrap();
     // y'' ... bounded by the saturated input: |y(50) - 2e13| <= 12 * 50^3 / 6 (|u| <= 1 through
     // 12/s^3 at most).
-    assert!((y_end - 2e13).abs() <= 12.0 * 50f64.powi(3) / 6.0, "{y_end}");
+    assert!(approx::abs_diff_eq!(y_end, 2e13, epsilon = 12.0 * 50f64.powi(3) / 6.0), "{y_end}");
     let unstable = Tf::new(&[1.0], &[1.0, -1.0]).unwrap();
     let tiny = Element::saturation(1.0, 1e-20).unwrap();
     match simulate(&unstable, &tiny, &SimOptions { t_end: 100.0, y0: 5e-20, ..Default::default() }) {
@@ -282,14 +287,18 @@ fn relay_with_dead_time_transforms_under_rescaling() {
             let o = run(a, b);
             let d = o.amplitude / (b * amp) - 1.0;
             assert!(d <= 1e-9 && -d * amp <= dt, "a = {a} b = {b}: amplitude {} vs {}", o.amplitude, b * amp);
-            assert!((o.frequency * a / omega - 1.0).abs() < 1e-4, "a = {a} b = {b}: {}", o.frequency * a);
             assert!(
-                (o.amplitude / (b * base.amplitude) - 1.0).abs() < 1e-8,
+                approx::abs_diff_eq!(o.frequency * a / omega, 1.0, epsilon = 1e-4),
+                "a = {a} b = {b}: {}",
+                o.frequency * a
+            );
+            assert!(
+                approx::abs_diff_eq!(o.amplitude / (b * base.amplitude), 1.0, epsilon = 1e-8),
                 "a = {a} b = {b}: {} vs b {}",
                 o.amplitude,
                 base.amplitude
             );
-            assert!((o.frequency * a / base.frequency - 1.0).abs() < 1e-8, "a = {a} b = {b}");
+            assert!(approx::abs_diff_eq!(o.frequency * a / base.frequency, 1.0, epsilon = 1e-8), "a = {a} b = {b}");
         }
     }
 }

@@ -127,6 +127,6 @@ mod tests {
         assert_eq!(s.iter().filter(|&&x| x > 1e-12).count(), 2);
         // sigma_1^2 + sigma_2^2 = ||P||_F^2.
         let f2: f64 = p.iter().map(|x| x * x).sum();
-        assert!((s.iter().map(|x| x * x).sum::<f64>() - f2).abs() < 1e-14 * f2);
+        approx::assert_abs_diff_eq!(s.iter().map(|x| x * x).sum::<f64>(), f2, epsilon = 1e-14 * f2);
     }
 }

@@ -45,7 +45,7 @@ fn lorenz_three_equilibria_with_closed_form_eigenvalues() {
     let want = [[-q, -q, 27.0], [0.0, 0.0, 0.0], [q, q, 27.0]];
     for (e, w) in r.equilibria.iter().zip(&want) {
         for i in 0..3 {
-            assert!((e.x[i] - w[i]).abs() <= 1e-13 * (1.0 + w[i].abs()), "{:?} vs {w:?}", e.x);
+            assert!(approx::abs_diff_eq!(e.x[i], w[i], epsilon = 1e-13 * (1.0 + w[i].abs())), "{:?} vs {w:?}", e.x);
             assert!(e.enclosure[i].contains(w[i]) || (e.enclosure[i].lo - w[i]).abs() < 1e-14 * (1.0 + w[i].abs()));
         }
         assert!(!e.on_boundary);
@@ -101,7 +101,12 @@ fn four_state_polynomial_has_its_eight_closed_form_equilibria() {
                 let e = &r.equilibria[k];
                 k += 1;
                 for (a, b) in e.x.iter().zip([x1, x2, x3, x4]) {
-                    assert!((a - b).abs() <= 1e-15 * (1.0 + b.abs()), "{:?} vs {:?}", e.x, [x1, x2, x3, x4]);
+                    assert!(
+                        approx::abs_diff_eq!(*a, b, epsilon = 1e-15 * (1.0 + b.abs())),
+                        "{:?} vs {:?}",
+                        e.x,
+                        [x1, x2, x3, x4]
+                    );
                 }
                 let diag = [2.0 * x1, 2.0 * x2, 1.0, 2.0 * x4];
                 let ev: Vec<Complex64> = diag.iter().map(|&d| Complex64::new(d, 0.0)).collect();
