@@ -319,10 +319,12 @@ pub fn api_plot(data: &[u8]) {
     let mut b = Bytes::new(data);
     let Some(g) = plant(&mut b) else { return };
     let (k1, k2) = (b.f64(), b.f64());
-    let svg = lure_plot::circle_plot(&g, k1, k2).to_svg();
-    assert!(!svg.contains("NaN"), "circle plot with NaN");
-    let svg = lure_plot::popov_plot(&g, b.f64(), b.f64()).to_svg();
-    assert!(!svg.contains("NaN"), "Popov plot with NaN");
+    if let Ok(f) = lure_plot::circle_plot(&g, k1, k2) {
+        assert!(!f.to_svg().contains("NaN"), "circle plot with NaN");
+    }
+    if let Ok(f) = lure_plot::popov_plot(&g, b.f64(), b.f64()) {
+        assert!(!f.to_svg().contains("NaN"), "Popov plot with NaN");
+    }
     let Some(e) = element(&mut b) else { return };
     if let Ok(p) = lure_descfn::predict(&g, &e) {
         let svg = lure_plot::nyquist_with_locus(&g, &e, &p).to_svg();

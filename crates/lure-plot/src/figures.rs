@@ -1,6 +1,7 @@
 //! The figures lure draws, built as data ([`Figure`]) from analysis results.
 
 use crate::svg::{Figure, Item, Shape, Style};
+use crate::PlotError;
 use lure_descfn::Prediction;
 use lure_lti::{NyquistOptions, Tf};
 use lure_nonlinearities::Element;
@@ -254,7 +255,17 @@ pub fn phase_portrait(p: &Portrait) -> Figure {
 
 /// The circle criterion's picture: $G(j\omega)$ for $\omega \gtrless 0$ and the critical disc on
 /// $[-1/k_1, -1/k_2]$ (for $k_1 = 0$ the half-plane $\operatorname{Re} < -1/k_2$, drawn as its edge).
-pub fn circle_plot(g: &Tf, k1: f64, k2: f64) -> Figure {
+///
+/// # Errors
+/// [`PlotError::InvalidParameter`] unless $k_1$ is finite, $k_2$ is not NaN and $k_1 \le k_2$
+/// ($k_2 = \infty$ is the half-plane).
+pub fn circle_plot(g: &Tf, k1: f64, k2: f64) -> Result<Figure, PlotError> {
+    if !k1.is_finite() {
+        return Err(PlotError::InvalidParameter { field: "k1", requirement: "a finite number", value: k1 });
+    }
+    if k2.is_nan() || k2 < k1 {
+        return Err(PlotError::InvalidParameter { field: "k2", requirement: "a number >= k1", value: k2 });
+    }
     let ny = NyquistOptions::for_plant(g).ok().and_then(|o| g.nyquist(&o).ok()).unwrap_or_default();
     let mut interest: Vec<(f64, f64)> = ny.iter().map(|p| (p.g.re, p.g.im)).filter(|p| p.0.hypot(p.1) < 20.0).collect();
     let a = if k1 != 0.0 { -1.0 / k1 } else { f64::NAN };
@@ -298,12 +309,21 @@ pub fn circle_plot(g: &Tf, k1: f64, k2: f64) -> Figure {
             label: Some(format!("Re = −1/k2 = {b:.4}")),
         });
     }
-    f
+    Ok(f)
 }
 
 /// The Popov plot $(\operatorname{Re}G, \omega\operatorname{Im}G)$ with the Popov line through
 /// $(-1/k, 0)$ of slope $1/q$.
-pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Figure {
+///
+/// # Errors
+/// [`PlotError::InvalidParameter`] unless $q$ is finite and $k > 0$ ($k = \infty$ allowed).
+pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Result<Figure, PlotError> {
+    if !q.is_finite() {
+        return Err(PlotError::InvalidParameter { field: "q", requirement: "a finite number", value: q });
+    }
+    if !(k > 0.0) {
+        return Err(PlotError::InvalidParameter { field: "k", requirement: "a number > 0", value: k });
+    }
     let (pts, ((px, py), slope)) = match lure_sector::popov_plot(g, q, k) {
         Ok(v) => v,
         Err(_) => (Vec::new(), ((-1.0 / k, 0.0), 1.0)),
@@ -331,7 +351,7 @@ pub fn popov_plot(g: &Tf, q: f64, k: f64) -> Figure {
         colour: RED,
         label: Some(format!("−1/k = {:.4}", -1.0 / k)),
     });
-    f
+    Ok(f)
 }
 
 /// $-1/N(A)$ at the given amplitudes (`None` where $N = 0$): the data behind the locus.

@@ -13,6 +13,21 @@
 pub mod figures;
 pub mod svg;
 
+/// A figure that cannot be drawn from its parameters (names the parameter).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlotError {
+    /// A parameter out of range.
+    #[error("{field} must be {requirement} (got {value})")]
+    InvalidParameter {
+        /// The parameter.
+        field: &'static str,
+        /// What it must be.
+        requirement: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}
+
 pub use figures::{
     circle_plot, lines, locus_points, nyquist_compensated, nyquist_with_locus, phase_portrait, popov_plot,
     time_response, Series,

@@ -94,8 +94,8 @@ fn portrait_pendulum() {
 #[test]
 fn circle_and_popov_third_order_lag() {
     let g = Tf::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
-    let c = lure_plot::circle_plot(&g, 0.5, 4.0);
-    let p = lure_plot::popov_plot(&g, 1.0, 7.0);
+    let c = lure_plot::circle_plot(&g, 0.5, 4.0).unwrap();
+    let p = lure_plot::popov_plot(&g, 1.0, 7.0).unwrap();
     let keep = |s: String| s.lines().filter(|l| !l.starts_with("line")).map(|l| format!("{l}\n")).collect::<String>();
     insta::assert_snapshot!("circle_third_order", keep(summary(&c)));
     insta::assert_snapshot!("popov_third_order", keep(summary(&p)));

@@ -92,9 +92,14 @@ pub fn absolute_stability(file: &LoopFile, sector: Option<(f64, f64)>) -> Result
 
 impl SectorCriteriaReport {
     /// The figures: `circle.svg`, and `popov.svg` when the Popov criterion applies.
-    pub fn figures(&self) -> Vec<Figure> {
+    ///
+    /// # Errors
+    /// A sector or Popov parameter the figures cannot show (not expected: the sector was
+    /// validated when the report was made).
+    pub fn figures(&self) -> Result<Vec<Figure>> {
         let (g, k1, k2, p) = (&self.plant, self.k1, self.k2, &self.report.popov);
-        let mut out = vec![Figure::new("circle.svg", &lure_plot::circle_plot(g, k1, k2))];
+        let plot = |e: lure_plot::PlotError| Error::internal(format!("figure: {e}"));
+        let mut out = vec![Figure::new("circle.svg", &lure_plot::circle_plot(g, k1, k2).map_err(plot)?)];
         let k = if k2.is_finite() {
             k2 - k1
         } else if p.max_k2.is_finite() && p.max_k2 > k1 {
@@ -103,9 +108,9 @@ impl SectorCriteriaReport {
             1e3
         };
         if p.applicable && k > 0.0 {
-            out.push(Figure::new("popov.svg", &lure_plot::popov_plot(g, p.q.unwrap_or(p.q_best), k)));
+            out.push(Figure::new("popov.svg", &lure_plot::popov_plot(g, p.q.unwrap_or(p.q_best), k).map_err(plot)?));
         }
-        out
+        Ok(out)
     }
 
     /// The JSON object of `lure sector --json`.
