@@ -974,3 +974,385 @@ pub fn compensate_doc(doc: &Table) -> IoResult<CompensateFile> {
     };
     Ok(CompensateFile { plant: g, element: e, margin })
 }
+
+/// Largest `[equilibria] max_boxes` (or `--max-boxes`) accepted: each box costs one interval
+/// evaluation of $f$ and of its Jacobian and an $n \times n$ inverse, so this bounds the
+/// search of a small system to about a minute.
+pub const MAX_EQUILIBRIUM_BOXES: usize = 2_000_000;
+
+/// An $n$-state system file (CLI.md, `lure equilibria` and `lure linearise`):
+///
+/// ```toml
+/// [system]                 # x1 ... xn, contiguous: dxk/dt, in x1..xn, u1..um, t and parameters
+/// x1 = "sigma*(x2 - x1)"
+/// x2 = "x1*(rho - x3) - x2 + u1"
+/// x3 = "x1*x2 - beta*x3"
+/// [parameters]             # optional named constants
+/// sigma = 10.0
+/// rho = 28.0
+/// beta = 2.6666666666666665
+/// [inputs]                 # optional: u1 ... um, contiguous, their nominal values
+/// u1 = 0.0
+/// [outputs]                # optional: y1 ... yp, contiguous, expressions like the states'
+/// y1 = "x1"
+/// [window]                 # optional: one [lo, hi] per state (default [-5, 5])
+/// x1 = [-30.0, 30.0]
+/// x2 = [-30.0, 30.0]
+/// x3 = [-10.0, 50.0]
+/// [equilibria]             # optional: the search's work budget
+/// max_boxes = 50000
+/// ```
+///
+/// A planar file (`[system]` with `x1`, `x2`, `[window]`, `[lyapunov]`) is one too.
+#[derive(Debug, Clone)]
+pub struct StateSystemFile {
+    /// $\dot x_1, \dots, \dot x_n$ as written.
+    pub states: Vec<String>,
+    /// The parameters, in the file's order.
+    pub parameters: Vec<(String, f64)>,
+    /// The nominal inputs $u^0_1, \dots, u^0_m$.
+    pub inputs: Vec<f64>,
+    /// $y_1, \dots, y_p$ as written.
+    pub outputs: Vec<String>,
+    /// The window's sides $[a_k, b_k]$.
+    pub window_sides: Vec<(f64, f64)>,
+    /// `[equilibria] max_boxes`, if given.
+    pub max_boxes: Option<usize>,
+    /// The parsed system.
+    pub system: lure_system::System,
+    /// The window as the equilibrium search takes it.
+    pub window: lure_system::Window,
+}
+
+impl StateSystemFile {
+    /// The number of states $n$.
+    pub fn states(&self) -> usize {
+        self.states.len()
+    }
+}
+
+/// The index $k$ of a key `prefix` followed by $k \ge 1$ (no leading zero), e.g. `x3` → 3.
+fn indexed(key: &str, prefix: char) -> Option<usize> {
+    let rest = key.strip_prefix(prefix)?;
+    if rest.is_empty() || rest.starts_with('0') || !rest.bytes().all(|b| b.is_ascii_digit()) || rest.len() > 6 {
+        return None;
+    }
+    rest.parse().ok()
+}
+
+/// The entries `p1 ... pk` of table `name` (`p` = `prefix`), contiguous, in order.
+fn indexed_entries<'a>(t: &'a Table, name: &str, prefix: char, max: usize) -> IoResult<Vec<&'a Value>> {
+    let mut top = 0;
+    for k in t.keys() {
+        match indexed(k, prefix) {
+            Some(i) if i <= max => top = top.max(i),
+            Some(_) => {
+                let what = match prefix {
+                    'x' => "states",
+                    'u' => "inputs",
+                    _ => "outputs",
+                };
+                return Err(field(format!("{name}.{k}"), format!("at most {max} {what} are supported")));
+            }
+            None => {
+                return Err(IoError::UnknownField {
+                    field: format!("{name}.{k}"),
+                    allowed: format!("{prefix}1, {prefix}2, ... (contiguous)"),
+                })
+            }
+        }
+    }
+    (1..=top)
+        .map(|i| {
+            t.get(&format!("{prefix}{i}")).ok_or_else(|| {
+                field(
+                    format!("{name}.{prefix}{i}"),
+                    format!("missing ({prefix}1 ... {prefix}{top} must all be given, {prefix}{top} is)"),
+                )
+            })
+        })
+        .collect()
+}
+
+fn system_error(e: lure_system::SystemError) -> IoError {
+    use lure_system::SystemError as S;
+    match e {
+        S::Expression { field: f, source } => {
+            let table = if f.starts_with('y') { "outputs" } else { "system" };
+            field(format!("{table}.{f}"), source.to_string())
+        }
+        S::BadParameter { name, reason } => field(format!("parameters.{name}"), reason),
+        S::NonFinite { field: f, .. } => {
+            let table = if indexed(&f, 'u').is_some() { "inputs" } else { "parameters" };
+            IoError::NotFinite { field: format!("{table}.{f}") }
+        }
+        S::EmptyWindow { field: f, lo, hi } => {
+            field(format!("window.{f}"), format!("needs lo < hi (got [{lo}, {hi}])"))
+        }
+        other => field("system", other.to_string()),
+    }
+}
+
+/// Reads an $n$-state system file.
+///
+/// # Errors
+/// The file cannot be read, or the first field at fault.
+pub fn read_state_system(path: &Path) -> IoResult<StateSystemFile> {
+    state_system_doc(&read_toml(path)?)
+}
+
+/// An $n$-state system from TOML text (`name` for the messages).
+///
+/// ```
+/// let f = lure::io::state_system_text("[system]\nx1 = \"-k*x1 + u1\"\n[parameters]\nk = 2\n[inputs]\nu1 = 1\n", "tank.toml")?;
+/// assert_eq!((f.states(), f.inputs.len()), (1, 1));
+/// let gap = lure::io::state_system_text("[system]\nx1 = \"x3\"\nx3 = \"-x1\"\n", "gap.toml").unwrap_err();
+/// assert_eq!(gap.to_string(), "system.x2: missing (x1 ... x3 must all be given, x3 is)");
+/// # Ok::<(), lure::io::IoError>(())
+/// ```
+///
+/// # Errors
+/// As [`read_state_system`].
+pub fn state_system_text(text: &str, name: &str) -> IoResult<StateSystemFile> {
+    state_system_doc(&parse_toml(text, name)?)
+}
+
+/// An $n$-state system from a parsed document.
+///
+/// # Errors
+/// The first field at fault: an unknown table or key, a gap in `x1 ... xn`, `u1 ... um` or
+/// `y1 ... yp`, a value of the wrong type, a non-finite number, an expression that does not
+/// parse or names an unknown variable, a window side with `lo >= hi`, a `max_boxes` outside
+/// $1 \dots$ [`MAX_EQUILIBRIUM_BOXES`].
+pub fn state_system_doc(doc: &Table) -> IoResult<StateSystemFile> {
+    const TABLES: [&str; 7] = ["system", "parameters", "inputs", "outputs", "window", "equilibria", "lyapunov"];
+    for k in doc.keys() {
+        if !TABLES.contains(&k.as_str()) {
+            return Err(IoError::UnknownTable { name: k.clone(), allowed: TABLES.join(", ") });
+        }
+    }
+    let sys = section(doc, "system")?.ok_or_else(|| IoError::MissingTable {
+        name: "system".into(),
+        hint: " with x1 = \"...\" (and x2, x3, ...)".into(),
+    })?;
+    let string = |v: &Value, name: String| -> IoResult<String> {
+        match v {
+            Value::String(s) => Ok(s.clone()),
+            _ => Err(must_be(name, "a string expression")),
+        }
+    };
+    let states: Vec<String> = indexed_entries(sys, "system", 'x', lure_system::MAX_STATES)?
+        .into_iter()
+        .enumerate()
+        .map(|(i, v)| string(v, format!("system.x{}", i + 1)))
+        .collect::<IoResult<_>>()?;
+    if states.is_empty() {
+        return Err(field("system.x1", "missing"));
+    }
+    let n = states.len();
+    let mut parameters = Vec::new();
+    if let Some(p) = section(doc, "parameters")? {
+        for (k, v) in p {
+            let name = format!("parameters.{k}");
+            if ['x', 'u', 'y'].iter().any(|&c| indexed(k, c).is_some()) {
+                return Err(field(name, "the names x1.., u1.., y1.. are the states, inputs and outputs"));
+            }
+            let x = number(v, &name)?;
+            if !x.is_finite() {
+                return Err(IoError::NotFinite { field: name });
+            }
+            parameters.push((k.clone(), x));
+        }
+    }
+    let inputs: Vec<f64> = match section(doc, "inputs")? {
+        Some(t) => indexed_entries(t, "inputs", 'u', lure_system::MAX_INPUTS)?
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let name = format!("inputs.u{}", i + 1);
+                let x = number(v, &name)?;
+                if x.is_finite() {
+                    Ok(x)
+                } else {
+                    Err(IoError::NotFinite { field: name })
+                }
+            })
+            .collect::<IoResult<_>>()?,
+        None => Vec::new(),
+    };
+    let outputs: Vec<String> = match section(doc, "outputs")? {
+        Some(t) => indexed_entries(t, "outputs", 'y', lure_system::MAX_OUTPUTS)?
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| string(v, format!("outputs.y{}", i + 1)))
+            .collect::<IoResult<_>>()?,
+        None => Vec::new(),
+    };
+    let mut vars: Vec<String> = (1..=n).map(|i| format!("x{i}")).collect();
+    vars.extend((1..=inputs.len()).map(|k| format!("u{k}")));
+    vars.push("t".into());
+    vars.extend(parameters.iter().map(|(k, _)| k.clone()));
+    let var_refs: Vec<&str> = vars.iter().map(String::as_str).collect();
+    for (i, s) in states.iter().enumerate() {
+        expression_budget(s, &var_refs, &format!("system.x{}", i + 1))?;
+    }
+    for (j, s) in outputs.iter().enumerate() {
+        expression_budget(s, &var_refs, &format!("outputs.y{}", j + 1))?;
+    }
+    let mut window_sides = vec![(-5.0, 5.0); n];
+    if let Some(w) = section(doc, "window")? {
+        let allowed: Vec<String> = (1..=n).map(|i| format!("x{i}")).collect();
+        for k in w.keys() {
+            if !allowed.contains(k) {
+                return Err(IoError::UnknownField { field: format!("window.{k}"), allowed: allowed.join(", ") });
+            }
+        }
+        for (i, side) in window_sides.iter_mut().enumerate() {
+            let key = format!("x{}", i + 1);
+            if let Some([lo, hi]) = range(w, &key)? {
+                for v in [lo, hi] {
+                    if !v.is_finite() {
+                        return Err(IoError::NotFinite { field: format!("window.{key}") });
+                    }
+                }
+                if !(lo < hi) {
+                    return Err(field(format!("window.{key}"), format!("needs lo < hi (got [{lo}, {hi}])")));
+                }
+                *side = (lo, hi);
+            }
+        }
+    }
+    let max_boxes = match section(doc, "equilibria")? {
+        Some(t) => {
+            check_keys(t, "equilibria", &["max_boxes"])?;
+            match t.get("max_boxes") {
+                None => None,
+                Some(v) => Some(max_boxes_value(v, "equilibria.max_boxes")?),
+            }
+        }
+        None => None,
+    };
+    if let Some(l) = section(doc, "lyapunov")? {
+        if n != 2 {
+            return Err(field("[lyapunov]", format!("is for planar systems (roa), this file has {n} states")));
+        }
+        check_keys(l, "lyapunov", &["p"])?;
+    }
+    let state_refs: Vec<&str> = states.iter().map(String::as_str).collect();
+    let output_refs: Vec<&str> = outputs.iter().map(String::as_str).collect();
+    let param_refs: Vec<(&str, f64)> = parameters.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+    let system = lure_system::System::new(&lure_system::SystemSpec {
+        states: &state_refs,
+        inputs: &inputs,
+        outputs: &output_refs,
+        parameters: &param_refs,
+    })
+    .map_err(system_error)?;
+    let window = lure_system::Window::new(&window_sides).map_err(system_error)?;
+    Ok(StateSystemFile { states, parameters, inputs, outputs, window_sides, max_boxes, system, window })
+}
+
+fn max_boxes_value(v: &Value, name: &str) -> IoResult<usize> {
+    match v {
+        Value::Integer(k) if *k >= 1 && (*k as u64) <= MAX_EQUILIBRIUM_BOXES as u64 => Ok(*k as usize),
+        _ => Err(must_be(name, format!("an integer from 1 to {MAX_EQUILIBRIUM_BOXES}"))),
+    }
+}
+
+/// The value of `--max-boxes` (an integer from 1 to [`MAX_EQUILIBRIUM_BOXES`]).
+///
+/// # Errors
+/// [`IoError::MustBe`] naming `--max-boxes`.
+pub fn max_boxes(k: u64) -> IoResult<usize> {
+    if k >= 1 && k <= MAX_EQUILIBRIUM_BOXES as u64 {
+        Ok(k as usize)
+    } else {
+        Err(must_be("--max-boxes", format!("an integer from 1 to {MAX_EQUILIBRIUM_BOXES} (got {k})")))
+    }
+}
+
+/// The point of `--at x1=..,x2=..[,u1=..]` for the file's system: every state $x_k$ must be
+/// given once; inputs not given take their nominal values.
+///
+/// ```
+/// let f = lure::io::state_system_text("[system]\nx1 = \"x2\"\nx2 = \"u1 - x1\"\n[inputs]\nu1 = 0.5\n", "s.toml")?;
+/// assert_eq!(lure::io::operating_point("x2=1, x1=-2", &f)?, (vec![-2.0, 1.0], vec![0.5]));
+/// assert_eq!(lure::io::operating_point("x1=0", &f).unwrap_err().to_string(), "--at: x2 missing (give every state: x1, x2)");
+/// # Ok::<(), lure::io::IoError>(())
+/// ```
+///
+/// # Errors
+/// [`IoError::Field`] naming `--at`: an entry that is not `name=value`, an unknown or repeated
+/// name, a value that is not a finite number, a missing state.
+pub fn operating_point(text: &str, file: &StateSystemFile) -> IoResult<(Vec<f64>, Vec<f64>)> {
+    let (n, m) = (file.states(), file.inputs.len());
+    let mut x: Vec<Option<f64>> = vec![None; n];
+    let mut u: Vec<Option<f64>> = vec![None; m];
+    let list = |c: char, k: usize| match k {
+        1 => format!("{c}1"),
+        2 => format!("{c}1, {c}2"),
+        _ => format!("{c}1 ... {c}{k}"),
+    };
+    let names = if m > 0 { format!("{}, {}", list('x', n), list('u', m)) } else { list('x', n) };
+    for entry in text.split(',') {
+        let entry = entry.trim();
+        let Some((name, value)) = entry.split_once('=') else {
+            return Err(field("--at", format!("`{entry}` is not name=value")));
+        };
+        let (name, value) = (name.trim(), value.trim());
+        let slot = match (indexed(name, 'x'), indexed(name, 'u')) {
+            (Some(k), _) if k <= n => &mut x[k - 1],
+            (_, Some(k)) if k <= m => &mut u[k - 1],
+            _ => return Err(field("--at", format!("unknown name `{name}` (the file has {names})"))),
+        };
+        let v: f64 = value.parse().map_err(|_| field("--at", format!("{name} = `{value}` is not a number")))?;
+        if !v.is_finite() {
+            return Err(field("--at", format!("{name} = {value} is not finite")));
+        }
+        if slot.replace(v).is_some() {
+            return Err(field("--at", format!("{name} is given twice")));
+        }
+    }
+    let x = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            v.ok_or_else(|| field("--at", format!("x{} missing (give every state: {})", i + 1, list('x', n))))
+        })
+        .collect::<IoResult<Vec<f64>>>()?;
+    let u = u.iter().zip(&file.inputs).map(|(v, nominal)| v.unwrap_or(*nominal)).collect();
+    Ok((x, u))
+}
+
+/// Reads a planar system file for `command` (`portrait`, `vdot`, `roa`): as [`read_system`],
+/// except that an $n$-state file is refused with the number of its states, and a planar file
+/// with `[parameters]`, `[inputs]`, `[outputs]` or `[equilibria]` naming that table.
+///
+/// # Errors
+/// As [`read_system`]; [`IoError::Field`] naming `[system]` or the table.
+pub fn read_planar(path: &Path, command: &str) -> IoResult<SystemFile> {
+    let doc = read_toml(path)?;
+    let extra = ["parameters", "inputs", "outputs", "equilibria"].into_iter().find(|t| doc.contains_key(*t));
+    let more_states = match doc.get("system") {
+        Some(Value::Table(s)) => {
+            s.keys().any(|k| indexed(k, 'x').is_some_and(|i| i > 2)) || (s.contains_key("x1") && !s.contains_key("x2"))
+        }
+        _ => false,
+    };
+    if extra.is_some() || more_states {
+        let f = state_system_doc(&doc)?;
+        if f.states() != 2 {
+            return Err(field(
+                "[system]",
+                format!("{command} needs a planar system (2 states), this file has {}", f.states()),
+            ));
+        }
+        if let Some(t) = extra {
+            return Err(field(
+                format!("[{t}]"),
+                format!("{command} reads planar files with [system] x1, x2, [window] and [lyapunov] only ([{t}] is for lure equilibria and lure linearise)"),
+            ));
+        }
+    }
+    system_doc(doc)
+}

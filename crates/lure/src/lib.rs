@@ -19,6 +19,8 @@
 //! | [`io::matrix`] | [`lyap()`] | [`LyapReport`] | `lure lyap` |
 //! | [`io::read_system`] | [`vdot()`] | [`VdotReport`] | `lure vdot` |
 //! | [`io::read_system`] | [`roa()`] | [`RoaReport`] | `lure roa` |
+//! | [`io::read_state_system`] | [`equilibria()`] | [`EquilibriaReport`] | `lure equilibria` |
+//! | [`io::read_state_system`], [`io::operating_point`] | [`linearise()`] | [`LineariseReport`] | `lure linearise` |
 //! | [`io::read_loop`], [`io::sector_bounds`] | [`absolute_stability()`] | [`SectorCriteriaReport`] | `lure sector` |
 //! | [`io::read_sliding`] | [`sliding()`] | [`SlidingReport`] | `lure design sliding` |
 //! | [`io::read_antiwindup`] | [`antiwindup()`] | [`AntiwindupReport`] | `lure design antiwindup` |
@@ -60,6 +62,7 @@
 //! | [`design`] | sliding mode, anti-windup, relay autotuning, describing-function compensation, bang-bang, feedback linearisation |
 //! | [`plot`] | SVG figures |
 //! | [`expr`] | expressions and their derivatives |
+//! | [`system`] | $n$-state systems: certified equilibria, linearisation with inputs and outputs |
 //!
 //! A loop built in code:
 //!
@@ -152,6 +155,7 @@ pub use lure_phaseplane as phaseplane;
 pub use lure_plot as plot;
 pub use lure_sector as sector;
 pub use lure_sim as sim;
+pub use lure_system as system;
 
 mod error;
 mod fmt;
