@@ -3,7 +3,9 @@
 mod analyze;
 mod design;
 mod df;
+mod equilibria;
 mod fail;
+mod linearise;
 mod lyap;
 mod output;
 mod plant;
@@ -148,6 +150,33 @@ enum Command {
         #[command(subcommand)]
         method: DesignMethod,
     },
+    /// Every equilibrium of an n-state system in its window, certified, with its eigenvalues
+    /// and kind.
+    Equilibria {
+        /// System file (TOML) with `[system]` x1 ... xn and optional `[parameters]`,
+        /// `[inputs]`, `[outputs]`, `[window]`, `[equilibria]`.
+        file: PathBuf,
+        /// Work budget: boxes examined (default: the file's `[equilibria] max_boxes`, else
+        /// 50000; at most 2000000).
+        #[arg(long)]
+        max_boxes: Option<u64>,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The linearisation A, B, C, D of an n-state system at a point: eigenvalues,
+    /// controllability, observability, transfer function.
+    Linearise {
+        /// System file (TOML), as for `equilibria`.
+        file: PathBuf,
+        /// The point: every state, and inputs (default: their nominal values), e.g.
+        /// `x1=0,x2=0,x3=0,u1=1`.
+        #[arg(long, allow_hyphen_values = true)]
+        at: String,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+    },
     /// Certified region-of-attraction estimate {V <= c} of the origin.
     Roa {
         /// System file (TOML), optionally with `[lyapunov] p = [[..],[..]]`.
@@ -225,6 +254,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Lyap { a, q, json } => lyap::run(&a, q.as_deref(), json),
         Command::Vdot { file, v, json } => vdot::run(&file, &v, json),
         Command::Roa { file, json } => roa::run(&file, json),
+        Command::Equilibria { file, max_boxes, json } => equilibria::run(&file, max_boxes, json),
+        Command::Linearise { file, at, json } => linearise::run(&file, &at, json),
         Command::Sector { file, sector, json, plot } => sector::run(&file, sector.as_deref(), json, plot.as_deref()),
         Command::Design { method } => match method {
             DesignMethod::Sliding { file, json, plot } => design::sliding::run(&file, json, plot.as_deref()),

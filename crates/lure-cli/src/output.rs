@@ -35,7 +35,9 @@ report!(
     lure::SlidingReport,
     lure::AntiwindupReport,
     lure::AutotuneReport,
-    lure::CompensateReport
+    lure::CompensateReport,
+    lure::EquilibriaReport,
+    lure::LineariseReport
 );
 
 /// Prints `r` on stdout: its JSON object on one line (`--json`), else its text.

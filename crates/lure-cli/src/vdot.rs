@@ -5,7 +5,7 @@ use std::path::Path;
 
 /// Runs `lure vdot`.
 pub fn run(file: &Path, v: &str, as_json: bool) -> Outcome<()> {
-    let sf = lure::io::read_system(file)?;
+    let sf = lure::io::read_planar(file, "vdot")?;
     let r = lure::vdot(&sf, v)?;
     crate::output::print(&r, as_json)
 }

@@ -4,9 +4,11 @@
 mod analyze;
 mod designs;
 mod df;
+mod equilibria;
 mod figure;
 #[cfg(feature = "serde")]
 mod json;
+mod linearise;
 mod lyap;
 mod lyapunov;
 mod plant;
@@ -20,7 +22,9 @@ pub use designs::{
     SlidingStop,
 };
 pub use df::{df, DfPoint, DfReport};
+pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};
 pub use figure::Figure;
+pub use linearise::{linearise, LineariseReport};
 pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
 pub use lyapunov::{roa, vdot, RoaReport, VdotReport};
 pub use plant::{max_frequency, plant, PlantReport};
