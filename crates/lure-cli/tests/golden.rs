@@ -15,6 +15,14 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// The points `lure linearise --at` is recorded at, per example file.
+const LINEARISE_AT: [(&str, &str); 4] = [
+    ("lorenz", "x1=0,x2=0,x3=0"),
+    ("cart-pendulum", "x1=0,x2=0,x3=0,x4=0"),
+    ("tank-level", "x1=1"),
+    ("example1-pendulum", "x1=3.141592653589793,x2=0"),
+];
+
 /// The command lines to record: derived from the tables each example file has.
 fn cases() -> Vec<(String, Vec<String>)> {
     let mut cases = Vec::new();
@@ -34,6 +42,12 @@ fn cases() -> Vec<(String, Vec<String>)> {
             commands.push(vec!["portrait"]);
             commands.push(vec!["vdot", "--v", "x1^2 + x2^2"]);
             commands.push(vec!["roa"]);
+            // Any number of states: the certified equilibria, and the linearisation at the
+            // operating point named for the n-state examples.
+            commands.push(vec!["equilibria"]);
+            if let Some((_, at)) = LINEARISE_AT.iter().find(|(s, _)| *s == stem) {
+                commands.push(vec!["linearise", "--at", at]);
+            }
         } else if has("nonlinearity") && !has("compensate") {
             commands.push(vec!["plant"]);
             commands.push(vec!["analyze"]);

@@ -39,17 +39,24 @@ macro_rules! json_of {
 }
 
 /// The output of command `cmd` on `file`, as (exit status, stdout, stderr); `None` when the
-/// JSON is asked for without the feature.
-fn facade(cmd: &str, file: &Path, json: bool) -> Option<(i32, String, String)> {
+/// JSON is asked for without the feature. `line` is the recorded command line (for `--at`).
+fn facade(cmd: &str, file: &Path, json: bool, line: &str) -> Option<(i32, String, String)> {
     let run = || -> lure::Result<Option<String>> {
         match cmd {
             "plant" => render(&lure::plant(&lure::io::read_loop(file)?, None)?, json, json_of!()),
             "analyze" => render(&lure::analyze(&lure::io::read_loop(file)?)?, json, json_of!()),
             "sector" => render(&lure::absolute_stability(&lure::io::read_loop(file)?, None)?, json, json_of!()),
             "simulate" => render(&lure::simulate(&lure::io::read_loop(file)?, None, None, None)?, json, json_of!()),
-            "portrait" => render(&lure::portrait(&lure::io::read_system(file)?, 64)?, json, json_of!()),
-            "vdot" => render(&lure::vdot(&lure::io::read_system(file)?, "x1^2 + x2^2")?, json, json_of!()),
-            "roa" => render(&lure::roa(&lure::io::read_system(file)?)?, json, json_of!()),
+            "portrait" => render(&lure::portrait(&lure::io::read_planar(file, "portrait")?, 64)?, json, json_of!()),
+            "vdot" => render(&lure::vdot(&lure::io::read_planar(file, "vdot")?, "x1^2 + x2^2")?, json, json_of!()),
+            "roa" => render(&lure::roa(&lure::io::read_planar(file, "roa")?)?, json, json_of!()),
+            "equilibria" => render(&lure::equilibria(&lure::io::read_state_system(file)?, None)?, json, json_of!()),
+            "linearise" => {
+                let at = line.split(" --at ").nth(1).unwrap().split(' ').next().unwrap();
+                let sf = lure::io::read_state_system(file)?;
+                let (x, u) = lure::io::operating_point(at, &sf)?;
+                render(&lure::linearise(&sf, &x, &u)?, json, json_of!())
+            }
             "design-sliding" => render(&lure::sliding(&lure::io::read_sliding(file)?)?, json, json_of!()),
             "design-antiwindup" => render(&lure::antiwindup(&lure::io::read_antiwindup(file)?)?, json, json_of!()),
             "design-autotune" => render(&lure::autotune(&lure::io::read_autotune(file)?)?, json, json_of!()),
@@ -96,8 +103,9 @@ fn every_example_report_equals_the_recorded_output() {
         let path = PathBuf::from(format!("examples/{file}.toml"));
         // The records name the file relative to the checkout, as the messages do.
         std::env::set_current_dir(root()).unwrap();
-        let Some(got) = facade(cmd, &path, json) else { continue };
-        let want = parse_record(&std::fs::read_to_string(dir.join(name)).unwrap());
+        let text = std::fs::read_to_string(dir.join(name)).unwrap();
+        let Some(got) = facade(cmd, &path, json, text.lines().next().unwrap()) else { continue };
+        let want = parse_record(&text);
         compared += 1;
         if got != want {
             differ.push(format!("{name}:\n--- facade\n{got:?}\n--- recorded\n{want:?}"));

@@ -71,6 +71,14 @@ pub fn equilibria(file: &StateSystemFile, max_boxes: Option<usize>) -> Result<Eq
     })
 }
 
+fn plural(boxes: usize) -> String {
+    if boxes == 1 {
+        "1 box".into()
+    } else {
+        format!("{boxes} boxes")
+    }
+}
+
 fn point(x: &[f64]) -> String {
     let v: Vec<String> = x.iter().map(|&v| fmt_num(v + 0.0)).collect();
     format!("({})", v.join(", "))
@@ -149,8 +157,10 @@ impl fmt::Display for EquilibriaReport {
         } else {
             writeln!(
                 f,
-                "incomplete: {} boxes undecided after {} of a budget of {} boxes; equilibria may be missing there",
-                r.undecided.count, r.boxes, r.max_boxes
+                "incomplete: {} undecided after {} of a budget of {} boxes; equilibria may be missing there",
+                plural(r.undecided.count),
+                r.boxes,
+                r.max_boxes
             )?;
             if let Some(h) = &r.undecided.hull {
                 writeln!(f, "  undecided region: {}", hull(h))?;
@@ -165,7 +175,7 @@ impl fmt::Display for EquilibriaReport {
                         "a compact cluster (a degenerate equilibrium, a tight group, or a kink of f)".to_string()
                     }
                 };
-                writeln!(f, "  set {}: {} boxes, {shape}; max |f| there {:.3e}", i + 1, s.boxes, s.max_residual)?;
+                writeln!(f, "  set {}: {}, {shape}; max |f| there {:.3e}", i + 1, plural(s.boxes), s.max_residual)?;
                 writeln!(f, "    hull {}", hull(&s.hull))?;
             }
             if r.undecided.sets.len() > 8 {
