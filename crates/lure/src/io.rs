@@ -1325,8 +1325,10 @@ pub fn operating_point(text: &str, file: &StateSystemFile) -> IoResult<(Vec<f64>
 }
 
 /// Reads a planar system file for `command` (`portrait`, `vdot`, `roa`): as [`read_system`],
-/// except that an $n$-state file is refused with the number of its states, and a planar file
-/// with `[parameters]`, `[inputs]`, `[outputs]` or `[equilibria]` naming that table.
+/// except that a file with a state beyond `x2`, or with `[parameters]`, `[inputs]`,
+/// `[outputs]` or `[equilibria]`, is read as an $n$-state file and refused with the number
+/// of its states (or, when it has two, naming that table). A file with `x1` alone and none of
+/// those tables is refused as by [`read_system`] (`system.x2: missing`).
 ///
 /// # Errors
 /// As [`read_system`]; [`IoError::Field`] naming `[system]` or the table.
@@ -1334,9 +1336,7 @@ pub fn read_planar(path: &Path, command: &str) -> IoResult<SystemFile> {
     let doc = read_toml(path)?;
     let extra = ["parameters", "inputs", "outputs", "equilibria"].into_iter().find(|t| doc.contains_key(*t));
     let more_states = match doc.get("system") {
-        Some(Value::Table(s)) => {
-            s.keys().any(|k| indexed(k, 'x').is_some_and(|i| i > 2)) || (s.contains_key("x1") && !s.contains_key("x2"))
-        }
+        Some(Value::Table(s)) => s.keys().any(|k| indexed(k, 'x').is_some_and(|i| i > 2)),
         _ => false,
     };
     if extra.is_some() || more_states {
