@@ -37,7 +37,8 @@ report!(
     lure::AutotuneReport,
     lure::CompensateReport,
     lure::EquilibriaReport,
-    lure::LineariseReport
+    lure::LineariseReport,
+    lure::VdotStatesReport
 );
 
 /// Prints `r` on stdout: its JSON object on one line (`--json`), else its text.

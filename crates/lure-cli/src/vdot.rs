@@ -1,11 +1,13 @@
 //! `lure vdot FILE --v V`.
 
 use crate::fail::Outcome;
+use lure::io::AnySystem;
 use std::path::Path;
 
-/// Runs `lure vdot`.
+/// Runs `lure vdot`: a planar file as before, an n-state file through the n-dimensional check.
 pub fn run(file: &Path, v: &str, as_json: bool) -> Outcome<()> {
-    let sf = lure::io::read_planar(file, "vdot")?;
-    let r = lure::vdot(&sf, v)?;
-    crate::output::print(&r, as_json)
+    match lure::io::read_any_system(file)? {
+        AnySystem::Planar(sf) => crate::output::print(&lure::vdot(&sf, v)?, as_json),
+        AnySystem::States(sf) => crate::output::print(&lure::vdot_states(&sf, v)?, as_json),
+    }
 }

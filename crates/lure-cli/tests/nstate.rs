@@ -353,8 +353,8 @@ fn bad_inputs_exit_2_with_one_line_naming_the_field() {
             "roa needs a planar system (2 states), this file has 4",
         ),
         (
-            vec!["vdot".into(), "examples/tank-level.toml".into(), "--v".into(), "x1^2".into()],
-            "vdot needs a planar system (2 states), this file has 1",
+            vec!["portrait".into(), "examples/tank-level.toml".into()],
+            "portrait needs a planar system (2 states), this file has 1",
         ),
     ];
     for (args, needle) in cases {
@@ -366,4 +366,64 @@ fn bad_inputs_exit_2_with_one_line_naming_the_field() {
         assert!(err.contains(needle), "{args:?}: `{err}` does not name `{needle}`");
         assert!(out.stdout.is_empty(), "{args:?}");
     }
+}
+
+/// `lure vdot` on n-state files. References by hand:
+/// * x1' = -x1 + 2 x2 - x3 x4, x2' = -2 x1 - x2 + x3^3, x3' = -x3 - x2 x3^2 + x1 x4,
+///   x4' = -3 x4 with V = |x|^2: every cross term cancels, dV/dt = -2(x1^2 + x2^2 + x3^2) - 6 x4^2,
+///   negative definite (proved);
+/// * Lorenz below the pitchfork (sigma = 10, rho = 1/2, beta = 8/3) with V = x1^2/sigma + x2^2 + x3^2
+///   (Strogatz, *Nonlinear Dynamics and Chaos*, §9.2):
+///   dV/dt/2 = -(x1 - (1+rho)/2 x2)^2 - (1 - ((1+rho)/2)^2) x2^2 - beta x3^2 < 0 for x != 0
+///   (proved), the cubic terms cancelling only algebraically; with V = |x|^2 instead,
+///   dV/dt = -2 sigma x1^2 + 2 (sigma + rho) x1 x2 - 2 x2^2 - 2 beta x3^2, whose quadratic form
+///   has determinant sigma - (sigma + rho)^2/4 < 0: indefinite, so a certified counterexample
+///   must be found (checked against this closed form);
+/// * x' = -x^3 componentwise with V = |x|^2: dV/dt = -2 sum x_k^4 is negative definite, but its
+///   Hessian vanishes at 0, so the interval proof cannot decide near the origin: the answer
+///   must be "undecided", never a verdict.
+#[test]
+fn vdot_on_n_state_files() {
+    let q4 = file(
+        "q4",
+        "[system]\nx1 = \"-x1 + 2*x2 - x4*x3\"\nx2 = \"-2*x1 - x2 + x3^3\"\nx3 = \"-x3 - x2*x3^2 + x1*x4\"\nx4 = \"-3*x4\"\n\
+         [window]\nx1 = [-1, 2]\nx2 = [-1, 1]\nx3 = [-2, 1]\nx4 = [-1, 1]\n",
+    );
+    let r = json(&["vdot", q4.to_str().unwrap(), "--v", "x1^2 + x2^2 + x3^2 + x4^2"]);
+    assert_eq!((r["negative_definite"].as_bool(), r["certified"].as_bool()), (Some(true), Some(true)), "{r}");
+    assert!(r["counterexample"].is_null());
+
+    let low = "[system]\nx1 = \"sigma*(x2 - x1)\"\nx2 = \"x1*(rho - x3) - x2\"\nx3 = \"x1*x2 - beta*x3\"\n\
+               [parameters]\nsigma = 10\nrho = 0.5\nbeta = 2.6666666666666665\n[window]\nx1 = [-1, 1]\nx2 = [-1, 1]\nx3 = [-1, 1]\n";
+    let lz = file("lorenz-vdot", low);
+    let r = json(&["vdot", lz.to_str().unwrap(), "--v", "x1^2/10 + x2^2 + x3^2"]);
+    assert_eq!((r["negative_definite"].as_bool(), r["certified"].as_bool()), (Some(true), Some(true)), "{r}");
+    let r = json(&["vdot", lz.to_str().unwrap(), "--v", "x1^2 + x2^2 + x3^2"]);
+    assert_eq!((r["negative_definite"].as_bool(), r["certified"].as_bool()), (Some(false), Some(true)), "{r}");
+    let p = f64s(&r["counterexample"]);
+    assert_eq!(p.len(), 3);
+    assert!(p.iter().all(|v| (-1.0..=1.0).contains(v)) && p.iter().any(|v| *v != 0.0));
+    let (s, rho, beta) = (10.0, 0.5, 8.0 / 3.0);
+    let closed = -2.0 * s * p[0] * p[0] + 2.0 * (s + rho) * p[0] * p[1] - 2.0 * p[1] * p[1] - 2.0 * beta * p[2] * p[2];
+    assert!(closed >= 0.0, "dV/dt = {closed} at {p:?}");
+
+    let cubic = file(
+        "cubic3",
+        "[system]\nx1 = \"-x1^3\"\nx2 = \"-x2^3\"\nx3 = \"-x3^3\"\n[window]\nx1 = [-1, 1]\nx2 = [-1, 1]\nx3 = [-1, 1]\n",
+    );
+    let r = json(&["vdot", cubic.to_str().unwrap(), "--v", "x1^2 + x2^2 + x3^2"]);
+    assert_eq!((r["negative_definite"].as_bool(), r["certified"].as_bool()), (Some(false), Some(false)), "{r}");
+    assert!(r["counterexample"].is_null());
+    assert!(r["method"].as_str().unwrap().starts_with("undecided"));
+}
+
+/// The planar commands other than vdot still refuse n-state files; vdot refuses a candidate
+/// in a variable the file does not have.
+#[test]
+fn vdot_on_an_n_state_file_names_a_bad_candidate() {
+    let out = lure(&["vdot", "examples/tank-level.toml", "--v", "x1^2 + x2^2"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(err.lines().count(), 1);
+    assert!(err.contains("--v") && err.contains("x2"), "{err}");
 }

@@ -32,6 +32,7 @@ pub mod prover;
 pub mod rigor;
 pub mod roa;
 pub mod vdot;
+pub mod vdot_n;
 
 pub use certify::{solve_continuous_certified, Certificate, CertifiedSolution};
 pub use definite::{certify_pd, definiteness, Definiteness};
@@ -40,6 +41,7 @@ pub use error::LyapunovError;
 pub use krasovskii::{krasovskii, KrasovskiiVerdict};
 pub use roa::{roa, LimitedBy, RoaEstimate};
 pub use vdot::{check_negative, vdot, vdot_exact, SignCheck};
+pub use vdot_n::{check_negative_n, vdot_exact_n, vdot_n, SignCheckN};
 
 /// nalgebra, as used by the Lyapunov solvers (matrices in and out).
 pub use nalgebra as nalgebra_reexport;

@@ -1324,35 +1324,63 @@ pub fn operating_point(text: &str, file: &StateSystemFile) -> IoResult<(Vec<f64>
     Ok((x, u))
 }
 
-/// Reads a planar system file for `command` (`portrait`, `vdot`, `roa`): as [`read_system`],
-/// except that a file with a state beyond `x2`, or with `[parameters]`, `[inputs]`,
-/// `[outputs]` or `[equilibria]`, is read as an $n$-state file and refused with the number
-/// of its states (or, when it has two, naming that table). A file with `x1` alone and none of
-/// those tables is refused as by [`read_system`] (`system.x2: missing`).
-///
-/// # Errors
-/// As [`read_system`]; [`IoError::Field`] naming `[system]` or the table.
-pub fn read_planar(path: &Path, command: &str) -> IoResult<SystemFile> {
-    let doc = read_toml(path)?;
+/// A system file of either kind, as [`read_any_system`] tells them apart.
+#[derive(Debug, Clone)]
+pub enum AnySystem {
+    /// A planar file read by [`system_doc`] (exactly as [`read_system`]).
+    Planar(Box<SystemFile>),
+    /// An $n$-state file read by [`state_system_doc`].
+    States(Box<StateSystemFile>),
+}
+
+/// Whether a parsed document is an $n$-state file (a state beyond `x2`, or an $n$-state
+/// table), and the first $n$-state table it has.
+fn n_state_kind(doc: &Table) -> (bool, Option<&'static str>) {
     let extra = ["parameters", "inputs", "outputs", "equilibria"].into_iter().find(|t| doc.contains_key(*t));
     let more_states = match doc.get("system") {
         Some(Value::Table(s)) => s.keys().any(|k| indexed(k, 'x').is_some_and(|i| i > 2)),
         _ => false,
     };
-    if extra.is_some() || more_states {
-        let f = state_system_doc(&doc)?;
-        if f.states() != 2 {
-            return Err(field(
-                "[system]",
-                format!("{command} needs a planar system (2 states), this file has {}", f.states()),
-            ));
-        }
-        if let Some(t) = extra {
-            return Err(field(
-                format!("[{t}]"),
-                format!("{command} reads planar files with [system] x1, x2, [window] and [lyapunov] only ([{t}] is for lure equilibria and lure linearise)"),
-            ));
-        }
+    (extra.is_some() || more_states, extra)
+}
+
+/// Reads a system file: one with a state beyond `x2`, or with `[parameters]`, `[inputs]`,
+/// `[outputs]` or `[equilibria]`, as an $n$-state file; any other as a planar file, exactly as
+/// [`read_system`] (so a file with `x1` alone is refused with `system.x2: missing`).
+///
+/// # Errors
+/// The file cannot be read, or the first field at fault.
+pub fn read_any_system(path: &Path) -> IoResult<AnySystem> {
+    let doc = read_toml(path)?;
+    if n_state_kind(&doc).0 {
+        Ok(AnySystem::States(Box::new(state_system_doc(&doc)?)))
+    } else {
+        Ok(AnySystem::Planar(Box::new(system_doc(doc)?)))
     }
-    system_doc(doc)
+}
+
+/// Reads a planar system file for `command` (`portrait`, `roa`): as [`read_system`], except
+/// that a file [`read_any_system`] reads as an $n$-state file is refused with the number of
+/// its states (or, when it has two, naming its $n$-state table).
+///
+/// # Errors
+/// As [`read_system`]; [`IoError::Field`] naming `[system]` or the table.
+pub fn read_planar(path: &Path, command: &str) -> IoResult<SystemFile> {
+    let doc = read_toml(path)?;
+    let (n_state, extra) = n_state_kind(&doc);
+    if !n_state {
+        return system_doc(doc);
+    }
+    let f = state_system_doc(&doc)?;
+    if f.states() != 2 {
+        return Err(field(
+            "[system]",
+            format!("{command} needs a planar system (2 states), this file has {}", f.states()),
+        ));
+    }
+    let t = extra.unwrap_or("system");
+    Err(field(
+        format!("[{t}]"),
+        format!("{command} reads planar files with [system] x1, x2, [window] and [lyapunov] only ([{t}] is for lure equilibria and lure linearise)"),
+    ))
 }

@@ -48,7 +48,10 @@ fn facade(cmd: &str, file: &Path, json: bool, line: &str) -> Option<(i32, String
             "sector" => render(&lure::absolute_stability(&lure::io::read_loop(file)?, None)?, json, json_of!()),
             "simulate" => render(&lure::simulate(&lure::io::read_loop(file)?, None, None, None)?, json, json_of!()),
             "portrait" => render(&lure::portrait(&lure::io::read_planar(file, "portrait")?, 64)?, json, json_of!()),
-            "vdot" => render(&lure::vdot(&lure::io::read_planar(file, "vdot")?, "x1^2 + x2^2")?, json, json_of!()),
+            "vdot" => match lure::io::read_any_system(file)? {
+                lure::io::AnySystem::Planar(sf) => render(&lure::vdot(&sf, "x1^2 + x2^2")?, json, json_of!()),
+                lure::io::AnySystem::States(sf) => render(&lure::vdot_states(&sf, "x1^2 + x2^2")?, json, json_of!()),
+            },
             "roa" => render(&lure::roa(&lure::io::read_planar(file, "roa")?)?, json, json_of!()),
             "equilibria" => render(&lure::equilibria(&lure::io::read_state_system(file)?, None)?, json, json_of!()),
             "linearise" => {

@@ -182,3 +182,93 @@ impl fmt::Display for RoaReport {
         writeln!(f, "  {}", est.method)
     }
 }
+
+/// The work budget of `lure vdot` on an $n$-state file (boxes of the branch and bound).
+pub const VDOT_N_BOXES: usize = 200_000;
+
+/// $\dot V$ along an $n$-state system (at its nominal inputs) and its sign on the window.
+#[derive(Debug, Clone)]
+pub struct VdotStatesReport {
+    /// $V$ as written.
+    pub v: String,
+    /// $\dot x_k$ as written.
+    pub states: Vec<String>,
+    /// $\dot V$ as shown (simplified).
+    pub vdot: Function,
+    /// $\dot V$ with exact constants (what the sign check evaluates).
+    pub vdot_exact: Function,
+    /// The sign check on the window.
+    pub check: lure_lyapunov::SignCheckN,
+}
+
+/// $\dot V$ for the candidate `v` (an expression in `x1 ... xn`) along an $n$-state file's
+/// system $f(x, u^0)$, and its sign on the window by [`lure_lyapunov::check_negative_n`]
+/// within [`VDOT_N_BOXES`] boxes.
+///
+/// # Errors
+/// `v` does not parse (naming `--v`); a right-hand side that uses `t`.
+pub fn vdot_states(file: &crate::io::StateSystemFile, v: &str) -> Result<VdotStatesReport> {
+    let n = file.states();
+    let names: Vec<String> = (1..=n).map(|i| format!("x{i}")).collect();
+    let vars: Vec<&str> = names.iter().map(String::as_str).collect();
+    let vf = Function::parse(v, &vars).map_err(|e| Error::input(format!("--v: {e}")))?;
+    let fs = file.system.vector_field().map_err(|e| Error::input(format!("system: {e}")))?;
+    let refs: Vec<&Function> = fs.iter().collect();
+    let shown = lure_lyapunov::vdot_n(&vf, &refs, &vars);
+    let vd = lure_lyapunov::vdot_exact_n(&vf, &refs, &vars);
+    let window: Vec<[f64; 2]> = file.window_sides.iter().map(|&(lo, hi)| [lo, hi]).collect();
+    let check = lure_lyapunov::check_negative_n(&vd, &window, VDOT_N_BOXES).map_err(Error::input)?;
+    Ok(VdotStatesReport { v: v.into(), states: file.states.clone(), vdot: shown, vdot_exact: vd, check })
+}
+
+impl VdotStatesReport {
+    /// The JSON object of `lure vdot --json` for an $n$-state file (the fields of the planar
+    /// report, `counterexample` with $n$ coordinates, and `boxes`).
+    ///
+    /// # Errors
+    /// A non-finite number (an internal failure).
+    #[cfg(feature = "serde")]
+    pub fn to_json(&self) -> Result<serde_json::Value> {
+        use crate::report::json::{arr, obj};
+        use serde_json::Value;
+        let s = &self.check;
+        let ce = match &s.counterexample {
+            Some(p) => arr(p, "a counterexample")?,
+            None => Value::Null,
+        };
+        Ok(obj(vec![
+            ("vdot", Value::from(self.vdot.to_string())),
+            ("negative_definite", Value::Bool(s.negative_definite)),
+            ("counterexample", ce),
+            ("certified", Value::Bool(s.certified)),
+            ("method", Value::from(s.method.as_str())),
+            ("boxes", Value::from(s.boxes)),
+        ]))
+    }
+}
+
+impl fmt::Display for VdotStatesReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = &self.check;
+        let eqs: Vec<String> = self.states.iter().enumerate().map(|(i, e)| format!("x{}' = {e}", i + 1)).collect();
+        writeln!(f, "dV/dt for V = {} along the {}-state system {}:", self.v, self.states.len(), eqs.join(", "))?;
+        writeln!(f, "  dV/dt = {}", self.vdot)?;
+        match (s.negative_definite, &s.counterexample) {
+            (true, _) => writeln!(f, "  negative at every x != 0 of the window: {}", s.method),
+            (false, Some(p)) => {
+                let xs: Vec<String> = p.iter().map(|v| fmt9(*v)).collect();
+                writeln!(
+                    f,
+                    "  not negative definite: dV/dt({}) = {:.6e} >= 0 (the sign proved by interval evaluation)",
+                    xs.join(", "),
+                    self.vdot_exact.eval(p)
+                )?;
+                writeln!(f, "  {}", s.method)
+            }
+            (false, None) => {
+                writeln!(f, "  {}", s.method)?;
+                writeln!(f, "  (the largest sampled dV/dt away from 0 is {:.3e}: evidence, not a proof)", s.max_vdot)
+            }
+        }
+    }
+}

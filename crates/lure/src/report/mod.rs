@@ -26,7 +26,7 @@ pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};
 pub use figure::Figure;
 pub use linearise::{linearise, LineariseReport};
 pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
-pub use lyapunov::{roa, vdot, RoaReport, VdotReport};
+pub use lyapunov::{roa, vdot, vdot_states, RoaReport, VdotReport, VdotStatesReport, VDOT_N_BOXES};
 pub use plant::{max_frequency, plant, PlantReport};
 pub use portrait::{check_trajectories, portrait, PortraitReport, MAX_TRAJECTORIES};
 pub use sector::{absolute_stability, SectorCriteriaReport};
