@@ -61,7 +61,7 @@ fn plant_json_fields() {
     assert_eq!(v["poles"].as_array().unwrap().len(), 3);
     assert_eq!(v["zeros"].as_array().unwrap().len(), 0);
     let pc = &v["phase_crossovers"][0];
-    assert!((pc["frequency"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(pc["frequency"].as_f64().unwrap(), 2f64.sqrt(), epsilon = 1e-12);
     assert!((pc["g"]["re"].as_f64().unwrap() + 2.0).abs() < 1e-12);
     assert_eq!(v["real_axis_degenerate"], serde_json::Value::Bool(false));
 }
@@ -77,7 +77,7 @@ fn plant_fast_example3() {
     assert_eq!(v["max_frequency"].as_f64().unwrap(), 2e9);
     let pc = v["phase_crossovers"].as_array().unwrap();
     assert_eq!(pc.len(), 1);
-    assert!((pc[0]["frequency"].as_f64().unwrap() / (2f64.sqrt() * 1e7) - 1.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(pc[0]["frequency"].as_f64().unwrap() / (2f64.sqrt() * 1e7), 1.0, epsilon = 1e-12);
     assert!((pc[0]["g"]["re"].as_f64().unwrap() + 2.0).abs() < 1e-12);
     assert_eq!(v["form"], "coefficients");
     assert_eq!(v["poles_accurate"], true);
@@ -101,7 +101,7 @@ fn plant_high_order_forms() {
     assert_eq!(c.len(), 54);
     for (k, x) in (1..=54).zip(c) {
         let want = (k as f64 * std::f64::consts::PI / 110.0).tan();
-        assert!((x["frequency"].as_f64().unwrap() / want - 1.0).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(x["frequency"].as_f64().unwrap() / want, 1.0, epsilon = 1e-12);
     }
     let (code, out, _) = lure(&["sector", f.s(), "--sector", "0,1"]);
     assert_eq!(code, 0);
@@ -142,7 +142,7 @@ fn plant_slow_delay_needs_a_range() {
     // The first root of w/a + atan(w/a) = pi, a = 1e-6 (a 50-digit solve: 2.028757838110434 a).
     let v = json(&out);
     let w = v["real_axis_crossings"][0]["frequency"].as_f64().unwrap();
-    assert!((w / 2.028_757_838_110_434e-6 - 1.0).abs() < 1e-12, "{w}");
+    assert!(approx::abs_diff_eq!(w / 2.028_757_838_110_434e-6, 1.0, epsilon = 1e-12), "{w}");
 }
 
 #[test]
@@ -156,7 +156,7 @@ fn plant_delay_and_degenerate() {
     let all: Vec<f64> =
         v["real_axis_crossings"].as_array().unwrap().iter().map(|c| c["frequency"].as_f64().unwrap()).collect();
     assert!((pc[0] - 2.028_757_838_110_434).abs() < 1e-9 && (pc[1] - 7.978_665_712_413_241).abs() < 1e-9);
-    assert!((all[1] - 4.913_180_439_434_884).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(all[1], 4.913_180_439_434_884, epsilon = 1e-9);
     let f = file("[plant]\nzeros=[]\npoles=[0.0, 0.0]\ngain=1.0\n");
     let (code, out, _) = lure(&["plant", f.s(), "--json"]);
     assert_eq!(code, 0);
@@ -203,11 +203,15 @@ fn df_points_and_errors() {
     assert_eq!(code, 0);
     let v = json(&out);
     assert_eq!(v["method"], "analytic");
-    assert!((v["points"][0]["n"]["re"].as_f64().unwrap() - 8.0 / std::f64::consts::PI).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(
+        v["points"][0]["n"]["re"].as_f64().unwrap(),
+        8.0 / std::f64::consts::PI,
+        epsilon = 1e-12
+    );
     let (code, out, _) = lure(&["df", "custom(expr=\"x^3\")", "--amplitudes", "2", "--json"]);
     assert_eq!(code, 0);
     assert_eq!(json(&out)["method"], "numeric");
-    assert!((json(&out)["points"][0]["n"]["re"].as_f64().unwrap() - 3.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(json(&out)["points"][0]["n"]["re"].as_f64().unwrap(), 3.0, epsilon = 1e-12);
     for (args, needle) in [
         (vec!["df", "relay", "--amplitudes", "0"], "amplitude"),
         (vec!["df", "relay", "--amplitudes", "-1"], "amplitude"),
@@ -230,9 +234,9 @@ fn analyze_examples() {
     assert_eq!(code, 0);
     let v = json(&out);
     let lc = &v["limit_cycles"][0];
-    assert!((lc["amplitude"].as_f64().unwrap() - 2.475_414_472_467_084).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(lc["amplitude"].as_f64().unwrap(), 2.475_414_472_467_084, epsilon = 1e-9);
     assert_eq!(lc["stable"], true);
-    assert!((v["critical_gain"].as_f64().unwrap() - 0.5).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(v["critical_gain"].as_f64().unwrap(), 0.5, epsilon = 1e-12);
     assert_eq!(v["sector"]["k1"], 0.0);
     assert_eq!(v["sector"]["k2"], 1.0);
     // Memory: the sector is null. No crossing: an empty list, exit 0.
@@ -262,7 +266,7 @@ fn analyze_balances_the_bias_of_an_element_that_is_not_odd() {
     assert_eq!(code, 0);
     let v = json(&out);
     let lc = &v["limit_cycles"][0];
-    assert!((lc["amplitude"].as_f64().unwrap() - 1.561_590_075_992_816).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(lc["amplitude"].as_f64().unwrap(), 1.561_590_075_992_816, epsilon = 1e-9);
     assert!((lc["bias"].as_f64().unwrap() + 0.483_732_298_145_316_2).abs() < 1e-9);
     assert_eq!(lc["harmonics"], serde_json::json!([2, 3, 4, 5]));
     assert!(lc["harmonic_ratio"].as_f64().unwrap() > 0.2);
@@ -298,7 +302,7 @@ fn analyze_prints_only_the_digits_it_guarantees() {
         let decimals = s.split('.').nth(1).unwrap().len();
         let x: f64 = s.parse().unwrap();
         assert!(decimals >= 10, "{s}");
-        assert!((x - truth).abs() <= 10f64.powi(-(decimals as i32)), "{s} vs {truth}");
+        assert!(approx::abs_diff_eq!(x, truth, epsilon = 10f64.powi(-(decimals as i32))), "{s} vs {truth}");
     }
 }
 
@@ -313,8 +317,16 @@ fn analyze_pairs_each_cycle_with_its_continuation_or_says_why_not() {
     assert_eq!(cycles.len(), 2);
     assert_eq!((cycles[0]["stable"].clone(), cycles[0]["exact"]["stable"].clone()), (false.into(), false.into()));
     assert_eq!((cycles[1]["stable"].clone(), cycles[1]["exact"]["stable"].clone()), (true.into(), true.into()));
-    assert!((cycles[0]["exact"]["amplitude"].as_f64().unwrap() - 0.560_985_096_213_893_6).abs() < 1e-9);
-    assert!((cycles[1]["exact"]["amplitude"].as_f64().unwrap() - 0.887_174_552_401_873_8).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(
+        cycles[0]["exact"]["amplitude"].as_f64().unwrap(),
+        0.560_985_096_213_893_6,
+        epsilon = 1e-9
+    );
+    approx::assert_abs_diff_eq!(
+        cycles[1]["exact"]["amplitude"].as_f64().unwrap(),
+        0.887_174_552_401_873_8,
+        epsilon = 1e-9
+    );
     assert!(cycles.iter().all(|c| c["exact_missing_reason"].is_null()));
     // The relay before e^{-s}/(s+1): the higher predictions' nearby orbits are unstable, so
     // they are not paired; the reason is given.
@@ -349,14 +361,14 @@ fn analyze_at_the_loops_own_scale() {
     let f = file("[plant]\nnum=[12.0]\nden=[1.0,3.0,2.0,0.0]\n[nonlinearity]\nkind=\"relay\"\nhysteresis=1e-6\n");
     let (_, out, _) = lure(&["analyze", f.s(), "--json"]);
     let lc = &json(&out)["limit_cycles"][0];
-    assert!((lc["amplitude"].as_f64().unwrap() - 2.546_481_210_789_589).abs() < 1e-9);
-    assert!((lc["frequency"].as_f64().unwrap() - 1.414_212_973_325_085_9).abs() < 1e-11);
+    approx::assert_abs_diff_eq!(lc["amplitude"].as_f64().unwrap(), 2.546_481_210_789_589, epsilon = 1e-9);
+    approx::assert_abs_diff_eq!(lc["frequency"].as_f64().unwrap(), 1.414_212_973_325_085_9, epsilon = 1e-11);
     let f =
         file("[plant]\nnum=[1.2e22]\nden=[1.0,3e7,2e14,0.0]\n[nonlinearity]\nkind=\"saturation\"\nbreakpoint=1.0\n");
     let (_, out, _) = lure(&["analyze", f.s(), "--json"]);
     let lc = &json(&out)["limit_cycles"][0];
-    assert!((lc["frequency"].as_f64().unwrap() / (2f64.sqrt() * 1e7) - 1.0).abs() < 1e-10);
-    assert!((lc["amplitude"].as_f64().unwrap() - 2.475_414_472_467_084).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(lc["frequency"].as_f64().unwrap() / (2f64.sqrt() * 1e7), 1.0, epsilon = 1e-10);
+    approx::assert_abs_diff_eq!(lc["amplitude"].as_f64().unwrap(), 2.475_414_472_467_084, epsilon = 1e-9);
 }
 
 #[test]
@@ -374,8 +386,8 @@ fn df_with_a_bias() {
     ]);
     assert_eq!(code, 0);
     let p = &json(&out)["points"][0];
-    assert!((p["mean"].as_f64().unwrap() - 0.096_262_642_008_935_21).abs() < 1e-12);
-    assert!((p["n"]["re"].as_f64().unwrap() - 0.486_475_215_541_693_3).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(p["mean"].as_f64().unwrap(), 0.096_262_642_008_935_21, epsilon = 1e-12);
+    approx::assert_abs_diff_eq!(p["n"]["re"].as_f64().unwrap(), 0.486_475_215_541_693_3, epsilon = 1e-12);
     let (code, _, err) = lure(&["df", "relay(hysteresis=0.1)", "--amplitudes", "1", "--bias", "0.1"]);
     assert_eq!(code, 2);
     assert!(err.contains("--bias"), "{err}");
@@ -396,7 +408,7 @@ fn lyap_json_and_errors() {
     let (code, out, _) = lure(&["lyap", "--a", "0,1;-2,-3", "--json"]);
     assert_eq!(code, 0);
     let v = json(&out);
-    assert!((v["p"][0][0].as_f64().unwrap() - 1.25).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(v["p"][0][0].as_f64().unwrap(), 1.25, epsilon = 1e-12);
     assert_eq!(v["positive_definite"], true);
     assert_eq!(v["asymptotically_stable"], true);
     assert!(v["residual"].as_f64().unwrap() < 1e-15);
@@ -474,9 +486,9 @@ fn sector_and_simulate() {
     assert_eq!(code, 0);
     let v = json(&out);
     assert_eq!(v["circle"]["proved"], false);
-    assert!((v["circle"]["max_k2"].as_f64().unwrap() - 4.0).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(v["circle"]["max_k2"].as_f64().unwrap(), 4.0, epsilon = 1e-9);
     assert_eq!(v["popov"]["proved"], true);
-    assert!((v["hurwitz_k"].as_f64().unwrap() - 8.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(v["hurwitz_k"].as_f64().unwrap(), 8.0, epsilon = 1e-12);
     let f2 = file("[plant]\nnum=[1.0]\nden=[1.0,2.0,1.0]\n");
     let (_, out, _) = lure(&["sector", f2.s(), "--sector", "0,inf", "--json"]);
     let v = json(&out);
@@ -516,9 +528,9 @@ fn design_sliding_json_fields() {
     assert_eq!(code, 0);
     let v = json(&out);
     let tr = v["reaching_time"].as_f64().unwrap();
-    assert!((tr - (3f64.sqrt() - 1.0)).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(tr, (3f64.sqrt() - 1.0), epsilon = 1e-9);
     assert_eq!(v["sliding_start"].as_f64(), Some(tr));
-    assert!((v["time_constants"][0].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(v["time_constants"][0].as_f64().unwrap(), 1.0, epsilon = 1e-12);
     assert!(v["chattering"].is_null());
     assert!(v["sliding_deviation"].as_f64().unwrap() < 1e-8);
 }
@@ -529,8 +541,8 @@ fn design_autotune_and_antiwindup_json_fields() {
     let (code, out, _) = lure(&["design", "autotune", f.s(), "--json"]);
     assert_eq!(code, 0);
     let v = json(&out);
-    assert!((v["amplitude"].as_f64().unwrap() - (1.0 - (-1.0f64).exp())).abs() < 1e-9);
-    assert!((v["exact"]["gain"].as_f64().unwrap() - 2.261826).abs() < 1e-6);
+    approx::assert_abs_diff_eq!(v["amplitude"].as_f64().unwrap(), (1.0 - (-1.0f64).exp()), epsilon = 1e-9);
+    approx::assert_abs_diff_eq!(v["exact"]["gain"].as_f64().unwrap(), 2.261826, epsilon = 1e-6);
     assert!(v["tunings"].as_array().unwrap().iter().any(|t| t["rule"] == "Ziegler-Nichols PID"));
     let f = file("[plant]\nnum=[1.0]\nden=[1.0,0.0]\n[controller]\nkp=2.0\nti=2.0\n[actuator]\nmin=-0.3\nmax=0.3\n[antiwindup]\nt_end=40.0\n");
     let (code, out, _) = lure(&["design", "antiwindup", f.s(), "--json"]);
@@ -548,7 +560,7 @@ fn design_compensate_json_fields() {
     let (code, out, _) = lure(&["design", "compensate", f.s(), "--json"]);
     assert_eq!(code, 0);
     let v = json(&out);
-    assert!((v["gain"]["parameters"]["k"].as_f64().unwrap() - 0.25).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(v["gain"]["parameters"]["k"].as_f64().unwrap(), 0.25, epsilon = 1e-12);
     assert_eq!(v["gain"]["verification"]["hunting_stops"], true);
     assert_eq!(v["lag"]["kind"], "lag");
     assert_eq!(v["before_verification"]["hunting_stops"], false);

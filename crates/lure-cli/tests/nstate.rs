@@ -75,7 +75,7 @@ fn lorenz_equilibria_match_the_closed_form() {
     for (e, w) in eq.iter().zip(&want) {
         let x = f64s(&e["x"]);
         for i in 0..3 {
-            assert!((x[i] - w[i]).abs() <= 1e-12 * (1.0 + w[i].abs()), "{x:?} vs {w:?}");
+            assert!(approx::abs_diff_eq!(x[i], w[i], epsilon = 1e-12 * (1.0 + w[i].abs())), "{x:?} vs {w:?}");
         }
     }
     let d = 1201f64.sqrt();
@@ -167,14 +167,17 @@ fn cart_pendulum_linearisation_matches_the_hand_derivation() {
     ];
     for i in 0..4 {
         for j in 0..4 {
-            assert!((a[i][j] - want_a[i][j]).abs() <= 1e-14 * (1.0 + want_a[i][j].abs()), "A = {a:?}");
+            assert!(
+                approx::abs_diff_eq!(a[i][j], want_a[i][j], epsilon = 1e-14 * (1.0 + want_a[i][j].abs())),
+                "A = {a:?}"
+            );
         }
     }
     let b = matrix(&r["b"]);
     let want_b = [0.0, 1.0 / mc, 0.0, -1.0 / (mc * l)];
     for i in 0..4 {
         assert_eq!(b[i].len(), 1);
-        assert!((b[i][0] - want_b[i]).abs() <= 1e-15, "B = {b:?}");
+        assert!(approx::abs_diff_eq!(b[i][0], want_b[i], epsilon = 1e-15), "B = {b:?}");
     }
     assert_eq!(matrix(&r["c"]), vec![vec![1.0, 0.0, 0.0, 0.0], vec![0.0, 0.0, 1.0, 0.0]]);
     assert_eq!(matrix(&r["d"]), vec![vec![0.0], vec![0.0]]);

@@ -39,7 +39,7 @@ fn harmonic_oscillator_family_not_limit_cycles() {
     assert_eq!(fam.len(), 1);
     assert_eq!(f(&fam[0]["centre"][0]), 0.0);
     for t in fam[0]["period_range"].as_array().unwrap() {
-        assert!((f(t) - std::f64::consts::TAU).abs() < 1e-8);
+        approx::assert_abs_diff_eq!(f(t), std::f64::consts::TAU, epsilon = 1e-8);
     }
     let eq = v["equilibria"].as_array().unwrap();
     assert_eq!(eq.len(), 1);
@@ -75,8 +75,8 @@ fn filippov_centre_of_example2_without_rate_feedback() {
     let [lo, hi] = [f(&fam["period_range"][0]), f(&fam["period_range"][1])];
     // Periods 4 sqrt(2a) of the innermost and outermost orbits (a = their x1 half-ranges).
     let [a_lo, a_hi] = [f(&fam["amplitude_range"][0][0]), f(&fam["amplitude_range"][1][0])];
-    assert!((lo - 4.0 * (2.0 * a_lo).sqrt()).abs() < 1e-6 * lo, "{lo} {a_lo}");
-    assert!((hi - 4.0 * (2.0 * a_hi).sqrt()).abs() < 1e-6 * hi, "{hi} {a_hi}");
+    assert!(approx::abs_diff_eq!(lo, 4.0 * (2.0 * a_lo).sqrt(), epsilon = 1e-6 * lo), "{lo} {a_lo}");
+    assert!(approx::abs_diff_eq!(hi, 4.0 * (2.0 * a_hi).sqrt(), epsilon = 1e-6 * hi), "{hi} {a_hi}");
 }
 
 #[test]
@@ -87,8 +87,8 @@ fn fast_van_der_pol_is_quick() {
     let dt = t0.elapsed().as_secs_f64();
     let lc = v["limit_cycles"].as_array().unwrap();
     assert_eq!(lc.len(), 1);
-    assert!((f(&lc[0]["period"]) / 6.663_286_859_323_12e-3 - 1.0).abs() < 1e-9);
-    assert!((f(&v["time_scale"]) - 2e-3).abs() < 1e-12, "{}", v["time_scale"]);
+    approx::assert_abs_diff_eq!(f(&lc[0]["period"]) / 6.663_286_859_323_12e-3, 1.0, epsilon = 1e-9);
+    assert!(approx::abs_diff_eq!(f(&v["time_scale"]), 2e-3, epsilon = 1e-12), "{}", v["time_scale"]);
     // Before: 33 s and 2.7 GB.
     assert!(dt < 20.0, "{dt} s");
 }

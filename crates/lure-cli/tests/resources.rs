@@ -275,7 +275,7 @@ fn describing_functions_at_huge_amplitudes() {
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
         let n = v["points"][0]["n"]["re"].as_f64().expect("number");
         let want = 4.0 / (std::f64::consts::PI * 1e155);
-        assert!((n / want - 1.0).abs() < 1e-12, "{method}: {n:e} against {want:e}");
+        assert!(approx::abs_diff_eq!(n / want, 1.0, epsilon = 1e-12), "{method}: {n:e} against {want:e}");
     }
     let out =
         Command::new(BIN).args(["df", "saturation(breakpoint=1)", "--amplitudes", "1e155"]).output().expect("run");

@@ -49,12 +49,12 @@ fn negative_k1_is_bounded_by_the_disc() {
     assert_eq!(v["circle"]["proved"], false);
     assert_eq!(v["popov"]["proved"], false);
     // SymPy (40 digits): sup k2 = 0.84659163818724445317 for k1 = -0.2.
-    assert!((f(&v["circle"]["max_k2"]) - 0.846_591_638_187_244_5).abs() < 1e-9, "{v}");
+    assert!(approx::abs_diff_eq!(f(&v["circle"]["max_k2"]), 0.846_591_638_187_244_5, epsilon = 1e-9), "{v}");
     // Routh: the stabilising gains are (-1/4, 5/2).
     assert!(
         (f(&v["hurwitz_sector"]["k1"]) + 0.25).abs() < 1e-12 && (f(&v["hurwitz_sector"]["k2"]) - 2.5).abs() < 1e-12
     );
-    assert!((f(&v["hurwitz_k"]) - 2.5).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(f(&v["hurwitz_k"]), 2.5, epsilon = 1e-12);
     assert!(f(&v["popov"]["max_k2"]) <= 2.5);
     // [-1, 1]: -1 is below -1/4.
     let v = sector(P3, &["--sector", "-1,1"]);
@@ -70,9 +70,9 @@ fn negative_k1_is_bounded_by_the_disc() {
 fn slow_plant() {
     // 0.01/(s(50s+1)(25s+1)): Routh on 1250s^3 + 75s^2 + s + 0.01k: k < 6.
     let v = sector("[plant]\nnum = [0.01]\nden = [1250, 75, 1, 0]\n", &["--sector", "0,1"]);
-    assert!((f(&v["hurwitz_k"]) - 6.0).abs() < 1e-9, "{v}");
+    assert!(approx::abs_diff_eq!(f(&v["hurwitz_k"]), 6.0, epsilon = 1e-9), "{v}");
     assert_eq!(f(&v["hurwitz_sector"]["k1"]), 0.0);
-    assert!((f(&v["hurwitz_sector"]["k2"]) - 6.0).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(f(&v["hurwitz_sector"]["k2"]), 6.0, epsilon = 1e-9);
     assert_eq!(v["plant_hurwitz"], false);
     assert_eq!(v["popov"]["proved"], true);
     assert!(f(&v["popov"]["max_k2"]) <= 6.0 && f(&v["popov"]["max_k2"]) > 5.999_999);
@@ -83,8 +83,8 @@ fn fast_plants() {
     // 12/(s(s+1)(s+2)) with time scaled by a: 12a^3/(s^3 + 3a s^2 + 2a^2 s); Routh: k < 1/2.
     for (num, den) in [("1.2e22", "1, 3e7, 2e14, 0"), ("9.6e19", "1, 6e6, 8e12, 0")] {
         let v = sector(&format!("[plant]\nnum = [{num}]\nden = [{den}]\n"), &["--sector", "0,0.4"]);
-        assert!((f(&v["hurwitz_k"]) - 0.5).abs() < 1e-9, "{v}");
-        assert!((f(&v["popov"]["max_k2"]) - 0.5).abs() < 1e-8, "{v}");
+        assert!(approx::abs_diff_eq!(f(&v["hurwitz_k"]), 0.5, epsilon = 1e-9), "{v}");
+        assert!(approx::abs_diff_eq!(f(&v["popov"]["max_k2"]), 0.5, epsilon = 1e-8), "{v}");
         assert_eq!(v["popov"]["proved"], true);
     }
 }
@@ -96,7 +96,7 @@ fn high_order_factored_plant() {
     let v = sector(&format!("[plant]\npoles = [{poles}]\ngain = 1.0\n"), &["--sector", "0,1"]);
     let want = (std::f64::consts::PI / 110.0).cos().powi(-110);
     assert_eq!(v["plant_hurwitz"], true, "{v}");
-    assert!((f(&v["hurwitz_k"]) / want - 1.0).abs() < 1e-10, "{v}");
+    assert!(approx::abs_diff_eq!(f(&v["hurwitz_k"]) / want, 1.0, epsilon = 1e-10), "{v}");
     assert!((f(&v["hurwitz_sector"]["k1"]) + 1.0).abs() < 1e-10);
     // The expanded polynomial is beyond double precision: the criteria say so.
     assert_eq!(v["circle"]["decided"], false);
@@ -114,5 +114,5 @@ fn unstable_plant_has_no_hurwitz_sector_at_zero() {
     assert!((f(&g["k1"]) - 2.0).abs() < 1e-12 && g["k2"].is_null(), "{v}");
     assert_eq!(v["circle"]["proved"], true);
     // Closed form (G/(1 + 3G) = 1/(s^2 + s + 1), inf Re = -1/3): max k2 = 6.
-    assert!((f(&v["circle"]["max_k2"]) - 6.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(f(&v["circle"]["max_k2"]), 6.0, epsilon = 1e-12);
 }

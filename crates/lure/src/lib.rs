@@ -50,7 +50,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`io`] | loop, system and design files (TOML), inline elements, number lists and matrices |
-//! | [`lti`] | $G(s) = N(s)/D(s)\,e^{-sT}$, exact crossings of the real axis |
+//! | [`lti`] | $G(s) = N(s)/D(s)\\,e^{-sT}$, exact crossings of the real axis |
 //! | [`nonlinearities`] | the catalogue, sectors $k_1x^2 \le xf(x) \le k_2x^2$, memory and guards |
 //! | [`descfn`] | $N(A)$ and the solutions of $1 + N(A)G(j\omega) = 0$ |
 //! | [`ode`] | Dormand–Prince 5(4) with dense output and events, the hybrid event engine |

@@ -102,7 +102,7 @@ impl fmt::Display for VdotReport {
     }
 }
 
-/// A certified region-of-attraction estimate $\{V \le c\}$ of the origin.
+/// A certified region-of-attraction estimate $\\{V \le c\\}$ of the origin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoaReport {
     /// $\dot x_1$ as written.

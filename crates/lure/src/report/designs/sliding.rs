@@ -1,4 +1,4 @@
-//! `lure design sliding`: sliding-mode control $u = -M\,\mathrm{sgn}(s)$ (or
+//! `lure design sliding`: sliding-mode control $u = -M\\,\mathrm{sgn}(s)$ (or
 //! $\mathrm{sat}(s/\phi)$) of a plant $b_0/P(s)$.
 
 use super::{design_failure, plant_text};
