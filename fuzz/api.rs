@@ -461,3 +461,28 @@ pub fn api_system(data: &[u8]) {
     let x: Vec<f64> = (0..n).map(|_| b.f64()).collect();
     let _ = sys.linearise(&x, None);
 }
+
+/// lure-ode: the Dormand–Prince integrator on a linear or polynomial field from the bytes, with
+/// options, horizon and a guard from the bytes.
+pub fn api_ode(data: &[u8]) {
+    use lure_ode::{integrate, Crossing, Options};
+    let mut b = Bytes::new(data);
+    let n = 1 + b.below(3);
+    let a: Vec<f64> = (0..n * n).map(|_| b.f64()).collect();
+    let cubic = b.f64();
+    let x0: Vec<f64> = (0..n).map(|_| b.f64()).collect();
+    let (t0, t_end) = (b.f64(), b.f64());
+    let opts =
+        Options { rtol: b.f64(), atol: b.f64(), max_step: b.f64(), max_steps: b.below(100_000), ..Default::default() };
+    let level = b.f64();
+    let dir = [Crossing::Rising, Crossing::Falling, Crossing::Both][b.below(3)];
+    let mut f = |_t: f64, x: &[f64], out: &mut [f64]| {
+        for i in 0..n {
+            out[i] = (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>() + cubic * x[i] * x[i] * x[i];
+        }
+    };
+    let mut g = |_t: f64, x: &[f64], out: &mut [f64]| out[0] = x[0] - level;
+    if let Ok(o) = integrate(&mut f, t0, &x0, t_end, &opts, &[dir], &mut g, &mut |_| {}) {
+        assert!(!o.t.is_nan(), "end time NaN");
+    }
+}

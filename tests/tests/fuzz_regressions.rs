@@ -61,7 +61,7 @@ fn replay_api(target: &str, body: fn(&[u8])) {
 #[test]
 fn api_findings() {
     type Body = fn(&[u8]);
-    let targets: [(&str, Body); 14] = [
+    let targets: [(&str, Body); 15] = [
         ("api_lti", api::api_lti),
         ("api_nonlinearities", api::api_nonlinearities),
         ("api_descfn", api::api_descfn),
@@ -76,6 +76,7 @@ fn api_findings() {
         ("api_numerics", api::api_numerics),
         ("api_continuation", api::api_continuation),
         ("api_system", api::api_system),
+        ("api_ode", api::api_ode),
     ];
     for (name, body) in targets {
         replay_api(name, body);
