@@ -1,11 +1,13 @@
 //! The `lure` command: analysis of nonlinear feedback loops (see CLI.md for the contract).
 
 mod analyze;
+mod branch;
 mod design;
 mod df;
 mod equilibria;
 mod fail;
 mod linearise;
+mod forced;
 mod lyap;
 mod output;
 mod plant;
@@ -70,6 +72,38 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Write figures (nyquist.svg) into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Forced response to r = R sin(wt): describing-function solutions, jumps (jump
+    /// resonance) and the exact forced orbits.
+    Forced {
+        /// Loop file (TOML) with `[plant]` and `[nonlinearity]`.
+        file: PathBuf,
+        /// The forcing amplitude R > 0.
+        #[arg(long, allow_hyphen_values = true)]
+        amplitude: String,
+        /// W1,W2[,N]: N frequencies (default 200, at most 10000) from W1 to W2 rad/s, geometric.
+        #[arg(long, allow_hyphen_values = true)]
+        frequencies: String,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write figures (forced-response.svg) into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Limit cycles of the loop K G over a range of gains: branches, folds, critical gain.
+    Branch {
+        /// Loop file (TOML) with `[plant]` and `[nonlinearity]`.
+        file: PathBuf,
+        /// K1,K2[,N]: N gains (default 50, at most 10000) from K1 to K2, geometric.
+        #[arg(long, allow_hyphen_values = true)]
+        gain: String,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write figures (branch.svg) into this directory.
         #[arg(long)]
         plot: Option<PathBuf>,
     },
@@ -245,6 +279,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
             df::run(&element, &amplitudes, method.as_deref(), bias, json)
         }
         Command::Analyze { file, json, plot } => analyze::run(&file, json, plot.as_deref()),
+        Command::Forced { file, amplitude, frequencies, json, plot } => {
+            forced::run(&file, &amplitude, &frequencies, json, plot.as_deref())
+        }
+        Command::Branch { file, gain, json, plot } => branch::run(&file, &gain, json, plot.as_deref()),
         Command::Simulate { file, t_end, y0, dt, json, plot } => {
             simulate::run(&file, t_end, y0, dt, json, plot.as_deref())
         }

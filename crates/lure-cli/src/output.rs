@@ -26,6 +26,8 @@ report!(
     lure::PlantReport,
     lure::DfReport,
     lure::AnalyzeReport,
+    lure::ForcedReport,
+    lure::BranchReport,
     lure::SimulateReport,
     lure::PortraitReport,
     lure::LyapReport,

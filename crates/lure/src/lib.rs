@@ -14,6 +14,8 @@
 //! | [`io::read_loop`] | [`plant()`] | [`PlantReport`] | `lure plant` |
 //! | [`io::inline_element`], [`io::number_list`] | [`df()`] | [`DfReport`] | `lure df` |
 //! | [`io::read_loop`] | [`analyze()`] | [`AnalyzeReport`] (each [`Cycle`] with its exact orbit or the reason there is none) | `lure analyze` |
+//! | [`io::read_loop`], [`grid_option`] | [`forced()`] | [`ForcedReport`] (describing function and [`ExactForced`]) | `lure forced` |
+//! | [`io::read_loop`], [`grid_option`] | [`branch()`] | [`BranchReport`] | `lure branch` |
 //! | [`io::read_loop`] | [`simulate()`] | [`SimulateReport`] | `lure simulate` |
 //! | [`io::read_system`] | [`portrait()`] | [`PortraitReport`] | `lure portrait` |
 //! | [`io::matrix`] | [`lyap()`] | [`LyapReport`] | `lure lyap` |

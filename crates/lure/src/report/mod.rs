@@ -2,10 +2,13 @@
 //! (`Display`), its JSON (`to_json`, feature `serde`) and its figures.
 
 mod analyze;
+mod branch;
 mod designs;
 mod df;
 mod equilibria;
 mod figure;
+mod forced;
+mod forced_exact;
 #[cfg(feature = "serde")]
 mod json;
 mod linearise;
@@ -17,6 +20,7 @@ mod sector;
 mod simulate;
 
 pub use analyze::{analyze, predict_with_orbits, AnalyzeReport, Cycle};
+pub use branch::{branch, BranchReport, ExactFold, ExactGainPoint, GainOrbit, DEFAULT_GAINS};
 pub use designs::{
     antiwindup, autotune, compensate, sliding, AntiwindupReport, AutotuneReport, CompensateReport, SlidingReport,
     SlidingStop,
@@ -25,6 +29,8 @@ pub use df::{df, DfPoint, DfReport};
 pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};
 pub use figure::Figure;
 pub use linearise::{linearise, LineariseReport};
+pub use forced::{forced, grid_option, ForcedReport, DEFAULT_FREQUENCIES, MAX_GRID_POINTS};
+pub use forced_exact::{ExactForced, ExactJump, ForcedOrbit, Subharmonic};
 pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
 pub use lyapunov::{roa, vdot, vdot_states, RoaReport, VdotReport, VdotStatesReport, VDOT_N_BOXES};
 pub use plant::{max_frequency, plant, PlantReport};
