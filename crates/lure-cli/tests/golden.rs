@@ -118,6 +118,32 @@ fn cases() -> Vec<(String, Vec<String>)> {
         }
         cases.push((format!("df-saturation-bias{}", if json { ".json" } else { "" }), args));
     }
+    // Forced responses and gain branches (their own example files).
+    let sweeps: [(&str, &[&str]); 5] = [
+        (
+            "forced-jump-saturation.forced",
+            &["forced", "examples/forced-jump-saturation.toml", "--amplitude", "1", "--frequencies", "0.5,5,60"],
+        ),
+        (
+            "forced-hardening-cubic.forced",
+            &["forced", "examples/forced-hardening-cubic.toml", "--amplitude", "1", "--frequencies", "0.5,4,60"],
+        ),
+        ("branch-problem7.branch", &["branch", "examples/branch-problem7.toml", "--gain", "0.5,3,12"]),
+        (
+            "forced-bad-frequencies",
+            &["forced", "examples/forced-jump-saturation.toml", "--amplitude", "1", "--frequencies", "2,1"],
+        ),
+        ("branch-bad-count", &["branch", "examples/branch-problem7.toml", "--gain", "0.5,3,20000"]),
+    ];
+    for (name, line) in sweeps {
+        for json in [false, true] {
+            let mut args: Vec<String> = line.iter().map(|s| s.to_string()).collect();
+            if json {
+                args.push("--json".into());
+            }
+            cases.push((format!("{name}{}", if json { ".json" } else { "" }), args));
+        }
+    }
     let matrices =
         [("example6", "0,1;-1,-1", None), ("stiff", "-1,1e3;0,-1e3", Some("2,0;0,1")), ("unstable", "1,0;0,-2", None)];
     for (name, a, q) in matrices {
