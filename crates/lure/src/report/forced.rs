@@ -103,8 +103,7 @@ pub fn forced(file: &LoopFile, r: f64, w1: f64, w2: f64, n: usize) -> Result<For
     }
     let g = &file.plant;
     let df = forced_response(g, e, r, w1, w2, n).map_err(forced_error)?;
-    let ws: Vec<f64> = df.response.iter().map(|p| p.frequency).collect();
-    let exact = exact_forced(g, e, r, &ws);
+    let exact = exact_forced(g, e, &df);
     Ok(ForcedReport { plant: g.clone(), element: e.clone(), df, exact })
 }
 
@@ -424,6 +423,23 @@ impl fmt::Display for ForcedReport {
                 .collect();
             let mark = if p.complete { "" } else { "  (scan incomplete)" };
             writeln!(f, "  {:>12}  {}{mark}", fmt_sig(p.frequency, 6), sols.join(" | "))?;
+            let exact: Vec<String> = self
+                .exact
+                .orbits
+                .iter()
+                .filter(|o| o.frequency == p.frequency)
+                .map(|o| {
+                    format!(
+                        "a = {} (|Y1| = {}) {}",
+                        fmt_sig(o.amplitude, 6),
+                        fmt_sig(o.fundamental_amplitude, 6),
+                        if o.stable { "stable" } else { "unstable" }
+                    )
+                })
+                .collect();
+            if !exact.is_empty() {
+                writeln!(f, "  {:>12}    exact: {}", "", exact.join(" | "))?;
+            }
         }
         if d.jumps.is_empty() {
             writeln!(f, "  no jump: the number of solutions does not change on the grid")?;

@@ -1,0 +1,176 @@
+//! The exact forced orbits of `lure forced` against an independent integration written here:
+//! classical fourth-order Runge–Kutta with a fixed small step on the same loop (saturation
+//! before $4/(s^2 + 0.2s + 1)$ driven by $r = \sin\omega t$), and the exact folds bracketed by
+//! simulated frequency sweeps (natural-parameter continuation by simulation to steady state).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use approx::assert_abs_diff_eq;
+
+const LOOP: &str = r#"
+[plant]
+num = [4.0]
+den = [1.0, 0.2, 1.0]
+[nonlinearity]
+kind = "saturation"
+slope = 1.0
+breakpoint = 1.0
+"#;
+
+/// The loop in the controllable canonical form of `StateSpace::from_tf`, written out by hand:
+/// $x_1' = x_2$, $x_2' = -x_1 - 0.2x_2 + \mathrm{sat}(e)$, $y = 4x_1$, $e = R\sin\omega t - y$.
+fn rhs(t: f64, x: [f64; 2], w: f64, r: f64) -> [f64; 2] {
+    let e = r * (w * t).sin() - 4.0 * x[0];
+    [x[1], -x[0] - 0.2 * x[1] + e.clamp(-1.0, 1.0)]
+}
+
+fn rk4_step(t: f64, x: [f64; 2], h: f64, w: f64, r: f64) -> [f64; 2] {
+    let add = |a: [f64; 2], b: [f64; 2], s: f64| [a[0] + s * b[0], a[1] + s * b[1]];
+    let k1 = rhs(t, x, w, r);
+    let k2 = rhs(t + h / 2.0, add(x, k1, h / 2.0), w, r);
+    let k3 = rhs(t + h / 2.0, add(x, k2, h / 2.0), w, r);
+    let k4 = rhs(t + h, add(x, k3, h), w, r);
+    [
+        x[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        x[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+    ]
+}
+
+/// One period by RK4 with `steps` steps: the end state, half the peak-to-peak of y (samples
+/// refined by a parabola through the extreme sample and its neighbours) and |Y1| (trapezoid
+/// rule, spectrally accurate for a periodic integrand).
+fn rk4_period(x0: [f64; 2], w: f64, r: f64, steps: usize) -> ([f64; 2], f64, f64) {
+    let tp = std::f64::consts::TAU / w;
+    let h = tp / steps as f64;
+    let mut x = x0;
+    let mut ys = Vec::with_capacity(steps);
+    let (mut s, mut c) = (0.0, 0.0);
+    for k in 0..steps {
+        let t = k as f64 * h;
+        let y = 4.0 * x[0];
+        ys.push(y);
+        s += y * (w * t).sin();
+        c += y * (w * t).cos();
+        x = rk4_step(t, x, h, w, r);
+    }
+    let ext = |sign: f64| {
+        let (i, _) = ys.iter().enumerate().max_by(|a, b| (sign * a.1).total_cmp(&(sign * b.1))).unwrap();
+        let (ym, y0, yp) = (ys[(i + steps - 1) % steps], ys[i], ys[(i + 1) % steps]);
+        let d = ym - 2.0 * y0 + yp;
+        if d == 0.0 {
+            y0
+        } else {
+            y0 - (yp - ym) * (yp - ym) / (8.0 * d)
+        }
+    };
+    let amp = 0.5 * (ext(1.0) - ext(-1.0));
+    let y1 = (2.0 / steps as f64) * s.hypot(c);
+    (x, amp, y1)
+}
+
+fn report(r: f64, w1: f64, w2: f64, n: usize) -> lure::ForcedReport {
+    let lp = lure::io::loop_text(LOOP, "test").unwrap();
+    lure::forced(&lp, r, w1, w2, n).unwrap()
+}
+
+#[test]
+fn exact_orbits_are_periodic_under_an_independent_rk4_and_their_amplitudes_agree() {
+    // Inside the band of three solutions (the describing function's folds are 1.4779 and 1.7408).
+    let rep = report(1.0, 1.55, 1.65, 3);
+    assert!(rep.exact.missing_reason.is_none(), "{:?}", rep.exact.missing_reason);
+    for w in [1.55, 1.65] {
+        let orbits: Vec<_> = rep.exact.orbits.iter().filter(|o| (o.frequency - w).abs() < 1e-12).collect();
+        assert_eq!(orbits.len(), 3, "three exact orbits at w = {w}");
+        // Ascending amplitude: stable, unstable, stable.
+        assert_eq!(orbits.iter().map(|o| o.stable).collect::<Vec<_>>(), vec![true, false, true]);
+        for o in orbits {
+            let x0 = [o.initial_state[0], o.initial_state[1]];
+            let (x1, amp, y1) = rk4_period(x0, w, 1.0, 200_000);
+            assert_abs_diff_eq!(x1[0], x0[0], epsilon = 1e-9);
+            assert_abs_diff_eq!(x1[1], x0[1], epsilon = 1e-9);
+            assert_abs_diff_eq!(o.amplitude, amp, epsilon = 1e-7);
+            assert_abs_diff_eq!(o.fundamental_amplitude, y1, epsilon = 1e-7);
+            // Stability by simulation: a 1e-4 push grows on the unstable orbit, decays on the stable ones.
+            let mut x = [x0[0] + 1e-4, x0[1]];
+            for _ in 0..40 {
+                x = rk4_period(x, w, 1.0, 2000).0;
+            }
+            let dev = (x[0] - x0[0]).hypot(x[1] - x0[1]);
+            if o.stable {
+                assert!(dev < 1e-4, "stable orbit at w = {w}: deviation {dev}");
+            } else {
+                assert!(dev > 1e-3, "unstable orbit at w = {w}: deviation {dev}");
+            }
+        }
+    }
+}
+
+/// Steady-state amplitude of y after `periods` forcing periods from `x0` (RK4, 400 steps a period).
+fn settle(x0: [f64; 2], w: f64, periods: usize) -> f64 {
+    let mut x = x0;
+    for _ in 0..periods {
+        x = rk4_period(x, w, 1.0, 400).0;
+    }
+    rk4_period(x, w, 1.0, 400).1
+}
+
+#[test]
+fn exact_folds_bracketed_by_simulated_sweeps_and_carry_a_multiplier_at_one() {
+    let rep = report(1.0, 1.3, 2.0, 30);
+    let jumps = &rep.exact.jumps;
+    assert_eq!(jumps.len(), 2, "{jumps:?}");
+    assert!(rep.exact.warnings.is_empty(), "{:?}", rep.exact.warnings);
+    let (down, up) = (&jumps[0], &jumps[1]);
+    assert_eq!(down.sweep, lure::descfn::Sweep::Decreasing);
+    assert_eq!(up.sweep, lure::descfn::Sweep::Increasing);
+    // The describing function puts them at 1.47788 and 1.74076: the exact folds lie 0.09 % and
+    // 0.08 % above.
+    assert!(down.frequency > rep.df.jumps[0].frequency && up.frequency > rep.df.jumps[1].frequency);
+    let d = 2e-3;
+    // Upper fold (met by an increasing sweep): from the fold orbit, just below it the loop stays
+    // on the low branch, just above it climbs to the upper branch.
+    let x0 = [up.initial_state[0], up.initial_state[1]];
+    let below = settle(x0, up.frequency * (1.0 - d), 600);
+    let above = settle(x0, up.frequency * (1.0 + d), 600);
+    assert!((below - up.amplitude).abs() < 0.1, "below the fold: {below} vs {}", up.amplitude);
+    assert!(above > 2.2, "above the fold the sweep has jumped up: {above}");
+    // Lower fold (met by a decreasing sweep): just above it the upper branch holds, just below
+    // it the loop falls to the low branch.
+    let x0 = [down.initial_state[0], down.initial_state[1]];
+    let above = settle(x0, down.frequency * (1.0 + d), 600);
+    let below = settle(x0, down.frequency * (1.0 - d), 600);
+    assert!((above - down.amplitude).abs() < 0.2, "above the fold: {above} vs {}", down.amplitude);
+    assert!(below < 1.6, "below the fold the sweep has dropped: {below}");
+    // The fold orbits are periodic under RK4 and their monodromy matrix (central differences of
+    // the RK4 flow) has a multiplier at 1.
+    for j in [down, up] {
+        let x0 = [j.initial_state[0], j.initial_state[1]];
+        let (x1, amp, _) = rk4_period(x0, j.frequency, 1.0, 100_000);
+        assert_abs_diff_eq!(x1[0], x0[0], epsilon = 1e-9);
+        assert_abs_diff_eq!(x1[1], x0[1], epsilon = 1e-9);
+        assert_abs_diff_eq!(j.amplitude, amp, epsilon = 1e-7);
+        let h = 1e-6;
+        let col = |k: usize| {
+            let (mut a, mut b) = (x0, x0);
+            a[k] += h;
+            b[k] -= h;
+            let (fa, fb) = (rk4_period(a, j.frequency, 1.0, 20_000).0, rk4_period(b, j.frequency, 1.0, 20_000).0);
+            [(fa[0] - fb[0]) / (2.0 * h), (fa[1] - fb[1]) / (2.0 * h)]
+        };
+        let (c0, c1) = (col(0), col(1));
+        // det(M - I) = 0 at a fold.
+        let det = (c0[0] - 1.0) * (c1[1] - 1.0) - c1[0] * c0[1];
+        assert!(det.abs() < 1e-4, "det(M - I) = {det} at the fold w = {}", j.frequency);
+    }
+}
+
+#[test]
+fn dead_time_and_relays_say_why_no_exact_orbit() {
+    let delay = "[plant]\nnum = [4.0]\nden = [1.0, 0.2, 1.0]\ndelay = 0.1\n[nonlinearity]\nkind = \"saturation\"\nslope = 1.0\nbreakpoint = 1.0\n";
+    let lp = lure::io::loop_text(delay, "t").unwrap();
+    let rep = lure::forced(&lp, 1.0, 1.0, 2.0, 5).unwrap();
+    assert_eq!(rep.exact.missing_reason.as_deref(), Some("dead time: exact forced orbits not computed"));
+    assert!(rep.exact.orbits.is_empty() && rep.exact.jumps.is_empty());
+    let relay = "[plant]\nnum = [4.0]\nden = [1.0, 0.2, 1.0]\n[nonlinearity]\nkind = \"relay\"\noutput = 1.0\nhysteresis = 0.1\n";
+    let rep = lure::forced(&lure::io::loop_text(relay, "t").unwrap(), 1.0, 1.0, 2.0, 5).unwrap();
+    assert!(rep.exact.missing_reason.is_some() && rep.exact.orbits.is_empty());
+}
