@@ -174,3 +174,48 @@ fn dead_time_and_relays_say_why_no_exact_orbit() {
     let rep = lure::forced(&lure::io::loop_text(relay, "t").unwrap(), 1.0, 1.0, 2.0, 5).unwrap();
     assert!(rep.exact.missing_reason.is_some() && rep.exact.orbits.is_empty());
 }
+
+/// The chapter's Problem 7 at the describing function's critical gain: a relay with dead zone
+/// 0.5 before $54.98/(s(s+2)(s+5))$, so that the describing-function fold is at $K = 1$
+/// ($N_{\max} = 2/(0.5\pi)$ at $A = 0.5\sqrt2$, $|G(j\sqrt{10})| = 54.98/70$, in closed form).
+const PROBLEM7: &str = r#"
+[plant]
+zeros = []
+poles = [0.0, -2.0, -5.0]
+gain = 54.97787143782138
+[nonlinearity]
+kind = "relay"
+output = 1.0
+deadzone = 0.5
+"#;
+
+#[test]
+fn problem7_exact_fold_is_below_the_describing_function_fold_and_bracketed_by_simulation() {
+    use lure::prelude::*;
+    let lp = lure::io::loop_text(PROBLEM7, "p7").unwrap();
+    let rep = lure::branch(&lp, 0.8, 1.2, 5).unwrap();
+    assert!(rep.exact_missing_reason.is_none());
+    // The describing-function fold in closed form.
+    assert_eq!(rep.df.folds.len(), 1);
+    assert_abs_diff_eq!(rep.df.folds[0].gain, 1.0, epsilon = 1e-9);
+    assert_abs_diff_eq!(rep.df.folds[0].amplitude, 0.5 * 2f64.sqrt(), epsilon = 1e-7);
+    // The exact orbits are born in a fold too, at a lower gain.
+    assert_eq!(rep.exact_folds.len(), 1, "{:?}", rep.exact_folds);
+    let kf = rep.exact_folds[0].gain;
+    assert!(kf < 0.99 && kf > 0.9, "exact fold at K = {kf}");
+    // Event-exact simulation from a large start (y(0) = 2): 2 % above the fold the loop keeps
+    // hunting (|e| swings past the dead zone to about 0.7 at the end of the run), 2 % below it
+    // comes to rest inside the dead zone (|e| < 0.5, the relay silent).
+    let e = Element::relay(1.0, 0.5, 0.0).unwrap();
+    let late_peak = |k: f64| {
+        let g = Tf::new(&[54.97787143782138 * k], &[1.0, 7.0, 10.0, 0.0]).unwrap();
+        let opts = lure::sim::SimOptions { t_end: 400.0, y0: 2.0, ..Default::default() };
+        let tr = lure::sim::simulate(&g, &e, &opts).unwrap();
+        let n = tr.e.len();
+        tr.e[3 * n / 4..].iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    };
+    let above = late_peak(kf * 1.02);
+    let below = late_peak(kf * 0.98);
+    assert!(above > 0.6 && above < 0.9, "above the exact fold: late |e| peak {above}");
+    assert!(below < 0.5, "below the exact fold: late |e| peak {below}");
+}

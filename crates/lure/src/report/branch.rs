@@ -137,6 +137,14 @@ impl BranchReport {
                 label: Some(format!("fold K = {}", fmt_sig(fo.gain, 5))),
             });
         }
+        for fo in &self.exact_folds {
+            fig.items.push(Item::Marker {
+                at: (fo.gain.log10(), fo.amplitude),
+                shape: Shape::Triangle,
+                colour: "#1e8449",
+                label: Some(format!("exact fold K = {}", fmt_sig(fo.gain, 5))),
+            });
+        }
         if let Some(kc) = self.df.critical_gain.filter(|k| *k > 0.0 && (k0..=k1).contains(&k.log10())) {
             fig.items.push(Item::Line {
                 points: vec![(kc.log10(), fig.y_range.0), (kc.log10(), fig.y_range.1)],

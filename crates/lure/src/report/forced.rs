@@ -225,6 +225,14 @@ impl ForcedReport {
                 label: Some("exact orbit, half peak-to-peak of y: stable (disc), unstable (circle)".into()),
             });
         }
+        for j in &self.exact.jumps {
+            fig.items.push(Item::Marker {
+                at: (j.frequency.log10(), j.amplitude),
+                shape: Shape::Triangle,
+                colour: "#1e8449",
+                label: Some(format!("exact fold {}", fmt_sig(j.frequency, 5))),
+            });
+        }
         for j in &self.df.jumps {
             let x = j.frequency.log10();
             fig.items.push(Item::Marker {

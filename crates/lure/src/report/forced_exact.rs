@@ -107,9 +107,14 @@ pub(crate) struct Period {
     pub steps: Vec<Step>,
 }
 
-/// Relative and absolute tolerances of the shooting integrations.
+/// Relative and absolute tolerances of the shooting integrations that give the reported orbits
+/// (Newton at the grid frequencies, the measured orbits).
 const RTOL: f64 = 1e-12;
 const ATOL: f64 = 1e-13;
+/// Tolerances of the integrations inside the continuation (the branch and its folds: a
+/// perturbation $\delta$ of $F$ moves a fold's parameter by $O(\delta)$).
+const RTOL_CONT: f64 = 1e-10;
+const ATOL_CONT: f64 = 1e-11;
 /// Region changes at most in one period.
 const MAX_SEGMENTS: usize = 100_000;
 
@@ -185,6 +190,11 @@ impl ForcedLoop {
     /// $\partial x(T)/\partial\lambda$ and $|Y_1|$ (variational equations integrated with the
     /// flow, every kink of $f$ an event).
     pub(crate) fn period(&self, x0: &DVector<f64>, lambda: f64, keep_steps: bool) -> Result<Period, String> {
+        self.period_with(x0, lambda, keep_steps, (RTOL, ATOL))
+    }
+
+    /// [`ForcedLoop::period`] with the tolerances `(rtol, atol)`.
+    fn period_with(&self, x0: &DVector<f64>, lambda: f64, keep_steps: bool, tol: (f64, f64)) -> Result<Period, String> {
         let n = self.n();
         let w = lambda.exp();
         let dim = n + n * n + n + 2;
@@ -196,7 +206,7 @@ impl ForcedLoop {
         let tau_end = std::f64::consts::TAU;
         let mut tau = 0.0;
         let mut steps = Vec::new();
-        let opts = Options { rtol: RTOL, atol: ATOL, max_steps: 200_000, ..Options::default() };
+        let opts = Options { rtol: tol.0, atol: tol.1, max_steps: 200_000, ..Options::default() };
         let cx = |z: &[f64]| -> f64 { (0..n).map(|i| self.c[i] * z[i]).sum() };
         let mut segments = 0;
         while tau < tau_end {
@@ -398,7 +408,7 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
                     return Some(p.clone());
                 }
             }
-            let p = lp.period(u, l, false).ok()?;
+            let p = lp.period_with(u, l, false, (RTOL_CONT, ATOL_CONT)).ok()?;
             *cache.borrow_mut() = Some((u.clone(), l, p.clone()));
             Some(p)
         };
@@ -425,7 +435,7 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
             initial_step: 0.02 * scale,
             max_step: 0.1 * scale,
             max_steps: 4000,
-            tolerance: 1e-11,
+            tolerance: 1e-10,
             domain: Some(vec![(-1e6 * scale, 1e6 * scale); nn]),
             ..ContOptions::default()
         };
