@@ -130,10 +130,10 @@ fn cases() -> Vec<(String, Vec<String>)> {
         ),
         ("branch-problem7.branch", &["branch", "examples/branch-problem7.toml", "--gain", "0.5,3,12"]),
         (
-            "forced-bad-frequencies",
+            "forced-jump-saturation.forced-refused",
             &["forced", "examples/forced-jump-saturation.toml", "--amplitude", "1", "--frequencies", "2,1"],
         ),
-        ("branch-bad-count", &["branch", "examples/branch-problem7.toml", "--gain", "0.5,3,20000"]),
+        ("branch-problem7.branch-refused", &["branch", "examples/branch-problem7.toml", "--gain", "0.5,3,20000"]),
     ];
     for (name, line) in sweeps {
         for json in [false, true] {
