@@ -87,8 +87,8 @@ fn exact_orbits_are_periodic_under_an_independent_rk4_and_their_amplitudes_agree
             let (x1, amp, y1) = rk4_period(x0, w, 1.0, 200_000);
             assert_abs_diff_eq!(x1[0], x0[0], epsilon = 1e-9);
             assert_abs_diff_eq!(x1[1], x0[1], epsilon = 1e-9);
-            assert_abs_diff_eq!(o.amplitude, amp, epsilon = 1e-7);
-            assert_abs_diff_eq!(o.fundamental_amplitude, y1, epsilon = 1e-7);
+            assert_abs_diff_eq!(o.amplitude, amp, epsilon = 1e-8);
+            assert_abs_diff_eq!(o.fundamental_amplitude, y1, epsilon = 1e-8);
             // Stability by simulation: a 1e-4 push grows on the unstable orbit, decays on the stable ones.
             let mut x = [x0[0] + 1e-4, x0[1]];
             for _ in 0..40 {

@@ -9,7 +9,7 @@ use lure_lti::{Complex64, StateSpace, Tf};
 use lure_nonlinearities::Element;
 // The one path to the integrator.
 use crate::report::branch::{ExactFold, ExactGainPoint, GainOrbit};
-use lure_sim::dopri::{integrate, Crossing, Options, Step, Stop};
+use lure_sim::dopri::{eval_steps, integrate, Crossing, Options, Step, Stop};
 use lure_sim::{Continuation, Predicted};
 use nalgebra::{DMatrix, DVector, RowDVector};
 use std::cell::RefCell;
@@ -273,36 +273,39 @@ impl ForcedLoop {
     }
 
     /// Half the peak-to-peak of $y = Cx$ over the steps of one period: the dense output sampled
-    /// 16 times per step, each extreme sample refined by golden-section search on its step.
+    /// 16 times per step, each extreme sample refined by golden-section search over the sample
+    /// spacing either side (across step boundaries).
     pub(crate) fn amplitude(&self, steps: &[Step]) -> f64 {
         let n = self.n();
         let mut buf = vec![0.0; steps.first().map_or(0, Step::r_len)];
-        let mut y_at = |st: &Step, t: f64| -> f64 {
-            st.eval(t, &mut buf);
+        let mut y_at = |t: f64| -> f64 {
+            eval_steps(steps, t, false, &mut buf);
             (0..n).map(|i| self.c[i] * buf[i]).sum()
         };
-        let (mut best_max, mut best_min) = ((f64::NEG_INFINITY, 0usize, 0.0), (f64::INFINITY, 0usize, 0.0));
-        for (k, st) in steps.iter().enumerate() {
+        let (mut best_max, mut best_min) = ((f64::NEG_INFINITY, 0.0, 0.0), (f64::INFINITY, 0.0, 0.0));
+        for st in steps {
+            let h = (st.t1 - st.t0) / 16.0;
             for j in 0..=16 {
-                let t = st.t0 + (st.t1 - st.t0) * j as f64 / 16.0;
-                let y = y_at(st, t);
+                let t = st.t0 + h * j as f64;
+                let y = y_at(t);
                 if y > best_max.0 {
-                    best_max = (y, k, t);
+                    best_max = (y, t, h);
                 }
                 if y < best_min.0 {
-                    best_min = (y, k, t);
+                    best_min = (y, t, h);
                 }
             }
         }
-        let mut refine = |(y0, k, t): (f64, usize, f64), sign: f64| -> f64 {
-            let st = &steps[k];
-            let h = (st.t1 - st.t0) / 16.0;
-            let (mut a, mut b) = ((t - h).max(st.t0), (t + h).min(st.t1));
+        let (t_lo, t_hi) = (steps.first().map_or(0.0, |s| s.t0), steps.last().map_or(0.0, |s| s.t1));
+        let mut refine = |(y0, t, h): (f64, f64, f64), sign: f64| -> f64 {
+            // The neighbouring steps may be longer: search a bracket of twice the larger spacing.
+            let w = 2.0 * h.max(1e-300);
+            let (mut a, mut b) = ((t - w).max(t_lo), (t + w).min(t_hi));
             let g = 0.5 * (5f64.sqrt() - 1.0);
             let mut best = sign * y0;
-            for _ in 0..80 {
+            for _ in 0..100 {
                 let (c, d) = (b - g * (b - a), a + g * (b - a));
-                let (fc, fd) = (sign * y_at(st, c), sign * y_at(st, d));
+                let (fc, fd) = (sign * y_at(c), sign * y_at(d));
                 best = best.max(fc).max(fd);
                 if fc > fd {
                     b = d;
@@ -316,6 +319,14 @@ impl ForcedLoop {
         let lo = refine(best_min, -1.0);
         0.5 * (hi - lo)
     }
+}
+
+/// Eigenvalues of a small real matrix (`None` when the Schur iteration does not converge).
+pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
+    let s = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 10_000)?;
+    let mut v: Vec<Complex64> = s.complex_eigenvalues().iter().map(|z| Complex64::new(z.re, z.im)).collect();
+    v.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+    Some(v)
 }
 
 /// Newton's method on $\varphi_T(x_0) - x_0 = 0$ at fixed $\lambda$ (at most 20 iterations;
@@ -335,14 +346,6 @@ pub(crate) fn newton_at(lp: &ForcedLoop, guess: &DVector<f64>, lambda: f64) -> O
         }
     }
     None
-}
-
-/// Eigenvalues of a small real matrix (`None` when the Schur iteration does not converge).
-pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
-    let s = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 10_000)?;
-    let mut v: Vec<Complex64> = s.complex_eigenvalues().iter().map(|z| Complex64::new(z.re, z.im)).collect();
-    v.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
-    Some(v)
 }
 
 /// The initial state of the describing-function solution with error amplitude `ea` at `w`:
