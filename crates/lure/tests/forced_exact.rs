@@ -131,14 +131,18 @@ fn exact_folds_bracketed_by_simulated_sweeps_and_carry_a_multiplier_at_one() {
     let x0 = [up.initial_state[0], up.initial_state[1]];
     let below = settle(x0, up.frequency * (1.0 - d), 600);
     let above = settle(x0, up.frequency * (1.0 + d), 600);
-    assert!((below - up.amplitude).abs() < 0.1, "below the fold: {below} vs {}", up.amplitude);
+    assert!(approx::abs_diff_eq!(below, up.amplitude, epsilon = 0.1), "below the fold: {below} vs {}", up.amplitude);
     assert!(above > 2.2, "above the fold the sweep has jumped up: {above}");
     // Lower fold (met by a decreasing sweep): just above it the upper branch holds, just below
     // it the loop falls to the low branch.
     let x0 = [down.initial_state[0], down.initial_state[1]];
     let above = settle(x0, down.frequency * (1.0 + d), 600);
     let below = settle(x0, down.frequency * (1.0 - d), 600);
-    assert!((above - down.amplitude).abs() < 0.2, "above the fold: {above} vs {}", down.amplitude);
+    assert!(
+        approx::abs_diff_eq!(above, down.amplitude, epsilon = 0.2),
+        "above the fold: {above} vs {}",
+        down.amplitude
+    );
     assert!(below < 1.6, "below the fold the sweep has dropped: {below}");
     // The fold orbits are periodic under RK4 and their monodromy matrix (central differences of
     // the RK4 flow) has a multiplier at 1.

@@ -1,5 +1,5 @@
 //! `lure forced`: the forced response of the loop to $r = R\sin\omega t$ — the
-//! describing-function solutions of $E\,\lvert 1 + N(E)G(j\omega)\rvert = R$ with their
+//! describing-function solutions of $E\\,\lvert 1 + N(E)G(j\omega)\rvert = R$ with their
 //! stability and jumps ([`lure_descfn::forced_response`]; Gelb & Vander Velde 1968, ch. 5), and
 //! the exact forced orbits that check them ([`ExactForced`]).
 

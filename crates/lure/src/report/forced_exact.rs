@@ -9,8 +9,8 @@ use lure_lti::{Complex64, StateSpace, Tf};
 use lure_nonlinearities::Element;
 // The one path to the integrator.
 use crate::report::branch::{ExactFold, ExactGainPoint, GainOrbit};
-use lure_sim::dopri::{eval_steps, integrate, Crossing, Options, Step, Stop};
-use lure_sim::{Continuation, Predicted};
+use lure_ode::{eval_steps, integrate, Crossing, Options, Step, Stop};
+use lure_orbit::{Continuation, Predicted};
 use nalgebra::{DMatrix, DVector, RowDVector};
 use std::cell::RefCell;
 
@@ -330,7 +330,7 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
 }
 
 /// Newton's method on $\varphi_T(x_0) - x_0 = 0$ at fixed $\lambda$ (at most 20 iterations;
-/// converged when the step is below $10^{-12}(1 + \|x_0\|_\infty)$).
+/// converged when the step is below $10^{-12}(1 + \\|x_0\\|_\infty)$).
 pub(crate) fn newton_at(lp: &ForcedLoop, guess: &DVector<f64>, lambda: f64) -> Option<DVector<f64>> {
     let n = lp.n();
     let mut u = guess.clone();
@@ -570,13 +570,13 @@ fn scaled(g: &Tf, k: f64) -> Option<Tf> {
 }
 
 /// The exact orbits of the loop $KG$: each describing-function cycle's continuation
-/// ([`lure_sim::continue_prediction_within_budget`], as `lure analyze` pairs them) and the
+/// ([`lure_orbit::continue_prediction_within_budget`], as `lure analyze` pairs them) and the
 /// orbits Newton's method finds from each of `guesses` (orbits at a neighbouring gain),
 /// duplicates removed, ascending amplitude.
 fn orbits_at(g: &Tf, e: &Element, k: f64, guesses: &[GainOrbit]) -> Vec<GainOrbit> {
     let Some(gk) = scaled(g, k) else { return Vec::new() };
     let mut out: Vec<GainOrbit> = Vec::new();
-    let push = |o: &lure_sim::ExactOrbit, out: &mut Vec<GainOrbit>| {
+    let push = |o: &lure_orbit::ExactOrbit, out: &mut Vec<GainOrbit>| {
         let c = GainOrbit { amplitude: o.orbit.amplitude, frequency: o.orbit.frequency, stable: o.orbit.stable };
         if !out
             .iter()
@@ -598,7 +598,7 @@ fn orbits_at(g: &Tf, e: &Element, k: f64, guesses: &[GainOrbit]) -> Vec<GainOrbi
             })
             .collect();
         for i in 0..preds.len() {
-            if let Ok(Continuation::Paired(o)) = lure_sim::continue_prediction_within_budget(&gk, e, &preds, i) {
+            if let Ok(Continuation::Paired(o)) = lure_orbit::continue_prediction_within_budget(&gk, e, &preds, i) {
                 push(&o, &mut out);
             }
         }
@@ -616,7 +616,7 @@ fn orbits_at(g: &Tf, e: &Element, k: f64, guesses: &[GainOrbit]) -> Vec<GainOrbi
     for p in &preds {
         // One at a time, so that no other guess is "nearer" to the orbit it finds.
         if let Ok(Continuation::Paired(o)) =
-            lure_sim::continue_prediction_within_budget(&gk, e, std::slice::from_ref(p), 0)
+            lure_orbit::continue_prediction_within_budget(&gk, e, std::slice::from_ref(p), 0)
         {
             push(&o, &mut out);
         }

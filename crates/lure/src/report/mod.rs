@@ -28,9 +28,9 @@ pub use designs::{
 pub use df::{df, DfPoint, DfReport};
 pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};
 pub use figure::Figure;
-pub use linearise::{linearise, LineariseReport};
 pub use forced::{forced, grid_option, ForcedReport, DEFAULT_FREQUENCIES, MAX_GRID_POINTS};
 pub use forced_exact::{ExactForced, ExactJump, ForcedOrbit, Subharmonic};
+pub use linearise::{linearise, LineariseReport};
 pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
 pub use lyapunov::{roa, vdot, vdot_states, RoaReport, VdotReport, VdotStatesReport, VDOT_N_BOXES};
 pub use plant::{max_frequency, plant, PlantReport};
