@@ -7,7 +7,8 @@ use std::path::Path;
 pub fn run(file: &Path, amplitude: &str, frequencies: &str, as_json: bool, plot: Option<&Path>) -> Outcome<()> {
     let r: f64 =
         amplitude.trim().parse().map_err(|_| Failure::input(format!("--amplitude: `{amplitude}` is not a number")))?;
-    let (w1, w2, n) = lure::grid_option(frequencies, "--frequencies", lure::DEFAULT_FREQUENCIES)?;
+    let (w1, w2, n) =
+        lure::grid_option(frequencies, "--frequencies", lure::DEFAULT_FREQUENCIES, lure::MAX_FREQUENCIES)?;
     let lp = lure::io::read_loop(file)?;
     let rep = lure::forced(&lp, r, w1, w2, n)?;
     crate::output::figures(plot, || Ok(rep.figures()))?;

@@ -341,7 +341,7 @@ fn bad_inputs_exit_2_with_one_line_naming_the_field() {
             "system.x1",
         ),
         (vec!["equilibria".into(), lorenz.into(), "--max-boxes".into(), "0".into()], "--max-boxes"),
-        (vec!["equilibria".into(), lorenz.into(), "--max-boxes".into(), "3000000".into()], "--max-boxes"),
+        (vec!["equilibria".into(), lorenz.into(), "--max-boxes".into(), "300000".into()], "--max-boxes"),
         (vec!["linearise".into(), lorenz.into(), "--at".into(), "x1=0,x3=0".into()], "x2 missing"),
         (vec!["linearise".into(), lorenz.into(), "--at".into(), "x1=0,x2=0,x3=0,x4=1".into()], "unknown name `x4`"),
         (vec!["linearise".into(), lorenz.into(), "--at".into(), "x1=0,x2=0,x3=0,u2=1".into()], "unknown name `u2`"),

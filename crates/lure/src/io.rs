@@ -977,8 +977,9 @@ pub fn compensate_doc(doc: &Table) -> IoResult<CompensateFile> {
 
 /// Largest `[equilibria] max_boxes` (or `--max-boxes`) accepted: each box costs one interval
 /// evaluation of $f$ and of its Jacobian and an $n \times n$ inverse, so this bounds the
-/// search of a small system to about a minute.
-pub const MAX_EQUILIBRIUM_BOXES: usize = 2_000_000;
+/// search of a four-state system to about a second (the cart-pendulum file, whose manifolds of
+/// equilibria spend the whole budget, takes 1.2 s at 200 000 boxes).
+pub const MAX_EQUILIBRIUM_BOXES: usize = 200_000;
 
 /// An $n$-state system file (CLI.md, `lure equilibria` and `lure linearise`):
 ///

@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use crate::fmt::fmt_sig;
 use crate::io::LoopFile;
-use crate::report::forced::{branch_polylines, forced_error, PlotSolution, MAX_GRID_POINTS};
+use crate::report::forced::{branch_polylines, forced_error, PlotSolution, MAX_GAINS};
 use crate::report::Figure;
 use lure_descfn::{gain_branches, GainBranches};
 use lure_lti::Tf;
@@ -74,8 +74,8 @@ pub fn branch(file: &LoopFile, k1: f64, k2: f64, n: usize) -> Result<BranchRepor
     if !(k1.is_finite() && k1 > 0.0 && k2.is_finite() && k2 > k1) {
         return Err(Error::input(format!("--gain: need 0 < K1 < K2, finite (got {k1}, {k2})")));
     }
-    if !(2..=MAX_GRID_POINTS).contains(&n) {
-        return Err(Error::input(format!("--gain: the count {n} must be from 2 to {MAX_GRID_POINTS}")));
+    if !(2..=MAX_GAINS).contains(&n) {
+        return Err(Error::input(format!("--gain: the count {n} must be from 2 to {MAX_GAINS}")));
     }
     let g = &file.plant;
     let df = gain_branches(g, e, k1, k2, n).map_err(forced_error)?;

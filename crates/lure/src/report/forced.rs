@@ -14,18 +14,25 @@ use lure_nonlinearities::Element;
 use lure_plot::{Item, Series, Shape, Style};
 use std::fmt;
 
-/// Largest number of grid points `N` of `--frequencies W1,W2,N` and `--gain K1,K2,N`.
-pub const MAX_GRID_POINTS: usize = 10_000;
+/// Largest number of frequencies `N` of `--frequencies W1,W2,N`: the exact forced orbits cost
+/// one Newton solve per grid frequency and branch (about 4 ms each), so 1000 frequencies take
+/// about 4 s.
+pub const MAX_FREQUENCIES: usize = 1000;
+
+/// Largest number of gains `N` of `--gain K1,K2,N`: each grid gain costs an exact-orbit search
+/// per predicted cycle and each fold a bisection of such searches (Problem 7 over 50 gains:
+/// about 3 s).
+pub const MAX_GAINS: usize = 100;
 
 /// Default number of frequencies of `lure forced`.
 pub const DEFAULT_FREQUENCIES: usize = 200;
 
-/// A grid `A,B[,N]` for the option `flag`: $0 < A < B$ finite, $2 \le N \le$
-/// [`MAX_GRID_POINTS`] (default `default_n`).
+/// A grid `A,B[,N]` for the option `flag`: $0 < A < B$ finite, $2 \le N \le$ `max_n`
+/// ([`MAX_FREQUENCIES`] or [`MAX_GAINS`]; default `default_n`).
 ///
 /// # Errors
 /// [`Error::Input`] naming `flag` and the entry at fault.
-pub fn grid_option(text: &str, flag: &str, default_n: usize) -> Result<(f64, f64, usize)> {
+pub fn grid_option(text: &str, flag: &str, default_n: usize, max_n: usize) -> Result<(f64, f64, usize)> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if !(2..=3).contains(&parts.len()) {
         return Err(Error::input(format!("{flag}: expected A,B or A,B,N (got `{text}`)")));
@@ -44,11 +51,11 @@ pub fn grid_option(text: &str, flag: &str, default_n: usize) -> Result<(f64, f64
     let n = match parts.get(2) {
         None => default_n,
         Some(s) => {
-            let n: usize = s.parse().map_err(|_| {
-                Error::input(format!("{flag}: the count `{s}` must be an integer from 2 to {MAX_GRID_POINTS}"))
-            })?;
-            if !(2..=MAX_GRID_POINTS).contains(&n) {
-                return Err(Error::input(format!("{flag}: the count {n} must be from 2 to {MAX_GRID_POINTS}")));
+            let n: usize = s
+                .parse()
+                .map_err(|_| Error::input(format!("{flag}: the count `{s}` must be an integer from 2 to {max_n}")))?;
+            if !(2..=max_n).contains(&n) {
+                return Err(Error::input(format!("{flag}: the count {n} must be from 2 to {max_n}")));
             }
             n
         }
@@ -98,8 +105,8 @@ pub fn forced(file: &LoopFile, r: f64, w1: f64, w2: f64, n: usize) -> Result<For
     if !(w1.is_finite() && w1 > 0.0 && w2.is_finite() && w2 > w1) {
         return Err(Error::input(format!("--frequencies: need 0 < W1 < W2, finite (got {w1}, {w2})")));
     }
-    if !(2..=MAX_GRID_POINTS).contains(&n) {
-        return Err(Error::input(format!("--frequencies: the count {n} must be from 2 to {MAX_GRID_POINTS}")));
+    if !(2..=MAX_FREQUENCIES).contains(&n) {
+        return Err(Error::input(format!("--frequencies: the count {n} must be from 2 to {MAX_FREQUENCIES}")));
     }
     let g = &file.plant;
     let df = forced_response(g, e, r, w1, w2, n).map_err(forced_error)?;

@@ -28,7 +28,7 @@ pub use designs::{
 pub use df::{df, DfPoint, DfReport};
 pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};
 pub use figure::Figure;
-pub use forced::{forced, grid_option, ForcedReport, DEFAULT_FREQUENCIES, MAX_GRID_POINTS};
+pub use forced::{forced, grid_option, ForcedReport, DEFAULT_FREQUENCIES, MAX_FREQUENCIES, MAX_GAINS};
 pub use forced_exact::{ExactForced, ExactJump, ForcedOrbit, Subharmonic};
 pub use linearise::{linearise, LineariseReport};
 pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
