@@ -20,6 +20,10 @@ Entry points (each returns a frozen record with ``.to_dict()`` unless stated):
 ``vdot``                  :math:`\dot V = \nabla V\cdot f` and its sign on a window
 ``roa``                   certified region of attraction :math:`\{x^TPx \le c\}`
 ``sector``                circle and Popov criteria for a sector, the Hurwitz sector
+``equilibria``            certified equilibria of an n-state system in a window, their kinds
+``linearise``             A, B, C, D of an n-state system at a point, controllability
+``forced``                describing-function forced response to R sin ωt, the jumps
+``branch``                predicted cycles over a range of loop gains, folds, critical gain
 ``design``                ``design.sliding``, ``design.antiwindup``, ``design.autotune``,
                           ``design.compensate``
 ========================  ==================================================================
@@ -64,6 +68,10 @@ __all__ = [
     "vdot",
     "roa",
     "sector",
+    "equilibria",
+    "linearise",
+    "forced",
+    "branch",
     "design",
     "Analysis",
     "Cycle",
@@ -75,6 +83,17 @@ __all__ = [
     "RegionOfAttraction",
     "SectorAnalysis",
     "PlantInfo",
+    "Equilibria",
+    "Equilibrium",
+    "Linearisation",
+    "ForcedResponse",
+    "ForcedSolution",
+    "FrequencyPoint",
+    "Jump",
+    "GainBranches",
+    "GainPoint",
+    "GainFold",
+    "BranchCycle",
 ]
 
 # ---------------------------------------------------------------------------------------------
@@ -459,6 +478,106 @@ class PlantInfo(Record):
     _show = ("poles", "zeros", "phase_crossovers")
 
 
+class Equilibrium(Record):
+    r"""One certified equilibrium :math:`f(x^*) = 0` of an :math:`n`-state system: ``x`` (NumPy
+    array), ``eigenvalues`` of the Jacobian :math:`\partial f/\partial x` there (complex array),
+    ``kind`` (``"stable"``, ``"unstable"``, ``"saddle"`` or ``"non_hyperbolic"``),
+    ``unstable_dimension`` (the count of eigenvalues with :math:`\mathrm{Re}\,\lambda > 0`),
+    ``enclosure`` (an :math:`n\times 2` array: the box proved to hold exactly one zero),
+    ``on_boundary``, ``hyperbolicity_margin``, ``reason`` (why a non-hyperbolic one is undecided)."""
+
+    _show = ("x", "kind", "unstable_dimension", "eigenvalues")
+
+
+class Equilibria(Record):
+    r"""Every equilibrium of :math:`\dot x = f(x, u^0)` in a window: ``equilibria`` (a tuple of
+    :class:`Equilibrium`, each proved to exist and be unique in its enclosure by the Krawczyk
+    operator in interval arithmetic), ``complete`` (every part of the window was excluded or holds
+    a listed equilibrium, within the budget), ``undecided`` (boxes left), ``boxes``,
+    ``max_boxes``, ``notes``."""
+
+    _show = ("equilibria", "complete")
+    _children = {"equilibria": Equilibrium}
+
+
+class Linearisation(Record):
+    r"""The linearisation :math:`\dot{\delta x} = A\,\delta x + B\,\delta u`,
+    :math:`\delta y = C\,\delta x + D\,\delta u` at :math:`(x, u)`, with
+    :math:`A = \partial f/\partial x`, :math:`B = \partial f/\partial u`,
+    :math:`C = \partial h/\partial x`, :math:`D = \partial h/\partial u` (NumPy arrays; B and D
+    None without inputs, C and D None without outputs); ``eigenvalues`` of A; ``controllable``
+    (rank of :math:`[B, AB, \dots, A^{n-1}B]` is n; None without inputs), ``observable`` (the
+    dual, None without outputs), ``is_equilibrium`` (:math:`f(x, u) = 0` to rounding),
+    ``residual`` (:math:`\lVert f(x, u)\rVert`)."""
+
+    _show = ("a", "b", "c", "d", "eigenvalues", "controllable", "observable")
+    _aliases = {"A": "a", "B": "b", "C": "c", "D": "d"}
+
+
+class ForcedSolution(Record):
+    r"""One describing-function solution at a frequency: ``error_amplitude`` E (a root of
+    :math:`E\,|1 + N(E)G(j\omega)| = R`), ``output_amplitude`` :math:`Y = |N(E)\,E\,G(j\omega)|`,
+    ``output_phase`` (of y relative to r, radians), ``stable``, ``slope``
+    (:math:`d\mathcal R/dE`; negative on the unstable middle branch)."""
+
+    _show = ("error_amplitude", "output_amplitude", "output_phase", "stable")
+
+
+class FrequencyPoint(Record):
+    """The solutions at one frequency: ``frequency``, ``solutions`` (ascending E), ``complete``."""
+
+    _show = ("frequency", "solutions")
+    _children = {"solutions": ForcedSolution}
+
+
+class Jump(Record):
+    """A jump (a fold of the describing-function response, located exactly): ``frequency``,
+    ``sweep`` (``"increasing"`` or ``"decreasing"``), ``error_amplitude`` at the fold,
+    ``from_output_amplitude``, ``to_output_amplitude`` (None when there is no stable solution to
+    jump to), ``to_error_amplitude``."""
+
+    _show = ("frequency", "sweep", "from_output_amplitude", "to_output_amplitude")
+
+
+class ForcedResponse(Record):
+    r"""Describing-function forced response to :math:`r = R\sin\omega t`: ``input_amplitude``,
+    ``response`` (a :class:`FrequencyPoint` per frequency), ``jumps`` (:class:`Jump`),
+    ``three_solution_bands`` (frequency bands with three or more solutions), ``exhaustive``,
+    ``warnings``."""
+
+    _show = ("input_amplitude", "response", "jumps", "three_solution_bands")
+    _children = {"response": FrequencyPoint, "jumps": Jump}
+
+
+class BranchCycle(Record):
+    """A predicted cycle at one gain: ``amplitude``, ``frequency``, ``stable``."""
+
+    _show = ("amplitude", "frequency", "stable")
+
+
+class GainPoint(Record):
+    """The predicted cycles at one gain: ``gain``, ``cycles``."""
+
+    _show = ("gain", "cycles")
+    _children = {"cycles": BranchCycle}
+
+
+class GainFold(Record):
+    """A fold of the cycle branch in the gain: ``gain``, ``amplitude``, ``frequency``, ``source``."""
+
+    _show = ("gain", "amplitude", "frequency")
+
+
+class GainBranches(Record):
+    r"""Cycles of :math:`1 + K\,N(A)\,G(j\omega) = 0` over a grid of gains K: ``df`` (a
+    :class:`GainPoint` per gain), ``folds`` (:class:`GainFold`: where two cycles are born or
+    die), ``critical_gain`` (the least K at which a cycle exists, None when none does),
+    ``warnings``."""
+
+    _show = ("folds", "critical_gain")
+    _children = {"df": GainPoint, "folds": GainFold}
+
+
 # ---------------------------------------------------------------------------------------------
 # Functions
 
@@ -641,6 +760,126 @@ def sector(plant: Any, k1: Optional[float] = None, k2: Optional[float] = None, *
     elif k1 is None or k2 is None:
         raise ValueError("sector: give both k1 and k2")
     return SectorAnalysis(_lure.sector(_plant_spec(plant, delay), _number(k1, "k1"), _number(k2, "k2")))
+
+
+def _expressions(v: Any, field: str) -> List[str]:
+    if isinstance(v, str) or not isinstance(v, (list, tuple)):
+        raise ValueError("%s must be a list of expression strings (got %r)" % (field, v))
+    for i, e in enumerate(v):
+        if not isinstance(e, str):
+            raise ValueError("%s[%d] must be an expression string (got %r)" % (field, i, e))
+    return list(v)
+
+
+def _parameters(parameters: Any) -> Optional[List[Tuple[str, float]]]:
+    if parameters is None:
+        return None
+    if not isinstance(parameters, Mapping):
+        raise ValueError("parameters must be a dict of name: number (got %r)" % (parameters,))
+    return [(str(k), _number(v, "parameters.%s" % k)) for k, v in parameters.items()]
+
+
+def _inputs(inputs: Any) -> Optional[List[float]]:
+    return None if inputs is None else _floats(inputs, "inputs")
+
+
+def equilibria(states: Sequence[str], window: Any, inputs: Any = None, parameters: Optional[Mapping[str, float]] = None,
+               max_boxes: Optional[int] = None) -> Equilibria:
+    r"""Every equilibrium of :math:`\dot x = f(x, u^0)` in a box window, certified.
+
+    ``states`` are the expressions of :math:`\dot x_1, \dots, \dot x_n` in ``x1 ... xn``,
+    ``u1 ... um`` (the inputs, held at their nominal values ``inputs``) and the names of
+    ``parameters``; ``window`` is one ``(lo, hi)`` per state. The search (interval branch and
+    bound) excludes the boxes where some :math:`f_k` has no zero and proves each zero it keeps
+    isolated and unique by the Krawczyk operator; each equilibrium's kind follows from the
+    eigenvalues of :math:`\partial f/\partial x` (proved off the imaginary axis). ``max_boxes``
+    bounds the work (default 50 000); ``complete`` says whether the whole window was decided.
+    """
+    st = _expressions(states, "states")
+    try:
+        w = np.asarray(window, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("window must be one (lo, hi) per state (got %r)" % (window,)) from None
+    if w.ndim != 2 or w.shape[1] != 2:
+        raise ValueError("window must be one (lo, hi) per state (got shape %s)" % (w.shape,))
+    if max_boxes is not None and (isinstance(max_boxes, bool) or int(max_boxes) != max_boxes or max_boxes < 1):
+        raise ValueError("max_boxes must be a positive integer (got %r)" % (max_boxes,))
+    return Equilibria(_lure.equilibria(st, [tuple(r) for r in w.tolist()], _inputs(inputs), _parameters(parameters),
+                                       None if max_boxes is None else int(max_boxes)))
+
+
+def linearise(states: Sequence[str], at: Any, inputs: Any = None, outputs: Optional[Sequence[str]] = None,
+              parameters: Optional[Mapping[str, float]] = None) -> Linearisation:
+    r"""The linearisation of :math:`\dot x = f(x, u)`, :math:`y = h(x, u)` at a point.
+
+    ``states`` as for :func:`equilibria`; ``outputs`` the expressions of :math:`y_1, \dots, y_p`;
+    ``inputs`` the nominal inputs :math:`u^0` (their count is m). ``at`` is the point: a sequence
+    of the n state values, or a dict ``{"x1": .., ..., "u1": ..}`` (every state given; inputs not
+    given take their nominal values). Returns :math:`A = \partial f/\partial x`,
+    :math:`B = \partial f/\partial u`, :math:`C = \partial h/\partial x`,
+    :math:`D = \partial h/\partial u` (exact derivatives of the expressions), the eigenvalues of
+    A and the Kalman rank tests of :math:`(A, B)` and :math:`(A, C)`.
+    """
+    st = _expressions(states, "states")
+    out = None if outputs is None else _expressions(outputs, "outputs")
+    u0 = _inputs(inputs)
+    m = 0 if u0 is None else len(u0)
+    if isinstance(at, Mapping):
+        unknown = [k for k in at if not (isinstance(k, str) and k[:1] in "xu" and k[1:].isdigit()
+                                         and 1 <= int(k[1:]) <= (len(st) if k[0] == "x" else m))]
+        if unknown:
+            raise ValueError("at: unknown name %r (give x1 ... x%d%s)" % (unknown[0], len(st), ", u1 ... u%d" % m if m else ""))
+        missing = [k for k in ("x%d" % (i + 1) for i in range(len(st))) if k not in at]
+        if missing:
+            raise ValueError("at: %s missing (give every state)" % missing[0])
+        x = [_number(at["x%d" % (i + 1)], "at.x%d" % (i + 1)) for i in range(len(st))]
+        u = [_number(at.get("u%d" % (k + 1), u0[k]), "at.u%d" % (k + 1)) for k in range(m)] if u0 is not None else None
+    else:
+        x = _floats(at, "at")
+        u = None
+    return Linearisation(_lure.linearise(st, x, u, u0, out, _parameters(parameters)))
+
+
+def _frequencies(frequencies: Any) -> Tuple[float, float, int]:
+    if not isinstance(frequencies, (tuple, list)) or len(frequencies) not in (2, 3):
+        raise ValueError("frequencies must be (W1, W2) or (W1, W2, N) (got %r)" % (frequencies,))
+    n = 200 if len(frequencies) == 2 else frequencies[2]
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise ValueError("frequencies: N must be an integer >= 2 (got %r)" % (n,))
+    return _number(frequencies[0], "frequencies[0]"), _number(frequencies[1], "frequencies[1]"), int(n)
+
+
+def forced(plant: Any, element: Union[Element, str], amplitude: float, frequencies: Any, *,
+           delay: Optional[float] = None) -> ForcedResponse:
+    r"""Describing-function forced response of the loop to :math:`r(t) = R\sin\omega t` at the
+    summing junction (:math:`e = r - y`), at ``N`` frequencies geometrically spaced from ``W1``
+    to ``W2`` (``frequencies = (W1, W2[, N])``, N = 200 by default).
+
+    At each :math:`\omega` the error amplitudes are every root :math:`E > 0` of
+    :math:`E\,|1 + N(E)\,G(j\omega)| = R`, found by a scan of
+    :math:`\mathcal R(E) = E\,|1 + N(E)G(j\omega)|` with its extrema located; the output
+    amplitude is :math:`Y = |N(E)\,E\,G(j\omega)|`. A solution on a falling part of
+    :math:`\mathcal R` is unstable; the jumps are the folds :math:`\mathcal R = R`,
+    :math:`\mathcal R_E = 0`, located exactly.
+    """
+    w1, w2, n = _frequencies(frequencies)
+    return ForcedResponse(_lure.forced(_plant_spec(plant, delay), _element_spec(element),
+                                       _number(amplitude, "amplitude"), w1, w2, n))
+
+
+def branch(plant: Any, element: Union[Element, str], gains: Any, *, delay: Optional[float] = None) -> GainBranches:
+    r"""The predicted limit cycles of the autonomous loop (:math:`r = 0`) with the plant scaled by
+    K, the solutions of :math:`1 + K\,N(A)\,G(j\omega) = 0`, for ``N`` gains geometrically
+    spaced from ``K1`` to ``K2`` (``gains = (K1, K2[, N])``, N = 200 by default); the folds in K
+    (located by pseudo-arclength continuation) and the critical gain.
+    """
+    if not isinstance(gains, (tuple, list)) or len(gains) not in (2, 3):
+        raise ValueError("gains must be (K1, K2) or (K1, K2, N) (got %r)" % (gains,))
+    n = 200 if len(gains) == 2 else gains[2]
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise ValueError("gains: N must be an integer >= 2 (got %r)" % (n,))
+    return GainBranches(_lure.branch(_plant_spec(plant, delay), _element_spec(element),
+                                     _number(gains[0], "gains[0]"), _number(gains[1], "gains[1]"), int(n)))
 
 
 from . import design  # noqa: E402  (needs the names above)

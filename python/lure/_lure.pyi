@@ -57,4 +57,23 @@ def design_autotune(
     plant_spec: PlantSpec, amplitude: float = 1.0, hysteresis: float = 0.0, t_end: Optional[float] = None
 ) -> Report: ...
 def design_compensate(plant_spec: PlantSpec, element_spec: ElementSpec, margin: float = 2.0) -> Report: ...
+def equilibria(
+    states: List[str],
+    window: List[Tuple[float, float]],
+    inputs: Optional[List[float]] = None,
+    parameters: Optional[List[Tuple[str, float]]] = None,
+    max_boxes: Optional[int] = None,
+) -> Report: ...
+def linearise(
+    states: List[str],
+    x: List[float],
+    u: Optional[List[float]] = None,
+    inputs: Optional[List[float]] = None,
+    outputs: Optional[List[str]] = None,
+    parameters: Optional[List[Tuple[str, float]]] = None,
+) -> Report: ...
+def forced(
+    plant_spec: PlantSpec, element_spec: ElementSpec, amplitude: float, w1: float, w2: float, n: int
+) -> Report: ...
+def branch(plant_spec: PlantSpec, element_spec: ElementSpec, k1: float, k2: float, n: int) -> Report: ...
 def _panic_for_test() -> None: ...

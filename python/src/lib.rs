@@ -591,7 +591,7 @@ fn frequency_response(py: Python<'_>, spec: PlantSpec, omega: Vec<f64>) -> PyRes
 // ---------------------------------------------------------------------------------------------
 // analyze
 
-fn exact_v(o: &lure::sim::ExactOrbit) -> Out<V> {
+fn exact_v(o: &lure::orbit::ExactOrbit) -> Out<V> {
     let orbit = &o.orbit;
     let errors = match o.errors {
         None => V::Null,
@@ -1471,6 +1471,321 @@ fn design_compensate(
 }
 
 /// A deliberate panic inside a guarded call (tests that no panic reaches Python).
+// ---------------------------------------------------------------------------------------------
+// n-state systems: equilibria, linearise
+
+/// The $n$-state system as the facade's report functions take it: the system file that says
+/// the same (`[system]`, `[parameters]`, `[inputs]`, `[outputs]`, `[window]`), read by
+/// `lure::io::state_system_text`, which checks it as it checks a file.
+fn state_system_file(
+    states: &[String],
+    window: Option<&[(f64, f64)]>,
+    inputs: &[f64],
+    outputs: &[String],
+    parameters: &[(String, f64)],
+) -> Out<lure::io::StateSystemFile> {
+    let mut text = String::from("[system]\n");
+    for (i, s) in states.iter().enumerate() {
+        text.push_str(&format!("x{} = {}\n", i + 1, toml_string(s)));
+    }
+    if !parameters.is_empty() {
+        text.push_str("[parameters]\n");
+        for (k, v) in parameters {
+            text.push_str(&format!("{} = {}\n", toml_string(k), toml_number(*v)));
+        }
+    }
+    if !inputs.is_empty() {
+        text.push_str("[inputs]\n");
+        for (i, v) in inputs.iter().enumerate() {
+            text.push_str(&format!("u{} = {}\n", i + 1, toml_number(*v)));
+        }
+    }
+    if !outputs.is_empty() {
+        text.push_str("[outputs]\n");
+        for (i, s) in outputs.iter().enumerate() {
+            text.push_str(&format!("y{} = {}\n", i + 1, toml_string(s)));
+        }
+    }
+    if let Some(w) = window {
+        text.push_str("[window]\n");
+        for (i, (lo, hi)) in w.iter().enumerate() {
+            text.push_str(&format!("x{} = [{}, {}]\n", i + 1, toml_number(*lo), toml_number(*hi)));
+        }
+    }
+    lure::io::state_system_text(&text, "the system").map_err(|e| facade(e.into()))
+}
+
+fn rows_v(m: &DMatrix<f64>, what: &str) -> Out<V> {
+    Ok(V::List(m.row_iter().map(|r| nums(&r.iter().copied().collect::<Vec<_>>(), what)).collect::<Out<_>>()?))
+}
+
+fn opt_matrix_v(m: &Option<DMatrix<f64>>, what: &str) -> Out<V> {
+    m.as_ref().map_or(Ok(V::Null), |m| rows_v(m, what))
+}
+
+/// Every equilibrium of an $n$-state system in a window, certified (`lure equilibria`).
+#[pyfunction]
+#[pyo3(signature = (states, window, inputs=None, parameters=None, max_boxes=None))]
+fn equilibria(
+    py: Python<'_>,
+    states: Vec<String>,
+    window: Vec<(f64, f64)>,
+    inputs: Option<Vec<f64>>,
+    parameters: Option<Vec<(String, f64)>>,
+    max_boxes: Option<u64>,
+) -> PyResult<PyObject> {
+    let v = guard_big_stack(py, move || {
+        if window.len() != states.len() {
+            return input(format!(
+                "window: {} sides for {} states (give one [lo, hi] per state)",
+                window.len(),
+                states.len()
+            ));
+        }
+        let budget = max_boxes.map(lure::io::max_boxes).transpose().map_err(|e| facade(e.into()))?;
+        let file = state_system_file(
+            &states,
+            Some(&window),
+            &inputs.unwrap_or_default(),
+            &[],
+            &parameters.unwrap_or_default(),
+        )?;
+        let r = lure::equilibria(&file, budget).map_err(facade)?;
+        let res = &r.result;
+        let eqs = res
+            .equilibria
+            .iter()
+            .map(|e| {
+                Ok(V::Dict(vec![
+                    ("x", nums(&e.x, "an equilibrium")?),
+                    ("eigenvalues", complexes(&e.eigenvalues, "an eigenvalue")?),
+                    ("kind", V::Str(e.kind.as_str().into())),
+                    ("unstable_dimension", V::Int(e.unstable_dimension as i64)),
+                    (
+                        "enclosure",
+                        V::List(e.enclosure.iter().map(|b| pair([b.lo, b.hi], "an enclosure")).collect::<Out<_>>()?),
+                    ),
+                    ("on_boundary", V::Bool(e.on_boundary)),
+                    ("hyperbolicity_margin", opt_num(e.hyperbolicity_margin, "a hyperbolicity margin")?),
+                    ("reason", opt_str(e.reason.as_deref())),
+                ]))
+            })
+            .collect::<Out<Vec<_>>>()?;
+        Ok(V::Dict(vec![
+            ("equilibria", V::List(eqs)),
+            ("complete", V::Bool(res.complete)),
+            ("undecided", V::Int(res.undecided.count as i64)),
+            ("boxes", V::Int(res.boxes as i64)),
+            ("max_boxes", V::Int(res.max_boxes as i64)),
+            ("notes", V::List(res.notes.iter().map(|s| V::Str(s.clone())).collect())),
+        ]))
+    })?;
+    to_py(py, v)
+}
+
+/// $A, B, C, D$ of an $n$-state system at a point, eigenvalues, rank tests (`lure linearise`).
+#[pyfunction]
+#[pyo3(signature = (states, x, u=None, inputs=None, outputs=None, parameters=None))]
+fn linearise(
+    py: Python<'_>,
+    states: Vec<String>,
+    x: Vec<f64>,
+    u: Option<Vec<f64>>,
+    inputs: Option<Vec<f64>>,
+    outputs: Option<Vec<String>>,
+    parameters: Option<Vec<(String, f64)>>,
+) -> PyResult<PyObject> {
+    let v = guard_big_stack(py, move || {
+        let inputs = inputs.unwrap_or_default();
+        let outputs = outputs.unwrap_or_default();
+        if x.len() != states.len() {
+            return input(format!("at: {} state values for {} states", x.len(), states.len()));
+        }
+        let u = u.unwrap_or_else(|| inputs.clone());
+        if u.len() != inputs.len() {
+            return input(format!("at: {} input values for {} inputs", u.len(), inputs.len()));
+        }
+        for (i, v) in x.iter().chain(&u).enumerate() {
+            if !v.is_finite() {
+                return input(format!("at[{i}] is not finite ({v})"));
+            }
+        }
+        let file = state_system_file(&states, None, &inputs, &outputs, &parameters.unwrap_or_default())?;
+        let r = lure::linearise(&file, &x, &u).map_err(facade)?;
+        let l = &r.result;
+        Ok(V::Dict(vec![
+            ("x", nums(&l.x, "the point")?),
+            ("u", nums(&l.u, "the inputs")?),
+            ("a", rows_v(&l.a, "A")?),
+            ("b", opt_matrix_v(&l.b, "B")?),
+            ("c", opt_matrix_v(&l.c, "C")?),
+            ("d", opt_matrix_v(&l.d, "D")?),
+            ("eigenvalues", complexes(&l.eigenvalues, "an eigenvalue")?),
+            ("controllable", opt_bool(l.controllable)),
+            ("observable", opt_bool(l.observable)),
+            ("is_equilibrium", V::Bool(l.is_equilibrium)),
+            ("residual", num(l.residual, "the residual")?),
+        ]))
+    })?;
+    to_py(py, v)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Describing-function forced response and gain branches
+
+fn forced_failure(e: lure::descfn::ForcedError) -> Fail {
+    match e {
+        lure::descfn::ForcedError::InvalidInput { .. } => Fail::Input(e.to_string()),
+        other => Fail::Internal(other.to_string()),
+    }
+}
+
+/// The describing-function forced response (the one call to switch to a facade report).
+fn forced_computation(
+    p: &Plant,
+    e: &Element,
+    amplitude: f64,
+    w1: f64,
+    w2: f64,
+    n: usize,
+) -> Out<lure::descfn::ForcedResponse> {
+    lure::descfn::forced_response(&p.tf, e, amplitude, w1, w2, n).map_err(forced_failure)
+}
+
+/// The cycles over a grid of gains (the one call to switch to a facade report).
+fn branch_computation(p: &Plant, e: &Element, k1: f64, k2: f64, n: usize) -> Out<lure::descfn::GainBranches> {
+    lure::descfn::gain_branches(&p.tf, e, k1, k2, n).map_err(forced_failure)
+}
+
+/// Forced response to $r = R\sin\omega t$ by the describing function (`lure forced`).
+#[pyfunction]
+fn forced(
+    py: Python<'_>,
+    plant_spec: PlantSpec,
+    element_spec: ElementSpec,
+    amplitude: f64,
+    w1: f64,
+    w2: f64,
+    n: usize,
+) -> PyResult<PyObject> {
+    let v = guard_big_stack(py, move || {
+        let (p, e) = (plant(plant_spec)?, element(element_spec)?);
+        let r = forced_computation(&p, &e, amplitude, w1, w2, n)?;
+        let response = r
+            .response
+            .iter()
+            .map(|fp| {
+                let sols = fp
+                    .solutions
+                    .iter()
+                    .map(|s| {
+                        Ok(V::Dict(vec![
+                            ("error_amplitude", num(s.error_amplitude, "an error amplitude")?),
+                            ("output_amplitude", num(s.output_amplitude, "an output amplitude")?),
+                            ("output_phase", num(s.output_phase, "an output phase")?),
+                            ("stable", V::Bool(s.stable)),
+                            ("slope", num(s.slope, "a slope")?),
+                        ]))
+                    })
+                    .collect::<Out<Vec<_>>>()?;
+                Ok(V::Dict(vec![
+                    ("frequency", num(fp.frequency, "a frequency")?),
+                    ("solutions", V::List(sols)),
+                    ("complete", V::Bool(fp.complete)),
+                ]))
+            })
+            .collect::<Out<Vec<_>>>()?;
+        let jumps = r
+            .jumps
+            .iter()
+            .map(|j| {
+                Ok(V::Dict(vec![
+                    ("frequency", num(j.frequency, "a jump frequency")?),
+                    ("sweep", V::Str(j.sweep.name().into())),
+                    ("error_amplitude", num(j.error_amplitude, "an error amplitude")?),
+                    ("from_output_amplitude", num(j.from_output_amplitude, "an output amplitude")?),
+                    ("to_output_amplitude", opt_num(j.to_output_amplitude, "an output amplitude")?),
+                    ("to_error_amplitude", opt_num(j.to_error_amplitude, "an error amplitude")?),
+                ]))
+            })
+            .collect::<Out<Vec<_>>>()?;
+        let bands = r
+            .three_solution_bands
+            .iter()
+            .map(|b| {
+                Ok(V::Dict(vec![
+                    ("from", num(b.from, "a band end")?),
+                    ("to", num(b.to, "a band end")?),
+                    ("from_is_fold", V::Bool(b.from_is_fold)),
+                    ("to_is_fold", V::Bool(b.to_is_fold)),
+                    ("solutions", V::Int(b.solutions as i64)),
+                ]))
+            })
+            .collect::<Out<Vec<_>>>()?;
+        Ok(V::Dict(vec![
+            ("input_amplitude", num(r.input_amplitude, "the input amplitude")?),
+            ("response", V::List(response)),
+            ("jumps", V::List(jumps)),
+            ("three_solution_bands", V::List(bands)),
+            ("exhaustive", V::Bool(r.exhaustive)),
+            ("warnings", V::List(r.warnings.iter().map(|s| V::Str(s.clone())).collect())),
+        ]))
+    })?;
+    to_py(py, v)
+}
+
+/// Limit cycles of the loop with the plant scaled by $K$ over a grid of gains (`lure branch`).
+#[pyfunction]
+fn branch(
+    py: Python<'_>,
+    plant_spec: PlantSpec,
+    element_spec: ElementSpec,
+    k1: f64,
+    k2: f64,
+    n: usize,
+) -> PyResult<PyObject> {
+    let v = guard_big_stack(py, move || {
+        let (p, e) = (plant(plant_spec)?, element(element_spec)?);
+        let r = branch_computation(&p, &e, k1, k2, n)?;
+        let df =
+            r.df.iter()
+                .map(|g| {
+                    let cycles = g
+                        .cycles
+                        .iter()
+                        .map(|c| {
+                            Ok(V::Dict(vec![
+                                ("amplitude", num(c.amplitude, "an amplitude")?),
+                                ("frequency", num(c.frequency, "a frequency")?),
+                                ("stable", V::Bool(c.stable)),
+                            ]))
+                        })
+                        .collect::<Out<Vec<_>>>()?;
+                    Ok(V::Dict(vec![("gain", num(g.gain, "a gain")?), ("cycles", V::List(cycles))]))
+                })
+                .collect::<Out<Vec<_>>>()?;
+        let folds = r
+            .folds
+            .iter()
+            .map(|f| {
+                Ok(V::Dict(vec![
+                    ("gain", num(f.gain, "a fold gain")?),
+                    ("amplitude", num(f.amplitude, "a fold amplitude")?),
+                    ("frequency", num(f.frequency, "a fold frequency")?),
+                    ("source", V::Str("df".into())),
+                ]))
+            })
+            .collect::<Out<Vec<_>>>()?;
+        Ok(V::Dict(vec![
+            ("df", V::List(df)),
+            ("folds", V::List(folds)),
+            ("critical_gain", opt_num(r.critical_gain, "the critical gain")?),
+            ("warnings", V::List(r.warnings.iter().map(|s| V::Str(s.clone())).collect())),
+        ]))
+    })?;
+    to_py(py, v)
+}
+
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
     guard(py, || -> Out<()> { std::panic::panic_any("deliberate panic".to_string()) })?;
@@ -1498,6 +1813,10 @@ fn _lure(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design_antiwindup, m)?)?;
     m.add_function(wrap_pyfunction!(design_autotune, m)?)?;
     m.add_function(wrap_pyfunction!(design_compensate, m)?)?;
+    m.add_function(wrap_pyfunction!(equilibria, m)?)?;
+    m.add_function(wrap_pyfunction!(linearise, m)?)?;
+    m.add_function(wrap_pyfunction!(forced, m)?)?;
+    m.add_function(wrap_pyfunction!(branch, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
