@@ -90,6 +90,7 @@ __all__ = [
     "ForcedSolution",
     "FrequencyPoint",
     "Jump",
+    "SolutionBand",
     "GainBranches",
     "GainPoint",
     "GainFold",
@@ -539,6 +540,13 @@ class Jump(Record):
     _show = ("frequency", "sweep", "from_output_amplitude", "to_output_amplitude")
 
 
+class SolutionBand(Record):
+    """A band of frequencies with three or more solutions: ``from``, ``to`` (fold frequencies,
+    or the grid's ends), ``from_is_fold``, ``to_is_fold``, ``solutions``."""
+
+    _show = ("from", "to", "solutions")
+
+
 class ForcedResponse(Record):
     r"""Describing-function forced response to :math:`r = R\sin\omega t`: ``input_amplitude``,
     ``response`` (a :class:`FrequencyPoint` per frequency), ``jumps`` (:class:`Jump`),
@@ -546,7 +554,7 @@ class ForcedResponse(Record):
     ``warnings``."""
 
     _show = ("input_amplitude", "response", "jumps", "three_solution_bands")
-    _children = {"response": FrequencyPoint, "jumps": Jump}
+    _children = {"response": FrequencyPoint, "jumps": Jump, "three_solution_bands": SolutionBand}
 
 
 class BranchCycle(Record):

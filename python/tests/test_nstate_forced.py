@@ -157,11 +157,37 @@ def test_forced_saturation_jump_resonance():
     freqs = sorted(j.frequency for j in r.jumps)
     np.testing.assert_allclose(freqs, [FOLD_LOW, FOLD_HIGH], rtol=1e-8)
     sweeps = {round(j.frequency, 3): j.sweep for j in r.jumps}
-    # Increasing frequency: the large-amplitude branch ends at the upper fold; decreasing: the
-    # small one ends at the lower fold.
+    # The three-solution band is (FOLD_LOW, FOLD_HIGH) (the counts above): the pair that merges
+    # at the upper fold exists below it (met by a sweep of increasing frequency), the pair at the
+    # lower fold above it (decreasing).
     assert sweeps[round(FOLD_HIGH, 3)] == "increasing" and sweeps[round(FOLD_LOW, 3)] == "decreasing"
     for j in r.jumps:
-        assert j.to_output_amplitude is not None and j.from_output_amplitude != j.to_output_amplitude
+        # The solution jumped to: the other root of E|1 + N(E)G(jw_f)| = 1 at the fold frequency,
+        # by a dense NumPy scan and bisection (the double root at the fold touches 1 without a
+        # sign change, so the scan finds the simple root only).
+        w = j.frequency
+        g = 4 / ((1j * w) ** 2 + 0.2j * w + 1)
+        big_r = lambda e: e * np.abs(1 + _n_saturation(e) * g) - 1  # noqa: E731
+        es = np.linspace(1e-3, 20, 200001)
+        v = big_r(es)
+        idx = np.nonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0)[0]
+        roots = []
+        for i in idx:
+            lo, hi = es[i], es[i + 1]
+            for _ in range(80):
+                mid = 0.5 * (lo + hi)
+                if np.sign(big_r(np.array([mid]))[0]) == np.sign(big_r(np.array([lo]))[0]):
+                    lo = mid
+                else:
+                    hi = mid
+            roots.append(0.5 * (lo + hi))
+        other = [e for e in roots if abs(e - j.error_amplitude) > 1e-3]
+        assert len(other) == 1
+        e_to = other[0]
+        assert j.to_error_amplitude == pytest.approx(e_to, rel=1e-8)
+        assert j.to_output_amplitude == pytest.approx(abs(_n_saturation(np.array([e_to]))[0] * e_to * g), rel=1e-8)
+        e_f = j.error_amplitude
+        assert j.from_output_amplitude == pytest.approx(abs(_n_saturation(np.array([e_f]))[0] * e_f * g), rel=1e-9)
     d = r.to_dict()
     assert set(d) >= {"input_amplitude", "response", "jumps"}
     assert set(d["response"][0]["solutions"][0]) >= {"error_amplitude", "output_amplitude", "output_phase", "stable"}
