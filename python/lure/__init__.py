@@ -791,28 +791,32 @@ def _inputs(inputs: Any) -> Optional[List[float]]:
     return None if inputs is None else _floats(inputs, "inputs")
 
 
-def equilibria(states: Sequence[str], window: Any, inputs: Any = None, parameters: Optional[Mapping[str, float]] = None,
+def equilibria(states: Sequence[str], window: Any = None, inputs: Any = None, parameters: Optional[Mapping[str, float]] = None,
                max_boxes: Optional[int] = None) -> Equilibria:
     r"""Every equilibrium of :math:`\dot x = f(x, u^0)` in a box window, certified.
 
     ``states`` are the expressions of :math:`\dot x_1, \dots, \dot x_n` in ``x1 ... xn``,
     ``u1 ... um`` (the inputs, held at their nominal values ``inputs``) and the names of
-    ``parameters``; ``window`` is one ``(lo, hi)`` per state. The search (interval branch and
+    ``parameters``; ``window`` is one ``(lo, hi)`` per state (None: the default window of a
+    system file without ``[window]``). The search (interval branch and
     bound) excludes the boxes where some :math:`f_k` has no zero and proves each zero it keeps
     isolated and unique by the Krawczyk operator; each equilibrium's kind follows from the
     eigenvalues of :math:`\partial f/\partial x` (proved off the imaginary axis). ``max_boxes``
     bounds the work (default 50 000); ``complete`` says whether the whole window was decided.
     """
     st = _expressions(states, "states")
-    try:
-        w = np.asarray(window, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError("window must be one (lo, hi) per state (got %r)" % (window,)) from None
-    if w.ndim != 2 or w.shape[1] != 2:
-        raise ValueError("window must be one (lo, hi) per state (got shape %s)" % (w.shape,))
+    if window is None:
+        w = None
+    else:
+        try:
+            w = np.asarray(window, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError("window must be one (lo, hi) per state (got %r)" % (window,)) from None
+        if w.ndim != 2 or w.shape[1] != 2:
+            raise ValueError("window must be one (lo, hi) per state (got shape %s)" % (w.shape,))
     if max_boxes is not None and (isinstance(max_boxes, bool) or int(max_boxes) != max_boxes or max_boxes < 1):
         raise ValueError("max_boxes must be a positive integer (got %r)" % (max_boxes,))
-    return Equilibria(_lure.equilibria(st, [tuple(r) for r in w.tolist()], _inputs(inputs), _parameters(parameters),
+    return Equilibria(_lure.equilibria(st, None if w is None else [tuple(r) for r in w.tolist()], _inputs(inputs), _parameters(parameters),
                                        None if max_boxes is None else int(max_boxes)))
 
 

@@ -59,7 +59,7 @@ def design_autotune(
 def design_compensate(plant_spec: PlantSpec, element_spec: ElementSpec, margin: float = 2.0) -> Report: ...
 def equilibria(
     states: List[str],
-    window: List[Tuple[float, float]],
+    window: Optional[List[Tuple[float, float]]],
     inputs: Optional[List[float]] = None,
     parameters: Optional[List[Tuple[str, float]]] = None,
     max_boxes: Optional[int] = None,

@@ -1529,23 +1529,25 @@ fn opt_matrix_v(m: &Option<DMatrix<f64>>, what: &str) -> Out<V> {
 fn equilibria(
     py: Python<'_>,
     states: Vec<String>,
-    window: Vec<(f64, f64)>,
+    window: Option<Vec<(f64, f64)>>,
     inputs: Option<Vec<f64>>,
     parameters: Option<Vec<(String, f64)>>,
     max_boxes: Option<u64>,
 ) -> PyResult<PyObject> {
     let v = guard_big_stack(py, move || {
-        if window.len() != states.len() {
-            return input(format!(
-                "window: {} sides for {} states (give one [lo, hi] per state)",
-                window.len(),
-                states.len()
-            ));
+        if let Some(w) = &window {
+            if w.len() != states.len() {
+                return input(format!(
+                    "window: {} sides for {} states (give one [lo, hi] per state)",
+                    w.len(),
+                    states.len()
+                ));
+            }
         }
         let budget = max_boxes.map(lure::io::max_boxes).transpose().map_err(|e| facade(e.into()))?;
         let file = state_system_file(
             &states,
-            Some(&window),
+            window.as_deref(),
             &inputs.unwrap_or_default(),
             &[],
             &parameters.unwrap_or_default(),
@@ -1568,15 +1570,47 @@ fn equilibria(
                     ("on_boundary", V::Bool(e.on_boundary)),
                     ("hyperbolicity_margin", opt_num(e.hyperbolicity_margin, "a hyperbolicity margin")?),
                     ("reason", opt_str(e.reason.as_deref())),
+                    ("stable_basis", opt_matrix_v(&e.stable_basis, "a stable basis")?),
+                    ("unstable_basis", opt_matrix_v(&e.unstable_basis, "an unstable basis")?),
                 ]))
             })
             .collect::<Out<Vec<_>>>()?;
+        let hull = |h: &[lure::system::Interval], what: &str| -> Out<V> {
+            Ok(V::List(h.iter().map(|b| pair([b.lo, b.hi], what)).collect::<Out<_>>()?))
+        };
+        let sets = res
+            .undecided
+            .sets
+            .iter()
+            .map(|st| {
+                Ok(V::Dict(vec![
+                    (
+                        "shape",
+                        V::Str(
+                            if st.shape == lure::system::SetShape::Manifold { "manifold" } else { "cluster" }.into(),
+                        ),
+                    ),
+                    ("boxes", V::Int(st.boxes as i64)),
+                    ("hull", hull(&st.hull, "a hull")?),
+                    ("dimension_estimate", st.dimension_estimate.map_or(V::Null, |d| V::Int(d as i64))),
+                    ("points", V::List(st.points.iter().map(|q| nums(q, "a point")).collect::<Out<_>>()?)),
+                    ("max_residual", num(st.max_residual, "a residual")?),
+                ]))
+            })
+            .collect::<Out<Vec<_>>>()?;
+        let undecided = V::Dict(vec![
+            ("count", V::Int(res.undecided.count as i64)),
+            ("hull", res.undecided.hull.as_ref().map_or(Ok(V::Null), |h| hull(h, "a hull"))?),
+            ("sets", V::List(sets)),
+        ]);
+        let sides = V::List(r.window.iter().map(|&(lo, hi)| pair([lo, hi], "the window")).collect::<Out<_>>()?);
         Ok(V::Dict(vec![
             ("equilibria", V::List(eqs)),
             ("complete", V::Bool(res.complete)),
-            ("undecided", V::Int(res.undecided.count as i64)),
+            ("undecided", undecided),
             ("boxes", V::Int(res.boxes as i64)),
             ("max_boxes", V::Int(res.max_boxes as i64)),
+            ("window", sides),
             ("notes", V::List(res.notes.iter().map(|s| V::Str(s.clone())).collect())),
         ]))
     })?;
@@ -1613,6 +1647,27 @@ fn linearise(
         let file = state_system_file(&states, None, &inputs, &outputs, &parameters.unwrap_or_default())?;
         let r = lure::linearise(&file, &x, &u).map_err(facade)?;
         let l = &r.result;
+        let rank = |t: Option<&lure::system::RankTest>| -> Out<V> {
+            t.map_or(Ok(V::Null), |t| {
+                Ok(V::Dict(vec![
+                    ("rank", V::Int(t.rank as i64)),
+                    ("tolerance", num(t.tolerance, "a rank tolerance")?),
+                    ("singular_values", nums(&t.singular_values, "a singular value")?),
+                ]))
+            })
+        };
+        let distance = |d: Option<&lure::system::Distance>| -> Out<V> {
+            d.map_or(Ok(V::Null), |d| {
+                Ok(V::Dict(vec![("value", num(d.value, "a distance")?), ("at", complex(d.at, "a minimiser")?)]))
+            })
+        };
+        let tf = match &l.transfer_function {
+            None => V::Null,
+            Some(g) => V::Dict(vec![
+                ("num", nums(&g.num().coeffs_descending(), "a numerator coefficient")?),
+                ("den", nums(&g.den().coeffs_descending(), "a denominator coefficient")?),
+            ]),
+        };
         Ok(V::Dict(vec![
             ("x", nums(&l.x, "the point")?),
             ("u", nums(&l.u, "the inputs")?),
@@ -1623,6 +1678,11 @@ fn linearise(
             ("eigenvalues", complexes(&l.eigenvalues, "an eigenvalue")?),
             ("controllable", opt_bool(l.controllable)),
             ("observable", opt_bool(l.observable)),
+            ("controllability", rank(l.controllability.as_ref())?),
+            ("observability", rank(l.observability.as_ref())?),
+            ("distance_to_uncontrollability", distance(l.distance_to_uncontrollability.as_ref())?),
+            ("distance_to_unobservability", distance(l.distance_to_unobservability.as_ref())?),
+            ("transfer_function", tf),
             ("is_equilibrium", V::Bool(l.is_equilibrium)),
             ("residual", num(l.residual, "the residual")?),
         ]))
