@@ -1470,7 +1470,6 @@ fn design_compensate(
     to_py(py, out)
 }
 
-/// A deliberate panic inside a guarded call (tests that no panic reaches Python).
 // ---------------------------------------------------------------------------------------------
 // n-state systems: equilibria, linearise
 
@@ -1846,6 +1845,7 @@ fn branch(
     to_py(py, v)
 }
 
+/// A deliberate panic inside a guarded call (tests that no panic reaches Python).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
     guard(py, || -> Out<()> { std::panic::panic_any("deliberate panic".to_string()) })?;
