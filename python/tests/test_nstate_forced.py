@@ -240,3 +240,45 @@ def test_branch_relay_deadzone_fold(output, deadzone, gain):
 def test_branch_bad_gains():
     with pytest.raises(ValueError, match="gain"):
         lure.branch(([1.0], [1, 7, 10, 0]), "relay(output=1, deadzone=0.5)", (-1.0, 2.0))
+
+
+def test_equilibria_degenerate_and_non_isolated_are_not_claimed():
+    # x1' = x1^3: a single degenerate zero at 0 (Jacobian 0): no certified isolated point is
+    # claimed, the search says it is incomplete. x1' = x1 - x2, x2' = x2 - x1: the whole line
+    # x1 = x2 is equilibria (not isolated), reported as an undecided manifold.
+    r = lure.equilibria(["x1^3"], [(-1, 2)], max_boxes=200)
+    assert not r.complete and r.equilibria == ()
+    assert r.undecided.count >= 1
+    line = lure.equilibria(["x1 - x2", "x2 - x1"], [(-1, 1), (-1, 1)], max_boxes=500)
+    assert not line.complete and line.equilibria == ()
+    assert line.undecided.sets[0].shape == "manifold"
+
+
+def test_nstate_errors_name_the_field():
+    with pytest.raises(ValueError, match="system.x1: depends on the time t"):
+        lure.equilibria(["-x1 + sin(t)"], [(-1, 1)])
+    with pytest.raises(ValueError, match="window.x1"):
+        lure.equilibria(["-x1"], [(1, -1)])
+    with pytest.raises(ValueError, match="unknown variable `k`"):
+        lure.linearise(["-k*x1"], [0.0])
+    with pytest.raises(ValueError, match="not finite at the point"):
+        lure.linearise(["ln(x1)"], [-1.0])
+    with pytest.raises(ValueError, match="Jacobian A is not finite"):
+        lure.linearise(["sqrt(x1)"], [0.0])
+
+
+def test_forced_relay_deadzone_satisfies_the_balance():
+    # A discontinuous element: the relay with output M = 1 and dead zone delta = 0.2,
+    # N(E) = 4M/(pi E) sqrt(1 - (delta/E)^2) for E > delta, 0 below (textbook formula). Every
+    # solution must satisfy the balance E|1 + N(E)G(jw)| = R.
+    r = lure.forced(([4.0], [1, 0.2, 1]), "relay(output=1, deadzone=0.2)", 0.5, (0.5, 3.0, 21))
+    count = 0
+    for p in r.response:
+        g = 4 / ((1j * p.frequency) ** 2 + 0.2j * p.frequency + 1)
+        for s in p.solutions:
+            e = s.error_amplitude
+            n = 4 / (np.pi * e) * np.sqrt(1 - (0.2 / e) ** 2) if e > 0.2 else 0.0
+            assert e * abs(1 + n * g) == pytest.approx(0.5, abs=1e-9)
+            assert s.output_amplitude == pytest.approx(abs(n * e * g), rel=1e-9)
+            count += 1
+    assert count >= 21
