@@ -439,3 +439,34 @@ fn a_closed_stdout_is_exit_1_with_one_line() {
     let (code, err, _) = sh(&format!("\"$LURE\" analyze {ex3} > /dev/null"));
     assert_eq!(code, 0, "{err}");
 }
+
+/// The grids and box budgets of the newer commands at their largest accepted values run under
+/// a 1 GiB address space in seconds; one more is refused naming the flag and the limit.
+#[test]
+fn grids_and_box_budgets_at_their_limits() {
+    let forced = example("forced-jump-saturation.toml");
+    let branch = example("branch-problem7.toml");
+    let cart = example("cart-pendulum.toml");
+    for (ok, bad, flag) in [
+        (
+            format!("forced {forced} --amplitude 1 --frequencies 1,2,1000 --json"),
+            format!("forced {forced} --amplitude 1 --frequencies 1,2,1001"),
+            "--frequencies",
+        ),
+        (format!("branch {branch} --gain 0.5,3,100 --json"), format!("branch {branch} --gain 0.5,3,101"), "--gain"),
+        // The cart-pendulum's manifolds of equilibria spend the whole budget.
+        (
+            format!("equilibria {cart} --max-boxes 200000 --json"),
+            format!("equilibria {cart} --max-boxes 200001"),
+            "--max-boxes",
+        ),
+    ] {
+        let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" {ok}"));
+        assert_eq!(code, 0, "{ok}: {err}");
+        assert!(secs < 60.0, "{ok}: {secs} s");
+        let (code, err, _) = sh(&format!("ulimit -v 1048576; \"$LURE\" {bad}"));
+        assert_eq!(code, 2, "{bad}: {err}");
+        one_clean_line(&err);
+        assert!(err.contains(flag), "{err}");
+    }
+}
