@@ -93,7 +93,12 @@ pub struct AnalyzeReport {
 pub fn analyze(file: &LoopFile) -> Result<AnalyzeReport> {
     let g = &file.plant;
     let e = file.require_element("lure analyze")?;
-    let p = predict(g, e).map_err(Error::internal)?;
+    let p = predict(g, e).map_err(|err| match err {
+        // A budget refusal (the dead time puts more crossings below the frequency range than
+        // the search examines): the input is refused, naming plant.delay.
+        lure_descfn::DfError::Lti(lure_lti::LtiError::TooManyCrossings { .. }) => Error::input(err.to_string()),
+        other => Error::internal(other),
+    })?;
     let (prediction, cycles) = predict_with_orbits(g, e, p);
     Ok(AnalyzeReport { plant: g.clone(), element: e.clone(), prediction, cycles })
 }
