@@ -225,13 +225,18 @@ fn simulate_budgets() {
     let (code, err, _) = sh(&format!("\"$LURE\" simulate {ex3} --t-end 5e-324"));
     assert_eq!(code, 2);
     assert!(err.contains("--t-end") && !err.contains("--dt"), "{err}");
-    // A relay loop asked for 1e12 s stops at the switch budget, not after minutes.
+    // A relay loop asked for 1e12 s is refused before simulating: its predicted cycle (period
+    // 5.06 s, two switches a period) alone needs 4e11 switches (it used to run into the switch
+    // budget after seconds, exit 1); the largest accepted horizon runs in seconds.
     let ex4 = example("example4-relay-hysteresis.toml");
     let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" simulate {ex4} --t-end 1e12"));
-    assert_eq!(code, 1, "{err}");
+    assert_eq!(code, 2, "{err}");
     one_clean_line(&err);
-    assert!(err.contains("switch budget exhausted") && err.contains("100000"), "{err}");
+    assert!(err.contains("--t-end") && err.contains("100000"), "{err}");
     assert!(secs < 60.0, "a hang: {secs} s");
+    let (code, err, secs) = sh(&format!("ulimit -v 1048576; \"$LURE\" simulate {ex4} --t-end 2.5e5 --json"));
+    assert_eq!(code, 0, "{err}");
+    assert!(secs < 60.0, "{secs} s");
 }
 
 /// `[simulation]` gives simulate's defaults; the command line overrides them.

@@ -66,6 +66,23 @@ pub fn simulate(file: &LoopFile, t_end: Option<f64>, y0: Option<f64>, dt: Option
     if !y0.is_finite() {
         return Err(Error::input(format!("--y0 must be finite (got {y0})")));
     }
+    // A discontinuous element switches at least twice per period of the oscillation the loop
+    // settles on: a horizon whose predicted stable cycle alone needs more switches than the
+    // budget is refused before simulating (the prediction is the describing function's; when
+    // there is none, the budget decides during the run).
+    if e.is_discontinuous() {
+        if let Ok(p) = lure_descfn::predict(g, e) {
+            let fastest = p.limit_cycles.iter().filter(|c| c.stable).map(|c| c.frequency).fold(0.0f64, f64::max);
+            let expected = 2.0 * t_end * fastest / (2.0 * std::f64::consts::PI);
+            if fastest > 0.0 && expected > MAX_SWITCHES as f64 {
+                let period = 2.0 * std::f64::consts::PI / fastest;
+                return Err(Error::input(format!(
+                    "{t_end_flag} = {t_end:e} s holds about {expected:.3e} switches of the predicted oscillation (period {period:.4e} s, two switches a period), more than the switch budget of {MAX_SWITCHES}: give at most {:.3e} s",
+                    0.5 * MAX_SWITCHES as f64 * period
+                )));
+            }
+        }
+    }
     let opts = SimOptions { t_end, dt, y0, max_switches: MAX_SWITCHES, ..Default::default() };
     let trace = run_loop(g, e, &opts).map_err(|err| match err {
         SimError::InvalidOption { .. } | SimError::Plant(_) => Error::input(format!("simulate: {err}")),
