@@ -836,75 +836,11 @@ pub fn continue_curve(
     Ok(Branch { points, folds, events, at_targets, stop, steps, newton_iterations: e.newton })
 }
 
-/// Brent's root finder (Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4)
-/// on a sign-changing bracket, to a bracket width of $4\varepsilon|x|$ (plus $10^{-300}$), at most
-/// 200 iterations. `None` when the ends do not bracket or `f` returns NaN.
-fn brent(f: &mut dyn FnMut(f64) -> f64, (mut a, mut fa): (f64, f64), (mut b, mut fb): (f64, f64)) -> Option<f64> {
-    if fa.is_nan() || fb.is_nan() {
-        return None;
-    }
-    if fa == 0.0 {
-        return Some(a);
-    }
-    if fb == 0.0 {
-        return Some(b);
-    }
-    if (fa < 0.0) == (fb < 0.0) {
-        return None;
-    }
-    let (mut c, mut fc) = (a, fa);
-    let mut d = b - a;
-    let mut e = d;
-    for _ in 0..200 {
-        if (fb < 0.0) == (fc < 0.0) {
-            (c, fc) = (a, fa);
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            (a, fa) = (b, fb);
-            (b, fb) = (c, fc);
-            (c, fc) = (a, fa);
-        }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 1e-300;
-        let m = 0.5 * (c - b);
-        if m.abs() <= tol || fb == 0.0 {
-            return Some(b);
-        }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * m * s;
-                q = 1.0 - s;
-            } else {
-                let qa = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * m * qa * (qa - r) - (b - a) * (r - 1.0));
-                q = (qa - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            } else {
-                p = -p;
-            }
-            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
-                e = d;
-                d = p / q;
-            } else {
-                d = m;
-                e = m;
-            }
-        } else {
-            d = m;
-            e = m;
-        }
-        (a, fa) = (b, fb);
-        b += if d.abs() > tol { d } else { tol.copysign(m) };
-        fb = f(b);
-        if fb.is_nan() {
-            return None;
-        }
-    }
-    Some(b)
+/// Brent's root finder (Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4;
+/// lure-numerics' implementation) on a sign-changing bracket, to a bracket width of
+/// $4\varepsilon|x|$ (plus $10^{-300}$), at most 200 iterations. `None` when the ends do not
+/// bracket or `f` returns NaN.
+fn brent(f: &mut dyn FnMut(f64) -> f64, (a, fa): (f64, f64), (b, fb): (f64, f64)) -> Option<f64> {
+    let tol = lure_numerics::roots::Tolerance::new(2.0 * f64::EPSILON, 1e-300, 200);
+    lure_numerics::roots::brent(f, a, b, fa, fb, tol).ok().map(|r| r.x)
 }
