@@ -15,6 +15,9 @@
 //! a flag on the result), never a hang; invalid input is a typed error ([`schur::SchurError`],
 //! [`roots::RootError`]), never a panic. The crate does no I/O.
 //!
+//! The Schur form is behind the default feature `schur` (nalgebra); without it the crate has
+//! no dependency but thiserror.
+//!
 //! ```
 //! use lure_numerics::{quadrature::GL8, roots, schur};
 //! use nalgebra::DMatrix;
@@ -32,4 +35,5 @@
 
 pub mod quadrature;
 pub mod roots;
+#[cfg(feature = "schur")]
 pub mod schur;

@@ -8,6 +8,7 @@
 //! of $t$, the integration stops there and the caller restarts it (with a switched right-hand
 //! side).
 
+use lure_numerics::roots::{brent, Tolerance};
 use crate::error::OdeError;
 
 /// Tolerances and bounds.
@@ -439,74 +440,19 @@ fn restrict(s: &Step, ta: f64, tb: f64) -> [Vec<f64>; 5] {
     out
 }
 
-/// Brent's method on $g$ over $[a, b]$ with $g(a) = g_a$, $g(b) = g_b$ of opposite signs (or
-/// $g_b = 0$); at most 100 iterations.
+/// The event time in $[a, b]$, $g(a) = g_a$ and $g(b) = g_b$ of opposite signs (or $g_b = 0$),
+/// by lure-numerics' Brent root finder ([`brent`]) to the last place.
 fn locate(g: &mut dyn FnMut(f64) -> f64, a: f64, b: f64, ga: f64, gb: f64) -> f64 {
-    if gb == 0.0 {
-        return b;
-    }
-    let (mut a, mut b, mut fa, mut fb) = (a, b, ga, gb);
-    let (mut c, mut fc) = (a, fa);
-    let mut d = b - a;
-    let mut e = d;
-    for _ in 0..100 {
-        if fb.signum() == fc.signum() {
-            c = a;
-            fc = fa;
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            a = b;
-            b = c;
-            c = a;
-            fa = fb;
-            fb = fc;
-            fc = fa;
-        }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 1e-300;
-        let m = 0.5 * (c - b);
-        if m.abs() <= tol || fb == 0.0 {
-            break;
-        }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * m * s;
-                q = 1.0 - s;
-            } else {
-                let qq = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
-                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            } else {
-                p = -p;
-            }
-            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
-                e = d;
-                d = p / q;
-            } else {
-                d = m;
-                e = m;
-            }
-        } else {
-            d = m;
-            e = m;
-        }
-        a = b;
-        fa = fb;
-        b += if d.abs() > tol { d } else { tol * m.signum() };
-        fb = g(b);
-    }
-    // Return the bracket end on the far side of the crossing (the guard has changed sign there).
-    if fb == 0.0 || fb.signum() != ga.signum() {
-        b
-    } else {
-        c
+    // Half-width 2 eps |t| + 1e-300: to the last place of the event time; 100 evaluations at
+    // most (the bracket at least halves every three).
+    const TOL: Tolerance = Tolerance::new(2.0 * f64::EPSILON, 1e-300, 100);
+    match brent(g, a, b, ga, gb, TOL) {
+        // The bracket end on the far side of the crossing (the guard has changed sign there).
+        Ok(r) if r.fx == 0.0 || (r.fx < 0.0) != (ga < 0.0) => r.x,
+        Ok(r) => r.other,
+        // A NaN guard inside the step, or no sign change: the step's end, where the change
+        // was seen.
+        Err(_) => b,
     }
 }
 
