@@ -452,55 +452,24 @@ impl PhaseProblem {
     }
 }
 
-/// A zero of `f` on $[x, y]$ where `fx`, `fy` have opposite signs (or one vanishes): the
-/// Illinois variant of regula falsi (Dowell & Jarratt, BIT 11, 1971), with a bisection step every
-/// third iteration so that the bracket at least halves every three steps; at most 200 steps,
-/// down to the spacing of doubles.
+/// A zero of `f` on $[x, y]$ where `fx`, `fy` have opposite signs (or one vanishes), by
+/// lure-numerics' Brent root finder ([`lure_numerics::roots::brent`]) to the last place
+/// (half-width $2\varepsilon|x|$ plus the smallest normal double, at most 300 evaluations); a
+/// non-finite value of `f` inside the bracket ends the search at the bracket's midpoint.
 pub(crate) fn locate(f: &dyn Fn(f64) -> f64, x: f64, y: f64, fx: f64, fy: f64) -> f64 {
-    let (mut x, mut y, mut fx, mut fy) = (x, y, fx, fy);
-    if fx == 0.0 {
-        return x;
-    }
-    if fy == 0.0 {
-        return y;
-    }
-    let mut side = 0i8;
-    for it in 0..200 {
-        if !(y - x > 2.0 * f64::EPSILON * y.abs().max(x.abs())) {
-            break;
-        }
-        let mut m = if it % 3 == 2 { 0.5 * (x + y) } else { (x * fy - y * fx) / (fy - fx) };
-        if !(m > x && m < y) {
-            m = 0.5 * (x + y);
-        }
-        if !(m > x && m < y) {
-            break;
-        }
-        let fm = f(m);
-        if fm == 0.0 {
-            return m;
-        }
-        if !fm.is_finite() {
-            // Fall back to plain halving around an unrepresentable value.
-            return 0.5 * (x + y);
-        }
-        if fm.signum() == fx.signum() {
-            x = m;
-            fx = fm;
-            if side == -1 {
-                fy *= 0.5;
-            }
-            side = -1;
+    use lure_numerics::roots::{brent, Tolerance};
+    let mut g = |t: f64| {
+        let v = f(t);
+        if v.is_finite() {
+            v
         } else {
-            y = m;
-            fy = fm;
-            if side == 1 {
-                fx *= 0.5;
-            }
-            side = 1;
+            f64::NAN
         }
+    };
+    match brent(&mut g, x, y, fx, fy, Tolerance::LAST_PLACE) {
+        Ok(r) => r.x,
+        Err(_) => 0.5 * (x + y),
     }
-    0.5 * (x + y)
 }
 
 fn imul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
