@@ -18,6 +18,7 @@
 
 use crate::error::DfError;
 use lure_nonlinearities::{Direction, Element};
+use lure_numerics::harmonic::gauss_legendre;
 use lure_numerics::quadrature::{adaptive, gl12};
 use num_complex::Complex64;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -166,8 +167,9 @@ fn memory(e: &Element, a: f64) -> Complex64 {
                 let t_sw = next.map(angle).map(|v| v.clamp(t, t_end)).unwrap_or(t_end);
                 if cycle == 1 && t_sw > t {
                     let st = s;
-                    b1 += rule.integrate(t, t_sw, |th| e.output(&st, a * th.sin()) * th.sin());
-                    a1 += rule.integrate(t, t_sw, |th| e.output(&st, a * th.sin()) * th.cos());
+                    let (sin, cos) = gauss_legendre(rule, t, t_sw, |th| e.output(&st, a * th.sin()));
+                    b1 += sin;
+                    a1 += cos;
                 }
                 t = t_sw;
                 if next.is_some() {

@@ -9,6 +9,7 @@
 //! | [`roots::brent`], [`roots::brent_bracket`] | $x \in [a, b]$ with $f(x) = 0$ to a [`roots::Tolerance`] on the bracket width, $f(a)f(b) \le 0$ (Brent 1973) |
 //! | [`quadrature::GL8`], [`quadrature::GaussLegendre`] | $\int_{-1}^1 f \approx \sum_i w_i f(x_i)$, exact for degree $2n - 1$ |
 //! | [`quadrature::adaptive`] | $\int_a^b f$ by bisection until the 12- and 24-point rules agree |
+//! | [`harmonic::FirstHarmonic`], [`harmonic::gauss_legendre`] | $a_1 = \frac2T\int_0^T v\cos\omega t$, $b_1 = \frac2T\int_0^T v\sin\omega t$: the first harmonic of a periodic signal from any quadrature's nodes |
 //! | [`quadrature::GK15_NODES`] | the 15-point Gauss–Kronrod rule with its embedded 7-point Gauss rule (QUADPACK) |
 //!
 //! Invariant: every iteration has an explicit bound, and reaching it is reported (an error, or
@@ -33,6 +34,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod harmonic;
 pub mod quadrature;
 pub mod roots;
 #[cfg(feature = "schur")]

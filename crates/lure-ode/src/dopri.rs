@@ -8,8 +8,8 @@
 //! of $t$, the integration stops there and the caller restarts it (with a switched right-hand
 //! side).
 
-use lure_numerics::roots::{brent, Tolerance};
 use crate::error::OdeError;
+use lure_numerics::roots::{brent, Tolerance};
 
 /// Tolerances and bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -101,20 +101,20 @@ fn measure_orbit(tr: &SwitchedTrace, frequency_guess: f64, period_tol: f64) -> O
     // for the smooth pieces, second order at the kinks).
     let (ta, tb) = (sw[m - 3], sw[m - 1]);
     let w = 2.0 * std::f64::consts::PI / (tb - ta);
-    let (mut a1, mut b1) = (0.0, 0.0);
+    let mut first = lure_numerics::harmonic::FirstHarmonic::new(w);
     let pts: Vec<(f64, f64)> =
         tr.t.iter().zip(&tr.sigma).filter(|(t, _)| **t >= ta && **t <= tb).map(|(t, s)| (*t, -*s)).collect();
     for k in 1..pts.len() {
         let ((t0, e0), (t1, e1)) = (pts[k - 1], pts[k]);
         let h = t1 - t0;
-        a1 += 0.5 * h * (e0 * (w * t0).cos() + e1 * (w * t1).cos());
-        b1 += 0.5 * h * (e0 * (w * t0).sin() + e1 * (w * t1).sin());
+        first.add(t0, 0.5 * h, e0);
+        first.add(t1, 0.5 * h, e1);
     }
     Some(PeriodicOrbit {
         period,
         frequency: 2.0 * std::f64::consts::PI / period,
         amplitude,
-        fundamental_amplitude: 2.0 / (tb - ta) * a1.hypot(b1),
+        fundamental_amplitude: first.amplitude(tb - ta),
         floquet: Vec::new(),
         stable: true,
         state: x1.clone(),

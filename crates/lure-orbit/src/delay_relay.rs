@@ -145,7 +145,7 @@ impl<'m> SymOrbit<'m> {
         }
         let amplitude = emax.max(err_at(0.5 * (a + b)).abs());
         let w = std::f64::consts::PI / tau;
-        let (mut ca, mut sa) = (0.0, 0.0);
+        let mut first = lure_numerics::harmonic::FirstHarmonic::new(w);
         let mut t0 = 0.0;
         for (k, &(d, v)) in self.pieces.iter().enumerate() {
             if d <= 0.0 {
@@ -164,15 +164,14 @@ impl<'m> SymOrbit<'m> {
                     2.0
                 };
                 let ev = -self.m.c.dot(&x);
-                ca += wt * h / 3.0 * ev * (w * t).cos();
-                sa += wt * h / 3.0 * ev * (w * t).sin();
+                first.add(t, wt * h / 3.0, ev);
                 x = &p * &x + &gam * v;
             }
             t0 += d;
         }
         // Over a full period the second half doubles the first (odd symmetry), so the
         // coefficient is (2/T) * 2 * integral over [0, tau] = (2/tau) * integral.
-        (amplitude, 2.0 / tau * ca.hypot(sa))
+        (amplitude, first.amplitude(tau))
     }
 }
 

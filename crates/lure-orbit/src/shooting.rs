@@ -460,17 +460,15 @@ impl<'a> Shooter<'a> {
         }
         let period = ret.t;
         let w = 2.0 * std::f64::consts::PI / period;
-        let (mut a1, mut b1, mut mean) = (0.0, 0.0, 0.0);
+        let mut h = lure_numerics::harmonic::FirstHarmonic::new(w);
         for &(t, wt, e) in &rec.nodes {
-            a1 += wt * e * (w * t).cos();
-            b1 += wt * e * (w * t).sin();
-            mean += wt * e;
+            h.add(t, wt, e);
         }
         Ok(Some(Measures {
             period,
             amplitude: 0.5 * (rec.hi - rec.lo),
-            fundamental: 2.0 / period * a1.hypot(b1),
-            bias: mean / period,
+            fundamental: h.amplitude(period),
+            bias: h.mean(period),
         }))
     }
 

@@ -268,6 +268,10 @@ impl ForcedLoop {
         let m = DMatrix::from_column_slice(n, n, &z[n..n + n * n]);
         let v0 = n + n * n;
         let dl = DVector::from_column_slice(&z[v0..v0 + n]) * w;
+        // The first harmonic of y over the period (tau = w t from 0 to 2 pi): its two integrals
+        // are carried along the flow as two extra states, integrated to the solver's tolerance,
+        // rather than summed from samples with lure_numerics::harmonic (the orbit is not
+        // sampled here).
         let fundamental = z[v0 + n].hypot(z[v0 + n + 1]) / std::f64::consts::PI;
         Ok(Period { x, m, dl, fundamental, steps })
     }
