@@ -13,7 +13,8 @@
 //!   the actuator's limit with the tracking time constant $T_t$ (Åström & Hägglund recommend
 //!   $T_t = \sqrt{T_iT_d}$, and $T_t \approx T_i/2$ for PI).
 //!
-//! The saturation's kinks and the clamping switch are events of the integrator, so each
+//! The saturation's kinks and the clamping switch are events of the event engine
+//! ([`lure_ode::drive`], the one every simulation of lure drives), so each
 //! branch is integrated smoothly. Dead time between the actuator and the plant is handled by
 //! the method of steps: the plant reads $u(t - L)$ from the stored dense output, segments are at
 //! most $L$ long, and the start (the input leaving rest) and each mode change at $t_c$ start a segment at $t_c + L$. A sliding motion of the clamping rule on $v = u_{max}$
@@ -21,8 +22,10 @@
 
 use crate::error::{non_negative, positive, DesignError};
 use lure_lti::Tf;
-use lure_ode::{eval_steps, integrate, Crossing, Options, Step, Stop};
+use lure_ode::{drive, eval_steps, Action, Control, Crossing, Options, Segment, Step, Stop};
 use lure_sim::switched::companion_balance;
+use std::cell::RefCell;
+use std::collections::VecDeque;
 
 /// PI(D) parameters (parallel ideal form with a filtered derivative).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -194,42 +197,23 @@ impl Experiment {
         ss.a = nalgebra::DMatrix::from_fn(nb, nb, |i, j| ss.a[(i, j)] * bal[j] / bal[i]);
         ss.b = nalgebra::DVector::from_fn(nb, |i, _| ss.b[i] / bal[i]);
         ss.c = nalgebra::RowDVector::from_fn(nb, |_, j| ss.c[j] * bal[j]);
-        let delay = self.plant.delay();
-        let n = ss.order();
-        let Pid { kp, ti, td, n: nf } = self.pid;
+        let lp = Controlled { ss, pid: self.pid, rule, limits: self.limits, r: self.step, delay: self.plant.delay() };
+        let n = lp.ss.order();
+        // State: plant x (n), integral I, derivative filter w (if td > 0).
+        let nz = n + 1 + usize::from(lp.has_d());
         let (umin, umax) = self.limits;
         let r = self.step;
-        let has_d = td > 0.0;
-        // State: plant x (n), integral I, derivative filter w (if td > 0).
-        let nz = n + 1 + usize::from(has_d);
-        let y_of = |z: &[f64]| (0..n).map(|i| ss.c[i] * z[i]).sum::<f64>();
-        let v_of = |z: &[f64]| {
-            let y = y_of(z);
-            let d = if has_d { -kp * nf * (y - z[n + 1]) } else { 0.0 };
-            kp * (r - y) + z[n] + d
-        };
-        // Mode: saturation region (-1, 0, 1) and, for clamping, whether integration is frozen.
-        let region_of = |v: f64| {
-            if v > umax {
-                1i8
-            } else if v < umin {
-                -1
-            } else {
-                0
-            }
-        };
         let mut z = vec![0.0; nz];
-        if has_d {
-            z[n + 1] = y_of(&z);
+        if lp.has_d() {
+            z[n + 1] = lp.y_of(&z);
         }
-        let mut region = region_of(v_of(&z));
-        let mut sliding = false;
+        let mut mode = Mode { region: lp.region_of(lp.v_of(&z)), sliding: false, reg_del: 0, mid: 0.0 };
         let dt = self.t_end / 2000.0;
         // Tolerances relative to the experiment's own sizes: the step (for y and the filter),
         // the step seen through the output map (for the plant's states), the actuator's range
         // (for the integral).
         let (umin_abs, umax_abs) = (umin.abs(), umax.abs());
-        let cmax = ss.c.amax();
+        let cmax = lp.ss.c.amax();
         let size = [r.abs(), if cmax > 0.0 { r.abs() / cmax } else { r.abs() }, umin_abs.max(umax_abs)]
             .into_iter()
             .filter(|v| *v > 0.0 && v.is_finite())
@@ -242,232 +226,54 @@ impl Experiment {
             divergence_bound: defaults.divergence_bound * size,
             ..defaults
         };
-        let mut t = 0.0;
-        let mut out = StepResponse {
-            rule,
-            t: vec![],
-            y: vec![],
-            u: vec![],
-            v: vec![],
-            integral: vec![],
-            metrics: StepMetrics {
-                overshoot_percent: 0.0,
-                peak_time: 0.0,
-                rise_time: None,
-                settling_time: None,
-                iae: 0.0,
-                saturated_fraction: 0.0,
-                max_integral: 0.0,
-            },
-        };
-        let mut next_sample = 0usize;
-        let mut switches = 0usize;
         // Dead time (method of steps): the plant sees u(t - L), read from the stored dense
         // output; segments are at most L long, and a limit crossing of v at t_c starts a
         // segment at t_c + L (a kink of the delayed input). Before t = 0 the loop is at rest, u = 0.
-        let mut history: Vec<Step> = Vec::new();
-        let mut kinks: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
-        if delay > 0.0 {
+        let history: RefCell<Vec<Step>> = RefCell::new(Vec::new());
+        let mut kinks: VecDeque<f64> = VecDeque::new();
+        if lp.delay > 0.0 {
             // The actuator's output jumps from rest (u = 0 before t = 0) to sat(v(0)) at t = 0:
             // the plant sees that jump at t = L.
-            kinks.push_back(delay);
+            kinks.push_back(lp.delay);
         }
-        let sat_in = |reg: i8, v: f64| match reg {
-            1 => umax,
-            -1 => umin,
-            _ => v,
+        let mut control = Recorder {
+            lp: &lp,
+            history: &history,
+            kinks,
+            new_steps: Vec::new(),
+            out: StepResponse {
+                rule,
+                t: vec![],
+                y: vec![],
+                u: vec![],
+                v: vec![],
+                integral: vec![],
+                metrics: StepMetrics {
+                    overshoot_percent: 0.0,
+                    peak_time: 0.0,
+                    rise_time: None,
+                    settling_time: None,
+                    iae: 0.0,
+                    saturated_fraction: 0.0,
+                    max_integral: 0.0,
+                },
+            },
+            next_sample: 0,
+            dt,
+            switches: 0,
+            t_end: self.t_end,
+            buf: vec![0.0; nz],
         };
-        loop {
-            let (reg, sl) = (region, sliding);
-            let sat = |v: f64| sat_in(reg, v);
-            while kinks.front().is_some_and(|&k| k <= t) {
-                kinks.pop_front();
-            }
-            let seg_end = if delay > 0.0 {
-                (t + delay).min(kinks.front().copied().unwrap_or(f64::INFINITY)).min(self.t_end)
-            } else {
-                self.t_end
-            };
-            let hist = &history;
-            // One buffer for the history lookups of this segment (the right-hand side is `Fn`).
-            let hbuf = std::cell::RefCell::new(vec![0.0; nz]);
-            let mid = 0.5 * (t + seg_end) - delay;
-            let reg_del = {
-                let mut b = hbuf.borrow_mut();
-                if delay > 0.0 && mid >= 0.0 && eval_steps(hist, mid, false, &mut b) {
-                    region_of(v_of(&b))
-                } else {
-                    0
-                }
-            };
-            // The input the plant receives at time tt.
-            let u_plant = |tt: f64, z: &[f64]| -> f64 {
-                if delay == 0.0 {
-                    return sat(v_of(z));
-                }
-                let mut b = hbuf.borrow_mut();
-                // Before the first input arrives the plant sees the rest value, on the whole
-                // segment (its end included: the input jumps there).
-                if mid < 0.0 || !eval_steps(hist, (tt - delay).max(0.0), false, &mut b) {
-                    return 0.0;
-                }
-                sat_in(reg_del, v_of(&b))
-            };
-            // The plant and filter rates and the integrator rate for a given integrator weight.
-            let rates = |tt: f64, z: &[f64], out: &mut [f64]| {
-                let v = v_of(z);
-                let u = sat(v);
-                let up = u_plant(tt, z);
-                let y = y_of(z);
-                lure_sim::linear_rate(&ss.a, &ss.b, &z[..n], up, out);
-                let e = r - y;
-                out[n] = match rule {
-                    AntiWindup::None => kp / ti * e,
-                    AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
-                    AntiWindup::Clamping => {
-                        if sl {
-                            // Filippov: the integral moves so that v stays on the limit:
-                            // dv/dt = 0, clipped to the convex hull [0, kp e / ti].
-                            let dv_frozen = dv_without_integral(&ss, z, up, &self.pid, n);
-                            let need = -dv_frozen;
-                            let full = kp / ti * e;
-                            need.clamp(full.min(0.0), full.max(0.0))
-                        } else if reg != 0 && e * f64::from(reg) > 0.0 {
-                            0.0
-                        } else {
-                            kp / ti * e
-                        }
-                    }
-                };
-                if has_d {
-                    out[n + 1] = nf / td * (y - z[n + 1]);
-                }
-            };
-            let mut f = |tt: f64, z: &[f64], o: &mut [f64]| rates(tt, z, o);
-            // Guards: the two limits, and for clamping the sign of e (freezing switches).
-            let dirs = [Crossing::Both, Crossing::Both, Crossing::Both];
-            let mut guards = |tt: f64, z: &[f64], o: &mut [f64]| {
-                if sl {
-                    // Leaving the sliding motion: the Filippov weight reaches 0 or 1.
-                    let need = -dv_without_integral(&ss, z, u_plant(tt, z), &self.pid, n);
-                    o[0] = need;
-                    o[1] = need - kp / ti * (r - y_of(z));
-                    o[2] = 1.0;
-                    return;
-                }
-                let v = v_of(z);
-                o[0] = v - umax;
-                o[1] = v - umin;
-                o[2] = if matches!(rule, AntiWindup::Clamping) && reg != 0 { r - y_of(z) } else { 1.0 };
-            };
-            let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
-            let mut new_steps: Vec<Step> = Vec::new();
-            let mut on_step = |s: &Step| {
-                if delay > 0.0 {
-                    new_steps.push(s.clone());
-                }
-                let mut buf = vec![0.0; nz];
-                while (next_sample as f64) * dt <= s.t1 + 1e-12 * dt && next_sample <= 2000 {
-                    let ts = ((next_sample as f64) * dt).min(s.t1);
-                    s.eval(ts, &mut buf);
-                    samples.push((ts, buf.clone()));
-                    next_sample += 1;
-                }
-            };
-            let o = integrate(&mut f, t, &z, seg_end, &opts, &dirs, &mut guards, &mut on_step)?;
-            for (ts, zs) in samples {
-                let v = v_of(&zs);
-                out.t.push(ts);
-                out.y.push(y_of(&zs));
-                out.v.push(v);
-                out.u.push(sat(v).clamp(umin, umax));
-                out.integral.push(zs[n]);
-            }
-            history.append(&mut new_steps);
-            t = o.t;
-            z = o.x;
-            // The plant's input now: the actuator output, or with dead time its value L ago.
-            let plant_input_now = |u: f64| {
-                let mut b = vec![0.0; nz];
-                if delay == 0.0 {
-                    u
-                } else if t - delay >= 0.0 && eval_steps(&history, t - delay, false, &mut b) {
-                    v_of(&b).clamp(umin, umax)
-                } else {
-                    0.0
-                }
-            };
-            match o.stop {
-                Stop::End if t >= self.t_end => break,
-                Stop::End => {
-                    // A segment boundary (dead time): the delayed input may jump or bend here, and
-                    // with it the Filippov weight of a sliding motion on the limit; when it has
-                    // left [0, 1] the mode is decided afresh below, as after an event.
-                    let leave = sliding && {
-                        let u = if region > 0 { umax } else { umin };
-                        let need = -dv_without_integral(&ss, &z, plant_input_now(u), &self.pid, n);
-                        let full = kp / ti * (r - y_of(&z));
-                        !(need >= full.min(0.0) && need <= full.max(0.0))
-                    };
-                    if !leave {
-                        continue;
-                    }
-                }
-                Stop::Event { .. } => {
-                    switches += 1;
-                    if delay > 0.0 {
-                        // Every mode change may put a kink into u; the plant sees it L later.
-                        let kt = t + delay;
-                        let pos = kinks.partition_point(|k| *k < kt);
-                        kinks.insert(pos, kt);
-                    }
-                    if switches > 100_000 {
-                        return Err(DesignError::Unsupported(format!(
-                            "more than 100000 controller mode changes before t = {t}"
-                        )));
-                    }
-                }
-            }
-            // Decide the new mode from the rates just after the event (or the boundary).
-            let v = v_of(&z);
-            let tol = 1e-12 * (umax - umin).abs().max(v.abs());
-            let near_max = (v - umax).abs() <= tol;
-            let near_min = (v - umin).abs() <= tol;
-            sliding = false;
-            if near_max || near_min {
-                let lim = if near_max { 1i8 } else { -1 };
-                // dv/dt in the saturated (with clamping frozen or not) and the
-                // unsaturated branch.
-                let e = r - y_of(&z);
-                let u = if near_max { umax } else { umin };
-                // The plant's input now: the actuator output, or with dead time its
-                // value L ago.
-                let up = plant_input_now(u);
-                let dv0 = dv_without_integral(&ss, &z, up, &self.pid, n);
-                let di_inside = match rule {
-                    AntiWindup::None => kp / ti * e,
-                    AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
-                    AntiWindup::Clamping => kp / ti * e,
-                };
-                let di_outside = match rule {
-                    AntiWindup::Clamping if e * f64::from(lim) > 0.0 => 0.0,
-                    _ => di_inside,
-                };
-                let out_rate = (dv0 + di_outside) * f64::from(lim);
-                let in_rate = (dv0 + di_inside) * f64::from(lim);
-                if out_rate > 0.0 {
-                    region = lim;
-                } else if in_rate < 0.0 {
-                    region = 0;
-                } else {
-                    // Attracted from both sides: slide on the limit (clamping only).
-                    region = lim;
-                    sliding = matches!(rule, AntiWindup::Clamping);
-                }
-            } else {
-                region = region_of(v);
-            }
-        }
+        // One buffer each for the history lookups of the field and of the guards.
+        let (mut fbuf, mut gbuf) = (vec![0.0; nz], vec![0.0; nz]);
+        let mut field =
+            |m: &Mode, tt: f64, z: &[f64], out: &mut [f64]| lp.rates(m, &history.borrow(), &mut fbuf, tt, z, out);
+        let mut guards =
+            |m: &Mode, tt: f64, z: &[f64], out: &mut [f64]| lp.guards(m, &history.borrow(), &mut gbuf, tt, z, out);
+        // The controller's mode-change budget is checked by the recorder (an error past
+        // MAX_SWITCHES), so the engine's own bound is never the one that ends the run.
+        drive(&mut mode, (0.0, z), &opts, MAX_SWITCHES + 1, &mut field, &mut guards, &mut control)?;
+        let mut out = control.out;
         out.metrics = metrics(&out, r, umin, umax);
         Ok(out)
     }
@@ -483,6 +289,291 @@ impl Experiment {
             .into_iter()
             .map(|rule| self.run(rule))
             .collect()
+    }
+}
+
+/// Controller mode changes a run may have at most.
+const MAX_SWITCHES: usize = 100_000;
+
+/// The controlled loop of one run: the balanced plant, the controller and its rule.
+struct Controlled {
+    ss: lure_lti::StateSpace,
+    pid: Pid,
+    rule: AntiWindup,
+    limits: (f64, f64),
+    r: f64,
+    delay: f64,
+}
+
+/// The hybrid state between events: the actuator's region (−1, 0, 1), whether the clamped
+/// integrator slides on a limit (Filippov), and for dead time the region of the delayed input
+/// on the current segment and the segment's midpoint minus the dead time.
+#[derive(Debug, Clone, Copy)]
+struct Mode {
+    region: i8,
+    sliding: bool,
+    reg_del: i8,
+    mid: f64,
+}
+
+impl Controlled {
+    fn n(&self) -> usize {
+        self.ss.order()
+    }
+
+    fn has_d(&self) -> bool {
+        self.pid.td > 0.0
+    }
+
+    fn y_of(&self, z: &[f64]) -> f64 {
+        (0..self.n()).map(|i| self.ss.c[i] * z[i]).sum::<f64>()
+    }
+
+    fn v_of(&self, z: &[f64]) -> f64 {
+        let n = self.n();
+        let Pid { kp, n: nf, .. } = self.pid;
+        let y = self.y_of(z);
+        let d = if self.has_d() { -kp * nf * (y - z[n + 1]) } else { 0.0 };
+        kp * (self.r - y) + z[n] + d
+    }
+
+    fn region_of(&self, v: f64) -> i8 {
+        let (umin, umax) = self.limits;
+        if v > umax {
+            1
+        } else if v < umin {
+            -1
+        } else {
+            0
+        }
+    }
+
+    fn sat_in(&self, reg: i8, v: f64) -> f64 {
+        match reg {
+            1 => self.limits.1,
+            -1 => self.limits.0,
+            _ => v,
+        }
+    }
+
+    /// The input the plant receives at time `tt` in mode `m`.
+    fn u_plant(&self, m: &Mode, hist: &[Step], buf: &mut [f64], tt: f64, z: &[f64]) -> f64 {
+        if self.delay == 0.0 {
+            return self.sat_in(m.region, self.v_of(z));
+        }
+        // Before the first input arrives the plant sees the rest value, on the whole
+        // segment (its end included: the input jumps there).
+        if m.mid < 0.0 || !eval_steps(hist, (tt - self.delay).max(0.0), false, buf) {
+            return 0.0;
+        }
+        self.sat_in(m.reg_del, self.v_of(buf))
+    }
+
+    /// The plant and filter rates and the integrator's rate under the rule.
+    fn rates(&self, m: &Mode, hist: &[Step], buf: &mut [f64], tt: f64, z: &[f64], out: &mut [f64]) {
+        let n = self.n();
+        let Pid { kp, ti, td, n: nf } = self.pid;
+        let (reg, sl) = (m.region, m.sliding);
+        let v = self.v_of(z);
+        let u = self.sat_in(reg, v);
+        let up = self.u_plant(m, hist, buf, tt, z);
+        let y = self.y_of(z);
+        lure_sim::linear_rate(&self.ss.a, &self.ss.b, &z[..n], up, out);
+        let e = self.r - y;
+        out[n] = match self.rule {
+            AntiWindup::None => kp / ti * e,
+            AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
+            AntiWindup::Clamping => {
+                if sl {
+                    // Filippov: the integral moves so that v stays on the limit:
+                    // dv/dt = 0, clipped to the convex hull [0, kp e / ti].
+                    let dv_frozen = dv_without_integral(&self.ss, z, up, &self.pid, n);
+                    let need = -dv_frozen;
+                    let full = kp / ti * e;
+                    need.clamp(full.min(0.0), full.max(0.0))
+                } else if reg != 0 && e * f64::from(reg) > 0.0 {
+                    0.0
+                } else {
+                    kp / ti * e
+                }
+            }
+        };
+        if self.has_d() {
+            out[n + 1] = nf / td * (y - z[n + 1]);
+        }
+    }
+
+    /// The guards: the two limits, and for clamping the sign of e (freezing switches); while
+    /// sliding, the Filippov weight reaching 0 or 1.
+    fn guards(&self, m: &Mode, hist: &[Step], buf: &mut [f64], tt: f64, z: &[f64], o: &mut [f64]) {
+        let n = self.n();
+        let Pid { kp, ti, .. } = self.pid;
+        let (umin, umax) = self.limits;
+        if m.sliding {
+            let need = -dv_without_integral(&self.ss, z, self.u_plant(m, hist, buf, tt, z), &self.pid, n);
+            o[0] = need;
+            o[1] = need - kp / ti * (self.r - self.y_of(z));
+            o[2] = 1.0;
+            return;
+        }
+        let v = self.v_of(z);
+        o[0] = v - umax;
+        o[1] = v - umin;
+        o[2] = if matches!(self.rule, AntiWindup::Clamping) && m.region != 0 { self.r - self.y_of(z) } else { 1.0 };
+    }
+}
+
+/// The event engine's side of a run: segment ends (dead-time kinks), the samples, the
+/// history of steps the delayed input is read from, and the mode after each event.
+struct Recorder<'a> {
+    lp: &'a Controlled,
+    history: &'a RefCell<Vec<Step>>,
+    kinks: VecDeque<f64>,
+    new_steps: Vec<Step>,
+    out: StepResponse,
+    next_sample: usize,
+    dt: f64,
+    switches: usize,
+    t_end: f64,
+    buf: Vec<f64>,
+}
+
+impl Recorder<'_> {
+    /// The plant's input at the current time `t` with the actuator at `u`: `u` itself, or with
+    /// dead time the actuator's output L ago.
+    fn plant_input_now(&self, t: f64, u: f64) -> f64 {
+        let lp = self.lp;
+        let mut b = vec![0.0; self.buf.len()];
+        let (umin, umax) = lp.limits;
+        if lp.delay == 0.0 {
+            u
+        } else if t - lp.delay >= 0.0 && eval_steps(&self.history.borrow(), t - lp.delay, false, &mut b) {
+            lp.v_of(&b).clamp(umin, umax)
+        } else {
+            0.0
+        }
+    }
+}
+
+impl Control<Mode> for Recorder<'_> {
+    type Error = DesignError;
+
+    fn segment(&mut self, m: &mut Mode, t: f64, _x: &[f64]) -> Result<Option<Segment>, DesignError> {
+        let delay = self.lp.delay;
+        while self.kinks.front().is_some_and(|&k| k <= t) {
+            self.kinks.pop_front();
+        }
+        let seg_end = if delay > 0.0 {
+            (t + delay).min(self.kinks.front().copied().unwrap_or(f64::INFINITY)).min(self.t_end)
+        } else {
+            self.t_end
+        };
+        m.mid = 0.5 * (t + seg_end) - delay;
+        m.reg_del = if delay > 0.0 && m.mid >= 0.0 && eval_steps(&self.history.borrow(), m.mid, false, &mut self.buf) {
+            self.lp.region_of(self.lp.v_of(&self.buf))
+        } else {
+            0
+        };
+        Ok(Some(Segment { t_end: seg_end, directions: vec![Crossing::Both; 3] }))
+    }
+
+    fn step(&mut self, m: &Mode, s: &Step) {
+        let lp = self.lp;
+        let (umin, umax) = lp.limits;
+        if lp.delay > 0.0 {
+            self.new_steps.push(s.clone());
+        }
+        let n = lp.n();
+        let dt = self.dt;
+        while (self.next_sample as f64) * dt <= s.t1 + 1e-12 * dt && self.next_sample <= 2000 {
+            let ts = ((self.next_sample as f64) * dt).min(s.t1);
+            s.eval(ts, &mut self.buf);
+            let v = lp.v_of(&self.buf);
+            self.out.t.push(ts);
+            self.out.y.push(lp.y_of(&self.buf));
+            self.out.v.push(v);
+            self.out.u.push(lp.sat_in(m.region, v).clamp(umin, umax));
+            self.out.integral.push(self.buf[n]);
+            self.next_sample += 1;
+        }
+    }
+
+    fn event(&mut self, m: &mut Mode, t: f64, x: &mut Vec<f64>, stop: &Stop) -> Result<Action, DesignError> {
+        let lp = self.lp;
+        let n = lp.n();
+        let Pid { kp, ti, .. } = lp.pid;
+        let (umin, umax) = lp.limits;
+        let z: &[f64] = x;
+        self.history.borrow_mut().append(&mut self.new_steps);
+        match stop {
+            Stop::End if t >= self.t_end => return Ok(Action::Stop),
+            Stop::End => {
+                // A segment boundary (dead time): the delayed input may jump or bend here, and
+                // with it the Filippov weight of a sliding motion on the limit; when it has
+                // left [0, 1] the mode is decided afresh below, as after an event.
+                let leave = m.sliding && {
+                    let u = if m.region > 0 { umax } else { umin };
+                    let need = -dv_without_integral(&lp.ss, z, self.plant_input_now(t, u), &lp.pid, n);
+                    let full = kp / ti * (lp.r - lp.y_of(z));
+                    !(need >= full.min(0.0) && need <= full.max(0.0))
+                };
+                if !leave {
+                    return Ok(Action::Continue);
+                }
+            }
+            Stop::Event { .. } => {
+                self.switches += 1;
+                if lp.delay > 0.0 {
+                    // Every mode change may put a kink into u; the plant sees it L later.
+                    let kt = t + lp.delay;
+                    let pos = self.kinks.partition_point(|k| *k < kt);
+                    self.kinks.insert(pos, kt);
+                }
+                if self.switches > MAX_SWITCHES {
+                    return Err(DesignError::Unsupported(format!(
+                        "more than {MAX_SWITCHES} controller mode changes before t = {t}"
+                    )));
+                }
+            }
+        }
+        // Decide the new mode from the rates just after the event (or the boundary).
+        let v = lp.v_of(z);
+        let tol = 1e-12 * (umax - umin).abs().max(v.abs());
+        let near_max = (v - umax).abs() <= tol;
+        let near_min = (v - umin).abs() <= tol;
+        m.sliding = false;
+        if near_max || near_min {
+            let lim = if near_max { 1i8 } else { -1 };
+            // dv/dt in the saturated (with clamping frozen or not) and the unsaturated branch.
+            let e = lp.r - lp.y_of(z);
+            let u = if near_max { umax } else { umin };
+            // The plant's input now: the actuator output, or with dead time its value L ago.
+            let up = self.plant_input_now(t, u);
+            let dv0 = dv_without_integral(&lp.ss, z, up, &lp.pid, n);
+            let di_inside = match lp.rule {
+                AntiWindup::None => kp / ti * e,
+                AntiWindup::BackCalculation { tracking_time } => kp / ti * e + (u - v) / tracking_time,
+                AntiWindup::Clamping => kp / ti * e,
+            };
+            let di_outside = match lp.rule {
+                AntiWindup::Clamping if e * f64::from(lim) > 0.0 => 0.0,
+                _ => di_inside,
+            };
+            let out_rate = (dv0 + di_outside) * f64::from(lim);
+            let in_rate = (dv0 + di_inside) * f64::from(lim);
+            if out_rate > 0.0 {
+                m.region = lim;
+            } else if in_rate < 0.0 {
+                m.region = 0;
+            } else {
+                // Attracted from both sides: slide on the limit (clamping only).
+                m.region = lim;
+                m.sliding = matches!(lp.rule, AntiWindup::Clamping);
+            }
+        } else {
+            m.region = lp.region_of(v);
+        }
+        Ok(Action::Continue)
     }
 }
 
