@@ -89,4 +89,17 @@ pub enum SystemError {
     /// The transfer function could not be formed.
     #[error("transfer function: {0}")]
     TransferFunction(#[from] lure_lti::LtiError),
+    /// A simulation option that is not a finite number $> 0$.
+    #[error("{field} must be {requirement} (got {value})")]
+    InvalidOption {
+        /// `t_end`, `dt`, `rtol` or `atol`.
+        field: &'static str,
+        /// What it must be.
+        requirement: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The integration of a simulation failed.
+    #[error("integration: {0}")]
+    Integration(#[from] lure_ode::OdeError),
 }

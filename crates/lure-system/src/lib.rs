@@ -9,6 +9,7 @@
 //! | [`Window`] | the box $\prod_i [a_i, b_i]$ searched |
 //! | [`System::equilibria`] → [`EquilibriaReport`] | every equilibrium of $f(x, u^0) = 0$ in the box, each certified unique by the Krawczyk operator, with its eigenvalues, [`Kind`], unstable dimension and stable/unstable subspaces; `complete`; the undecided sets ([`EquilibriumSet`]: a curve/manifold of equilibria, a degenerate cluster) |
 //! | [`System::linearise`] → [`Linearisation`] | $A, B, C, D$ at $(x^*, u^*)$, eigenvalues, controllability/observability ([`RankTest`]), Eising's distances ([`Distance`]), $G(s)$ for one input and one output, whether the point is an equilibrium |
+//! | [`System::simulate`] → [`Trajectory`] | the response from $x_0$ with $u = u^0$, event-exact at every `sgn`, `abs`, `sat` switch, Filippov sliding on one surface ([`simulate`]) |
 //! | [`System::vector_field`] | $f(\cdot, u^0)$ as [`lure_expr::Function`]s of exactly $x_1, \dots, x_n$ (for Lyapunov and Krasovskii analyses) |
 //! | [`spectrum::eigenvalues`], [`spectrum::hyperbolicity`], [`spectrum::invariant_subspaces`] | balanced QR eigenvalues; a proof that no eigenvalue of a matrix set is on the imaginary axis; the stable and unstable subspaces by the matrix sign function |
 //! | [`linear::rank`], [`linear::distance_to_uncontrollability`], [`linear::transfer_function`] | the linear-algebra steps of [`System::linearise`] |
@@ -42,6 +43,7 @@ pub mod equilibria;
 pub mod error;
 pub mod linear;
 mod rigor;
+pub mod simulate;
 pub mod spectrum;
 mod svd;
 pub mod system;
@@ -50,4 +52,5 @@ pub use equilibria::{EquilibriaReport, Equilibrium, EquilibriumOptions, Equilibr
 pub use error::SystemError;
 pub use linear::{Distance, Linearisation, RankTest};
 pub use lure_expr::Interval;
+pub use simulate::{SimulationOptions, Trajectory};
 pub use system::{Smoothness, System, SystemSpec, Window, MAX_INPUTS, MAX_OUTPUTS, MAX_STATES};
