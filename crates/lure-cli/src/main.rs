@@ -109,7 +109,7 @@ enum Command {
     },
     /// Time response of the closed loop (r = 0) with event-exact switching.
     Simulate {
-        /// Loop file (TOML).
+        /// Loop file (TOML), or a system file (`[system]` x1 ... xn) with `--x0`.
         file: PathBuf,
         /// End time, s (default: the file's `[simulation] t_end`, else 50).
         #[arg(long, allow_hyphen_values = true)]
@@ -117,6 +117,9 @@ enum Command {
         /// Initial plant output y(0), derivatives 0 (default: `[simulation] y0`, else 0.1).
         #[arg(long, allow_hyphen_values = true)]
         y0: Option<f64>,
+        /// Initial state x1,x2,...,xn of a system file (one value per state).
+        #[arg(long, allow_hyphen_values = true)]
+        x0: Option<String>,
         /// Sampling interval (default: `[simulation] dt`, else t_end/2000).
         #[arg(long, allow_hyphen_values = true)]
         dt: Option<f64>,
@@ -283,8 +286,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
             forced::run(&file, &amplitude, &frequencies, json, plot.as_deref())
         }
         Command::Branch { file, gain, json, plot } => branch::run(&file, &gain, json, plot.as_deref()),
-        Command::Simulate { file, t_end, y0, dt, json, plot } => {
-            simulate::run(&file, t_end, y0, dt, json, plot.as_deref())
+        Command::Simulate { file, t_end, y0, x0, dt, json, plot } => {
+            simulate::run(&file, t_end, y0, x0.as_deref(), dt, json, plot.as_deref())
         }
         Command::Portrait { file, json, plot, trajectories } => {
             portrait::run(&file, json, plot.as_deref(), trajectories)

@@ -29,6 +29,7 @@ report!(
     lure::ForcedReport,
     lure::BranchReport,
     lure::SimulateReport,
+    lure::SimulateSystemReport,
     lure::PortraitReport,
     lure::LyapReport,
     lure::VdotReport,

@@ -428,3 +428,93 @@ pub fn nyquist_compensated(g: &Tf, e: &Element, p: &Prediction, compensated: &[(
     }
     f
 }
+
+/// The panels of an $n$-state response: $x_i$ against $t$ for every state, then the
+/// projections of the trajectory on the planes $(x_1, x_2)$ and, for $n \ge 3$, $(x_1, x_3)$
+/// and $(x_2, x_3)$ (start marked by a disc, end by a square). `x[i][k]` is $x_{i+1}(t_k)$.
+pub fn state_panels(t: &[f64], x: &[Vec<f64>]) -> Vec<Figure> {
+    let t1 = t.last().copied().filter(|v| *v > 0.0).unwrap_or(1.0);
+    let range = |v: &[f64]| {
+        let (lo, hi) = v
+            .iter()
+            .filter(|a| a.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &b| (a.0.min(b), a.1.max(b)));
+        if lo > hi {
+            return (-1.0, 1.0);
+        }
+        let pad = 0.06 * (hi - lo).max(1e-9 * (1.0 + lo.abs().max(hi.abs())));
+        (lo - pad, hi + pad)
+    };
+    let colours = [BLUE, RED, GREEN, ORANGE, PURPLE, GREY];
+    let mut out = Vec::new();
+    for (i, xi) in x.iter().enumerate() {
+        let name = format!("x{}", i + 1);
+        let mut f = Figure::new(&format!("{name}(t)"), "t (s)", &name, (0.0, t1), range(xi));
+        f.size = (720.0, 260.0);
+        f.items.push(Item::Line {
+            points: t.iter().copied().zip(xi.iter().copied()).collect(),
+            style: style(colours[i % colours.len()], 1.4),
+            label: None,
+        });
+        out.push(f);
+    }
+    let pairs: &[(usize, usize)] = match x.len() {
+        0 | 1 => &[],
+        2 => &[(0, 1)],
+        _ => &[(0, 1), (0, 2), (1, 2)],
+    };
+    for &(a, b) in pairs {
+        let (na, nb) = (format!("x{}", a + 1), format!("x{}", b + 1));
+        let mut f = Figure::new(&format!("{na}–{nb} projection"), &na, &nb, range(&x[a]), range(&x[b]));
+        f.size = (520.0, 440.0);
+        let pts: Vec<(f64, f64)> = x[a].iter().copied().zip(x[b].iter().copied()).collect();
+        let (first, last) = (pts.first().copied(), pts.last().copied());
+        f.items.push(Item::Line { points: pts, style: style(BLUE, 0.9), label: None });
+        if let Some(p) = first {
+            f.items.push(Item::Marker { at: p, shape: Shape::Disc, colour: GREEN, label: None });
+        }
+        if let Some(p) = last {
+            f.items.push(Item::Marker { at: p, shape: Shape::Square, colour: RED, label: None });
+        }
+        out.push(f);
+    }
+    out
+}
+
+/// [`state_panels`] rendered into one SVG document: the time plots in the left column, each
+/// projection below them or in the right column, whichever is shorter so far.
+pub fn state_response_svg(t: &[f64], x: &[Vec<f64>]) -> String {
+    use std::fmt::Write;
+    let panels = state_panels(t, x);
+    let n = x.len();
+    let (mut left_y, mut right_y) = (0.0f64, 0.0f64);
+    let mut body = String::new();
+    for (k, p) in panels.iter().enumerate() {
+        // Time plots on the left; each projection in the column that is shorter so far.
+        let left = k < n || left_y < right_y;
+        let (px, py) = if left { (0.0, left_y) } else { (720.0, right_y) };
+        if left {
+            left_y += p.size.1;
+        } else {
+            right_y += p.size.1;
+        }
+        // Each panel is a nested document with its own clip path id.
+        let svg = p
+            .to_svg()
+            .replacen("<svg xmlns=\"http://www.w3.org/2000/svg\" ", &format!("<svg x=\"{px}\" y=\"{py}\" "), 1)
+            .replace("id=\"plot\"", &format!("id=\"plot{k}\""))
+            .replace("url(#plot)", &format!("url(#plot{k})"));
+        body.push_str(&svg);
+    }
+    let width = if panels.len() > n { 1240.0 } else { 720.0 };
+    let height = left_y.max(right_y).max(1.0);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="DejaVu Sans, Arial, sans-serif">"#
+    );
+    let _ = writeln!(s, r#"<rect width="{width}" height="{height}" fill="white"/>"#);
+    s.push_str(&body);
+    s.push_str("</svg>\n");
+    s
+}

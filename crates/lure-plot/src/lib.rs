@@ -6,6 +6,7 @@
 //! |---|---|
 //! | [`nyquist_with_locus`] | $G(j\omega)$, $-1/N(A)$ with amplitude ticks, predicted cycles |
 //! | [`time_response`] | $e$, $u$, $y$ against $t$ |
+//! | [`state_panels`], [`state_response_svg`] | every state of an $n$-state response against $t$, and the projections on $(x_1, x_2)$, $(x_1, x_3)$, $(x_2, x_3)$ |
 //! | [`phase_portrait`] | trajectories with arrows, separatrices, nullclines, limit cycles, equilibria by kind |
 //! | [`circle_plot`] | $G(j\omega)$ and the circle criterion's disc |
 //! | [`popov_plot`] | $(\operatorname{Re}G, \omega\operatorname{Im}G)$ and the Popov line |
@@ -30,6 +31,6 @@ pub enum PlotError {
 
 pub use figures::{
     circle_plot, lines, locus_points, nyquist_compensated, nyquist_with_locus, phase_portrait, popov_plot,
-    time_response, Series,
+    state_panels, state_response_svg, time_response, Series,
 };
 pub use svg::{ticks, Figure, Item, Shape, Style};

@@ -23,8 +23,9 @@
 //! ($L^+ \approx L^- \approx 0$), ends the run there with [`Ending::Sliding`] rather than
 //! guessing a continuation.
 //!
-//! **Bounds.** At most `max_switches` events (then [`Ending::Budget`]), each segment at most
-//! [`lure_ode::Options::max_steps`] steps, samples only at $k\,\Delta t$ and at events.
+//! **Bounds.** At most `max_switches` events (then [`Ending::Budget`]) and `max_steps`
+//! integration steps in all (then [`Ending::Steps`]); samples only at $k\,\Delta t$, at
+//! events and at $t_{end}$.
 
 use crate::error::SystemError;
 use crate::system::System;
@@ -41,6 +42,8 @@ pub struct SimulationOptions {
     pub dt: f64,
     /// Most events (switches and sliding exits) the run may cross.
     pub max_switches: usize,
+    /// Most integration steps of the whole run (then [`Ending::Steps`]).
+    pub max_steps: usize,
     /// Relative tolerance of the integrator.
     pub rtol: f64,
     /// Absolute tolerance of the integrator.
@@ -49,7 +52,14 @@ pub struct SimulationOptions {
 
 impl Default for SimulationOptions {
     fn default() -> Self {
-        SimulationOptions { t_end: 10.0, dt: 0.01, max_switches: 100_000, rtol: 1e-10, atol: 1e-12 }
+        SimulationOptions {
+            t_end: 10.0,
+            dt: 0.01,
+            max_switches: 100_000,
+            max_steps: 1_000_000,
+            rtol: 1e-10,
+            atol: 1e-12,
+        }
     }
 }
 
@@ -61,6 +71,11 @@ pub enum Ending {
     /// More than `max_switches` events, at time `t`.
     Budget {
         /// The time of the last event.
+        t: f64,
+    },
+    /// More than `max_steps` integration steps, at time `t`.
+    Steps {
+        /// The time reached.
         t: f64,
     },
     /// Where the sliding motion cannot be continued uniquely.
@@ -229,6 +244,8 @@ enum Guard {
     Surface { k: usize, offset: f64 },
     /// $L^+$ (`plus`) or $L^-$ of the sliding switch.
     Exit { plus: bool },
+    /// Negative until the step budget is spent, then positive.
+    Steps,
 }
 
 /// The discrete state of a run.
@@ -245,6 +262,9 @@ struct Switched<'a> {
     u0: &'a [f64],
     switches: Vec<Switch>,
     f: Vec<Tree>,
+    /// Steps taken so far, and the budget.
+    steps: std::cell::Cell<usize>,
+    max_steps: usize,
 }
 
 /// What the tangency tests of a sliding decision count as zero, relative to
@@ -324,6 +344,13 @@ impl Switched<'_> {
         for (o, g) in out.iter_mut().zip(&mode.guards) {
             *o = match *g {
                 Guard::Surface { k, offset } => argv[k] - offset,
+                Guard::Steps => {
+                    if self.steps.get() > self.max_steps {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                }
                 Guard::Exit { plus } => {
                     let (lp, lm) = *rates.get_or_insert_with(|| {
                         let k = mode.sliding.unwrap_or(0);
@@ -560,10 +587,13 @@ impl Control<Mode> for Recorder<'_, '_> {
             mode.guards.push(Guard::Exit { plus: false });
             directions.push(Crossing::Falling);
         }
+        mode.guards.push(Guard::Steps);
+        directions.push(Crossing::Rising);
         Ok(Some(Segment { t_end: self.opts.t_end, directions }))
     }
 
     fn step(&mut self, _mode: &Mode, step: &Step) {
+        self.sys.steps.set(self.sys.steps.get() + 1);
         let mut buf = vec![0.0; step.r_len()];
         loop {
             let tk = self.next as f64 * self.opts.dt;
@@ -582,9 +612,13 @@ impl Control<Mode> for Recorder<'_, '_> {
             return Ok(Action::Continue);
         };
         self.sample(t, x);
+        let guard = mode.guards[index];
+        if guard == Guard::Steps {
+            self.ending = Some(Ending::Steps { t });
+            return Ok(Action::Stop);
+        }
         self.switches += 1;
         self.switch_times.push(t);
-        let guard = mode.guards[index];
         let go_on = match guard {
             Guard::Surface { k, offset } => {
                 self.fired = Some(k);
@@ -603,6 +637,7 @@ impl Control<Mode> for Recorder<'_, '_> {
                 };
                 self.enter(mode, k, new, t, x) && self.still_sliding(mode, t, x)
             }
+            Guard::Steps => false,
             Guard::Exit { plus } => {
                 let k = mode.sliding.take().unwrap_or(0);
                 self.fired = Some(k);
@@ -658,7 +693,14 @@ impl System {
         let mut switches = Vec::new();
         let f = self.rhs().iter().map(|fi| lower(fi.expr(), &mut switches, &vars)).collect();
         let ns = switches.len();
-        let sys = Switched { n, u0: self.nominal_inputs(), switches, f };
+        let sys = Switched {
+            n,
+            u0: self.nominal_inputs(),
+            switches,
+            f,
+            steps: std::cell::Cell::new(0),
+            max_steps: opts.max_steps,
+        };
         let mut rec = Recorder {
             sys: &sys,
             opts: *opts,
@@ -673,7 +715,12 @@ impl System {
         };
         rec.sample(0.0, x0);
         let mut mode = Mode { branch: vec![0; ns], sliding: None, guards: Vec::new() };
-        let ode = Options { rtol: opts.rtol, atol: opts.atol, ..Options::default() };
+        let ode = Options {
+            rtol: opts.rtol,
+            atol: opts.atol,
+            max_steps: opts.max_steps.saturating_add(2),
+            ..Options::default()
+        };
         let mut ended_at = 0.0;
         if rec.initial(&mut mode, x0) {
             let run = drive(

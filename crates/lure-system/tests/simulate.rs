@@ -225,6 +225,13 @@ fn refusals_name_the_field() {
     // A field that stops being finite (sqrt of a negative level) is an integration error.
     let tank = System::parse(&["-1 - sqrt(x1)"]).unwrap();
     assert!(matches!(tank.simulate(&[1.0], &opts(5.0, 0.1)).unwrap_err(), SystemError::Integration(_)));
+    // A step budget too small for the horizon ends the run early, with the samples so far.
+    let lorenz = System::parse(&["10*(x2 - x1)", "x1*(28 - x3) - x2", "x1*x2 - 8/3*x3"]).unwrap();
+    let r = lorenz.simulate(&[1.0, 1.0, 1.0], &SimulationOptions { max_steps: 100, ..opts(50.0, 0.01) }).unwrap();
+    match r.ending {
+        Ending::Steps { t } => assert!(t > 0.0 && t < 50.0 && *r.t.last().unwrap() <= t),
+        other => panic!("expected the step budget to end the run, got {other:?}"),
+    }
     // A budget too small for the run ends it with Budget, at the last event it allowed.
     let relay = System::parse(&["x2", "-3*sgn(x1 - 0.5)"]).unwrap();
     let r = relay.simulate(&[2.5, 0.0], &SimulationOptions { max_switches: 3, ..opts(20.0, 0.1) }).unwrap();

@@ -17,6 +17,7 @@
 //! | [`io::read_loop`], [`grid_option`] | [`forced()`] | [`ForcedReport`] (describing function and [`ExactForced`]) | `lure forced` |
 //! | [`io::read_loop`], [`grid_option`] | [`branch()`] | [`BranchReport`] | `lure branch` |
 //! | [`io::read_loop`] | [`simulate()`] | [`SimulateReport`] | `lure simulate` |
+//! | [`io::read_any_system`], [`initial_state`] | [`simulate_system()`] | [`SimulateSystemReport`] | `lure simulate SYSTEM --x0 ...` |
 //! | [`io::read_system`] | [`portrait()`] | [`PortraitReport`] | `lure portrait` |
 //! | [`io::matrix`] | [`lyap()`] | [`LyapReport`] | `lure lyap` |
 //! | [`io::read_system`] | [`vdot()`] | [`VdotReport`] | `lure vdot` |

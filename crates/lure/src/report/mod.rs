@@ -18,6 +18,7 @@ mod plant;
 mod portrait;
 mod sector;
 mod simulate;
+mod simulate_system;
 
 pub use analyze::{analyze, predict_with_orbits, AnalyzeReport, Cycle};
 pub use branch::{branch, BranchReport, ExactFold, ExactGainPoint, GainOrbit, DEFAULT_GAINS};
@@ -37,3 +38,4 @@ pub use plant::{max_frequency, plant, PlantReport};
 pub use portrait::{check_trajectories, portrait, PortraitReport, MAX_TRAJECTORIES};
 pub use sector::{absolute_stability, SectorCriteriaReport};
 pub use simulate::{simulate, SimulateReport, MAX_SAMPLES, MAX_SWITCHES};
+pub use simulate_system::{initial_state, simulate_system, SimulateSystemReport, MAX_SYSTEM_STEPS, MAX_SYSTEM_VALUES};
