@@ -18,6 +18,7 @@ pub fn all(root: &Path) -> Result<Vec<(String, String)>> {
         ("docs/figures/example4-nyquist.svg".into(), figure_example4()?),
         ("docs/figures/pendulum-portrait.svg".into(), figure_pendulum()?),
         ("docs/figures/deadzone-dead-time-orbit.svg".into(), figure_unstable_delay_orbit()?),
+        ("docs/figures/lorenz.svg".into(), figure_lorenz()?),
     ])
 }
 
@@ -240,6 +241,20 @@ fn figure_example4() -> Result<String> {
     let e = Element::relay(1.0, 0.0, 0.2)?;
     let p = predict(&g, &e)?;
     Ok(lure_plot::nyquist_with_locus(&g, &e, &p).to_svg())
+}
+
+/// The Lorenz system of `examples/lorenz.toml` from (1, 1, 1), as `lure simulate
+/// examples/lorenz.toml --x0 1,1,1 --t-end 40 --dt 0.01 --plot` draws it.
+fn figure_lorenz() -> Result<String> {
+    let sys = lure_system::System::new(&lure_system::SystemSpec {
+        states: &["sigma*(x2 - x1)", "x1*(rho - x3) - x2 + u1", "x1*x2 - beta*x3"],
+        inputs: &[0.0],
+        outputs: &["x1"],
+        parameters: &[("sigma", 10.0), ("rho", 28.0), ("beta", 2.6666666666666665)],
+    })?;
+    let opts = lure_system::SimulationOptions { t_end: 40.0, dt: 0.01, ..Default::default() };
+    let r = sys.simulate(&[1.0, 1.0, 1.0], &opts)?;
+    Ok(lure_plot::state_response_svg(&r.t, &r.x))
 }
 
 fn figure_pendulum() -> Result<String> {

@@ -23,6 +23,14 @@ const LINEARISE_AT: [(&str, &str); 4] = [
     ("example1-pendulum", "x1=3.141592653589793,x2=0"),
 ];
 
+/// The initial states (and horizon, sampling) `lure simulate --x0` is recorded with, per
+/// system file.
+const SIMULATE_X0: [(&str, &str, &str, &str); 3] = [
+    ("lorenz", "1,1,1", "2", "0.25"),
+    ("bang-bang-double-integrator", "1,0", "4", "0.5"),
+    ("tank-level", "0.2", "40", "4"),
+];
+
 /// The command lines to record: derived from the tables each example file has.
 fn cases() -> Vec<(String, Vec<String>)> {
     let mut cases = Vec::new();
@@ -47,6 +55,9 @@ fn cases() -> Vec<(String, Vec<String>)> {
             commands.push(vec!["equilibria"]);
             if let Some((_, at)) = LINEARISE_AT.iter().find(|(s, _)| *s == stem) {
                 commands.push(vec!["linearise", "--at", at]);
+            }
+            if let Some((_, x0, t_end, dt)) = SIMULATE_X0.iter().find(|(s, ..)| *s == stem) {
+                commands.push(vec!["simulate", "--x0", x0, "--t-end", t_end, "--dt", dt]);
             }
         } else if has("nonlinearity") && !has("compensate") {
             commands.push(vec!["plant"]);
