@@ -13,8 +13,8 @@ use std::fmt;
 /// in memory and about 80 MB of JSON (800 000 samples of a 3-state system with one output).
 pub const MAX_SYSTEM_VALUES: f64 = 4e6;
 
-/// Most integration steps of one run: about 3 s of work for a 3-state system on the
-/// machine of docs/PERFORMANCE.md; beyond it the run stops and says so.
+/// Most integration steps of one run: 0.6 s of CPU for the Lorenz system on the machine of
+/// docs/PERFORMANCE.md; beyond it the run stops and says so.
 pub const MAX_SYSTEM_STEPS: usize = 1_000_000;
 
 /// The response of a system file from $x_0$ with the inputs at their nominal values.
