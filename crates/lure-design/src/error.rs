@@ -55,6 +55,15 @@ pub enum DesignError {
     /// The experiment or simulation did not reach a steady oscillation (says what happened).
     #[error("{0}")]
     NoOscillation(String),
+    /// No operating point: Newton found no equilibrium with the output at the set point
+    /// `sigma` (says why).
+    #[error("range: no equilibrium with y1 = {sigma} in the window ({reason})")]
+    NoEquilibrium {
+        /// The set point.
+        sigma: f64,
+        /// What Newton's method met.
+        reason: String,
+    },
     /// The simulation failed.
     #[error("simulation: {0}")]
     Sim(#[from] lure_sim::SimError),

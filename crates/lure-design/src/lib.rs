@@ -8,6 +8,7 @@
 //! | [`compensate`] | the smallest gain change or lag/lead compensator that stops a predicted limit cycle |
 //! | [`optimal`] | time-optimal (bang-bang) control of the double integrator |
 //! | [`linearise`] | feedback linearisation of the pendulum |
+//! | [`schedule`] | gain scheduling on the output's set point: equilibria, local PI or pole-placement designs, interpolation, checked by simulation |
 //!
 //! Sliding mode on the chapter's Example 2 plant $\ddot x = u$ with $s = \dot x + x$: the state
 //! reaches the line at $x = \sqrt3 - 1$ and then decays with time constant $1/\lambda = 1$.
@@ -43,6 +44,7 @@ pub mod compensate;
 pub mod error;
 pub mod linearise;
 pub mod optimal;
+pub mod schedule;
 pub mod sliding;
 
 pub use error::{DesignError, MAX_HORIZON_RADIANS};
