@@ -268,6 +268,18 @@ enum DesignMethod {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Gain scheduling on the output's set point: equilibria, local designs, interpolated
+    /// gains, checked against the best fixed gains on a large transition.
+    Schedule {
+        /// Design file (TOML): an n-state plant with u1 and y1, `[schedule]`, optional `[actuator]`.
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write schedule.svg and schedule-poles.svg into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
 }
 
 /// Runs one command: each subcommand's file reads its input, computes its report through the
@@ -300,6 +312,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             DesignMethod::Antiwindup { file, json, plot } => design::antiwindup::run(&file, json, plot.as_deref()),
             DesignMethod::Autotune { file, json, plot } => design::autotune::run(&file, json, plot.as_deref()),
             DesignMethod::Compensate { file, json, plot } => design::compensate::run(&file, json, plot.as_deref()),
+            DesignMethod::Schedule { file, json, plot } => design::schedule::run(&file, json, plot.as_deref()),
         },
     }
 }

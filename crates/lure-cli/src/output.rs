@@ -38,6 +38,7 @@ report!(
     lure::AntiwindupReport,
     lure::AutotuneReport,
     lure::CompensateReport,
+    lure::ScheduleReport,
     lure::EquilibriaReport,
     lure::LineariseReport,
     lure::VdotStatesReport

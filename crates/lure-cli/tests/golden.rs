@@ -38,7 +38,10 @@ fn cases() -> Vec<(String, Vec<String>)> {
         let rel = format!("examples/{stem}.toml");
         let has = |table: &str| text.lines().any(|l| l.trim() == format!("[{table}]"));
         let mut commands: Vec<Vec<&str>> = Vec::new();
-        if has("system") {
+        if has("schedule") {
+            // A gain-scheduling design file: an n-state plant with [schedule].
+            commands.push(vec!["design", "schedule"]);
+        } else if has("system") {
             commands.push(vec!["portrait"]);
             commands.push(vec!["vdot", "--v", "x1^2 + x2^2"]);
             commands.push(vec!["roa"]);

@@ -172,6 +172,7 @@ pub(crate) fn design_is_input(e: &DesignError) -> bool {
             | DesignError::Horizon { .. }
             | DesignError::NoOscillation(_)
             | DesignError::Lti(_)
+            | DesignError::NoEquilibrium { .. }
     )
 }
 
@@ -973,6 +974,204 @@ pub fn compensate_doc(doc: &Table) -> IoResult<CompensateFile> {
         None => 2.0,
     };
     Ok(CompensateFile { plant: g, element: e, margin })
+}
+
+/// A gain-scheduling design file (`lure design schedule`): an $n$-state plant with one input
+/// and one output ([`state_system_doc`]: `[system]`, `[parameters]`, `[inputs]` u1,
+/// `[outputs]` y1, `[window]`), a `[schedule]` table and an optional `[actuator]`:
+///
+/// ```toml
+/// [schedule]
+/// range = [0.5, 5.0]   # the set points of y1 covered (the scheduling variable)
+/// points = 10          # operating points, 2 ... 100
+/// method = "pi"        # "pi" (bandwidth, or wn and zeta) or "state_feedback" (poles)
+/// bandwidth = 0.5      # pi: the zero cancels the local pole, closed loop wc/(s + wc)
+/// from = 0.5           # the transition simulated: set point from -> to
+/// to = 5.0
+/// t_end = 60.0
+/// [actuator]           # optional limits of u1
+/// min = 0.0
+/// ```
+///
+/// ```
+/// let text = concat!(
+///     "[system]\nx1 = \"(u1 - k*sqrt(x1))/a\"\n[parameters]\na = 2.0\nk = 0.5\n[inputs]\nu1 = 0.5\n",
+///     "[outputs]\ny1 = \"x1\"\n[window]\nx1 = [0.01, 10.0]\n",
+///     "[schedule]\nrange = [0.5, 5.0]\npoints = 4\nmethod = \"pi\"\nwn = 0.2\nzeta = 0.7\nfrom = 0.5\nto = 5.0\nt_end = 60.0\n",
+/// );
+/// let f = lure::io::schedule_text(text, "tank.toml")?;
+/// assert_eq!((f.schedule.points, f.schedule.method.name()), (4, "pi"));
+/// let bad = lure::io::schedule_text(&text.replace("\"pi\"", "\"lqr\""), "tank.toml").unwrap_err();
+/// assert_eq!(bad.to_string(), "schedule.method: `lqr` is not \"pi\" or \"state_feedback\"");
+/// # Ok::<(), lure::io::IoError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ScheduleFile {
+    /// The plant.
+    pub system: StateSystemFile,
+    /// The schedule, the transition and the actuator's limits.
+    pub schedule: lure_design::schedule::Schedule,
+}
+
+/// Reads a gain-scheduling design file.
+///
+/// # Errors
+/// The file cannot be read, or the first field at fault.
+pub fn read_schedule(path: &Path) -> IoResult<ScheduleFile> {
+    schedule_doc(&read_toml(path)?)
+}
+
+/// A gain-scheduling design from TOML text (`name` for the messages).
+///
+/// # Errors
+/// As [`read_schedule`].
+pub fn schedule_text(text: &str, name: &str) -> IoResult<ScheduleFile> {
+    schedule_doc(&parse_toml(text, name)?)
+}
+
+/// A gain-scheduling design from a parsed document.
+///
+/// # Errors
+/// The first field at fault: the plant's (as [`state_system_doc`]), a missing `[schedule]`, an
+/// unknown key, a `range` that is not two numbers, `points` not an integer from 2 to
+/// [`lure_design::schedule::MAX_OPERATING_POINTS`], an unknown method or a parameter of
+/// another method, a missing or non-finite number, actuator limits with `min >= max`.
+/// (Ranges, signs and the plant's structure are checked by the design itself.)
+pub fn schedule_doc(doc: &Table) -> IoResult<ScheduleFile> {
+    use lure_design::schedule::{Method, Schedule, MAX_OPERATING_POINTS};
+    let mut plant = doc.clone();
+    let t = match plant.remove("schedule") {
+        Some(Value::Table(t)) => t,
+        Some(_) => return Err(must_be("schedule", "a table")),
+        None => {
+            return Err(IoError::MissingTable {
+                name: "schedule".into(),
+                hint: " with range, points, method, from, to, t_end".into(),
+            })
+        }
+    };
+    let actuator = match plant.remove("actuator") {
+        Some(Value::Table(a)) => Some(a),
+        Some(_) => return Err(must_be("actuator", "a table")),
+        None => None,
+    };
+    for k in plant.keys() {
+        if ["equilibria", "lyapunov"].contains(&k.as_str()) {
+            return Err(IoError::UnknownTable {
+                name: k.clone(),
+                allowed: "system, parameters, inputs, outputs, window, schedule, actuator".into(),
+            });
+        }
+    }
+    let system = state_system_doc(&plant)?;
+    if system.inputs.len() != 1 {
+        return Err(field("inputs.u1", format!("gain scheduling needs exactly one input (the file has {})", system.inputs.len())));
+    }
+    if system.outputs.len() != 1 {
+        return Err(field("outputs.y1", format!("gain scheduling needs exactly one output (the file has {})", system.outputs.len())));
+    }
+    check_keys(&t, "schedule", &["range", "points", "method", "bandwidth", "wn", "zeta", "poles", "from", "to", "t_end"])?;
+    let finite_number = |key: &str| -> IoResult<f64> {
+        let name = format!("schedule.{key}");
+        let v = t.get(key).ok_or_else(|| field(name.clone(), "missing"))?;
+        let x = number(v, &name)?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(IoError::NotFinite { field: name })
+        }
+    };
+    let range = match t.get("range") {
+        Some(v) => {
+            let r = numbers(v, "schedule.range")?;
+            let [lo, hi] = r[..] else {
+                return Err(must_be("schedule.range", "[lo, hi]"));
+            };
+            if !lo.is_finite() || !hi.is_finite() {
+                return Err(IoError::NotFinite { field: "schedule.range".into() });
+            }
+            if !(lo < hi) {
+                return Err(field("schedule.range", format!("needs lo < hi (got [{lo}, {hi}])")));
+            }
+            (lo, hi)
+        }
+        None => return Err(field("schedule.range", "missing ([lo, hi]: the set points of y1 covered)")),
+    };
+    let points = match t.get("points") {
+        Some(Value::Integer(k)) if *k >= 2 && *k <= MAX_OPERATING_POINTS as i64 => *k as usize,
+        Some(_) => return Err(must_be("schedule.points", format!("an integer from 2 to {MAX_OPERATING_POINTS}"))),
+        None => return Err(field("schedule.points", "missing")),
+    };
+    let method_name = match t.get("method") {
+        Some(Value::String(s)) => s.clone(),
+        Some(_) => return Err(must_be("schedule.method", "\"pi\" or \"state_feedback\"")),
+        None => return Err(field("schedule.method", "missing (\"pi\" or \"state_feedback\")")),
+    };
+    let refuse = |keys: &[&str], method: &str| -> IoResult<()> {
+        match keys.iter().find(|k| t.contains_key(**k)) {
+            Some(k) => Err(field(format!("schedule.{k}"), format!("is not a parameter of method {method}"))),
+            None => Ok(()),
+        }
+    };
+    let method = match method_name.as_str() {
+        "pi" => {
+            refuse(&["poles"], "pi")?;
+            match (t.contains_key("bandwidth"), t.contains_key("wn") || t.contains_key("zeta")) {
+                (true, false) => Method::PiBandwidth { bandwidth: finite_number("bandwidth")? },
+                (false, true) => Method::PiPoles { wn: finite_number("wn")?, zeta: finite_number("zeta")? },
+                (true, true) => return Err(field("schedule", "pi: give bandwidth, or wn and zeta, not both")),
+                (false, false) => return Err(field("schedule.bandwidth", "missing (pi: give bandwidth, or wn and zeta)")),
+            }
+        }
+        "state_feedback" => {
+            refuse(&["bandwidth", "wn", "zeta"], "state_feedback")?;
+            let v = t.get("poles").ok_or_else(|| field("schedule.poles", "missing (the n + 1 closed-loop poles)"))?;
+            let poles = roots_list(v, "schedule.poles")?;
+            if poles.iter().any(|p| !p.re.is_finite() || !p.im.is_finite()) {
+                return Err(IoError::NotFinite { field: "schedule.poles".into() });
+            }
+            Method::StateFeedback { poles }
+        }
+        other => return Err(field("schedule.method", format!("`{other}` is not \"pi\" or \"state_feedback\""))),
+    };
+    let (u_min, u_max) = match &actuator {
+        Some(a) => {
+            check_keys(a, "actuator", &["min", "max"])?;
+            let limit = |key: &str| -> IoResult<Option<f64>> {
+                match a.get(key) {
+                    None => Ok(None),
+                    Some(v) => {
+                        let name = format!("actuator.{key}");
+                        let x = number(v, &name)?;
+                        if x.is_finite() {
+                            Ok(Some(x))
+                        } else {
+                            Err(IoError::NotFinite { field: name })
+                        }
+                    }
+                }
+            };
+            let (lo, hi) = (limit("min")?, limit("max")?);
+            if let (Some(lo), Some(hi)) = (lo, hi) {
+                if !(lo < hi) {
+                    return Err(field("actuator", format!("needs min < max (got {lo}, {hi})")));
+                }
+            }
+            (lo, hi)
+        }
+        None => (None, None),
+    };
+    let schedule = Schedule {
+        range,
+        points,
+        method,
+        from: finite_number("from")?,
+        to: finite_number("to")?,
+        t_end: finite_number("t_end")?,
+        u_min,
+        u_max,
+    };
+    Ok(ScheduleFile { system, schedule })
 }
 
 /// Largest `[equilibria] max_boxes` (or `--max-boxes`) accepted: each box costs one interval

@@ -28,6 +28,7 @@
 //! | [`io::read_antiwindup`] | [`antiwindup()`] | [`AntiwindupReport`] | `lure design antiwindup` |
 //! | [`io::read_autotune`] | [`autotune()`] | [`AutotuneReport`] | `lure design autotune` |
 //! | [`io::read_compensate`] | [`compensate()`] | [`CompensateReport`] | `lure design compensate` |
+//! | [`io::read_schedule`] | [`schedule()`] | [`ScheduleReport`] | `lure design schedule` |
 //!
 //! Every report function returns [`Error`] (one line, naming the field; [`Error::is_input`]
 //! tells a refused input from a failed computation). Figures are [`Figure`]s (a file name and

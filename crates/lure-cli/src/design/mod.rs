@@ -3,4 +3,5 @@
 pub mod antiwindup;
 pub mod autotune;
 pub mod compensate;
+pub mod schedule;
 pub mod sliding;

@@ -22,8 +22,8 @@ mod simulate;
 pub use analyze::{analyze, predict_with_orbits, AnalyzeReport, Cycle};
 pub use branch::{branch, BranchReport, ExactFold, ExactGainPoint, GainOrbit, DEFAULT_GAINS};
 pub use designs::{
-    antiwindup, autotune, compensate, sliding, AntiwindupReport, AutotuneReport, CompensateReport, SlidingReport,
-    SlidingStop,
+    antiwindup, autotune, compensate, schedule, sliding, AntiwindupReport, AutotuneReport, CompensateReport,
+    ScheduleReport, SlidingReport, SlidingStop, SCHEDULE_WARNING,
 };
 pub use df::{df, DfPoint, DfReport};
 pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};

@@ -1,14 +1,16 @@
 //! `lure design ...`: sliding mode, anti-windup, relay autotuning, describing-function
-//! compensation.
+//! compensation, gain scheduling.
 
 mod antiwindup;
 mod autotune;
 mod compensate;
+mod schedule;
 mod sliding;
 
 pub use antiwindup::{antiwindup, AntiwindupReport};
 pub use autotune::{autotune, AutotuneReport};
 pub use compensate::{compensate, CompensateReport};
+pub use schedule::{schedule, ScheduleReport, WARNING as SCHEDULE_WARNING};
 pub use sliding::{sliding, SlidingReport, SlidingStop};
 
 use crate::error::Error;
