@@ -62,22 +62,57 @@ fn edited(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
     p
 }
 
+/// An edit of the example's text.
+type Edit = Box<dyn Fn(String) -> String>;
+
 #[test]
 fn bad_schedule_files_are_refused_naming_the_field() {
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, &str)> = vec![
-        ("no-point", Box::new(|t| t.replace("range = [0.5, 5.0]", "range = [-1.0, 5.0]")), "schedule: range: no equilibrium with y1 = -1 in the window"),
-        ("method", Box::new(|t| t.replace("method = \"pi\"", "method = \"lqr\"")), "schedule.method: `lqr` is not \"pi\" or \"state_feedback\""),
+    let cases: Vec<(&str, Edit, &str)> = vec![
+        (
+            "no-point",
+            Box::new(|t| t.replace("range = [0.5, 5.0]", "range = [-1.0, 5.0]")),
+            "schedule: range: no equilibrium with y1 = -1 in the window",
+        ),
+        (
+            "method",
+            Box::new(|t| t.replace("method = \"pi\"", "method = \"lqr\"")),
+            "schedule.method: `lqr` is not \"pi\" or \"state_feedback\"",
+        ),
         ("nan", Box::new(|t| t.replace("bandwidth = 0.5", "bandwidth = nan")), "schedule.bandwidth is not finite"),
-        ("inf-range", Box::new(|t| t.replace("range = [0.5, 5.0]", "range = [0.5, inf]")), "schedule.range is not finite"),
-        ("too-many", Box::new(|t| t.replace("points = 10", "points = 101")), "schedule.points must be an integer from 2 to 100"),
-        ("one-point", Box::new(|t| t.replace("points = 10", "points = 1")), "schedule.points must be an integer from 2 to 100"),
-        ("poles-for-pi", Box::new(|t| t.replace("bandwidth = 0.5", "bandwidth = 0.5\npoles = [-1.0, -2.0]")), "schedule.poles: is not a parameter of method pi"),
-        ("negative-bandwidth", Box::new(|t| t.replace("bandwidth = 0.5", "bandwidth = -0.5")), "schedule: bandwidth must be a finite number > 0"),
+        (
+            "inf-range",
+            Box::new(|t| t.replace("range = [0.5, 5.0]", "range = [0.5, inf]")),
+            "schedule.range is not finite",
+        ),
+        (
+            "too-many",
+            Box::new(|t| t.replace("points = 10", "points = 101")),
+            "schedule.points must be an integer from 2 to 100",
+        ),
+        (
+            "one-point",
+            Box::new(|t| t.replace("points = 10", "points = 1")),
+            "schedule.points must be an integer from 2 to 100",
+        ),
+        (
+            "poles-for-pi",
+            Box::new(|t| t.replace("bandwidth = 0.5", "bandwidth = 0.5\npoles = [-1.0, -2.0]")),
+            "schedule.poles: is not a parameter of method pi",
+        ),
+        (
+            "negative-bandwidth",
+            Box::new(|t| t.replace("bandwidth = 0.5", "bandwidth = -0.5")),
+            "schedule: bandwidth must be a finite number > 0",
+        ),
         ("to-outside", Box::new(|t| t.replace("to = 5.0", "to = 7.0")), "schedule: to must be inside the range"),
         ("actuator", Box::new(|t| t.replace("min = 0.0", "min = 0.0\nmax = -1.0")), "actuator: needs min < max"),
         ("no-schedule", Box::new(|t| t[..t.find("[schedule]").unwrap()].to_string()), "schedule"),
         ("unknown-key", Box::new(|t| t.replace("t_end = 60.0", "t_end = 60.0\nspeed = 1")), "schedule.speed"),
-        ("sf-poles", Box::new(|t| t.replace("method = \"pi\"\nbandwidth = 0.5", "method = \"state_feedback\"\npoles = [-1.0]")), "schedule: poles has 1 entries but 2 are needed"),
+        (
+            "sf-poles",
+            Box::new(|t| t.replace("method = \"pi\"\nbandwidth = 0.5", "method = \"state_feedback\"\npoles = [-1.0]")),
+            "schedule: poles has 1 entries but 2 are needed",
+        ),
     ];
     for (name, edit, needle) in cases {
         let p = edited(name, edit);

@@ -252,10 +252,16 @@ fn invalid(field: &'static str, requirement: &'static str, value: f64) -> Design
 /// Checks the problem against the plant.
 fn validate(sys: &System, s: &Schedule) -> Result<(), DesignError> {
     if sys.inputs() != 1 {
-        return Err(DesignError::Plant(format!("gain scheduling needs exactly one input u1 (the file has {})", sys.inputs())));
+        return Err(DesignError::Plant(format!(
+            "gain scheduling needs exactly one input u1 (the file has {})",
+            sys.inputs()
+        )));
     }
     if sys.outputs() != 1 {
-        return Err(DesignError::Plant(format!("gain scheduling needs exactly one output y1 (the file has {})", sys.outputs())));
+        return Err(DesignError::Plant(format!(
+            "gain scheduling needs exactly one output y1 (the file has {})",
+            sys.outputs()
+        )));
     }
     if sys.states() > MAX_SCHEDULE_STATES {
         return Err(DesignError::Plant(format!(
@@ -432,7 +438,10 @@ fn local(sys: &System, x: &[f64], u: f64, sigma: f64) -> Result<Local, DesignErr
             "y1 depends on u1 at y1 = {sigma} (D = {d}): the loop needs a strictly proper plant"
         )));
     }
-    Ok(Local { a: l.a, b: l.b.expect("one input"), c: l.c.expect("one output"), eig: l.eigenvalues })
+    let (Some(b), Some(c)) = (l.b, l.c) else {
+        return Err(DesignError::Plant("the linearisation has no input or no output matrix".into()));
+    };
+    Ok(Local { a: l.a, b, c, eig: l.eigenvalues })
 }
 
 /// The coefficients $c_0, \dots, c_{m-1}$ (monic) of $\prod (s - p_k)$.
@@ -503,14 +512,15 @@ fn design(method: &Method, l: &Local, sigma: f64) -> Result<Gains, DesignError> 
             let c = char_poly(poles)?;
             // phi(A) = A^m + c_{m-1} A^{m-1} + ... + c_0 I (Horner).
             let mut phi = DMatrix::identity(m, m);
-            for k in (0..m).rev() {
-                phi = &aa * phi + DMatrix::identity(m, m) * c[k];
+            for ck in c[..m].iter().rev() {
+                phi = &aa * phi + DMatrix::identity(m, m) * *ck;
             }
             let mut e = nalgebra::DVector::zeros(m);
             e[m - 1] = 1.0;
-            let v = w.transpose().lu().solve(&e).ok_or_else(|| {
-                DesignError::Plant(format!("the controllability matrix is singular at y1 = {sigma}"))
-            })?;
+            let v =
+                w.transpose().lu().solve(&e).ok_or_else(|| {
+                    DesignError::Plant(format!("the controllability matrix is singular at y1 = {sigma}"))
+                })?;
             let ka = v.transpose() * phi;
             Ok(Gains { kp: 0.0, ki: -ka[(0, n)], k: (0..n).map(|i| ka[(0, i)]).collect(), feedforward: true })
         }
@@ -761,7 +771,9 @@ pub fn schedule(sys: &System, window: &[(f64, f64)], s: &Schedule) -> Result<Sch
             best = Some((j, run));
         }
     }
-    let (best_fixed, best_fixed_run) = best.expect("at least two operating points");
+    let Some((best_fixed, best_fixed_run)) = best else {
+        return Err(DesignError::Unsupported("no fixed-gain run".into()));
+    };
     // The frozen poles at the operating points and midway.
     let best_gains = &points[best_fixed].gains;
     let mut frozen = Vec::new();
@@ -777,8 +789,10 @@ pub fn schedule(sys: &System, window: &[(f64, f64)], s: &Schedule) -> Result<Sch
     let bandwidth = |g: usize| fine_poles[g].iter().map(|z| z.norm()).fold(f64::INFINITY, f64::min);
     let min_bandwidth = (0..fine_count).map(bandwidth).fold(f64::INFINITY, f64::min);
     let unstable = fine.iter().zip(&fine_poles).find(|(_, p)| p.iter().any(|z| !(z.re < 0.0)));
-    let ps: Option<Vec<DMatrix<f64>>> =
-        if unstable.is_some() { None } else { fine.iter().map(|(_, _, acl)| lyapunov(acl)).collect() };
+    let solved: Vec<Option<DMatrix<f64>>> =
+        if unstable.is_some() { Vec::new() } else { fine.iter().map(|(_, _, acl)| lyapunov(acl)).collect() };
+    let unsolved = solved.iter().position(Option::is_none).map(|g| fine[g].0);
+    let ps: Option<Vec<DMatrix<f64>>> = if unstable.is_some() { None } else { solved.into_iter().collect() };
     let mut max_rate = 0.0f64;
     let mut max_rate_time = 0.0;
     let mut max_rate_sigma = s.from;
@@ -811,7 +825,8 @@ pub fn schedule(sys: &System, window: &[(f64, f64)], s: &Schedule) -> Result<Sch
     let (gi, _) = cell(max_rate_sigma.clamp(lo, hi), lo, fine_step, fine_count);
     let verdict = match (unstable, &ps) {
         (Some((f, _)), _) => SlowVerdict::Unstable(f.0),
-        (None, None) => SlowVerdict::Unstable(f64::NAN),
+        // A Lyapunov equation without a numerical solution (eigenvalues summing to 0).
+        (None, None) => SlowVerdict::Unstable(unsolved.unwrap_or(lo)),
         (None, Some(_)) if max_p_dot < 1.0 => SlowVerdict::Slow,
         _ => SlowVerdict::Fast,
     };

@@ -2,6 +2,7 @@
 //! local poles in closed form, PI and pole-placement gains by hand, closed-loop poles as the
 //! roots of the hand-written characteristic polynomials, the scheduled loop against a
 //! hand-written RK4, and SciPy values for the example's runs.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use approx::{assert_abs_diff_eq, assert_relative_eq};
 use lure_design::schedule::{schedule, Method, Schedule, MAX_OPERATING_POINTS, SAMPLES};
@@ -161,12 +162,7 @@ fn scheduled_run_matches_a_hand_written_rk4() {
     assert_abs_diff_eq!(r.scheduled.y[(SAMPLES - 1) / 4], 5.00064215437, epsilon = 1e-8);
     assert_abs_diff_eq!(r.scheduled.y[SAMPLES - 1], 5.00025341692, epsilon = 1e-8);
     // The slow-variation check's largest |dy/dt| over the samples where 0.5 < y < 5.
-    let max_rate = rates
-        .iter()
-        .zip(&ys)
-        .filter(|(_, y)| **y > 0.5 && **y < 5.0)
-        .map(|(r, _)| *r)
-        .fold(0.0, f64::max);
+    let max_rate = rates.iter().zip(&ys).filter(|(_, y)| **y > 0.5 && **y < 5.0).map(|(r, _)| *r).fold(0.0, f64::max);
     assert_relative_eq!(r.slow.max_rate, max_rate, max_relative = 1e-5);
 }
 
@@ -290,8 +286,13 @@ fn bad_problems_are_refused_naming_the_field() {
     let s = Schedule { t_end: 1e12, ..base.clone() };
     assert!(matches!(schedule(&sys, &WINDOW, &s), Err(DesignError::Horizon { field: "t_end", .. })));
     // pi on two states.
-    let two = System::new(&SystemSpec { states: &["x2", "-x1 + u1"], inputs: &[0.0], outputs: &["x1"], ..Default::default() })
-        .unwrap();
+    let two = System::new(&SystemSpec {
+        states: &["x2", "-x1 + u1"],
+        inputs: &[0.0],
+        outputs: &["x1"],
+        ..Default::default()
+    })
+    .unwrap();
     let s = Schedule { range: (-1.0, 1.0), from: -1.0, to: 1.0, ..base.clone() };
     let m = field_of_two(&two, &s);
     assert!(m.starts_with("method: pi needs a first-order local model"), "{m}");

@@ -1065,12 +1065,22 @@ pub fn schedule_doc(doc: &Table) -> IoResult<ScheduleFile> {
     }
     let system = state_system_doc(&plant)?;
     if system.inputs.len() != 1 {
-        return Err(field("inputs.u1", format!("gain scheduling needs exactly one input (the file has {})", system.inputs.len())));
+        return Err(field(
+            "inputs.u1",
+            format!("gain scheduling needs exactly one input (the file has {})", system.inputs.len()),
+        ));
     }
     if system.outputs.len() != 1 {
-        return Err(field("outputs.y1", format!("gain scheduling needs exactly one output (the file has {})", system.outputs.len())));
+        return Err(field(
+            "outputs.y1",
+            format!("gain scheduling needs exactly one output (the file has {})", system.outputs.len()),
+        ));
     }
-    check_keys(&t, "schedule", &["range", "points", "method", "bandwidth", "wn", "zeta", "poles", "from", "to", "t_end"])?;
+    check_keys(
+        &t,
+        "schedule",
+        &["range", "points", "method", "bandwidth", "wn", "zeta", "poles", "from", "to", "t_end"],
+    )?;
     let finite_number = |key: &str| -> IoResult<f64> {
         let name = format!("schedule.{key}");
         let v = t.get(key).ok_or_else(|| field(name.clone(), "missing"))?;
@@ -1120,7 +1130,9 @@ pub fn schedule_doc(doc: &Table) -> IoResult<ScheduleFile> {
                 (true, false) => Method::PiBandwidth { bandwidth: finite_number("bandwidth")? },
                 (false, true) => Method::PiPoles { wn: finite_number("wn")?, zeta: finite_number("zeta")? },
                 (true, true) => return Err(field("schedule", "pi: give bandwidth, or wn and zeta, not both")),
-                (false, false) => return Err(field("schedule.bandwidth", "missing (pi: give bandwidth, or wn and zeta)")),
+                (false, false) => {
+                    return Err(field("schedule.bandwidth", "missing (pi: give bandwidth, or wn and zeta)"))
+                }
             }
         }
         "state_feedback" => {

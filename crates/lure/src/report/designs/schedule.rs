@@ -91,7 +91,11 @@ impl ScheduleReport {
         let m = r.frozen.first().map_or(0, |p| p.scheduled.len());
         let mut cols: Vec<(String, Vec<f64>, bool)> = Vec::new();
         for k in 0..m {
-            cols.push((format!("scheduled, Re p{}", k + 1), r.frozen.iter().map(|p| p.scheduled[k].re).collect(), false));
+            cols.push((
+                format!("scheduled, Re p{}", k + 1),
+                r.frozen.iter().map(|p| p.scheduled[k].re).collect(),
+                false,
+            ));
         }
         for k in 0..m {
             cols.push((format!("fixed, Re p{}", k + 1), r.frozen.iter().map(|p| p.fixed[k].re).collect(), true));
@@ -125,11 +129,15 @@ impl ScheduleReport {
             ]))
         };
         let method = match &s.method {
-            Method::PiBandwidth { bandwidth } => obj(vec![("name", "pi".into()), ("bandwidth", num(*bandwidth, "bandwidth")?)]),
+            Method::PiBandwidth { bandwidth } => {
+                obj(vec![("name", "pi".into()), ("bandwidth", num(*bandwidth, "bandwidth")?)])
+            }
             Method::PiPoles { wn, zeta } => {
                 obj(vec![("name", "pi".into()), ("wn", num(*wn, "wn")?), ("zeta", num(*zeta, "zeta")?)])
             }
-            Method::StateFeedback { poles } => obj(vec![("name", "state_feedback".into()), ("poles", cs(poles, "pole")?)]),
+            Method::StateFeedback { poles } => {
+                obj(vec![("name", "state_feedback".into()), ("poles", cs(poles, "pole")?)])
+            }
         };
         let points = r
             .points
@@ -269,10 +277,17 @@ impl fmt::Display for ScheduleReport {
                 r.best_fixed_run.saturated_samples
             ),
         }
-        writeln!(f, "  operating points (equilibria f(x*, u*) = 0, y1 = set point, by Newton; local model by linearisation):");
+        writeln!(
+            f,
+            "  operating points (equilibria f(x*, u*) = 0, y1 = set point, by Newton; local model by linearisation):"
+        );
         let n = sys.states();
         let gain_head = if matches!(s.method, Method::StateFeedback { .. }) { "K, ki" } else { "kp, ki" };
-        writeln!(f, "    {:>10} {:>22} {:>10}   {:<26} {:<24} closed-loop poles", "y1*", "x*", "u1*", "open-loop poles", gain_head);
+        writeln!(
+            f,
+            "    {:>10} {:>22} {:>10}   {:<26} {:<24} closed-loop poles",
+            "y1*", "x*", "u1*", "open-loop poles", gain_head
+        );
         for p in &r.points {
             let x: Vec<String> = p.x.iter().map(|v| fmt_sig(*v, 6)).collect();
             let gains = if n > 0 && !p.gains.k.is_empty() {
@@ -299,9 +314,19 @@ impl fmt::Display for ScheduleReport {
             fmt_sig(best, 6)
         );
         for p in &r.frozen {
-            writeln!(f, "    y1 = {:>10}   scheduled {:<34} fixed {}", fmt_sig(p.sigma, 6), poles_text(&p.scheduled), poles_text(&p.fixed));
+            writeln!(
+                f,
+                "    y1 = {:>10}   scheduled {:<34} fixed {}",
+                fmt_sig(p.sigma, 6),
+                poles_text(&p.scheduled),
+                poles_text(&p.fixed)
+            );
         }
-        writeln!(f, "  transition: set point {} -> {} at t = 0 from rest, simulated to t = {} s", s.from, s.to, s.t_end);
+        writeln!(
+            f,
+            "  transition: set point {} -> {} at t = 0 from rest, simulated to t = {} s",
+            s.from, s.to, s.t_end
+        );
         let line = |run: &Run| {
             format!(
                 "IAE = {}, ISE = {}, settles ({} % band) at {}{}",
@@ -314,12 +339,20 @@ impl fmt::Display for ScheduleReport {
         };
         writeln!(f, "    scheduled gains: {}", line(&r.scheduled));
         writeln!(f, "    best fixed gains (those of y1* = {}): {}", fmt_sig(best, 4), line(&r.best_fixed_run));
-        let all: Vec<String> =
-            r.fixed.iter().zip(&r.points).map(|((iae, _, _), p)| format!("{}: {}", fmt_sig(p.sigma, 4), fx(*iae, 4))).collect();
+        let all: Vec<String> = r
+            .fixed
+            .iter()
+            .zip(&r.points)
+            .map(|((iae, _, _), p)| format!("{}: {}", fmt_sig(p.sigma, 4), fx(*iae, 4)))
+            .collect();
         writeln!(f, "    IAE with the fixed gains of each operating point (the best is the least): {}", all.join(", "));
         let gain = self.iae_improvement();
         if gain > 0.0 {
-            writeln!(f, "    gain scheduling lowers the IAE by {:.2} % from the best fixed-gain design's", 100.0 * gain);
+            writeln!(
+                f,
+                "    gain scheduling lowers the IAE by {:.2} % from the best fixed-gain design's",
+                100.0 * gain
+            );
         } else {
             writeln!(
                 f,
