@@ -6,7 +6,7 @@
 //! interval matrix $M = J^TP + PJ$ is negative definite when $m_{11}^{hi} < 0$, $m_{22}^{hi} < 0$ and
 //! $m_{11}^{hi}m_{22}^{hi} > \max m_{12}^2$; boxes that fail are bisected, to a depth bound.
 
-use crate::definite::certify_pd;
+use crate::definite::{certify_pd, interval_pd};
 use crate::error::LyapunovError;
 use crate::rigor::{add, deriv, ieval, mul, pt, sqr, sub};
 use lure_expr::{Expr, Function, Interval};
@@ -91,6 +91,158 @@ pub fn krasovskii(
         stack.extend(lure_expr::bisect(b));
     }
     Ok(KrasovskiiVerdict { certified: proved, counterexample: None, boxes })
+}
+
+/// The verdict of Krasovskii's test in $n$ dimensions ([`krasovskii_n`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KrasovskiiVerdictN {
+    /// $J^TP + PJ$ proved negative definite on the whole box.
+    pub negative_definite: bool,
+    /// A point of the box where $J^TP + PJ$ is proved **not** negative definite (a pivot of the
+    /// interval $LDL^T$ of $-(J^TP + PJ)$ at that point is $\le 0$), if one was found.
+    pub counterexample: Option<Vec<f64>>,
+    /// Whether the verdict is proved either way.
+    pub certified: bool,
+    /// Boxes examined.
+    pub boxes: usize,
+    /// Whether the budget ran out.
+    pub budget_exhausted: bool,
+    /// How the verdict was reached.
+    pub method: String,
+}
+
+/// $M = J^TP + PJ$ over a box in $n$ dimensions.
+fn m_of_n(j: &[Expr], p: &DMatrix<f64>, arg: &[Interval]) -> Vec<Vec<Interval>> {
+    let n = p.nrows();
+    let jv: Vec<Interval> = j.iter().map(|e| ieval(e, arg)).collect();
+    (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|k| {
+                    let mut s = pt(0.0);
+                    for l in 0..n {
+                        s = add(s, add(mul(jv[l * n + i], pt(p[(l, k)])), mul(pt(p[(i, l)]), jv[l * n + k])));
+                    }
+                    s
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Krasovskii's test in $n$ dimensions: $V = f^TPf$, $\dot V = f^T(J^TP + PJ)f$, and the
+/// question whether $F(x) = J(x)^TP + PJ(x)$ is negative definite at every $x$ of the box
+/// $\prod_k [a_k, b_k]$ (Krasovskii 1959; Khalil, *Nonlinear Systems*, 3rd ed., the exercises of ch. 4;
+/// Slotine & Li, *Applied Nonlinear Control*, §3.5.3, with $P = I$: $F = J + J^T$). If it is and
+/// the origin is an equilibrium in the box, the origin is asymptotically stable and the only
+/// equilibrium of the (convex) box, since $(x - y)^TP(f(x) - f(y)) < 0$ for $x \ne y$.
+///
+/// Interval branch and bound: on a box, $-F$ is enclosed entrywise (the exact Jacobian trees of
+/// [`crate::rigor::deriv`]) and proved positive definite by the interval $LDL^T$ of
+/// [`crate::definite::interval_pd`]; otherwise the box's centre is tested (a pivot proved
+/// $\le 0$ there is a certified counterexample) and the box bisected along its widest side
+/// (relative to the window's), down to $10^{-6}$ of the window's sides, within `max_boxes`.
+///
+/// `f`: functions of exactly $x_1, \dots, x_n$.
+///
+/// # Errors
+/// [`LyapunovError::Invalid`] for an empty system, a window of the wrong length or with a
+/// side that is not finite with `lo < hi`, a $P$ of the wrong shape or not symmetric and
+/// proved positive definite, or a zero budget.
+pub fn krasovskii_n(
+    f: &[&Function],
+    p: &DMatrix<f64>,
+    window: &[[f64; 2]],
+    max_boxes: usize,
+) -> Result<KrasovskiiVerdictN, LyapunovError> {
+    let n = f.len();
+    if n == 0 || window.len() != n || window.iter().any(|w| !(w[0].is_finite() && w[1].is_finite() && w[0] < w[1])) {
+        return Err(LyapunovError::Invalid {
+            field: "window",
+            reason: "must be one finite [min, max] with min < max per state".into(),
+        });
+    }
+    if p.nrows() != n || p.ncols() != n {
+        return Err(LyapunovError::Shape { field: "p", expected: n, rows: p.nrows(), cols: p.ncols() });
+    }
+    if (0..n).any(|i| (0..n).any(|k| p[(i, k)] != p[(k, i)])) || certify_pd(p) != Some(true) {
+        return Err(LyapunovError::Invalid { field: "p", reason: "must be symmetric positive definite".into() });
+    }
+    if max_boxes == 0 {
+        return Err(LyapunovError::Invalid { field: "max_boxes", reason: "must be positive".into() });
+    }
+    let j: Vec<Expr> = (0..n).flat_map(|i| (0..n).map(move |k| (i, k))).map(|(i, k)| deriv(f[i].expr(), k)).collect();
+    let neg = |m: Vec<Vec<Interval>>| -> Vec<Vec<Interval>> {
+        m.into_iter().map(|r| r.into_iter().map(|v| Interval { lo: -v.hi, hi: -v.lo }).collect()).collect()
+    };
+    let mut stack: Vec<Vec<Interval>> = vec![window.iter().map(|w| Interval::new(w[0], w[1])).collect()];
+    let mut boxes = 0usize;
+    let mut unresolved = false;
+    while let Some(b) = stack.pop() {
+        if boxes >= max_boxes {
+            return Ok(KrasovskiiVerdictN {
+                negative_definite: false,
+                counterexample: None,
+                certified: false,
+                boxes,
+                budget_exhausted: true,
+                method: format!("undecided: the budget of {max_boxes} boxes was spent"),
+            });
+        }
+        boxes += 1;
+        if interval_pd(&neg(m_of_n(&j, p, &b))) == Some(true) {
+            continue;
+        }
+        let c: Vec<f64> = b.iter().map(|v| 0.5 * (v.lo + v.hi)).collect();
+        let at_c: Vec<Interval> = c.iter().map(|&v| pt(v)).collect();
+        if interval_pd(&neg(m_of_n(&j, p, &at_c))) == Some(false) {
+            return Ok(KrasovskiiVerdictN {
+                negative_definite: false,
+                counterexample: Some(c),
+                certified: true,
+                boxes,
+                budget_exhausted: false,
+                method: format!(
+                    "J'P + PJ is not negative definite at the point (an LDL' pivot of -(J'P + PJ) proved <= 0 there), found by interval branch and bound over {boxes} boxes"
+                ),
+            });
+        }
+        let (k, rel) = b
+            .iter()
+            .zip(window)
+            .map(|(v, w)| v.width() / (w[1] - w[0]))
+            .enumerate()
+            .fold((0, 0.0f64), |a, (k, r)| if r > a.1 { (k, r) } else { a });
+        if rel < 1e-6 {
+            unresolved = true;
+            continue;
+        }
+        let m = 0.5 * (b[k].lo + b[k].hi);
+        let (mut lo, mut hi) = (b.clone(), b);
+        lo[k].hi = m;
+        hi[k].lo = m;
+        stack.push(lo);
+        stack.push(hi);
+    }
+    Ok(if unresolved {
+        KrasovskiiVerdictN {
+            negative_definite: false,
+            counterexample: None,
+            certified: false,
+            boxes,
+            budget_exhausted: false,
+            method: format!("undecided: boxes reached the resolution limit ({boxes} boxes) without a proof or a certified counterexample"),
+        }
+    } else {
+        KrasovskiiVerdictN {
+            negative_definite: true,
+            counterexample: None,
+            certified: true,
+            boxes,
+            budget_exhausted: false,
+            method: format!("J'P + PJ negative definite on the window proved by interval LDL' over {boxes} boxes"),
+        }
+    })
 }
 
 #[cfg(test)]

@@ -8,6 +8,8 @@
 //! | [`definiteness`] | interval $LDL^T$ (proved $P \succ 0$ or not, else undecided); Sylvester's minors $\det P_{1:k,1:k}$ |
 //! | [`vdot()`] | $\dot V = \nabla V\cdot f$ and its sign on a region: certified counterexamples, interval proofs |
 //! | [`krasovskii()`] | $V = f^TPf$: $J^TP + PJ \prec 0$ on a region, proved by interval arithmetic |
+//! | [`krasovskii_n()`] | the same in $n$ dimensions: $J^TP + PJ \prec 0$ on a box, or a certified counterexample |
+//! | [`roa_n()`] | the region-of-attraction estimate for $n \le 4$ states, by best-first interval branch and bound |
 //! | [`roa()`] | the largest $c$ with $\\{V \le c\\} \subset \\{\dot V < 0\\}\cup\\{0\\}$, proved by interval arithmetic |
 
 //!
@@ -31,6 +33,7 @@ pub mod krasovskii;
 pub mod prover;
 pub mod rigor;
 pub mod roa;
+pub mod roa_n;
 pub mod vdot;
 pub mod vdot_n;
 
@@ -38,8 +41,9 @@ pub use certify::{solve_continuous_certified, Certificate, CertifiedSolution};
 pub use definite::{certify_pd, definiteness, Definiteness};
 pub use equation::{solve, solve_continuous, solve_discrete, Kind, LyapunovSolution};
 pub use error::LyapunovError;
-pub use krasovskii::{krasovskii, KrasovskiiVerdict};
+pub use krasovskii::{krasovskii, krasovskii_n, KrasovskiiVerdict, KrasovskiiVerdictN};
 pub use roa::{roa, LimitedBy, RoaEstimate};
+pub use roa_n::{roa_n, QuadraticForm, RoaEstimateN, MAX_ROA_STATES};
 pub use vdot::{check_negative, vdot, vdot_exact, SignCheck};
 pub use vdot_n::{check_negative_n, vdot_exact_n, vdot_n, SignCheckN};
 

@@ -63,7 +63,7 @@ pub struct SignCheckN {
     pub method: String,
 }
 
-fn smooth_n(e: &Expr, nvars: usize) -> bool {
+pub(crate) fn smooth_n(e: &Expr, nvars: usize) -> bool {
     match e {
         Expr::Num(_) | Expr::Var(_) => true,
         Expr::Call(f, a) => !matches!(f, Func::Abs | Func::Sgn | Func::Sat | Func::SatSlope) && smooth_n(a, nvars),
