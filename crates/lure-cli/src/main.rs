@@ -211,10 +211,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Certified region-of-attraction estimate {V <= c} of the origin.
+    /// Certified region-of-attraction estimate {V <= c} of the origin (planar files and n-state
+    /// files with n <= 4), or Krasovskii's test.
     Roa {
-        /// System file (TOML), optionally with `[lyapunov] p = [[..],[..]]`.
+        /// System file (TOML), optionally with `[lyapunov] p = [[..],..]` (n x n).
         file: PathBuf,
+        /// Krasovskii's test instead: V = f'f, J + J' negative definite on the window.
+        #[arg(long)]
+        krasovskii: bool,
         /// Print one JSON object instead of the text report.
         #[arg(long)]
         json: bool,
@@ -291,7 +295,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         }
         Command::Lyap { a, q, json } => lyap::run(&a, q.as_deref(), json),
         Command::Vdot { file, v, json } => vdot::run(&file, &v, json),
-        Command::Roa { file, json } => roa::run(&file, json),
+        Command::Roa { file, krasovskii, json } => roa::run(&file, krasovskii, json),
         Command::Equilibria { file, max_boxes, json } => equilibria::run(&file, max_boxes, json),
         Command::Linearise { file, at, json } => linearise::run(&file, &at, json),
         Command::Sector { file, sector, json, plot } => sector::run(&file, sector.as_deref(), json, plot.as_deref()),

@@ -40,7 +40,9 @@ report!(
     lure::CompensateReport,
     lure::EquilibriaReport,
     lure::LineariseReport,
-    lure::VdotStatesReport
+    lure::VdotStatesReport,
+    lure::RoaStatesReport,
+    lure::KrasovskiiReport
 );
 
 /// Prints `r` on stdout: its JSON object on one line (`--json`), else its text.

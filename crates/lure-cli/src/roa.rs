@@ -1,11 +1,20 @@
-//! `lure roa FILE`.
+//! `lure roa FILE [--krasovskii]`.
 
 use crate::fail::Outcome;
+use lure::io::AnySystem;
 use std::path::Path;
 
-/// Runs `lure roa`.
-pub fn run(file: &Path, as_json: bool) -> Outcome<()> {
-    let sf = lure::io::read_planar(file, "roa")?;
-    let r = lure::roa(&sf)?;
-    crate::output::print(&r, as_json)
+/// Runs `lure roa`: a planar file as before, an n-state file (n <= 4) through the
+/// n-dimensional estimate; with `--krasovskii`, Krasovskii's test on either.
+pub fn run(file: &Path, krasovskii: bool, as_json: bool) -> Outcome<()> {
+    if krasovskii {
+        return match lure::io::read_any_system(file)? {
+            AnySystem::Planar(sf) => crate::output::print(&lure::krasovskii_planar(&sf)?, as_json),
+            AnySystem::States(sf) => crate::output::print(&lure::krasovskii_states(&sf)?, as_json),
+        };
+    }
+    match lure::io::read_any_system(file)? {
+        AnySystem::Planar(sf) => crate::output::print(&lure::roa(&sf)?, as_json),
+        AnySystem::States(sf) => crate::output::print(&lure::roa_states(&sf)?, as_json),
+    }
 }

@@ -1,4 +1,5 @@
-//! Lyapunov-equation benchmarks at n = 10, 50, 200, 500 (figures in docs/PERFORMANCE.md).
+//! Lyapunov-equation benchmarks at n = 10, 50, 200, 500, and the certified region-of-attraction
+//! estimate of a three-state system (figures in docs/PERFORMANCE.md).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use lure_lyapunov::solve_continuous;
@@ -28,5 +29,23 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The three-state cascade of examples/roa-3state.toml (P from A'P + PA = -I, c* = 1.7587).
+fn roa_3state(c: &mut Criterion) {
+    use lure_expr::Function;
+    use lure_lyapunov::roa_n::{roa_n, QuadraticForm, DEFAULT_ROA_BOXES};
+    let vars = ["x1", "x2", "x3"];
+    let f: Vec<Function> =
+        ["-x1 + x2", "-2*x2 + x3", "-x3 + x1^2"].iter().map(|s| Function::parse(s, &vars).unwrap()).collect();
+    let refs: Vec<&Function> = f.iter().collect();
+    let a = DMatrix::from_row_slice(3, 3, &[-1.0, 1.0, 0.0, 0.0, -2.0, 1.0, 0.0, 0.0, -1.0]);
+    let window = [[-3.0, 3.0], [-3.0, 3.0], [-3.0, 5.0]];
+    let mut g = c.benchmark_group("roa");
+    g.sample_size(10);
+    g.bench_function("3state", |b| {
+        b.iter(|| roa_n(&refs, QuadraticForm::Lyapunov(&a), &window, DEFAULT_ROA_BOXES).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, roa_3state);
 criterion_main!(benches);

@@ -272,4 +272,47 @@ mod tests {
         let c = v.counterexample.unwrap();
         assert!(c[0].abs() <= 1.0 && c[1].abs() <= 1.0);
     }
+
+    fn fs(rhs: &[&str]) -> Vec<Function> {
+        let vars = ["x1", "x2", "x3"];
+        rhs.iter().map(|s| Function::parse(s, &vars).unwrap()).collect()
+    }
+
+    #[test]
+    fn three_dimensions() {
+        // f = (-x1 - x1^3 + x2, -x1 - x2 - x2^3 + x3, -x2 - x3 - x3^3): the couplings are
+        // skew, so J + J' = diag(-2 - 6 x1^2, -2 - 6 x2^2, -2 - 6 x3^2), negative definite
+        // everywhere (closed form).
+        let f = fs(&["-x1 - x1^3 + x2", "-x1 - x2 - x2^3 + x3", "-x2 - x3 - x3^3"]);
+        let refs: Vec<&Function> = f.iter().collect();
+        let v = krasovskii_n(&refs, &DMatrix::identity(3, 3), &[[-3.0, 3.0]; 3], 200_000).unwrap();
+        assert!(v.negative_definite && v.certified, "{v:?}");
+        // x3' = -x3 + x3^3 instead: (J + J')_33 = -2 + 6 x3^2 > 0 for |x3| > 1/sqrt 3, so on
+        // [-1, 1]^3 the test fails, and the certified point must have |x3| > 1/sqrt 3 or an
+        // indefinite leading block (here the leading 2x2 block is -2 I: only x3 can fail).
+        let f = fs(&["-x1 - x1^3 + x2", "-x1 - x2 - x2^3", "-x3 + x3^3"]);
+        let refs: Vec<&Function> = f.iter().collect();
+        let v = krasovskii_n(&refs, &DMatrix::identity(3, 3), &[[-1.0, 1.0]; 3], 200_000).unwrap();
+        assert!(!v.negative_definite && v.certified, "{v:?}");
+        let x = v.counterexample.unwrap();
+        assert!(x[2].abs() > 1.0 / 3f64.sqrt(), "{x:?}");
+        // ... but on |x3| <= 1/2 (-2 + 6/4 = -1/2 < 0) it holds.
+        let v =
+            krasovskii_n(&refs, &DMatrix::identity(3, 3), &[[-1.0, 1.0], [-1.0, 1.0], [-0.5, 0.5]], 200_000).unwrap();
+        assert!(v.negative_definite, "{v:?}");
+        // A Hurwitz linear system, f = (-x1 + 3 x2, -x2, -x3) (eigenvalues -1, -1, -1), for
+        // which J + J' = [[-2, 3, 0], [3, -2, 0], [0, 0, -2]] is indefinite (eigenvalue 1):
+        // Krasovskii with P = I fails everywhere; with P solving A'P + PA = -I it holds.
+        let f = fs(&["-x1 + 3*x2", "-x2", "-x3"]);
+        let refs: Vec<&Function> = f.iter().collect();
+        let v = krasovskii_n(&refs, &DMatrix::identity(3, 3), &[[-1.0, 1.0]; 3], 200_000).unwrap();
+        assert!(!v.negative_definite && v.counterexample.is_some(), "{v:?}");
+        // A'P + PA = -I for A = [[-1, 3, 0], [0, -1, 0], [0, 0, -1]]: P = [[1/2, 3/4, 0],
+        // [3/4, 11/4, 0], [0, 0, 1/2]] (solved by hand: p11 = 1/2, -2 p12 + 3 p11 = 0,
+        // -2 p22 + 6 p12 = -1), and J'P + PJ = -I.
+        let p = DMatrix::from_row_slice(3, 3, &[0.5, 0.75, 0.0, 0.75, 2.75, 0.0, 0.0, 0.0, 0.5]);
+        let v = krasovskii_n(&refs, &p, &[[-1.0, 1.0]; 3], 200_000).unwrap();
+        assert!(v.negative_definite && v.certified, "{v:?}");
+        assert!(krasovskii_n(&refs, &DMatrix::identity(2, 2), &[[-1.0, 1.0]; 3], 10).is_err());
+    }
 }

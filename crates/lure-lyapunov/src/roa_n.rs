@@ -422,12 +422,6 @@ pub fn roa_n(
             format!("the region-of-attraction estimate takes 1 to {MAX_ROA_STATES} states (this system has {n})"),
         ));
     }
-    if window.len() != n || window.iter().any(|w| !(w[0].is_finite() && w[1].is_finite() && w[0] < 0.0 && 0.0 < w[1])) {
-        return Err(invalid("window", format!("must be {n} finite ranges [lo, hi] with lo < 0 < hi")));
-    }
-    if max_boxes == 0 {
-        return Err(invalid("max_boxes", "must be positive"));
-    }
     let zero = vec![pt(0.0); n];
     let at0: Vec<Interval> = f.iter().map(|fi| ieval(fi.expr(), &zero)).collect();
     if at0.iter().any(|v| v.is_nan() || v.lo > 0.0 || v.hi < 0.0) {
@@ -439,6 +433,15 @@ pub fn roa_n(
                 vals.join(", ")
             ),
         ));
+    }
+    if window.len() != n || window.iter().any(|w| !(w[0].is_finite() && w[1].is_finite() && w[0] < 0.0 && 0.0 < w[1])) {
+        return Err(invalid(
+            "window",
+            "must be one finite range [lo, hi] with lo < 0 < hi per state (the origin inside)",
+        ));
+    }
+    if max_boxes == 0 {
+        return Err(invalid("max_boxes", "must be positive"));
     }
     let p = form_matrix(form, n)?;
     let prows: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| p[(i, j)]).collect()).collect();
@@ -466,7 +469,7 @@ pub fn roa_n(
     };
     let origin_ok = grad.as_ref().is_some_and(|g| exact_zero(&vd) && g.iter().all(exact_zero));
     let hess: Option<Vec<Expr>> = if origin_ok {
-        let g = grad.as_ref().map(Vec::as_slice).unwrap_or(&[]);
+        let g = grad.as_deref().unwrap_or(&[]);
         Some((0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| deriv(&g[i], j)).collect())
     } else {
         None
@@ -642,7 +645,7 @@ pub fn roa_n(
         Stop::Done if limited_by == LimitedBy::Window => "the whole level set of the window's level proved",
         Stop::Done | Stop::Gap => "the bound met the level of a point where dV/dt >= 0 is proved",
         Stop::Budget => "the budget was spent (a larger budget may give a larger c)",
-        Stop::Resolution => "a box reached the resolution limit",
+        Stop::Resolution => "a box next to {dV/dt >= 0} reached the resolution limit",
         Stop::Origin => "the sign of dV/dt next to the origin could not be decided",
     };
     let method = if c > 0.0 {

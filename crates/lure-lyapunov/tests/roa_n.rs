@@ -146,6 +146,10 @@ fn refusals() {
     // A window that does not hold the origin.
     let e = run(&ball(3), QuadraticForm::Given(&p), &[[0.5, 2.0], [-2.0, 2.0], [-2.0, 2.0]]).unwrap_err();
     assert!(e.to_string().contains("lo < 0 < hi"), "{e}");
+    // The origin outside the window and not an equilibrium: the equilibrium is what is named.
+    let rhs = vec!["1 - x1".to_string()];
+    let e = run(&rhs, QuadraticForm::Given(&DMatrix::identity(1, 1)), &[[0.5, 2.0]]).unwrap_err();
+    assert!(e.to_string().contains("not an equilibrium"), "{e}");
 }
 
 #[test]
@@ -155,4 +159,21 @@ fn a_small_budget_gives_a_smaller_but_proved_level() {
     let est = roa_n(&f.iter().collect::<Vec<_>>(), QuadraticForm::Given(&p), &[[-2.0, 2.0]; 3], 2_000).unwrap();
     assert!(est.budget_exhausted && est.boxes <= 2_000, "{est:?}");
     assert!(est.c <= 1.0, "{est:?}");
+}
+
+#[test]
+fn a_coupled_cascade_against_scipy() {
+    // examples/roa-3state.toml: x1' = -x1 + x2, x2' = -2 x2 + x3, x3' = -x3 + x1^2, with P from
+    // A'P + PA = -I, A = [[-1, 1, 0], [0, -2, 1], [0, 0, -1]]. Reference: SciPy,
+    // solve_continuous_lyapunov for P, then min V s.t. dV/dt = 0, |x| > 0 by SLSQP from 300
+    // random starts (ftol 1e-14): c* = 1.7586915852705343 at x = (1.47696, 0.00260, 0.84644).
+    let rhs = vec!["-x1 + x2".to_string(), "-2*x2 + x3".to_string(), "-x3 + x1^2".to_string()];
+    let a = DMatrix::from_row_slice(3, 3, &[-1.0, 1.0, 0.0, 0.0, -2.0, 1.0, 0.0, 0.0, -1.0]);
+    let est = run(&rhs, QuadraticForm::Lyapunov(&a), &[[-3.0, 3.0], [-3.0, 3.0], [-3.0, 5.0]]).unwrap();
+    assert_relative_eq!(est.p[0][1], 1.0 / 6.0, epsilon = 1e-14);
+    assert_relative_eq!(est.p[2][2], 23.0 / 36.0, epsilon = 1e-14);
+    let c_star = 1.758_691_585_270_534_3;
+    assert!(est.certified && est.limited_by == LimitedBy::Vdot, "{est:?}");
+    // Never above c* (up to the reference's own accuracy), and close to it.
+    assert!(est.c <= c_star * (1.0 + 1e-9) && est.c >= c_star * (1.0 - 1e-3), "{est:?}");
 }

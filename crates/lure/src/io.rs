@@ -1002,6 +1002,8 @@ pub const MAX_EQUILIBRIUM_BOXES: usize = 200_000;
 /// x3 = [-10.0, 50.0]
 /// [equilibria]             # optional: the search's work budget
 /// max_boxes = 50000
+/// [lyapunov]               # optional: P of V = x'Px for lure roa (n x n, by rows)
+/// p = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 /// ```
 ///
 /// A planar file (`[system]` with `x1`, `x2`, `[window]`, `[lyapunov]`) is one too.
@@ -1019,6 +1021,9 @@ pub struct StateSystemFile {
     pub window_sides: Vec<(f64, f64)>,
     /// `[equilibria] max_boxes`, if given.
     pub max_boxes: Option<usize>,
+    /// `[lyapunov] p`, an $n \times n$ matrix by rows (for `lure roa`), if given; its symmetry
+    /// and definiteness are checked where it is used.
+    pub lyapunov_p: Option<Vec<Vec<f64>>>,
     /// The parsed system.
     pub system: lure_system::System,
     /// The window as the equilibrium search takes it.
@@ -1233,12 +1238,16 @@ pub fn state_system_doc(doc: &Table) -> IoResult<StateSystemFile> {
         }
         None => None,
     };
-    if let Some(l) = section(doc, "lyapunov")? {
-        if n != 2 {
-            return Err(field("[lyapunov]", format!("is for planar systems (roa), this file has {n} states")));
+    let lyapunov_p = match section(doc, "lyapunov")? {
+        Some(l) => {
+            check_keys(l, "lyapunov", &["p"])?;
+            match l.get("p") {
+                Some(p) => Some(square_matrix(p, n, "lyapunov.p")?),
+                None => None,
+            }
         }
-        check_keys(l, "lyapunov", &["p"])?;
-    }
+        None => None,
+    };
     let state_refs: Vec<&str> = states.iter().map(String::as_str).collect();
     let output_refs: Vec<&str> = outputs.iter().map(String::as_str).collect();
     let param_refs: Vec<(&str, f64)> = parameters.iter().map(|(k, v)| (k.as_str(), *v)).collect();
@@ -1250,7 +1259,30 @@ pub fn state_system_doc(doc: &Table) -> IoResult<StateSystemFile> {
     })
     .map_err(system_error)?;
     let window = lure_system::Window::new(&window_sides).map_err(system_error)?;
-    Ok(StateSystemFile { states, parameters, inputs, outputs, window_sides, max_boxes, system, window })
+    Ok(StateSystemFile { states, parameters, inputs, outputs, window_sides, max_boxes, lyapunov_p, system, window })
+}
+
+/// An $n \times n$ matrix of finite numbers, by rows (`name` for the messages).
+fn square_matrix(v: &Value, n: usize, name: &str) -> IoResult<Vec<Vec<f64>>> {
+    let bad = || must_be(name, format!("a {n}x{n} matrix [[..], ..] of numbers (one row per state)"));
+    let rows = v.as_array().ok_or_else(bad)?;
+    if rows.len() != n {
+        return Err(bad());
+    }
+    let mut m = vec![vec![0.0; n]; n];
+    for (i, r) in rows.iter().enumerate() {
+        let r = r.as_array().ok_or_else(bad)?;
+        if r.len() != n {
+            return Err(bad());
+        }
+        for (j, x) in r.iter().enumerate() {
+            m[i][j] = x.as_float().or_else(|| x.as_integer().map(|k| k as f64)).ok_or_else(bad)?;
+            if !m[i][j].is_finite() {
+                return Err(IoError::NotFinite { field: format!("{name}[{i}][{j}]") });
+            }
+        }
+    }
+    Ok(m)
 }
 
 fn max_boxes_value(v: &Value, name: &str) -> IoResult<usize> {

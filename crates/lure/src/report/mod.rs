@@ -16,6 +16,7 @@ mod lyap;
 mod lyapunov;
 mod plant;
 mod portrait;
+mod roa_states;
 mod sector;
 mod simulate;
 
@@ -35,5 +36,8 @@ pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
 pub use lyapunov::{roa, vdot, vdot_states, RoaReport, VdotReport, VdotStatesReport, VDOT_N_BOXES};
 pub use plant::{max_frequency, plant, PlantReport};
 pub use portrait::{check_trajectories, portrait, PortraitReport, MAX_TRAJECTORIES};
+pub use roa_states::{
+    krasovskii_planar, krasovskii_states, roa_states, KrasovskiiReport, RoaStatesReport, KRASOVSKII_BOXES, ROA_N_BOXES,
+};
 pub use sector::{absolute_stability, SectorCriteriaReport};
 pub use simulate::{simulate, SimulateReport, MAX_SAMPLES, MAX_SWITCHES};
