@@ -18,22 +18,29 @@
 //! are expanded in interval arithmetic and the lower end of the enclosure is used.
 //!
 //! **The proof** is a best-first interval branch and bound for the minimum of $V$ over
-//! $\\{\dot V \ge 0\\}$ (Hansen & Walster, *Global Optimization Using Interval Analysis*, 2nd
-//! ed., Dekker 2004, ch. 12), in "cube polar" coordinates $x = su$, $s \ge 0$, $u$ on a face
-//! of the unit cube ($u_a = \pm1$, the others in $[-1, 1]$), as [`crate::vdot_n`] does. A box
-//! is *resolved* when $\dot V < 0$ is proved on it (on its part inside the window) by the
-//! direct enclosure, the mean-value form about its centre, or the second-order form
-//! $\dot V(x) = \tfrac12 x^TH(\xi)x$, $\xi \in [0, x]$, valid when $\dot V$ is smooth with
-//! $\dot V(0) = 0$ and $\nabla\dot V(0) = 0$ (checked exactly), the Hessian $H$ enclosed over
-//! the hull of the box and the origin (Moore, Kearfott & Cloud, *Introduction to Interval
-//! Analysis*, SIAM 2009, ch. 6). Unresolved boxes are kept in a queue ordered by the lower
-//! bound $\underline V$ of $V$ on them, and the one with the smallest $\underline V$ is bisected
-//! next. At every moment every point of the window with $\dot V \ge 0$ lies in an unresolved
-//! box, so any $c < \min \underline V$ (and $c \le c_W$) is **proved**; the search stops when
-//! that bound reaches $c_W$, when it is within a relative $5 \cdot 10^{-4}$ of the level of a point
-//! where $\dot V \ge 0$ is proved (an upper bound of $c^*$), when the box budget is spent or when
-//! a box reaches the resolution limit. The $c$ reported is therefore never above $c^*$, and the
-//! certified upper bound, when one was found, brackets it.
+//! $\{\dot V \ge 0\}$ (Hansen & Walster, *Global Optimization Using Interval Analysis*, 2nd
+//! ed., Dekker 2004, ch. 12), in "V-polar" coordinates $x = r\,w(u)$,
+//! $w(u) = u/\sqrt{u^TPu}$, $u$ on a face of the unit cube ($u_a = \pm1$, the other
+//! coordinates $\tau \in [-1, 1]^{n-1}$): every $x \ne 0$ is such a point with
+//! $r = \sqrt{V(x)}$, so on a box $(r, \tau)$ the range of $V$ is exactly $[r_{lo}^2, r_{hi}^2]$,
+//! and $r \le \sqrt{c_W}$ covers the window's largest level set. A box is *resolved* when
+//! $\dot V < 0$ is proved on its part inside the window by the direct enclosure, by the
+//! mean-value form in the parameters, $g(m) + G_r(r - r_m) + \sum_j G_j(\tau_j - m_j)$ with
+//! $G$ the chain-rule enclosures $\partial_r = \nabla\dot V\cdot w$,
+//! $\partial_{\tau_j} = r\,\nabla\dot V\cdot\partial_{\tau_j}w$ (tangentially second order
+//! where $\dot V$ is nearly constant on level sets, which is where the bound is decided), or,
+//! near the origin, by the second-order form $\dot V(x) = \tfrac12 x^TH(\xi)x$,
+//! $\xi \in [0, x]$, valid when $\dot V$ is smooth with $\dot V(0) = 0$ and
+//! $\nabla\dot V(0) = 0$ (checked exactly), $H$ enclosed over the hull of the box and the
+//! origin (Moore, Kearfott & Cloud, *Introduction to Interval Analysis*, SIAM 2009, ch. 6).
+//! Unresolved boxes wait in a queue ordered by $r_{lo}^2$; the first is bisected next, along
+//! the parameter of largest smear $|G|\cdot$width (Kearfott). At every moment every point
+//! of the window with $\dot V \ge 0$ lies in an unresolved box, so any $c < \min r_{lo}^2$
+//! (and $c \le c_W$) is **proved**; the search stops when that bound reaches $c_W$, when it is
+//! within a relative $5 \cdot 10^{-4}$ of the level of a point where $\dot V \ge 0$ is proved
+//! (an upper bound of $c^*$), when the box budget is spent, or when a box reaches the
+//! resolution limit. The $c$ reported is therefore never above $c^*$, whatever the budget, and
+//! the certified upper bound, when one was found, brackets it.
 
 use crate::certify::solve_continuous_certified;
 use crate::definite::certify_pd;
@@ -274,8 +281,8 @@ impl Bnb<'_> {
         let n = self.n;
         let pu: Vec<Interval> =
             (0..n).map(|i| (0..n).fold(pt(0.0), |acc, j| add(acc, mul(pt(self.p[(i, j)]), u[j])))).collect();
-        // q = u'Pu >= lambda_min(P) |u|^2 > 0; the enclosure's lower end is clamped at the
-        // rigorous lower bound of the diagonal-dominance kind only when positive.
+        // q = u'Pu >= lambda_min(P) |u|^2 > 0; a wide box's enclosure may reach 0, and such a
+        // box is only bisected (see `eval`).
         let q = (0..n).fold(pt(0.0), |acc, i| add(acc, mul(u[i], pu[i])));
         let rq = apply(q, Func::Sqrt);
         (u.iter().map(|&uk| div(uk, rq)).collect(), pu, q)
@@ -292,8 +299,13 @@ impl Bnb<'_> {
         }
         c.vlo = sqr(c.s).lo.max(0.0);
         let mut xc = Vec::with_capacity(n);
+        // Whether the box's x-range pokes out of the window (then only the window's part is
+        // examined, and the mean-value form, which needs the derivatives on the whole box, is
+        // not used).
+        let mut clipped = false;
         for (k, wk) in w.iter().enumerate() {
             let x = mul(c.s, *wk);
+            clipped |= x.lo < self.window[k][0] || x.hi > self.window[k][1];
             let (lo, hi) = (x.lo.max(self.window[k][0]), x.hi.min(self.window[k][1]));
             if !(lo <= hi) {
                 return Eval::Resolved;
@@ -322,7 +334,7 @@ impl Bnb<'_> {
                 }
                 return Eval::Open(c);
             }
-            if let Some(g) = &self.grad {
+            if let (Some(g), false) = (&self.grad, clipped) {
                 // Mean-value form in the parameters (r, tau): g(m) + G_r (r - r_m) + sum_j
                 // G_j (tau_j - tau_mj), G the chain-rule enclosures of the partial derivatives
                 // over the cell: d/dr = grad . w, d/dtau_j = r grad . dw/dtau_j with
