@@ -351,9 +351,29 @@ fn bad_inputs_exit_2_with_one_line_naming_the_field() {
         (vec!["linearise".into(), lorenz.into(), "--at".into(), "x1".into()], "--at"),
         (vec!["linearise".into(), "examples/tank-level.toml".into(), "--at".into(), "x1=-1".into()], "--at"),
         (vec!["portrait".into(), lorenz.into()], "portrait needs a planar system (2 states), this file has 3"),
+        // roa takes up to 4 states: the cart-pendulum's origin (upright, with the cart
+        // position's zero eigenvalue) is refused for its linearisation, 5 states for the limit.
+        (vec!["roa".into(), "examples/cart-pendulum.toml".into()], "the origin is not asymptotically stable"),
         (
-            vec!["roa".into(), "examples/cart-pendulum.toml".into()],
-            "roa needs a planar system (2 states), this file has 4",
+            vec![
+                "roa".into(),
+                file("five", "[system]\nx1 = \"-x1\"\nx2 = \"-x2\"\nx3 = \"-x3\"\nx4 = \"-x4\"\nx5 = \"-x5\"\n")
+                    .display()
+                    .to_string(),
+            ],
+            "roa takes at most 4 states (this file has 5)",
+        ),
+        (
+            vec![
+                "roa".into(),
+                file(
+                    "p2",
+                    "[system]\nx1 = \"-x1\"\nx2 = \"-x2\"\nx3 = \"-x3\"\n[lyapunov]\np = [[1.0, 0.0], [0.0, 1.0]]\n",
+                )
+                .display()
+                .to_string(),
+            ],
+            "lyapunov.p",
         ),
         (
             vec!["portrait".into(), "examples/tank-level.toml".into()],

@@ -39,7 +39,7 @@ fn lyapunov_error(e: LyapunovError) -> Error {
 }
 
 /// The region-of-attraction estimate of an $n$-state file ($n \le$
-/// [`MAX_ROA_STATES`]) by [`lure_lyapunov::roa_n`] within [`ROA_N_BOXES`] boxes: $P$ from
+/// [`MAX_ROA_STATES`]) by [`lure_lyapunov::roa_n()`] within [`ROA_N_BOXES`] boxes: $P$ from
 /// `[lyapunov] p`, else from $A^TP + PA = -I$ with $A = \partial f/\partial x(0, u^0)$, the
 /// exact symbolic Jacobian of `lure-system`.
 ///
