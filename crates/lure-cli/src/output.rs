@@ -42,7 +42,9 @@ report!(
     lure::ScheduleReport,
     lure::EquilibriaReport,
     lure::LineariseReport,
-    lure::VdotStatesReport
+    lure::VdotStatesReport,
+    lure::RoaStatesReport,
+    lure::KrasovskiiReport
 );
 
 /// Prints `r` on stdout: its JSON object on one line (`--json`), else its text.
