@@ -2,8 +2,10 @@
 //! `cargo xtask regen --check` fails (exit 1) when any committed file differs from what the
 //! generators produce now. `regen` also rewrites the insta snapshots of the text reports and
 //! figure data (the snapshot tests themselves check them, with `INSTA_UPDATE=no` in CI).
+//! `cargo xtask process-timings` times the `lure` binary on every example (see `process`).
 
 mod generate;
+mod process;
 mod timings;
 
 use anyhow::{bail, Context, Result};
@@ -70,6 +72,7 @@ fn main() -> Result<()> {
             Ok(())
         }
         Some("timings") => timings::run(),
+        Some("process-timings") => process::run(&root(), &args[1..]),
         Some("bench") => {
             // Every criterion bench of the workspace (extra arguments go to criterion, e.g. a
             // filter: `cargo xtask bench -- lyapunov`).
@@ -85,7 +88,9 @@ fn main() -> Result<()> {
             }
             Ok(())
         }
-        _ => bail!("usage: cargo xtask regen [--check] | cargo xtask bench [-- FILTER] | cargo run --release -p xtask -- timings"),
+        _ => bail!(
+            "usage: cargo xtask regen [--check] | cargo xtask bench [-- FILTER] | cargo run --release -p xtask -- timings | cargo xtask process-timings [--reps N] [--no-build] [--write]"
+        ),
     }
 }
 

@@ -309,7 +309,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
 const WORK_STACK_BYTES: usize = 64 << 20;
 
 /// One line on stderr and exit 1 for an output that cannot be written.
-fn output_failure(what: &str) -> ! {
+pub(crate) fn output_failure(what: &str) -> ! {
     eprintln!("lure: cannot write the output to stdout: {what}");
     std::process::exit(1)
 }

@@ -44,11 +44,23 @@ report!(
 );
 
 /// Prints `r` on stdout: its JSON object on one line (`--json`), else its text.
+///
+/// The report is written through a 64 KiB buffer on the locked stdout: the line-buffered
+/// `print!` issued one `write` per line (10 000 for `lure df` of 10⁴ amplitudes). A closed
+/// pipe ends the program quietly, any other failure to write is exit 1 with one line, as for
+/// the panic of `print!` (see `main`).
 pub fn print(r: &impl Report, as_json: bool) -> Outcome<()> {
-    if as_json {
-        println!("{}", r.json()?);
-    } else {
-        print!("{r}");
+    let json = if as_json { Some(r.json()?) } else { None };
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let written = match &json {
+        Some(v) => serde_json::to_writer(&mut out, v).map_err(std::io::Error::from).and_then(|()| out.write_all(b"\n")),
+        None => write!(out, "{r}"),
+    };
+    if let Err(e) = written.and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        crate::output_failure(&e.to_string());
     }
     Ok(())
 }

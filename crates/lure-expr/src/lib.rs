@@ -137,6 +137,7 @@ impl Func {
     }
 
     /// Applies the function to a number.
+    #[inline]
     pub fn apply(self, x: f64) -> f64 {
         match self {
             Func::Sin => x.sin(),
@@ -215,17 +216,48 @@ pub struct Function {
     program: Program,
 }
 
-/// One instruction of a compiled expression (postfix, evaluated on a small stack).
+/// A binary operation of a compiled expression.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Op {
-    Num(f64),
-    Var(usize),
-    Neg,
+enum Bin {
     Add,
     Sub,
     Mul,
     Div,
     Pow,
+}
+
+impl Bin {
+    #[inline(always)]
+    fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Bin::Add => a + b,
+            Bin::Sub => a - b,
+            Bin::Mul => a * b,
+            Bin::Div => a / b,
+            Bin::Pow => pow(a, b),
+        }
+    }
+}
+
+/// One instruction of a compiled expression: postfix, evaluated on a small stack whose top is
+/// held in a register. A number or a variable that is an operand of a binary operation is
+/// folded into it (`BinNum`, `NumBin`, `BinVar`, `VarBin`), which leaves the operation, its
+/// operands and their order unchanged, so that the value is the tree's to the bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
+    Num(f64),
+    Var(usize),
+    Neg,
+    /// top = below ∘ top
+    Bin(Bin),
+    /// top = top ∘ c
+    BinNum(Bin, f64),
+    /// top = c ∘ top
+    NumBin(f64, Bin),
+    /// top = top ∘ x_i
+    BinVar(Bin, usize),
+    /// top = x_i ∘ top
+    VarBin(usize, Bin),
     PowI(i32),
     Call(Func),
 }
@@ -242,6 +274,18 @@ const STACK: usize = 32;
 
 impl Program {
     fn compile(e: &Expr) -> Program {
+        /// A leaf operand that folds into the operation using it.
+        enum Leaf {
+            Num(f64),
+            Var(usize),
+        }
+        fn leaf(e: &Expr) -> Option<Leaf> {
+            match e {
+                Expr::Num(v) => Some(Leaf::Num(*v)),
+                Expr::Var(i) => Some(Leaf::Var(*i)),
+                _ => None,
+            }
+        }
         fn go(e: &Expr, ops: &mut Vec<Op>) -> usize {
             match e {
                 Expr::Num(v) => {
@@ -270,16 +314,40 @@ impl Program {
                     d
                 }
                 Expr::Add(a, c) | Expr::Sub(a, c) | Expr::Mul(a, c) | Expr::Div(a, c) | Expr::Pow(a, c) => {
-                    let da = go(a, ops);
-                    let dc = go(c, ops);
-                    ops.push(match e {
-                        Expr::Add(..) => Op::Add,
-                        Expr::Sub(..) => Op::Sub,
-                        Expr::Mul(..) => Op::Mul,
-                        Expr::Div(..) => Op::Div,
-                        _ => Op::Pow,
-                    });
-                    da.max(dc + 1)
+                    let bin = match e {
+                        Expr::Add(..) => Bin::Add,
+                        Expr::Sub(..) => Bin::Sub,
+                        Expr::Mul(..) => Bin::Mul,
+                        Expr::Div(..) => Bin::Div,
+                        _ => Bin::Pow,
+                    };
+                    // A leaf on the right folds into the operation; a leaf on the left too,
+                    // once the right operand is on the stack (the order of the operands is
+                    // kept: `NumBin` computes c ∘ top).
+                    match (leaf(a), leaf(c)) {
+                        (_, Some(r)) => {
+                            let d = go(a, ops);
+                            ops.push(match r {
+                                Leaf::Num(v) => Op::BinNum(bin, v),
+                                Leaf::Var(i) => Op::BinVar(bin, i),
+                            });
+                            d
+                        }
+                        (Some(l), None) => {
+                            let d = go(c, ops);
+                            ops.push(match l {
+                                Leaf::Num(v) => Op::NumBin(v, bin),
+                                Leaf::Var(i) => Op::VarBin(i, bin),
+                            });
+                            d
+                        }
+                        (None, None) => {
+                            let da = go(a, ops);
+                            let dc = go(c, ops);
+                            ops.push(Op::Bin(bin));
+                            da.max(dc + 1)
+                        }
+                    }
                 }
             }
         }
@@ -290,35 +358,38 @@ impl Program {
 
     #[inline]
     fn eval(&self, x: &[f64]) -> f64 {
-        let mut st = [0.0f64; STACK];
+        let var = |i: usize| x.get(i).copied().unwrap_or(0.0);
+        // The top of the stack lives in `top`; `st[..sp]` holds the rest (its first slot the
+        // initial, unused `top`).
+        let mut st = [0.0f64; STACK + 1];
         let mut sp = 0usize;
+        let mut top = 0.0f64;
         for op in &self.ops {
             match *op {
                 Op::Num(v) => {
-                    st[sp] = v;
+                    st[sp] = top;
                     sp += 1;
+                    top = v;
                 }
                 Op::Var(i) => {
-                    st[sp] = x.get(i).copied().unwrap_or(0.0);
+                    st[sp] = top;
                     sp += 1;
+                    top = var(i);
                 }
-                Op::Neg => st[sp - 1] = -st[sp - 1],
-                Op::Call(f) => st[sp - 1] = f.apply(st[sp - 1]),
-                Op::PowI(n) => st[sp - 1] = st[sp - 1].powi(n),
-                Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Pow => {
+                Op::Neg => top = -top,
+                Op::Call(f) => top = f.apply(top),
+                Op::PowI(n) => top = top.powi(n),
+                Op::Bin(b) => {
                     sp -= 1;
-                    let (a, b) = (st[sp - 1], st[sp]);
-                    st[sp - 1] = match op {
-                        Op::Add => a + b,
-                        Op::Sub => a - b,
-                        Op::Mul => a * b,
-                        Op::Div => a / b,
-                        _ => pow(a, b),
-                    };
+                    top = b.apply(st[sp], top);
                 }
+                Op::BinNum(b, c) => top = b.apply(top, c),
+                Op::NumBin(c, b) => top = b.apply(c, top),
+                Op::BinVar(b, i) => top = b.apply(top, var(i)),
+                Op::VarBin(i, b) => top = b.apply(var(i), top),
             }
         }
-        st[0]
+        top
     }
 }
 
@@ -927,6 +998,70 @@ mod tests {
         // Deep nesting beyond the fast stack falls back to the tree.
         let deep = format!("{}x1{}", "(1+".repeat(60), ")".repeat(60));
         assert_eq!(f(&deep).eval(&[1.0]), 61.0);
+    }
+
+    /// The compiled program against the tree walk on 3 000 random trees (every operation,
+    /// function and operand kind, leaves on either side of every operation), at 20 points
+    /// each: the same bits, or NaN for both.
+    #[test]
+    fn compiled_programs_are_bit_identical_to_the_tree_on_random_trees() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        fn tree(next: &mut dyn FnMut() -> u64, depth: usize) -> Expr {
+            let r = next();
+            if depth == 0 || r % 7 == 0 {
+                return match r % 3 {
+                    0 => Expr::Num([0.25, -1.5, 2.0, 3.0, 0.1, -0.75][(r >> 8) as usize % 6]),
+                    _ => Expr::Var((r >> 8) as usize % 3),
+                };
+            }
+            let a = b(tree(next, depth - 1));
+            match (r >> 4) % 8 {
+                0 => Expr::Neg(a),
+                1 => Expr::Call(
+                    [
+                        Func::Sin,
+                        Func::Cos,
+                        Func::Tan,
+                        Func::Exp,
+                        Func::Ln,
+                        Func::Sqrt,
+                        Func::Abs,
+                        Func::Sgn,
+                        Func::Sat,
+                        Func::SatSlope,
+                    ][(r >> 8) as usize % 10],
+                    a,
+                ),
+                k => {
+                    let c = b(tree(next, depth - 1));
+                    match k {
+                        2 => Expr::Add(a, c),
+                        3 => Expr::Sub(a, c),
+                        4 | 7 => Expr::Mul(a, c),
+                        5 => Expr::Div(a, c),
+                        _ => Expr::Pow(a, c),
+                    }
+                }
+            }
+        }
+        for _ in 0..3000 {
+            let e = tree(&mut next, 6);
+            let g = Function::from_expr(e.clone(), &["x1", "x2", "t"]);
+            for _ in 0..20 {
+                let mut p = [0.0; 3];
+                for v in p.iter_mut() {
+                    *v = ((next() >> 11) as f64 / (1u64 << 53) as f64) * 6.0 - 3.0;
+                }
+                let (a, t) = (g.eval(&p), e.eval(&p));
+                assert!(a.to_bits() == t.to_bits() || (a.is_nan() && t.is_nan()), "{g} at {p:?}: {a} vs {t}");
+            }
+        }
     }
 
     #[test]

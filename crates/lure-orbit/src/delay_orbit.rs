@@ -171,14 +171,9 @@ pub fn delayed_orbit(
 /// How many times $e(t)$ crosses `level` over one `period`, counted on `grid` samples (at
 /// least 2).
 pub(crate) fn crossings_per_period(e: impl Fn(f64) -> f64, period: f64, level: f64, grid: usize) -> usize {
-    (0..grid)
-        .filter(|&k| {
-            let a = e(period * k as f64 / grid as f64) - level;
-            let b = e(period * (k + 1) as f64 / grid as f64) - level;
-            (a < 0.0) != (b < 0.0)
-        })
-        .count()
-        .max(2)
+    // Each sample once (the end of one interval is the start of the next).
+    let samples: Vec<f64> = (0..=grid).map(|k| e(period * k as f64 / grid as f64) - level).collect();
+    samples.windows(2).filter(|ab| (ab[0] < 0.0) != (ab[1] < 0.0)).count().max(2)
 }
 
 /// Whether a periodic orbit of a delay loop of period `period` (and amplitude `amplitude`)

@@ -118,6 +118,44 @@ fn eval(basis: Basis, c: &[Complex64], theta: f64) -> (f64, f64) {
     (v, dv)
 }
 
+/// $e(\theta)$ alone, at `P` angles at once: for each angle the operations of [`eval`] that
+/// give its value, in the same order (so the same bits), the angles interleaved so that
+/// their recurrences overlap instead of waiting on each other.
+#[inline]
+fn values<const P: usize>(basis: Basis, c: &[Complex64], theta: [f64; P]) -> [f64; P] {
+    let z: [Complex64; P] = theta.map(|t| Complex64::from_polar(1.0, t));
+    let (mut w, step, skip) = match basis {
+        Basis::Odd => (z, z.map(|z| z * z), 0),
+        Basis::All => (z, z, 1),
+    };
+    let mut v = [if skip == 1 { 0.5 * c.first().map_or(0.0, |c0| c0.re) } else { 0.0 }; P];
+    for cj in c.iter().skip(skip) {
+        for p in 0..P {
+            v[p] += (cj * w[p]).re;
+            w[p] *= step[p];
+        }
+    }
+    v
+}
+
+/// $e(\theta)$ alone: [`eval`]'s first value.
+#[inline]
+fn value(basis: Basis, c: &[Complex64], theta: f64) -> f64 {
+    values(basis, c, [theta])[0]
+}
+
+/// $e$ at every angle of `theta`, eight at a time ([`values`]).
+fn values_at(basis: Basis, c: &[Complex64], theta: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(theta.len());
+    let mut chunks = theta.chunks_exact(8);
+    for ch in &mut chunks {
+        let t: [f64; 8] = std::array::from_fn(|i| ch[i]);
+        out.extend_from_slice(&values(basis, c, t));
+    }
+    out.extend(chunks.remainder().iter().map(|&t| value(basis, c, t)));
+    out
+}
+
 /// The Galerkin data of $u = f(e(\theta))$: the coefficients $U_k$ (odd $k < 2H$), the
 /// coefficients $F_p$ (even $p < 4H$) of the local gain $\partial u/\partial e$, and for
 /// backlash the hold term (the held output depends on $e$ at its maximum $\theta_M$):
@@ -263,7 +301,7 @@ fn memoryless_coefficients(
     // Cut points: the uniform grid plus every breakpoint crossing.
     let mut cuts: Vec<f64> = (0..=m).map(|i| span * i as f64 / m as f64).collect();
     let mut jumps: Vec<(f64, f64)> = Vec::new();
-    let vals: Vec<f64> = cuts.iter().map(|&t| eval(basis, c, t).0).collect();
+    let vals: Vec<f64> = values_at(basis, c, &cuts);
     for &b in bps {
         for i in 0..m {
             let (fa, fb) = (vals[i] - b, vals[i + 1] - b);
@@ -274,7 +312,7 @@ fn memoryless_coefficients(
                     if mid <= lo || mid >= hi {
                         break;
                     }
-                    if ((eval(basis, c, mid).0 - b) < 0.0) == (fa < 0.0) {
+                    if ((value(basis, c, mid) - b) < 0.0) == (fa < 0.0) {
                         lo = mid;
                     } else {
                         hi = mid;
@@ -296,27 +334,38 @@ fn memoryless_coefficients(
         if !(b > a) {
             continue;
         }
-        let at = eval(basis, c, 0.5 * (a + b)).0;
+        let at = value(basis, c, 0.5 * (a + b));
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        for (x, wt) in GL8 {
-            let th = mid + half * x;
-            let ev = eval(basis, c, th).0;
-            let fv = el.branch(at, ev);
-            let step = 1e-6 * (1.0 + ev.abs());
-            let dfv = (el.branch(at, ev + step) - el.branch(at, ev - step)) / (2.0 * step);
-            let q = factor * wt * half;
-            let zi = Complex64::from_polar(1.0, -th);
-            let zstep = if basis == Basis::Odd { zi * zi } else { zi };
-            let mut r = if ustart == 1 { zi } else { Complex64::new(1.0, 0.0) };
-            for uk in u.iter_mut() {
-                *uk += r * (q * fv);
-                r *= zstep;
+        // The eight nodes together: each coefficient receives the nodes' terms in node order,
+        // each node's powers are the same recurrence, so the sums are those of a loop over
+        // the nodes one by one, to the bit.
+        let th: [f64; 8] = GL8.map(|(x, _)| mid + half * x);
+        let ev = values(basis, c, th);
+        let mut uq = [0.0; 8];
+        let mut dq = [0.0; 8];
+        for i in 0..8 {
+            let fv = el.branch(at, ev[i]);
+            let step = 1e-6 * (1.0 + ev[i].abs());
+            let dfv = (el.branch(at, ev[i] + step) - el.branch(at, ev[i] - step)) / (2.0 * step);
+            let q = factor * GL8[i].1 * half;
+            uq[i] = q * fv;
+            dq[i] = q * dfv;
+        }
+        let zi: [Complex64; 8] = th.map(|t| Complex64::from_polar(1.0, -t));
+        let zstep = if basis == Basis::Odd { zi.map(|z| z * z) } else { zi };
+        let mut r = if ustart == 1 { zi } else { [Complex64::new(1.0, 0.0); 8] };
+        for uk in u.iter_mut() {
+            for i in 0..8 {
+                *uk += r[i] * uq[i];
+                r[i] *= zstep[i];
             }
-            let zp = Complex64::from_polar(1.0, -(pstep as f64) * th);
-            let mut r = Complex64::new(1.0, 0.0);
-            for fk in fp.iter_mut().step_by(pstep) {
-                *fk += r * (q * dfv);
-                r *= zp;
+        }
+        let zp: [Complex64; 8] = th.map(|t| Complex64::from_polar(1.0, -(pstep as f64) * t));
+        let mut r = [Complex64::new(1.0, 0.0); 8];
+        for fk in fp.iter_mut().step_by(pstep) {
+            for i in 0..8 {
+                *fk += r[i] * dq[i];
+                r[i] *= zp[i];
             }
         }
     }
@@ -381,13 +430,14 @@ fn unknowns(basis: Basis, h: usize) -> Vec<Var> {
 /// Newton's method on $R_k = E_k + G(jk\omega)U_k$ (for $k = 0$ with an integrating plant:
 /// $R_0 = U_0$, the input's mean must vanish) at the harmonics of `c` from `c` and `w`; at most
 /// `max_steps` steps, each halved (at most 12 times) until $\\|R\\|$ decreases. Returns the
-/// coefficients, the frequency and the final $\\|R\\|_\infty$.
+/// coefficients, the frequency, the final $\\|R\\|_\infty$ and the coefficients $U_k$ of the
+/// element's output on the final waveform (which [`plant_state_from`] needs).
 fn newton(
     basis: Basis,
     (g, el, bps): (&Tf, &Element, &[f64]),
     (mut c, mut w): (Vec<Complex64>, f64),
     max_steps: usize,
-) -> Option<(Vec<Complex64>, f64, f64)> {
+) -> Option<(Vec<Complex64>, f64, f64, Vec<Complex64>)> {
     let h = c.len();
     let first = basis.first();
     let g0 = g.freq(0.0);
@@ -409,7 +459,8 @@ fn newton(
     for _ in 0..max_steps {
         let scale = c[first].re.abs().max(f64::MIN_POSITIVE);
         if norm(&r) <= 1e-13 * scale {
-            return Some((c, w, norm(&r)));
+            let fin = norm(&r);
+            return Some((c, w, fin, co.u));
         }
         let Coeffs { u, fp, hold } = &co;
         let mut jac = DMatrix::<f64>::zeros(n, n);
@@ -498,7 +549,7 @@ fn newton(
     }
     let scale = c[first].re.abs().max(f64::MIN_POSITIVE);
     let fin = norm(&r);
-    (fin <= 1e-10 * scale).then_some((c, w, fin))
+    (fin <= 1e-10 * scale).then_some((c, w, fin, co.u))
 }
 
 /// Half peak-to-peak of $e(\theta)$: the largest and smallest of 16 samples per harmonic
@@ -506,10 +557,12 @@ fn newton(
 fn peak(basis: Basis, c: &[Complex64]) -> f64 {
     let n = 32 * c.len().max(8);
     let two_pi = 2.0 * std::f64::consts::PI;
+    let thetas: Vec<f64> = (0..n).map(|i| two_pi * i as f64 / n as f64).collect();
+    let samples = values_at(basis, c, &thetas);
     let extreme = |sign: f64| -> f64 {
         let (mut imax, mut vmax) = (0usize, f64::NEG_INFINITY);
-        for i in 0..n {
-            let v = sign * eval(basis, c, two_pi * i as f64 / n as f64).0;
+        for (i, e) in samples.iter().enumerate() {
+            let v = sign * e;
             if v > vmax {
                 (imax, vmax) = (i, v);
             }
@@ -518,13 +571,14 @@ fn peak(basis: Basis, c: &[Complex64]) -> f64 {
         let gr = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..80 {
             let (p, q) = (b - gr * (b - a), a + gr * (b - a));
-            if sign * eval(basis, c, p).0 > sign * eval(basis, c, q).0 {
+            let [ep, eq] = values(basis, c, [p, q]);
+            if sign * ep > sign * eq {
                 b = q;
             } else {
                 a = p;
             }
         }
-        vmax.max(sign * eval(basis, c, 0.5 * (a + b)).0)
+        vmax.max(sign * value(basis, c, 0.5 * (a + b)))
     };
     0.5 * (extreme(1.0) + extreme(-1.0))
 }
@@ -575,32 +629,34 @@ pub fn harmonic_balance_biased(
     let mut last_amp = f64::NAN;
     let mut newton_residual = f64::NAN;
     let mut result = None;
+    // The output's coefficients on the last waveform (Newton's last residual computed them;
+    // the plant state below needs the same numbers).
+    let mut u = Vec::new();
     for h in [16usize, 32, 64, 128] {
         c.resize(h, Complex64::new(0.0, 0.0));
         // From the prediction: up to 40 steps; from the balance at half as many harmonics, the
         // new ones small, Newton converges in a few.
         let max_steps = if h == 16 { 40 } else { 10 };
-        let Some((cn, wn, r)) = newton(basis, (g, el, &bps), (c.clone(), w), max_steps) else { return Ok(None) };
-        (c, w, newton_residual) = (cn, wn, r);
+        let Some((cn, wn, r, un)) = newton(basis, (g, el, &bps), (c.clone(), w), max_steps) else { return Ok(None) };
+        (c, w, newton_residual, u) = (cn, wn, r, un);
         let amp = peak(basis, &c);
         let change = ((amp - last_amp) / amp).abs();
-        result = Some((h, change));
+        result = Some((h, change, amp));
         if change < 1e-9 {
             break;
         }
         last_amp = amp;
     }
-    let Some((harmonics, truncation)) = result else { return Ok(None) };
+    let Some((harmonics, truncation, amplitude)) = result else { return Ok(None) };
     // The same oscillation as predicted (a delay loop has many balances).
     if (w / frequency - 1.0).abs() > 0.5 {
         return Ok(None);
     }
-    let amplitude = peak(basis, &c);
-    let (deviation, stable) = check_by_simulation(basis, (g, el, &bps), &c, w, amplitude)?;
+    let x0 = plant_state_from(basis, g, &c, w, &u)?;
+    let (deviation, stable) = check_by_simulation(basis, (g, el, &bps), &c, w, amplitude, &x0)?;
     if !(deviation <= 0.01) {
         return Ok(None);
     }
-    let x0 = plant_state(basis, (g, el, &bps), &c, w)?;
     Ok(Some(BalancedOrbit {
         orbit: PeriodicOrbit {
             period: 2.0 * std::f64::consts::PI / w,
@@ -646,7 +702,7 @@ pub(crate) fn balance_state(
     for h in [16usize, 32] {
         c.resize(h, Complex64::new(0.0, 0.0));
         let steps = if h == 16 { 40 } else { 10 };
-        let Some((cn, wn, _)) = newton(basis, (g, el, &bps), (c.clone(), w), steps) else { return Ok(None) };
+        let Some((cn, wn, _, _)) = newton(basis, (g, el, &bps), (c.clone(), w), steps) else { return Ok(None) };
         (c, w) = (cn, wn);
     }
     if (w / frequency - 1.0).abs() > 0.5 {
@@ -662,14 +718,16 @@ pub(crate) fn balance_state(
         tm + std::f64::consts::PI
     } else {
         let mut best: Option<f64> = None;
+        let thetas: Vec<f64> = (0..=n).map(|i| two_pi * i as f64 / n as f64).collect();
+        let samples = values_at(basis, &c, &thetas);
         for i in 0..n {
-            let (t0, t1) = (two_pi * i as f64 / n as f64, two_pi * (i + 1) as f64 / n as f64);
-            let (v0, v1) = (eval(basis, &c, t0).0 - level, eval(basis, &c, t1).0 - level);
+            let (t0, t1) = (thetas[i], thetas[i + 1]);
+            let (v0, v1) = (samples[i] - level, samples[i + 1] - level);
             if v0 < 0.0 && v1 >= 0.0 {
                 let (mut a, mut b) = (t0, t1);
                 for _ in 0..80 {
                     let m = 0.5 * (a + b);
-                    if eval(basis, &c, m).0 - level < 0.0 {
+                    if value(basis, &c, m) - level < 0.0 {
                         a = m;
                     } else {
                         b = m;
@@ -707,11 +765,17 @@ fn plant_state(
     c: &[Complex64],
     w: f64,
 ) -> Result<Vec<f64>, OrbitError> {
-    let ss = lure_sim::strictly_proper_part(g)?.to_state_space()?;
-    let n = ss.order();
     let Some(Coeffs { u, .. }) = coefficients(basis, el, bps, c) else {
         return Err(NotComputed::WaveformNotFollowed.into());
     };
+    plant_state_from(basis, g, c, w, &u)
+}
+
+/// [`plant_state`] from the element's output coefficients `u` on the waveform `c` (as
+/// [`coefficients`] gives them).
+fn plant_state_from(basis: Basis, g: &Tf, c: &[Complex64], w: f64, u: &[Complex64]) -> Result<Vec<f64>, OrbitError> {
+    let ss = lure_sim::strictly_proper_part(g)?.to_state_space()?;
+    let n = ss.order();
     let a = ss.a.map(|v| Complex64::new(v, 0.0));
     let b = ss.b.map(|v| Complex64::new(v, 0.0));
     let mut x = vec![0.0; n];
@@ -763,11 +827,10 @@ fn setup(el: &Element, size: f64) -> Result<(Basis, Vec<f64>), OrbitError> {
 
 /// The waveform as the past of a run in time $s$: $e(\omega s)$, or $\dot e = \omega e'(\omega s)$.
 fn waveform_past(basis: Basis, c: &[Complex64], w: f64, s: f64, rate: bool) -> f64 {
-    let (v, dv) = eval(basis, c, w * s);
     if rate {
-        w * dv
+        w * eval(basis, c, w * s).1
     } else {
-        v
+        value(basis, c, w * s)
     }
 }
 
@@ -781,30 +844,36 @@ struct OrbitStart {
     level: f64,
 }
 
-/// The plant state at 0, the breakpoint crossings of the past (memoryless elements), the
-/// element's state and switches there (backlash) and the mean level of the waveform `c`.
+/// The plant state at 0 (`x0`, or [`plant_state`] when not given), the breakpoint crossings of
+/// the past (memoryless elements), the element's state and switches there (backlash) and the
+/// mean level of the waveform `c`.
 fn orbit_start(
     basis: Basis,
     (g, el, bps): (&Tf, &Element, &[f64]),
     c: &[Complex64],
     w: f64,
+    x0: Option<&[f64]>,
 ) -> Result<OrbitStart, OrbitError> {
     let l = g.delay();
-    let past = |s: f64| eval(basis, c, w * s).0;
+    let past = |s: f64| value(basis, c, w * s);
     // Breakpoint crossings of the past over (-L, 0), on a fine grid then bisection. The past is
     // periodic: one period (or the whole of (-L, 0) if shorter) is scanned and its crossings
     // repeated every period.
     let mut crossings = Vec::new();
-    if l > 0.0 {
+    if l > 0.0 && !bps.is_empty() {
         let period = std::f64::consts::TAU / w;
         let span = period.min(l);
         let steps = ((span * w / std::f64::consts::PI) * 64.0 * c.len() as f64).ceil().min(1e6) as usize;
+        // The samples of the past, shared by every breakpoint.
+        let times: Vec<f64> =
+            (0..=steps).map(|i| if i == 0 { -l } else { -l + span * i as f64 / steps as f64 }).collect();
+        let thetas: Vec<f64> = times.iter().map(|s| w * s).collect();
+        let grid: Vec<(f64, f64)> = times.into_iter().zip(values_at(basis, c, &thetas)).collect();
         for &b in bps {
             let mut first = Vec::new();
-            let mut prev = (-l, past(-l) - b);
-            for i in 1..=steps {
-                let s = -l + span * i as f64 / steps as f64;
-                let v = past(s) - b;
+            let mut prev = (-l, grid[0].1 - b);
+            for &(s, ps) in &grid[1..] {
+                let v = ps - b;
                 if (prev.1 < 0.0) != (v < 0.0) {
                     let (mut lo, mut hi) = (prev.0, s);
                     for _ in 0..60 {
@@ -825,7 +894,10 @@ fn orbit_start(
             }
         }
     }
-    let x0 = plant_state(basis, (g, el, bps), c, w)?;
+    let x0 = match x0 {
+        Some(x) => x.to_vec(),
+        None => plant_state(basis, (g, el, bps), c, w)?,
+    };
     let (state, switches) = match *el {
         Element::Backlash { slope, gap } => backlash_past(slope, gap, c, w, l)?,
         _ => (State::Memoryless, Vec::new()),
@@ -856,13 +928,13 @@ pub fn run_from_balance(
     let c: Vec<Complex64> = b.coefficients.iter().map(|v| v * scale).collect();
     let w = b.orbit.frequency;
     let past = |s: f64, rate: bool| waveform_past(basis, &c, w, s, rate);
-    let OrbitStart { x0, crossings, state, switches, level } = orbit_start(basis, (g, el, &bps), &c, w)?;
+    let OrbitStart { x0, crossings, state, switches, level } = orbit_start(basis, (g, el, &bps), &c, w, None)?;
     let start = Start { x0, past: &past, state, switches, crossings, level };
     Ok(run_delayed_from(g, el, (0.0, Some(&start)), (t_end, dt), f64::INFINITY)?.trace)
 }
 
 /// Runs the loop by the method of steps from the orbit's past (its waveform over $[-L, 0]$,
-/// the plant state from [`plant_state`]) and returns the largest deviation of $e$ from the
+/// the plant state `x0` from [`plant_state`]) and returns the largest deviation of $e$ from the
 /// waveform over the first period (relative to the amplitude) and whether the orbit attracts
 /// (from a start perturbed by $10^{-7}$, by [`attracts`]).
 fn check_by_simulation(
@@ -871,12 +943,14 @@ fn check_by_simulation(
     c: &[Complex64],
     w: f64,
     amplitude: f64,
+    x0: &[f64],
 ) -> Result<(f64, bool), OrbitError> {
     let past = |s: f64, rate: bool| waveform_past(basis, c, w, s, rate);
-    let OrbitStart { x0: x_orbit, crossings, state, switches, level } = orbit_start(basis, (g, el, bps), c, w)?;
+    let OrbitStart { x0: x_orbit, crossings, state, switches, level } =
+        orbit_start(basis, (g, el, bps), c, w, Some(x0))?;
     let period = 2.0 * std::f64::consts::PI / w;
     // Crossings of the mean level, per period, counted on the waveform.
-    let per_period = crossings_per_period(|t| eval(basis, c, w * t).0, period, level, 64 * c.len());
+    let per_period = crossings_per_period(|t| value(basis, c, w * t), period, level, 64 * c.len());
     // The first period, unperturbed: the deviation from the waveform.
     let exact = Start { x0: x_orbit, past: &past, state, switches, crossings, level };
     let run = match run_delayed_from(g, el, (0.0, Some(&exact)), (period, period / 400.0), 1e3 * (1.0 + amplitude)) {
@@ -937,7 +1011,7 @@ mod tests {
         let el = Element::saturation(1.0, 1.0).unwrap();
         let (basis, bps) = setup(&el, 1.5).unwrap();
         let c = vec![Complex64::new(1.5, 0.0), Complex64::from_polar(0.3, 0.7), Complex64::from_polar(0.1, -1.1)];
-        let start = orbit_start(basis, (&g, &el, &bps), &c, w).unwrap();
+        let start = orbit_start(basis, (&g, &el, &bps), &c, w, None).unwrap();
         let mut brute = Vec::new();
         let steps = 2_000_000;
         for &b in &bps {

@@ -162,27 +162,43 @@ impl fmt::Display for DfReport {
                     "phase (deg)",
                     if with_mean { format!("  {:>14}", "mean output") } else { String::new() }
                 )?;
+                // One line per amplitude, written straight into the formatter (the same text
+                // as padding `fmt_num`'s and `fmt_complex`'s strings, without allocating them).
+                let num14 = |f: &mut fmt::Formatter<'_>, x: f64| {
+                    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+                        write!(f, "{x:>14.9}")
+                    } else {
+                        write!(f, "{x:>14.9e}")
+                    }
+                };
                 for p in points {
                     let n = p.n;
                     // Values of any magnitude keep their significant digits (N of a saturation
                     // at A = 1e155 is 1.27e-155, not 0.000000).
                     let m = n.re.abs().max(n.im.abs());
-                    let n_text = if m == 0.0 || (1e-3..1e6).contains(&m) {
-                        fmt_complex(n)
+                    f.write_str("  ")?;
+                    num14(f, p.amplitude)?;
+                    f.write_str("  ")?;
+                    if m == 0.0 || (1e-3..1e6).contains(&m) {
+                        if n.im + 0.0 == 0.0 {
+                            write!(f, "{:>22.6}", n.re + 0.0)?;
+                        } else {
+                            write!(f, "{:>22}", fmt_complex(n))?;
+                        }
                     } else if n.im == 0.0 {
-                        format!("{:.6e}", n.re)
+                        write!(f, "{:>22.6e}", n.re)?;
                     } else {
-                        format!("{:.6e} {} {:.6e}j", n.re, if n.im > 0.0 { "+" } else { "-" }, n.im.abs())
-                    };
-                    writeln!(
-                        f,
-                        "  {:>14}  {:>22}  {:>14}  {:>12.6}{}",
-                        fmt_num(p.amplitude),
-                        n_text,
-                        fmt_num(n.norm()),
-                        n.arg().to_degrees(),
-                        p.mean.map_or(String::new(), |m| format!("  {:>14}", fmt_num(m)))
-                    )?;
+                        let text = format!("{:.6e} {} {:.6e}j", n.re, if n.im > 0.0 { "+" } else { "-" }, n.im.abs());
+                        write!(f, "{text:>22}")?;
+                    }
+                    f.write_str("  ")?;
+                    num14(f, n.norm())?;
+                    write!(f, "  {:>12.6}", n.arg().to_degrees())?;
+                    if let Some(mean) = p.mean {
+                        f.write_str("  ")?;
+                        num14(f, mean)?;
+                    }
+                    f.write_str("\n")?;
                 }
                 if with_mean {
                     writeln!(f, "  the element is not odd: a sinusoid alone gives an output with a mean; in a loop the input has a bias (see --bias)")?;
