@@ -9,7 +9,9 @@ from PyPI and lure's Python bindings (pip install ./python), and re-runs itself 
 the peers, checks that both computed the same answer, and prints one table:
 task, lure time, peer time, ratio, lure error, peer error. The rows "Python: ..." call lure
 from Python (the bindings) against python-control in the same process.
-`python3 bench/compare.py --python-only` runs only those rows (seconds, no cargo run).
+`python3 bench/compare.py --python-only` runs only those rows (seconds, no cargo run);
+`--process-only` only the rows "process: ...", whole `lure` processes (start-up, parsing and
+printing included) against the same work in python-control, wall and CPU time.
 
 SciPy runs with single-threaded BLAS (OMP/OPENBLAS/MKL threads = 1), as stated in the output.
 Not part of CI (it takes a few minutes); docs/PERFORMANCE.md records its output.
@@ -182,6 +184,91 @@ def python_rows(row):
           " shooting, python-control's describing_function_response does not)" % lure.__version__)
 
 
+def lure_bin():
+    """The release binary (built by main); CARGO_TARGET_DIR is honoured."""
+    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
+    return os.path.join(target if os.path.isabs(target) else os.path.join(ROOT, target), "release", "lure")
+
+
+def run_lure(args):
+    """One whole `lure` process: (wall seconds, CPU seconds of the child, stdout)."""
+    t = time.perf_counter()
+    p = subprocess.Popen([lure_bin()] + args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=ROOT)
+    out = p.stdout.read()
+    _, _, ru = os.wait4(p.pid, 0)
+    return time.perf_counter() - t, ru.ru_utime + ru.ru_stime, out
+
+
+def process_rows(row):
+    """Whole `lure` processes (start-up, parsing, computation, printing) against the same work
+    in python-control in this process, wall and CPU time (the CPU rows are the fair ones on a
+    loaded machine)."""
+    # lure df of 10^4 amplitudes (the numeric method, like python-control's describing_function
+    # of a Python function) on the printed amplitudes, which both sides use.
+    text = ",".join("%.6f" % (1 + 9 * k / 9999) for k in range(10_000))
+    amps = np.array([float(a) for a in text.split(",")])
+    sat = lambda x: max(-1.0, min(1.0, x))  # noqa: E731
+    exact = 2 / np.pi * (np.arcsin(1 / amps) + (1 / amps) * np.sqrt(1 - 1 / amps**2))
+    # Timed with the text report (what a user reads); the values from one --json run.
+    runs = [run_lure(["df", "saturation(breakpoint=1)", "--amplitudes", text, "--method", "numeric"])
+            for _ in range(9)]
+    lw, lc = sorted(r[0] for r in runs)[4], sorted(r[1] for r in runs)[4]
+    got = json.loads(run_lure(["df", "saturation(breakpoint=1)", "--amplitudes", text, "--method", "numeric",
+                               "--json"])[2])["points"]
+    le = max(abs(p["n"]["re"] - e) for p, e in zip(got, exact))
+    pw, pc = [], []
+    for _ in range(3):
+        t, c = time.perf_counter(), time.process_time()
+        resp = ct.describing_function(sat, amps)
+        pw.append(time.perf_counter() - t)
+        pc.append(time.process_time() - c)
+    pe = float(np.max(np.abs(np.real(resp) - exact)))
+    row("process: lure df 10k A (numeric), wall", lw, sorted(pw)[1], le, pe)
+    row("process: lure df 10k A (numeric), CPU", lc, sorted(pc)[1], le, pe)
+    # Forced response of Example forced-jump-saturation (unit saturation before
+    # 4/(s^2 + 0.2s + 1), R = 1) at 200 frequencies. The peer: a Python loop doing the
+    # describing-function part only -- every E > 0 with E |1 + N(E) G(jw)| = R, by a scan of
+    # 2000 logarithmic amplitudes and brentq on each sign change. lure does that and more (the
+    # stability of each solution, the jumps located exactly, the exact forced orbits by shooting
+    # with their multipliers), so the ratio understates it.
+    from scipy.optimize import brentq
+    args = ["forced", "examples/forced-jump-saturation.toml", "--amplitude", "1", "--frequencies", "0.5,5,200", "--json"]
+    runs = [run_lure(args) for _ in range(3)]
+    lw, lc = sorted(r[0] for r in runs)[1], sorted(r[1] for r in runs)[1]
+    resp = json.loads(runs[0][2])["response"]
+    G = ct.tf([4], [1, 0.2, 1])
+    satnl = ct.saturation_nonlinearity(1)
+
+    def peer_forced():
+        out = []
+        grid = np.logspace(-3, 3, 2000)
+        for p in resp:
+            g = complex(G(1j * p["frequency"]))
+            h = lambda e: e * abs(1 + satnl.describing_function(e) * g) - 1.0  # noqa: E731
+            hv = [h(e) for e in grid]
+            out.append([brentq(h, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-14)
+                        for i in range(len(grid) - 1) if (hv[i] < 0) != (hv[i + 1] < 0)])
+        return out
+
+    t, c = time.perf_counter(), time.process_time()
+    sols = peer_forced()
+    fw, fc = time.perf_counter() - t, time.process_time() - c
+    err, missing = 0.0, 0
+    for p, es in zip(resp, sols):
+        ours = sorted(s["error_amplitude"] for s in p["solutions"])
+        if len(ours) != len(es):
+            missing += 1
+            continue
+        err = max([err] + [abs(a - b) / b for a, b in zip(ours, sorted(es))])
+    row("process: lure forced, 200 w (+exact), wall", lw, fw, err, None)
+    row("process: lure forced, 200 w (+exact), CPU", lc, fc, err, None)
+    print("(process rows: whole lure processes, start-up and printing included, against the same"
+          " work inside this Python process; CPU = user + system of all threads. forced: lure also"
+          " gives stability, jumps and the exact forced orbits, the peer loop only the describing-"
+          "function solutions; error = largest relative difference of E between the two, %d of %d"
+          " frequencies with a different number of solutions)" % (missing, len(resp)))
+
+
 def table_header():
     print("%-44s %11s %11s %9s %11s %11s" % ("task", "lure", "peer", "ratio", "lure err", "peer err"))
 
@@ -194,6 +281,12 @@ def row(name, lt, pt, le, pe):
 
 
 def main():
+    if "--process-only" in sys.argv:
+        subprocess.check_call(["cargo", "build", "--release", "-q", "-p", "lure-cli"], cwd=ROOT)
+        print("python-control %s, NumPy %s, Python %s" % (ct.__version__, np.__version__, sys.version.split()[0]))
+        table_header()
+        process_rows(row)
+        return
     if "--python-only" in sys.argv:
         print("python-control %s, NumPy %s, Python %s" % (ct.__version__, np.__version__, sys.version.split()[0]))
         table_header()
@@ -206,6 +299,7 @@ def main():
         print(r.stderr)
         sys.exit(1)
     lure = json.loads(r.stdout)
+    subprocess.check_call(["cargo", "build", "--release", "-q", "-p", "lure-cli"], cwd=ROOT)
     peer = peers(lure)
     print()
     print("python-control %s, SciPy %s, NumPy %s, Python %s; SciPy BLAS single-threaded (OPENBLAS_NUM_THREADS=1); lure on %d threads"
@@ -225,6 +319,7 @@ def main():
     row("Example 4: simulation + exact relay orbit", lure["example4_sim_and_orbit"], None, None, None)
     row("sector analysis of 1/(s+1)^3", lure["sector_full"], None, None, None)
     python_rows(row)
+    process_rows(row)
     row("relay autotune of e^-s/(s+1), 40 periods", lure["autotune_fopdt"], None,
         abs(lure["autotune_fopdt_amplitude"] / (1 - np.exp(-1.0)) - 1), None)
     print()

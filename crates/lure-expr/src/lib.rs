@@ -1014,7 +1014,7 @@ mod tests {
         };
         fn tree(next: &mut dyn FnMut() -> u64, depth: usize) -> Expr {
             let r = next();
-            if depth == 0 || r % 7 == 0 {
+            if depth == 0 || r.is_multiple_of(7) {
                 return match r % 3 {
                     0 => Expr::Num([0.25, -1.5, 2.0, 3.0, 0.1, -0.75][(r >> 8) as usize % 6]),
                     _ => Expr::Var((r >> 8) as usize % 3),

@@ -1,7 +1,7 @@
 //! `lure df`: the describing function of one element.
 
 use crate::error::{Error, Result};
-use crate::fmt::{fmt_complex, fmt_num};
+use crate::fmt::{fmt_complex, fmt_num, write_fixed};
 use lure_descfn::{default_method, describing_function, dual_input, DualInput, Method};
 use lure_lti::Complex64;
 use lure_nonlinearities::Element;
@@ -166,7 +166,7 @@ impl fmt::Display for DfReport {
                 // as padding `fmt_num`'s and `fmt_complex`'s strings, without allocating them).
                 let num14 = |f: &mut fmt::Formatter<'_>, x: f64| {
                     if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
-                        write!(f, "{x:>14.9}")
+                        write_fixed(f, x, 9, 14)
                     } else {
                         write!(f, "{x:>14.9e}")
                     }
@@ -181,7 +181,7 @@ impl fmt::Display for DfReport {
                     f.write_str("  ")?;
                     if m == 0.0 || (1e-3..1e6).contains(&m) {
                         if n.im + 0.0 == 0.0 {
-                            write!(f, "{:>22.6}", n.re + 0.0)?;
+                            write_fixed(f, n.re + 0.0, 6, 22)?;
                         } else {
                             write!(f, "{:>22}", fmt_complex(n))?;
                         }
@@ -193,7 +193,8 @@ impl fmt::Display for DfReport {
                     }
                     f.write_str("  ")?;
                     num14(f, n.norm())?;
-                    write!(f, "  {:>12.6}", n.arg().to_degrees())?;
+                    f.write_str("  ")?;
+                    write_fixed(f, n.arg().to_degrees(), 6, 12)?;
                     if let Some(mean) = p.mean {
                         f.write_str("  ")?;
                         num14(f, mean)?;
