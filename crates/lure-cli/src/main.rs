@@ -92,6 +92,12 @@ enum Command {
         /// Write figures (forced-response.svg) into this directory.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Also simulate a slowly increasing and a slowly decreasing frequency sweep of the loop.
+        #[arg(long)]
+        sweep: bool,
+        /// The sweep's relative frequency change per forcing cycle (default 0.001; implies --sweep).
+        #[arg(long, allow_hyphen_values = true)]
+        sweep_rate: Option<String>,
     },
     /// Limit cycles of the loop K G over a range of gains: branches, folds, critical gain.
     Branch {
@@ -279,8 +285,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
             df::run(&element, &amplitudes, method.as_deref(), bias, json)
         }
         Command::Analyze { file, json, plot } => analyze::run(&file, json, plot.as_deref()),
-        Command::Forced { file, amplitude, frequencies, json, plot } => {
-            forced::run(&file, &amplitude, &frequencies, json, plot.as_deref())
+        Command::Forced { file, amplitude, frequencies, json, plot, sweep, sweep_rate } => {
+            let sweep = forced::Sweep { on: sweep, rate: sweep_rate.as_deref() };
+            forced::run(&file, &amplitude, &frequencies, json, plot.as_deref(), sweep)
         }
         Command::Branch { file, gain, json, plot } => branch::run(&file, &gain, json, plot.as_deref()),
         Command::Simulate { file, t_end, y0, dt, json, plot } => {

@@ -119,7 +119,7 @@ fn cases() -> Vec<(String, Vec<String>)> {
         cases.push((format!("df-saturation-bias{}", if json { ".json" } else { "" }), args));
     }
     // Forced responses and gain branches (their own example files).
-    let sweeps: [(&str, &[&str]); 5] = [
+    let sweeps: [(&str, &[&str]); 7] = [
         (
             "forced-jump-saturation.forced",
             &["forced", "examples/forced-jump-saturation.toml", "--amplitude", "1", "--frequencies", "0.5,5,60"],
@@ -134,6 +134,32 @@ fn cases() -> Vec<(String, Vec<String>)> {
             &["forced", "examples/forced-jump-saturation.toml", "--amplitude", "1", "--frequencies", "2,1"],
         ),
         ("branch-problem7.branch-refused", &["branch", "examples/branch-problem7.toml", "--gain", "0.5,3,20000"]),
+        (
+            "forced-jump-saturation.forced-sweep",
+            &[
+                "forced",
+                "examples/forced-jump-saturation.toml",
+                "--amplitude",
+                "1",
+                "--frequencies",
+                "1.4,1.8,5",
+                "--sweep-rate",
+                "0.001",
+            ],
+        ),
+        (
+            "forced-jump-saturation.forced-sweep-refused",
+            &[
+                "forced",
+                "examples/forced-jump-saturation.toml",
+                "--amplitude",
+                "1",
+                "--frequencies",
+                "1.4,1.8,5",
+                "--sweep-rate",
+                "0.5",
+            ],
+        ),
     ];
     for (name, line) in sweeps {
         for json in [false, true] {

@@ -4,7 +4,7 @@
 //! simulated frequency sweeps (natural-parameter continuation by simulation to steady state).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use approx::assert_abs_diff_eq;
+use approx::{assert_abs_diff_eq, assert_relative_eq};
 
 const LOOP: &str = r#"
 [plant]
@@ -168,15 +168,84 @@ fn exact_folds_bracketed_by_simulated_sweeps_and_carry_a_multiplier_at_one() {
 }
 
 #[test]
-fn dead_time_and_relays_say_why_no_exact_orbit() {
+fn dead_time_and_backlash_say_why_no_exact_orbit() {
     let delay = "[plant]\nnum = [4.0]\nden = [1.0, 0.2, 1.0]\ndelay = 0.1\n[nonlinearity]\nkind = \"saturation\"\nslope = 1.0\nbreakpoint = 1.0\n";
     let lp = lure::io::loop_text(delay, "t").unwrap();
     let rep = lure::forced(&lp, 1.0, 1.0, 2.0, 5).unwrap();
     assert_eq!(rep.exact.missing_reason.as_deref(), Some("dead time: exact forced orbits not computed"));
     assert!(rep.exact.orbits.is_empty() && rep.exact.jumps.is_empty());
-    let relay = "[plant]\nnum = [4.0]\nden = [1.0, 0.2, 1.0]\n[nonlinearity]\nkind = \"relay\"\noutput = 1.0\nhysteresis = 0.1\n";
-    let rep = lure::forced(&lure::io::loop_text(relay, "t").unwrap(), 1.0, 1.0, 2.0, 5).unwrap();
+    let backlash =
+        "[plant]\nnum = [4.0]\nden = [1.0, 0.2, 1.0]\n[nonlinearity]\nkind = \"backlash\"\nslope = 1.0\ngap = 0.2\n";
+    let rep = lure::forced(&lure::io::loop_text(backlash, "t").unwrap(), 1.0, 1.0, 2.0, 5).unwrap();
     assert!(rep.exact.missing_reason.is_some() && rep.exact.orbits.is_empty());
+}
+
+/// The exact orbit at `w` of `loop_toml` forced at `r` with the grid `w, 1.1 w`: its
+/// amplitude, |Y1|, Floquet multipliers (ascending modulus) and y(0), y'(0).
+fn relay_orbit(loop_toml: &str, r: f64, w: f64) -> (f64, f64, Vec<f64>, f64, f64) {
+    let lp = lure::io::loop_text(loop_toml, "t").unwrap();
+    let rep = lure::forced(&lp, r, w, 1.1 * w, 2).unwrap();
+    assert!(rep.exact.missing_reason.is_none(), "{:?}", rep.exact.missing_reason);
+    let o: Vec<_> = rep.exact.orbits.iter().filter(|o| o.frequency == w).collect();
+    assert_eq!(o.len(), 1, "{:?}", rep.exact.orbits);
+    let o = o[0];
+    let ss = lure::lti::StateSpace::from_tf(&lp.plant).unwrap();
+    let x = lure::nalgebra::DVector::from_column_slice(&o.initial_state);
+    let y0 = (&ss.c * &x)[0];
+    let yd0 = (&ss.c * &ss.a * &x)[0];
+    let mut mu: Vec<f64> = o
+        .floquet
+        .iter()
+        .map(|m| {
+            assert!(m.im.abs() < 1e-12, "real multipliers expected: {m}");
+            m.re
+        })
+        .collect();
+    mu.sort_by(f64::total_cmp);
+    assert!(o.stable);
+    (o.amplitude, o.fundamental_amplitude, mu, y0, yd0)
+}
+
+/// A two-level relay with hysteresis (output 1, h = 0.3) before $2/(s^2 + 0.6s + 1)$,
+/// $r = 2\sin 1.3t$. Independent values: mpmath at 40 digits (script in the comment below):
+/// the half-wave symmetric orbit switching up at $t_s$ (where $e = h$) solves
+/// $e^{AT/2}x_s + A^{-1}(e^{AT/2} - I)B = -x_s$ in closed form, $t_s$ from
+/// $R\sin\omega t_s - y_s = h$ (Brent/secant, `findroot`); the amplitude is $y$ where $\dot y = 0$
+/// on the $u = +1$ arc; $|Y_1|$ by `quad` of the closed-form $y(t)$; the multipliers are the
+/// eigenvalues of $S_2e^{AT/2}S_1e^{AT/2}$ with the saltation matrices
+/// $S = I + (f^+ - f^-)\nabla h^{\mathsf T}/\dot h^-$. (Without the saltation the multipliers
+/// would be a complex pair of modulus $e^{-0.3T} = 0.234$.) A scipy simulation of 400 periods
+/// from rest settles on the same orbit (switches at $t \bmod T$ = 1.738922, 4.155532).
+#[test]
+fn relay_with_hysteresis_forced_orbit_matches_the_closed_form() {
+    let toml = "[plant]\nnum = [2.0]\nden = [1.0, 0.6, 1.0]\n[nonlinearity]\nkind = \"relay\"\noutput = 1.0\nhysteresis = 0.3\n";
+    let (amp, y1, mu, y0, yd0) = relay_orbit(toml, 2.0, 1.3);
+    assert_relative_eq!(amp, 2.4827942871140856, max_relative = 1e-10);
+    assert_relative_eq!(y1, 2.445261646752446, max_relative = 1e-10);
+    assert_abs_diff_eq!(mu[0], 0.13528256542886333, epsilon = 1e-9);
+    assert_abs_diff_eq!(mu[1], 0.4067558830197289, epsilon = 1e-9);
+    assert_abs_diff_eq!(y0, -2.4238808946397903, epsilon = 1e-9);
+    assert_abs_diff_eq!(yd0, 0.700974442226145, epsilon = 1e-9);
+}
+
+/// A three-level relay (output 1, dead zone 0.4, no hysteresis: memoryless and discontinuous)
+/// before $2/(s^2 + 0.6s + 1)$, $r = 1.5\sin 1.2t$: four switches a period. Independent values:
+/// mpmath at 40 digits, `findroot` on the four conditions of the half-wave symmetric orbit
+/// (state $x_a$ where $e$ rises through 0.4, the duration $t_1$ of the $u = +1$ phase:
+/// $e(t_a) = e(t_a + t_1) = 0.4$ and $x(t_a + T/2) = -x_a$, each arc in closed form), started
+/// from a scipy simulation's steady state; amplitude, $|Y_1|$ and multipliers (four saltation
+/// matrices) as above.
+#[test]
+fn relay_with_dead_zone_forced_orbit_matches_the_closed_form() {
+    let toml =
+        "[plant]\nnum = [2.0]\nden = [1.0, 0.6, 1.0]\n[nonlinearity]\nkind = \"relay\"\noutput = 1.0\ndeadzone = 0.4\n";
+    let (amp, y1, mu, y0, yd0) = relay_orbit(toml, 1.5, 1.2);
+    assert_relative_eq!(amp, 1.609527366193073, max_relative = 1e-10);
+    assert_relative_eq!(y1, 1.6757021239878536, max_relative = 1e-10);
+    assert_abs_diff_eq!(mu[0], 0.05018448257982951, epsilon = 1e-9);
+    assert_abs_diff_eq!(mu[1], 0.8611012018512089, epsilon = 1e-9);
+    assert_abs_diff_eq!(y0, -0.5304444450486384, epsilon = 1e-9);
+    assert_abs_diff_eq!(yd0, 2.0912530312831428, epsilon = 1e-9);
 }
 
 /// The chapter's Problem 7 at the describing function's critical gain: a relay with dead zone

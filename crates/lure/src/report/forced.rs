@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::fmt::fmt_sig;
 use crate::io::LoopFile;
 use crate::report::forced_exact::{exact_forced, ExactForced};
+use crate::report::forced_sweep::{simulate_sweep, SimulatedSweep};
 use crate::report::Figure;
 use lure_descfn::{forced_response, ForcedError, ForcedResponse, Sweep};
 use lure_lti::Tf;
@@ -89,6 +90,8 @@ pub struct ForcedReport {
     pub df: ForcedResponse,
     /// The exact forced orbits, or why they are missing.
     pub exact: ExactForced,
+    /// The simulated frequency sweeps, when requested ([`ForcedReport::with_sweep`]).
+    pub sweep: Option<SimulatedSweep>,
 }
 
 /// The forced response of a loop file to $r = R\sin\omega t$ on `n` geometrically spaced
@@ -111,7 +114,17 @@ pub fn forced(file: &LoopFile, r: f64, w1: f64, w2: f64, n: usize) -> Result<For
     let g = &file.plant;
     let df = forced_response(g, e, r, w1, w2, n).map_err(forced_error)?;
     let exact = exact_forced(g, e, &df);
-    Ok(ForcedReport { plant: g.clone(), element: e.clone(), df, exact })
+    Ok(ForcedReport { plant: g.clone(), element: e.clone(), df, exact, sweep: None })
+}
+
+impl ForcedReport {
+    /// The report with both simulated sweeps at the relative frequency change `rate` per
+    /// forcing cycle ([`simulate_sweep`]; `lure forced --sweep`).
+    #[must_use]
+    pub fn with_sweep(mut self, rate: f64) -> Self {
+        self.sweep = Some(simulate_sweep(&self.plant, &self.element, &self.df, &self.exact, rate));
+        self
+    }
 }
 
 fn sweep_text(s: Sweep) -> &'static str {
@@ -239,6 +252,35 @@ impl ForcedReport {
                 colour: "#1e8449",
                 label: Some(format!("exact fold {}", fmt_sig(j.frequency, 5))),
             });
+        }
+        if let Some(sw) = &self.sweep {
+            // The simulated sweeps: thin grey lines (increasing solid, decreasing dashed), their
+            // jumps as grey arrows.
+            for (pts, dash, label) in [
+                (&sw.increasing, None, "simulated sweep, increasing ω"),
+                (&sw.decreasing, Some("4 2"), "simulated sweep, decreasing ω"),
+            ] {
+                if pts.is_empty() {
+                    continue;
+                }
+                let points: Vec<(f64, f64)> = pts.iter().map(|p| (p.frequency.log10(), p.amplitude)).collect();
+                for p in &points {
+                    fig.y_range.1 = fig.y_range.1.max(1.04 * p.1);
+                }
+                fig.items.push(Item::Line {
+                    points,
+                    style: Style { colour: "#808080", width: 0.8, dash },
+                    label: Some(label.into()),
+                });
+            }
+            for j in &sw.jumps {
+                let x = j.frequency.log10();
+                fig.items.push(Item::Arrow {
+                    at: (x, j.to_amplitude),
+                    dir: (0.0, j.to_amplitude - j.from_amplitude),
+                    colour: "#808080",
+                });
+            }
         }
         for j in &self.df.jumps {
             let x = j.frequency.log10();
@@ -387,7 +429,7 @@ impl ForcedReport {
             exact.push(("exact_missing_reason", Value::from(why.as_str())));
         }
         exact.push(("warnings", Value::Array(x.warnings.iter().map(|w| Value::from(w.as_str())).collect())));
-        Ok(obj(vec![
+        let mut fields = vec![
             ("input_amplitude", num(d.input_amplitude, "the input amplitude")?),
             ("response", Value::Array(response)),
             ("jumps", Value::Array(jumps)),
@@ -396,8 +438,54 @@ impl ForcedReport {
             ("warnings", Value::Array(d.warnings.iter().map(|w| Value::from(w.as_str())).collect())),
             ("exact", obj(exact)),
             ("subharmonics", Value::Array(subs)),
-        ]))
+        ];
+        if let Some(sw) = &self.sweep {
+            fields.push(("sweep", sweep_json(sw)?));
+        }
+        Ok(obj(fields))
     }
+}
+
+/// The `sweep` object of `lure forced --sweep --json`.
+#[cfg(feature = "serde")]
+fn sweep_json(sw: &SimulatedSweep) -> Result<serde_json::Value> {
+    use crate::report::json::{num, obj};
+    use serde_json::Value;
+    let pts = |v: &[crate::report::forced_sweep::SweepPoint]| -> Result<Value> {
+        Ok(Value::Array(
+            v.iter()
+                .map(|p| {
+                    Ok(obj(vec![
+                        ("frequency", num(p.frequency, "a sweep frequency")?),
+                        ("amplitude", num(p.amplitude, "a sweep amplitude")?),
+                    ]))
+                })
+                .collect::<Result<Vec<_>>>()?,
+        ))
+    };
+    let jumps = sw
+        .jumps
+        .iter()
+        .map(|j| {
+            Ok(obj(vec![
+                ("frequency", num(j.frequency, "a sweep jump frequency")?),
+                ("sweep", Value::from(j.sweep.name())),
+                ("from_amplitude", num(j.from_amplitude, "a sweep jump amplitude")?),
+                ("to_amplitude", num(j.to_amplitude, "a sweep jump amplitude")?),
+            ]))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut f = vec![
+        ("rate", num(sw.rate, "the sweep rate")?),
+        ("increasing", pts(&sw.increasing)?),
+        ("decreasing", pts(&sw.decreasing)?),
+        ("jumps", Value::Array(jumps)),
+    ];
+    if let Some(why) = &sw.missing_reason {
+        f.push(("missing_reason", Value::from(why.as_str())));
+    }
+    f.push(("warnings", Value::Array(sw.warnings.iter().map(|w| Value::from(w.as_str())).collect())));
+    Ok(obj(f))
 }
 
 impl fmt::Display for ForcedReport {
@@ -444,8 +532,13 @@ impl fmt::Display for ForcedReport {
                 .iter()
                 .filter(|o| o.frequency == p.frequency)
                 .map(|o| {
+                    let period = if o.period_multiple > 1 {
+                        format!(" (period {} x 2pi/w)", o.period_multiple)
+                    } else {
+                        String::new()
+                    };
                     format!(
-                        "a = {} (|Y1| = {}) {}",
+                        "a = {} (|Y1| = {}) {}{period}",
                         fmt_sig(o.amplitude, 6),
                         fmt_sig(o.fundamental_amplitude, 6),
                         if o.stable { "stable" } else { "unstable" }
@@ -534,6 +627,58 @@ impl fmt::Display for ForcedReport {
         }
         for w in &x.warnings {
             writeln!(f, "  warning: {w}")?;
+        }
+        if let Some(sw) = &self.sweep {
+            match &sw.missing_reason {
+                Some(why) => writeln!(f, "  simulated sweeps: not computed ({why})")?,
+                None => {
+                    writeln!(
+                        f,
+                        "  simulated sweeps (w changing by a factor exp(+-{}) per forcing cycle, {} + {} cycles; half peak-to-peak of y per cycle):",
+                        fmt_sig(sw.rate, 4),
+                        sw.increasing.len(),
+                        sw.decreasing.len()
+                    )?;
+                    for (name, pts) in [("increasing", &sw.increasing), ("decreasing", &sw.decreasing)] {
+                        if let (Some(a), Some(b)) = (pts.first(), pts.last()) {
+                            writeln!(
+                                f,
+                                "    {name}: from y amplitude {} at w = {} to {} at w = {}",
+                                fmt_sig(a.amplitude, 6),
+                                fmt_sig(a.frequency, 6),
+                                fmt_sig(b.amplitude, 6),
+                                fmt_sig(b.frequency, 6)
+                            )?;
+                        }
+                    }
+                    if sw.jumps.is_empty() {
+                        writeln!(f, "    no jump in either sweep")?;
+                    }
+                    for j in &sw.jumps {
+                        let fold = x.jumps.iter().filter(|k| k.sweep == j.sweep).min_by(|a, b| {
+                            (a.frequency - j.frequency).abs().total_cmp(&(b.frequency - j.frequency).abs())
+                        });
+                        let cmp = fold.map_or(String::new(), |k| {
+                            format!(
+                                " (exact fold {}, {:+.3} %)",
+                                fmt_sig(k.frequency, 6),
+                                100.0 * (j.frequency / k.frequency - 1.0)
+                            )
+                        });
+                        writeln!(
+                            f,
+                            "    jump of {} at w = {} rad/s: y amplitude {} -> {}{cmp}",
+                            sweep_text(j.sweep),
+                            fmt_sig(j.frequency, 6),
+                            fmt_sig(j.from_amplitude, 6),
+                            fmt_sig(j.to_amplitude, 6)
+                        )?;
+                    }
+                }
+            }
+            for w in &sw.warnings {
+                writeln!(f, "  warning: {w}")?;
+            }
         }
         Ok(())
     }

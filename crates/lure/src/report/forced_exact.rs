@@ -90,6 +90,9 @@ pub(crate) struct ForcedLoop {
     r: f64,
     /// The kinks of $f$, ascending: the regions between them are integrated separately.
     kinks: Vec<f64>,
+    /// A relay's output $M$, dead zone $\delta$ and hysteresis $h$ (its switches are events
+    /// with a saltation of the variational equations).
+    relay: Option<(f64, f64, f64)>,
 }
 
 /// What one period of the flow gives.
@@ -103,6 +106,8 @@ pub(crate) struct Period {
     pub dl: DVector<f64>,
     /// $|Y_1|$ of $y = Cx$.
     pub fundamental: f64,
+    /// $\int y\sin\tau\,d\tau$ and $\int y\cos\tau\,d\tau$ over the period.
+    pub fourier: (f64, f64),
     /// The accepted steps (dense output), kept on request.
     pub steps: Vec<Step>,
 }
@@ -124,10 +129,14 @@ impl ForcedLoop {
         if !g.is_rational() {
             return Err("dead time: exact forced orbits not computed".into());
         }
-        if e.has_memory() {
+        let relay = match *e {
+            Element::Relay { output, deadzone, hysteresis } => Some((output, deadzone, hysteresis)),
+            _ => None,
+        };
+        if e.has_memory() && relay.is_none() {
             return Err("element with memory: exact forced orbits not computed".into());
         }
-        if e.is_discontinuous() {
+        if e.is_discontinuous() && relay.is_none() {
             return Err(
                 "discontinuous element: exact forced orbits not computed (only continuous characteristics)".into()
             );
@@ -137,7 +146,8 @@ impl ForcedLoop {
         }
         let ss = StateSpace::from_tf(g).map_err(|err| err.to_string())?;
         let kinks = e.breakpoints(f64::INFINITY);
-        Ok(ForcedLoop { a: ss.a, b: ss.b, c: ss.c, e: e.clone(), r, kinks })
+        let kinks = if relay.is_some() { Vec::new() } else { kinks };
+        Ok(ForcedLoop { a: ss.a, b: ss.b, c: ss.c, e: e.clone(), r, kinks, relay })
     }
 
     /// Number of states.
@@ -195,6 +205,9 @@ impl ForcedLoop {
 
     /// [`ForcedLoop::period`] with the tolerances `(rtol, atol)`.
     fn period_with(&self, x0: &DVector<f64>, lambda: f64, keep_steps: bool, tol: (f64, f64)) -> Result<Period, String> {
+        if let Some(relay) = self.relay {
+            return self.period_relay(x0, lambda, keep_steps, tol, relay);
+        }
         let n = self.n();
         let w = lambda.exp();
         let dim = n + n * n + n + 2;
@@ -269,13 +282,19 @@ impl ForcedLoop {
         let v0 = n + n * n;
         let dl = DVector::from_column_slice(&z[v0..v0 + n]) * w;
         let fundamental = z[v0 + n].hypot(z[v0 + n + 1]) / std::f64::consts::PI;
-        Ok(Period { x, m, dl, fundamental, steps })
+        Ok(Period { x, m, dl, fundamental, fourier: (z[v0 + n], z[v0 + n + 1]), steps })
     }
 
     /// Half the peak-to-peak of $y = Cx$ over the steps of one period: the dense output sampled
     /// 16 times per step, each extreme sample refined by golden-section search over the sample
     /// spacing either side (across step boundaries).
     pub(crate) fn amplitude(&self, steps: &[Step]) -> f64 {
+        let (hi, lo) = self.extremes(steps);
+        0.5 * (hi - lo)
+    }
+
+    /// The largest and smallest $y$ over the steps (as [`ForcedLoop::amplitude`]).
+    fn extremes(&self, steps: &[Step]) -> (f64, f64) {
         let n = self.n();
         let mut buf = vec![0.0; steps.first().map_or(0, Step::r_len)];
         let mut y_at = |t: f64| -> f64 {
@@ -317,7 +336,290 @@ impl ForcedLoop {
         };
         let hi = refine(best_max, 1.0);
         let lo = refine(best_min, -1.0);
-        0.5 * (hi - lo)
+        (hi, lo)
+    }
+}
+
+/// The level after the relay's input reaches its next switching level travelling in the
+/// direction `rising` from `level` (in $\{-1, 0, 1\}$), and that switching level: $\delta + h$
+/// up from 0, $\delta - h$ down from 1, and symmetrically (a two-level relay, $\delta = 0$,
+/// switching between $\pm1$). The same levels as [`Element::next_switch`].
+fn relay_next(level: i8, rising: bool, d: f64, h: f64) -> Option<(f64, i8)> {
+    let two = d == 0.0;
+    match (level, rising) {
+        (1, false) => Some((d - h, if two { -1 } else { 0 })),
+        (0, true) => Some((d + h, 1)),
+        (0, false) => Some((-(d + h), -1)),
+        (-1, true) => Some((h - d, if two { 1 } else { 0 })),
+        _ => None,
+    }
+}
+
+/// The relay's level when its input arrives at `e` travelling in the direction `rising` from
+/// beyond every switching level (from below when rising, from above when falling): the state
+/// of an orbit whose input is monotone between its extrema and whose extrema pass the outer
+/// switching levels.
+fn relay_level_arriving(e: f64, rising: bool, d: f64, h: f64) -> i8 {
+    let mut level: i8 = if rising { -1 } else { 1 };
+    if d == 0.0 {
+        // Two levels: the switch in this direction is at +h rising, -h falling.
+        if rising && e >= h {
+            level = 1;
+        } else if !rising && e <= -h {
+            level = -1;
+        }
+        return level;
+    }
+    for _ in 0..2 {
+        match relay_next(level, rising, d, h) {
+            Some((at, next)) if (rising && e >= at) || (!rising && e <= at) => level = next,
+            _ => break,
+        }
+    }
+    level
+}
+
+impl ForcedLoop {
+    /// [`ForcedLoop::period_with`] for a relay of output $M$, dead zone $\delta$ and hysteresis
+    /// $h$: between switches $u = M\ell$ is constant, $\ell \in \{-1, 0, 1\}$; a switch is an
+    /// event of the integrator on $e = R\sin\tau - Cx$ reaching the level's switching value in
+    /// its direction, located to the integrator's accuracy, after which the variational
+    /// solution (monodromy and $\partial x/\partial\omega$) is multiplied by the saltation
+    /// matrix $S = I + (f^+ - f^-)\nabla h^{\mathsf T}/\dot h^-$ with $h = e - e_s$,
+    /// $\nabla h = -C^{\mathsf T}$, $\dot h^- = R\cos\tau - Cf^-$ and $f^\pm = (Ax + BM\ell^\pm)/\omega$
+    /// (Aizerman & Gantmacher 1958; di Bernardo et al., *Piecewise-smooth Dynamical Systems*,
+    /// 2008, §2.5). The level at $\tau = 0$ is the one the input arrives with from its last
+    /// extremum ([`relay_level_arriving`]), checked at $\tau = 2\pi$: an orbit for which the
+    /// rule does not hold, or which would slide on a switching surface, is refused.
+    fn period_relay(
+        &self,
+        x0: &DVector<f64>,
+        lambda: f64,
+        keep_steps: bool,
+        tol: (f64, f64),
+        (m, d, h): (f64, f64, f64),
+    ) -> Result<Period, String> {
+        let n = self.n();
+        let w = lambda.exp();
+        let dim = n + n * n + n + 2;
+        let mut z = vec![0.0; dim];
+        z[..n].copy_from_slice(x0.as_slice());
+        for i in 0..n {
+            z[n + i * n + i] = 1.0;
+        }
+        let tau_end = std::f64::consts::TAU;
+        let cx = |z: &[f64]| -> f64 { (0..n).map(|i| self.c[i] * z[i]).sum() };
+        // f = (Ax + B M l)/w at the state z.
+        let field = |z: &[f64], level: i8| -> Vec<f64> {
+            (0..n)
+                .map(|i| ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * m * f64::from(level)) / w)
+                .collect()
+        };
+        // The direction of e at tau with the field of `level`.
+        let edot = |tau: f64, z: &[f64], level: i8| -> f64 {
+            let f = field(z, level);
+            self.r * tau.cos() - (0..n).map(|i| self.c[i] * f[i]).sum::<f64>()
+        };
+        // The level at the start: the input arriving from its last extremum (its direction
+        // with the field of the level it gives, which matters only when CB != 0).
+        let level_at = |tau: f64, z: &[f64]| -> i8 {
+            let e0 = self.r * tau.sin() - cx(z);
+            let mut rising = edot(tau, z, 0) >= 0.0;
+            for _ in 0..2 {
+                let l = relay_level_arriving(e0, rising, d, h);
+                let r2 = edot(tau, z, l) >= 0.0;
+                if r2 == rising {
+                    return l;
+                }
+                rising = r2;
+            }
+            relay_level_arriving(e0, rising, d, h)
+        };
+        let mut level = level_at(0.0, &z);
+        let mut tau = 0.0;
+        let mut steps = Vec::new();
+        let opts = Options { rtol: tol.0, atol: tol.1, max_steps: 200_000, ..Options::default() };
+        let mut segments = 0;
+        while tau < tau_end {
+            segments += 1;
+            if segments > MAX_SEGMENTS {
+                return Err("too many relay switches in one period".into());
+            }
+            let u = m * f64::from(level);
+            let up = relay_next(level, true, d, h);
+            let down = relay_next(level, false, d, h);
+            let mut rhs = |t: f64, z: &[f64], out: &mut [f64]| {
+                let y = cx(z);
+                for i in 0..n {
+                    out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * u) / w;
+                }
+                // J = A (u constant between switches); Phi' = A Phi / w; v' = A v / w - f / w.
+                for col in 0..n {
+                    for i in 0..n {
+                        out[n + col * n + i] = (0..n).map(|j| self.a[(i, j)] * z[n + col * n + j]).sum::<f64>() / w;
+                    }
+                }
+                let v0 = n + n * n;
+                for i in 0..n {
+                    out[v0 + i] = (0..n).map(|j| self.a[(i, j)] * z[v0 + j]).sum::<f64>() / w - out[i] / w;
+                }
+                out[v0 + n] = y * t.sin();
+                out[v0 + n + 1] = y * t.cos();
+            };
+            let dirs = [Crossing::Falling, Crossing::Rising];
+            let mut guards = |t: f64, z: &[f64], out: &mut [f64]| {
+                let e = self.r * t.sin() - cx(z);
+                out[0] = down.map_or(1.0, |(at, _)| e - at);
+                out[1] = up.map_or(-1.0, |(at, _)| e - at);
+            };
+            let mut on_step = |st: &Step| {
+                if keep_steps {
+                    steps.push(st.clone());
+                }
+            };
+            let out = integrate(&mut rhs, tau, &z, tau_end, &opts, &dirs, &mut guards, &mut on_step)
+                .map_err(|err| err.to_string())?;
+            z = out.x;
+            let Stop::Event { t, index, .. } = out.stop else {
+                tau = tau_end;
+                continue;
+            };
+            tau = t;
+            let next = if index == 0 { down } else { up };
+            let Some((_, new_level)) = next else { return Err("a relay guard fired without a switch".into()) };
+            // Saltation: S = I + (f+ - f-) (-C) / hdot-, applied to every variational column.
+            let (fm, fp) = (field(&z, level), field(&z, new_level));
+            let hdot = edot(tau, &z, level);
+            let hdot_after = edot(tau, &z, new_level);
+            if !(hdot != 0.0 && hdot.signum() == hdot_after.signum()) {
+                return Err(format!(
+                    "a sliding motion on the relay's switching surface at tau = {tau:.6} (exact forced orbits with sliding not computed)"
+                ));
+            }
+            let df: Vec<f64> = (0..n).map(|i| fp[i] - fm[i]).collect();
+            for col in 0..=n {
+                let base = n + col * n;
+                let cv: f64 = (0..n).map(|j| self.c[j] * z[base + j]).sum();
+                for i in 0..n {
+                    z[base + i] -= df[i] * cv / hdot;
+                }
+            }
+            level = new_level;
+        }
+        if level_at(tau_end, &z) != level {
+            return Err("the relay's state at t = 0 is not the one its input arrives with (an orbit switching more than twice per threshold and period)".into());
+        }
+        let x = DVector::from_column_slice(&z[..n]);
+        let mm = DMatrix::from_column_slice(n, n, &z[n..n + n * n]);
+        let v0 = n + n * n;
+        let dl = DVector::from_column_slice(&z[v0..v0 + n]) * w;
+        let fundamental = z[v0 + n].hypot(z[v0 + n + 1]) / std::f64::consts::PI;
+        Ok(Period { x, m: mm, dl, fundamental, fourier: (z[v0 + n], z[v0 + n + 1]), steps })
+    }
+}
+
+/// One simulated frequency sweep: the envelope per forcing cycle.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct SweepRun {
+    /// Per cycle: $\omega$ at the cycle's middle phase and half the peak-to-peak of $y$ over
+    /// the cycle.
+    pub cycles: Vec<(f64, f64)>,
+    /// Accepted integration steps.
+    pub steps: usize,
+}
+
+impl ForcedLoop {
+    /// Simulates the loop driven by $r = R\sin\varphi$ with the phase $\varphi$ as the
+    /// independent variable and $\omega = d\varphi/dt = \omega_0 e^{\sigma\varepsilon\varphi/2\pi}$:
+    /// the frequency changes by the factor $e^{\pm\varepsilon}$ over every forcing cycle.
+    /// `x0` is the state at $\varphi = 0$; `settle` cycles at the fixed frequency $\omega_0$
+    /// come first (not recorded), then `cycles` swept ones, $\sigma = +1$ when `increasing`.
+    /// $dx/d\varphi = (Ax + Bf(e))/\omega(\varphi)$, every kink of $f$ an integration event
+    /// (located by the integrator's event finder), so each region is integrated with its own
+    /// smooth piece; the envelope of a cycle is the extreme of $y$ over 16 dense-output samples
+    /// per step and the step ends.
+    pub(crate) fn sweep_run(
+        &self,
+        x0: &[f64],
+        w0: f64,
+        eps: f64,
+        increasing: bool,
+        (settle, cycles): (usize, usize),
+    ) -> Result<SweepRun, String> {
+        let n = self.n();
+        let sigma = if increasing { eps } else { -eps };
+        let opts = Options { rtol: 1e-9, atol: 1e-11 * (1.0 + self.r), max_steps: 200_000, ..Options::default() };
+        let cx = |z: &[f64]| -> f64 { (0..n).map(|i| self.c[i] * z[i]).sum() };
+        let mut z = x0.to_vec();
+        let mut out = SweepRun::default();
+        let tau = std::f64::consts::TAU;
+        let mut buf = vec![0.0; n];
+        for cyc in 0..settle + cycles {
+            let swept = cyc >= settle;
+            // The phase measured from the start of the sweep (0 while settling).
+            let base = if swept { (cyc - settle) as f64 * tau } else { 0.0 };
+            let rate = if swept { sigma } else { 0.0 };
+            let omega = |phi: f64| w0 * (rate * (base + phi) / tau).exp();
+            let (mut phi, phi_end) = (0.0, tau);
+            let (mut ymax, mut ymin) = (f64::NEG_INFINITY, f64::INFINITY);
+            let mut segments = 0;
+            while phi < phi_end {
+                segments += 1;
+                if segments > MAX_SEGMENTS {
+                    return Err("too many kink crossings in one cycle".into());
+                }
+                let w = omega(phi);
+                let e0 = self.r * phi.sin() - cx(&z);
+                let probe = self.f_region(self.region_of(e0, 0.0), e0);
+                let xdot: f64 = (0..n)
+                    .map(|i| self.c[i] * ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * probe))
+                    .sum();
+                let de = self.r * phi.cos() - xdot / w;
+                let k = self.region_of(e0, de);
+                let (lo, hi) = self.region(k);
+                let mut rhs = |t: f64, z: &[f64], o: &mut [f64]| {
+                    let e = self.r * t.sin() - cx(z);
+                    let fe = self.f_region(k, e);
+                    let w = omega(t);
+                    for i in 0..n {
+                        o[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * fe) / w;
+                    }
+                };
+                let dirs = [Crossing::Falling, Crossing::Rising];
+                let mut guards = |t: f64, z: &[f64], o: &mut [f64]| {
+                    let e = self.r * t.sin() - cx(z);
+                    o[0] = if lo.is_finite() { e - lo } else { 1.0 };
+                    o[1] = if hi.is_finite() { e - hi } else { -1.0 };
+                };
+                let mut on_step = |st: &Step| {
+                    out.steps += 1;
+                    if !swept {
+                        return;
+                    }
+                    let h = (st.t1 - st.t0) / 16.0;
+                    for j in 0..=16 {
+                        st.eval(st.t0 + h * j as f64, &mut buf);
+                        let y = cx(&buf);
+                        ymax = ymax.max(y);
+                        ymin = ymin.min(y);
+                    }
+                };
+                let o = integrate(&mut rhs, phi, &z, phi_end, &opts, &dirs, &mut guards, &mut on_step)
+                    .map_err(|err| err.to_string())?;
+                z = o.x;
+                phi = match o.stop {
+                    Stop::End => phi_end,
+                    Stop::Event { t, .. } => t,
+                };
+            }
+            if swept {
+                if !(ymax.is_finite() && ymin.is_finite()) {
+                    return Err("the sweep diverged".into());
+                }
+                out.cycles.push((omega(0.5 * tau), 0.5 * (ymax - ymin)));
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -346,6 +648,67 @@ pub(crate) fn newton_at(lp: &ForcedLoop, guess: &DVector<f64>, lambda: f64) -> O
         }
     }
     None
+}
+
+/// Newton's method on $P^k(x_0) - x_0 = 0$ at fixed $\lambda$ ($P$ the one-period map, its
+/// Jacobian the product of the $k$ monodromy matrices; at most 30 iterations, converged as
+/// [`newton_at`]).
+fn newton_k(lp: &ForcedLoop, guess: &DVector<f64>, lambda: f64, k: usize) -> Option<DVector<f64>> {
+    let n = lp.n();
+    let mut u = guess.clone();
+    for _ in 0..30 {
+        let (mut x, mut m) = (u.clone(), DMatrix::identity(n, n));
+        for _ in 0..k {
+            let p = lp.period(&x, lambda, false).ok()?;
+            m = &p.m * m;
+            x = p.x;
+        }
+        let step = (&m - DMatrix::identity(n, n)).lu().solve(&(&x - &u))?;
+        u -= &step;
+        if !u.iter().all(|x| x.is_finite()) || u.amax() > 1e6 * (1.0 + guess.amax()) {
+            return None;
+        }
+        if step.amax() <= 1e-12 * (1.0 + u.amax()) {
+            return Some(u);
+        }
+    }
+    None
+}
+
+/// The orbit of period $k \cdot 2\pi/\omega$ through `u` at the grid frequency `w`: its
+/// amplitude and $|Y_1|$ (at $\omega$) over the $k$ periods, its Floquet multipliers (of
+/// $P^k$), or `None` when it is a period-1 orbit (or of a period dividing $k$) or cannot be
+/// measured.
+fn orbit_k(lp: &ForcedLoop, u: &DVector<f64>, w: f64, k: usize) -> Option<ForcedOrbit> {
+    let n = lp.n();
+    let lambda = w.ln();
+    let (mut x, mut m) = (u.clone(), DMatrix::identity(n, n));
+    let (mut hi, mut lo, mut s, mut c) = (f64::NEG_INFINITY, f64::INFINITY, 0.0, 0.0);
+    for j in 0..k {
+        let p = lp.period(&x, lambda, true).ok()?;
+        // A fixed point of P (k = 2, 3 have no other proper divisor than 1).
+        if j == 0 && (&p.x - u).amax() <= 1e-6 * (1.0 + u.amax()) {
+            return None;
+        }
+        let (h, l) = lp.extremes(&p.steps);
+        hi = hi.max(h);
+        lo = lo.min(l);
+        s += p.fourier.0;
+        c += p.fourier.1;
+        m = &p.m * m;
+        x = p.x;
+    }
+    let floquet = eigenvalues(&m)?;
+    let stable = floquet.iter().all(|z| z.norm() < 1.0);
+    Some(ForcedOrbit {
+        frequency: w,
+        amplitude: 0.5 * (hi - lo),
+        fundamental_amplitude: s.hypot(c) / (std::f64::consts::PI * k as f64),
+        stable,
+        floquet,
+        period_multiple: k as u32,
+        initial_state: u.as_slice().to_vec(),
+    })
 }
 
 /// The initial state of the describing-function solution with error amplitude `ea` at `w`:
@@ -400,6 +763,8 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
     let mut found: Vec<Vec<(DVector<f64>, ForcedOrbit)>> = vec![Vec::new(); ws.len()];
     let mut folds: Vec<ExactJump> = Vec::new();
     let mut unconverged = 0usize;
+    // Period-doubling points (lambda, u) of the branches.
+    let mut doublings: Vec<(f64, DVector<f64>)> = Vec::new();
     let same = |a: &DVector<f64>, b: &DVector<f64>| (a - b).amax() <= 1e-6 * (1.0 + b.amax());
     for (w0, x0, dir) in starts {
         // Skip a start whose corrected orbit is already on a traced branch.
@@ -531,6 +896,7 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
                 .and_then(|p| eigenvalues(&p.m))
                 .is_some_and(|m| m.iter().all(|z| z.norm() < 1.0));
             out.subharmonics.push(Subharmonic { frequency: wf, period_multiple: 2, stable: stable_after });
+            doublings.push((ev.point.lambda, ev.point.u.clone()));
         }
         if br.stop.is_exhausted() {
             out.warnings.push(format!("the exact branch from w = {w0:.6} ended on a budget ({:?})", br.stop));
@@ -539,6 +905,7 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
     if unconverged > 0 {
         out.warnings.push(format!("{unconverged} grid point(s) of the exact branches did not converge (Newton at fixed frequency) and are missing"));
     }
+    period_doubled_orbits(&lp, &doublings, &ws, &mut found, &mut out.warnings);
     folds.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
     out.jumps = folds;
     out.subharmonics.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
@@ -557,6 +924,74 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
         ));
     }
     out
+}
+
+/// Grid frequencies searched on each side of a period doubling.
+const DOUBLING_NEIGHBOURS: usize = 3;
+
+/// The orbits of period $2\cdot2\pi/\omega$ born where a Floquet multiplier crosses $-1$:
+/// at the [`DOUBLING_NEIGHBOURS`] grid frequencies on each side of each doubling point
+/// $(\lambda^*, u^*)$, Newton on $P^2(x) = x$ ([`newton_k`]) from the period-1 orbit there
+/// displaced by $\pm\delta v$, $v$ the null vector of $M(u^*) + I$ (the eigenvector of the
+/// multiplier $-1$, from the SVD) and $\delta/(1 + \lVert u\rVert_\infty)$ from 0.02 to 0.5:
+/// near a doubling the period-2 orbit lies along $v$ at a distance growing like
+/// $\sqrt{|\lambda - \lambda^*|}$ (Kuznetsov, *Elements of Applied Bifurcation Theory*, 3rd
+/// ed. 2004, §4.5). Each orbit found (not a fixed point of $P$, not one already found or its
+/// image under $P$) joins `found` with `period_multiple` 2; a doubling near which none is found
+/// is a warning.
+fn period_doubled_orbits(
+    lp: &ForcedLoop,
+    doublings: &[(f64, DVector<f64>)],
+    ws: &[f64],
+    found: &mut [Vec<(DVector<f64>, ForcedOrbit)>],
+    warnings: &mut Vec<String>,
+) {
+    let n = lp.n();
+    for (lpd, upd) in doublings {
+        let Ok(p) = lp.period(upd, *lpd, false) else { continue };
+        let svd = (&p.m + DMatrix::identity(n, n)).svd(false, true);
+        let Some(vt) = svd.v_t else { continue };
+        let imin = svd.singular_values.imin();
+        let v = vt.row(imin).transpose();
+        let wpd = lpd.exp();
+        let i = ws.partition_point(|w| *w < wpd);
+        let lo = i.saturating_sub(DOUBLING_NEIGHBOURS);
+        let hi = (i + DOUBLING_NEIGHBOURS).min(ws.len());
+        let mut any = false;
+        for k in lo..hi {
+            let w = ws[k];
+            let base = found[k]
+                .iter()
+                .filter(|(_, o)| o.period_multiple == 1)
+                .map(|(x, _)| x)
+                .min_by(|a, b| (*a - upd).amax().total_cmp(&(*b - upd).amax()))
+                .cloned()
+                .unwrap_or_else(|| upd.clone());
+            let scale = 1.0 + base.amax();
+            for d in [0.02, 0.05, 0.1, 0.2, 0.5] {
+                for sign in [1.0, -1.0] {
+                    let guess = &base + &v * (sign * d * scale);
+                    let Some(x) = newton_k(lp, &guess, w.ln(), 2) else { continue };
+                    let Some(orbit) = orbit_k(lp, &x, w, 2) else { continue };
+                    let image = lp.period(&x, w.ln(), false).map(|p| p.x).ok();
+                    let seen = found[k].iter().any(|(y, o)| {
+                        o.period_multiple == 2
+                            && ((y - &x).amax() <= 1e-6 * scale
+                                || image.as_ref().is_some_and(|im| (y - im).amax() <= 1e-6 * scale))
+                    });
+                    any = true;
+                    if !seen {
+                        found[k].push((x, orbit));
+                    }
+                }
+            }
+        }
+        if !any {
+            warnings.push(format!(
+                "no orbit of period 2 x 2pi/w found at the grid frequencies beside the period doubling at w = {wpd:.6}"
+            ));
+        }
+    }
 }
 
 /// $KG$ (dead time kept).

@@ -9,6 +9,7 @@ mod equilibria;
 mod figure;
 mod forced;
 mod forced_exact;
+mod forced_sweep;
 #[cfg(feature = "serde")]
 mod json;
 mod linearise;
@@ -30,6 +31,7 @@ pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};
 pub use figure::Figure;
 pub use forced::{forced, grid_option, ForcedReport, DEFAULT_FREQUENCIES, MAX_FREQUENCIES, MAX_GAINS};
 pub use forced_exact::{ExactForced, ExactJump, ForcedOrbit, Subharmonic};
+pub use forced_sweep::{simulate_sweep, SimulatedSweep, SweepJump, SweepPoint, DEFAULT_SWEEP_RATE, MAX_SWEEP_CYCLES};
 pub use linearise::{linearise, LineariseReport};
 pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
 pub use lyapunov::{roa, vdot, vdot_states, RoaReport, VdotReport, VdotStatesReport, VDOT_N_BOXES};
