@@ -769,6 +769,13 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
     for (w0, x0, dir) in starts {
         // Skip a start whose corrected orbit is already on a traced branch.
         let k0 = if dir == Direction::Increasing { 0 } else { ws.len() - 1 };
+        // The same test before continuing, on the start corrected at fixed frequency (a few
+        // periods instead of a whole branch traced a second time).
+        if let Some(u0) = newton_at(&lp, &x0, w0.ln()) {
+            if found[k0].iter().any(|(x, _)| same(x, &u0)) {
+                continue;
+            }
+        }
         let cache: RefCell<Option<(DVector<f64>, f64, Period)>> = RefCell::new(None);
         let eval = |u: &DVector<f64>, l: f64| -> Option<Period> {
             if let Some((cu, cl, p)) = cache.borrow().as_ref() {
