@@ -194,3 +194,27 @@ fn simulated_sweeps_jump_past_the_exact_folds_by_the_slow_passage_lag() {
         assert!((p.amplitude / amp - 1.0).abs() < 0.01, "at w = {}: sweep {} vs orbit {amp}", p.frequency, p.amplitude);
     }
 }
+
+/// The relay with hysteresis of `forced_exact.rs` (output 1, h = 0.3, before
+/// $2/(s^2 + 0.6s + 1)$, $R = 2$): the decreasing sweep rides the entrained orbit, whose
+/// amplitude at $\omega = 1.3$ is 2.482794287114086 by mpmath (closed-form arcs, see
+/// `relay_with_hysteresis_forced_orbit_matches_the_closed_form`), and leaves it past the fold.
+#[test]
+fn relay_sweep_rides_the_closed_form_orbit_and_drops_past_the_fold() {
+    let toml = "[plant]\nnum = [2.0]\nden = [1.0, 0.6, 1.0]\n[nonlinearity]\nkind = \"relay\"\noutput = 1.0\nhysteresis = 0.3\n";
+    let lp = lure::io::loop_text(toml, "t").unwrap();
+    let rep = lure::forced(&lp, 2.0, 1.0, 1.6, 7).unwrap().with_sweep(1e-3);
+    let sw = rep.sweep.as_ref().unwrap();
+    assert!(sw.missing_reason.is_none(), "{:?}", sw.missing_reason);
+    let p =
+        sw.decreasing.iter().min_by(|a, b| (a.frequency - 1.3).abs().total_cmp(&(b.frequency - 1.3).abs())).unwrap();
+    assert!((p.frequency / 1.3 - 1.0).abs() < 1e-3);
+    // Within the tracking lag and the 0.1 % frequency offset of the cycle (dlna/dlnw is about
+    // -2.5 there, so 0.25 % at most).
+    assert!((p.amplitude / 2.482794287114086 - 1.0).abs() < 5e-3, "sweep {} at w = {}", p.amplitude, p.frequency);
+    // The exact branch from the upper end folds where the entrainment is lost; the
+    // decreasing sweep drops below it within the slow-passage lag (O(eps^(2/3)) = 1 %).
+    let fold = rep.exact.jumps.iter().find(|j| j.sweep == lure::descfn::Sweep::Decreasing).unwrap().frequency;
+    let drop = sw.jumps.iter().find(|j| j.sweep == lure::descfn::Sweep::Decreasing).unwrap().frequency;
+    assert!(drop < fold && drop > 0.97 * fold, "drop at {drop}, exact fold {fold}");
+}

@@ -108,6 +108,9 @@ pub(crate) struct Period {
     pub fundamental: f64,
     /// $\int y\sin\tau\,d\tau$ and $\int y\cos\tau\,d\tau$ over the period.
     pub fourier: (f64, f64),
+    /// For a relay: whether its level at the end is the one the rule for the start gives (an
+    /// orbit through this state has the assumed level at $t = 0$); always true otherwise.
+    pub consistent: bool,
     /// The accepted steps (dense output), kept on request.
     pub steps: Vec<Step>,
 }
@@ -282,7 +285,7 @@ impl ForcedLoop {
         let v0 = n + n * n;
         let dl = DVector::from_column_slice(&z[v0..v0 + n]) * w;
         let fundamental = z[v0 + n].hypot(z[v0 + n + 1]) / std::f64::consts::PI;
-        Ok(Period { x, m, dl, fundamental, fourier: (z[v0 + n], z[v0 + n + 1]), steps })
+        Ok(Period { x, m, dl, fundamental, fourier: (z[v0 + n], z[v0 + n + 1]), consistent: true, steps })
     }
 
     /// Half the peak-to-peak of $y = Cx$ over the steps of one period: the dense output sampled
@@ -389,8 +392,9 @@ impl ForcedLoop {
     /// $\nabla h = -C^{\mathsf T}$, $\dot h^- = R\cos\tau - Cf^-$ and $f^\pm = (Ax + BM\ell^\pm)/\omega$
     /// (Aizerman & Gantmacher 1958; di Bernardo et al., *Piecewise-smooth Dynamical Systems*,
     /// 2008, §2.5). The level at $\tau = 0$ is the one the input arrives with from its last
-    /// extremum ([`relay_level_arriving`]), checked at $\tau = 2\pi$: an orbit for which the
-    /// rule does not hold, or which would slide on a switching surface, is refused.
+    /// extremum ([`relay_level_arriving`]), checked at $\tau = 2\pi$ ([`Period::consistent`]:
+    /// an orbit for which the rule does not hold is not reported); a switch into a sliding
+    /// motion on a switching surface is refused.
     fn period_relay(
         &self,
         x0: &DVector<f64>,
@@ -506,15 +510,13 @@ impl ForcedLoop {
             }
             level = new_level;
         }
-        if level_at(tau_end, &z) != level {
-            return Err("the relay's state at t = 0 is not the one its input arrives with (an orbit switching more than twice per threshold and period)".into());
-        }
+        let consistent = level_at(tau_end, &z) == level;
         let x = DVector::from_column_slice(&z[..n]);
         let mm = DMatrix::from_column_slice(n, n, &z[n..n + n * n]);
         let v0 = n + n * n;
         let dl = DVector::from_column_slice(&z[v0..v0 + n]) * w;
         let fundamental = z[v0 + n].hypot(z[v0 + n + 1]) / std::f64::consts::PI;
-        Ok(Period { x, m: mm, dl, fundamental, fourier: (z[v0 + n], z[v0 + n + 1]), steps })
+        Ok(Period { x, m: mm, dl, fundamental, fourier: (z[v0 + n], z[v0 + n + 1]), consistent, steps })
     }
 }
 
@@ -546,6 +548,9 @@ impl ForcedLoop {
         increasing: bool,
         (settle, cycles): (usize, usize),
     ) -> Result<SweepRun, String> {
+        if let Some(relay) = self.relay {
+            return self.sweep_run_relay(x0, w0, eps, increasing, (settle, cycles), relay);
+        }
         let n = self.n();
         let sigma = if increasing { eps } else { -eps };
         let opts = Options { rtol: 1e-9, atol: 1e-11 * (1.0 + self.r), max_steps: 200_000, ..Options::default() };
@@ -623,6 +628,108 @@ impl ForcedLoop {
     }
 }
 
+impl ForcedLoop {
+    /// [`ForcedLoop::sweep_run`] for a relay: $u = M\ell$ between switches, each switch an
+    /// event on $e$ reaching the level's switching value in its direction (as
+    /// [`ForcedLoop::period_relay`], without the variational equations), the level at the start
+    /// the one the input arrives with from its last extremum.
+    fn sweep_run_relay(
+        &self,
+        x0: &[f64],
+        w0: f64,
+        eps: f64,
+        increasing: bool,
+        (settle, cycles): (usize, usize),
+        (m, d, h): (f64, f64, f64),
+    ) -> Result<SweepRun, String> {
+        let n = self.n();
+        let sigma = if increasing { eps } else { -eps };
+        let opts = Options { rtol: 1e-9, atol: 1e-11 * (1.0 + self.r), max_steps: 200_000, ..Options::default() };
+        let cx = |z: &[f64]| -> f64 { (0..n).map(|i| self.c[i] * z[i]).sum() };
+        // e' (per unit phase, times w) with the field of `level`.
+        let edot = |phi: f64, z: &[f64], level: i8, w: f64| -> f64 {
+            let cf: f64 = (0..n)
+                .map(|i| {
+                    self.c[i] * ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * m * f64::from(level))
+                })
+                .sum();
+            self.r * phi.cos() - cf / w
+        };
+        let mut z = x0.to_vec();
+        let e0 = -cx(&z);
+        let rising = edot(0.0, &z, 0, w0) >= 0.0;
+        let mut level = relay_level_arriving(e0, rising, d, h);
+        let mut out = SweepRun::default();
+        let tau = std::f64::consts::TAU;
+        let mut buf = vec![0.0; n];
+        let mut switches = 0usize;
+        for cyc in 0..settle + cycles {
+            let swept = cyc >= settle;
+            let base = if swept { (cyc - settle) as f64 * tau } else { 0.0 };
+            let rate = if swept { sigma } else { 0.0 };
+            let omega = |phi: f64| w0 * (rate * (base + phi) / tau).exp();
+            let mut phi = 0.0;
+            let (mut ymax, mut ymin) = (f64::NEG_INFINITY, f64::INFINITY);
+            while phi < tau {
+                switches += 1;
+                if switches > MAX_SEGMENTS * (1 + cycles / 100) {
+                    return Err("too many relay switches".into());
+                }
+                let u = m * f64::from(level);
+                let up = relay_next(level, true, d, h);
+                let down = relay_next(level, false, d, h);
+                let mut rhs = |t: f64, z: &[f64], o: &mut [f64]| {
+                    let w = omega(t);
+                    for i in 0..n {
+                        o[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * u) / w;
+                    }
+                };
+                let dirs = [Crossing::Falling, Crossing::Rising];
+                let mut guards = |t: f64, z: &[f64], o: &mut [f64]| {
+                    let e = self.r * t.sin() - cx(z);
+                    o[0] = down.map_or(1.0, |(at, _)| e - at);
+                    o[1] = up.map_or(-1.0, |(at, _)| e - at);
+                };
+                let mut on_step = |st: &Step| {
+                    if !swept {
+                        return;
+                    }
+                    let hs = (st.t1 - st.t0) / 16.0;
+                    for j in 0..=16 {
+                        st.eval(st.t0 + hs * j as f64, &mut buf);
+                        let y = cx(&buf);
+                        ymax = ymax.max(y);
+                        ymin = ymin.min(y);
+                    }
+                };
+                let o = integrate(&mut rhs, phi, &z, tau, &opts, &dirs, &mut guards, &mut on_step)
+                    .map_err(|err| err.to_string())?;
+                z = o.x;
+                let Stop::Event { t, index, .. } = o.stop else {
+                    phi = tau;
+                    continue;
+                };
+                phi = t;
+                let Some((_, next)) = (if index == 0 { down } else { up }) else {
+                    return Err("a relay guard fired without a switch".into());
+                };
+                let w = omega(phi);
+                if edot(phi, &z, level, w).signum() != edot(phi, &z, next, w).signum() {
+                    return Err("a sliding motion on the relay's switching surface (sweep not simulated)".into());
+                }
+                level = next;
+            }
+            if swept {
+                if !(ymax.is_finite() && ymin.is_finite()) {
+                    return Err("the sweep diverged".into());
+                }
+                out.cycles.push((omega(0.5 * tau), 0.5 * (ymax - ymin)));
+            }
+        }
+        Ok(out)
+    }
+}
+
 /// Eigenvalues of a small real matrix (`None` when the Schur iteration does not converge).
 pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
     let s = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 10_000)?;
@@ -686,6 +793,9 @@ fn orbit_k(lp: &ForcedLoop, u: &DVector<f64>, w: f64, k: usize) -> Option<Forced
     let (mut hi, mut lo, mut s, mut c) = (f64::NEG_INFINITY, f64::INFINITY, 0.0, 0.0);
     for j in 0..k {
         let p = lp.period(&x, lambda, true).ok()?;
+        if !p.consistent {
+            return None;
+        }
         // A fixed point of P (k = 2, 3 have no other proper divisor than 1).
         if j == 0 && (&p.x - u).amax() <= 1e-6 * (1.0 + u.amax()) {
             return None;
@@ -763,6 +873,7 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
     let mut found: Vec<Vec<(DVector<f64>, ForcedOrbit)>> = vec![Vec::new(); ws.len()];
     let mut folds: Vec<ExactJump> = Vec::new();
     let mut unconverged = 0usize;
+    let mut inconsistent = 0usize;
     // Period-doubling points (lambda, u) of the branches.
     let mut doublings: Vec<(f64, DVector<f64>)> = Vec::new();
     let same = |a: &DVector<f64>, b: &DVector<f64>| (a - b).amax() <= 1e-6 * (1.0 + b.amax());
@@ -848,6 +959,10 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
                     continue;
                 }
                 let Ok(p) = lp.period(&u, lt, true) else { continue };
+                if !p.consistent {
+                    inconsistent += 1;
+                    continue;
+                }
                 let floquet = eigenvalues(&p.m).unwrap_or_default();
                 let stable = !floquet.is_empty() && floquet.iter().all(|m| m.norm() < 1.0);
                 let orbit = ForcedOrbit {
@@ -874,6 +989,9 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
             let below = near.iter().filter(|l| **l < lf).count() >= near.iter().filter(|l| **l > lf).count();
             let sweep = if below { Sweep::Increasing } else { Sweep::Decreasing };
             match lp.period(&fo.point.u, lf, true) {
+                Ok(p) if !p.consistent => out.warnings.push(format!(
+                    "the exact fold at w = {wf:.9} is left out: the relay's level at t = 0 is not the one its input arrives with"
+                )),
                 Ok(p) => {
                     let mu = eigenvalues(&p.m).unwrap_or_default();
                     let d1 = mu.iter().map(|m| (m - 1.0).norm()).fold(f64::INFINITY, f64::min);
@@ -911,6 +1029,9 @@ pub fn exact_forced(g: &Tf, e: &Element, df: &ForcedResponse) -> ExactForced {
     }
     if unconverged > 0 {
         out.warnings.push(format!("{unconverged} grid point(s) of the exact branches did not converge (Newton at fixed frequency) and are missing"));
+    }
+    if inconsistent > 0 {
+        out.warnings.push(format!("{inconsistent} relay orbit(s) left out: the relay's level at t = 0 is not the one its input arrives with from its last extremum (an orbit switching more than once per threshold and period)"));
     }
     period_doubled_orbits(&lp, &doublings, &ws, &mut found, &mut out.warnings);
     folds.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));

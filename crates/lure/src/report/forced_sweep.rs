@@ -60,7 +60,8 @@ pub struct SweepJump {
     pub sweep: Sweep,
     /// The envelope at the start of the run.
     pub from_amplitude: f64,
-    /// The envelope 20 cycles after the run's end (the ringing after the jump over).
+    /// The mean envelope over the 20 cycles after the run's end (the ringing after the jump
+    /// averaged out).
     pub to_amplitude: f64,
 }
 
@@ -115,9 +116,12 @@ fn jumps_of(points: &[SweepPoint], sweep: Sweep, eps: f64) -> Vec<SweepJump> {
         if hi - lo <= JUMP_TOTAL_CHANGE * hi {
             continue;
         }
-        // After the run, the ringing given 2 x JUMP_MERGE_CYCLES cycles more to die out.
+        // After the run: the mean envelope over the next 2 x JUMP_MERGE_CYCLES cycles (the
+        // ringing averaged out).
         let settled = (end + 1 + 2 * JUMP_MERGE_CYCLES).min(points.len() - 1);
-        let (a, b) = (points[start].amplitude, points[settled].amplitude);
+        let after = &points[end + 1..=settled];
+        let a = points[start].amplitude;
+        let b = after.iter().map(|p| p.amplitude).sum::<f64>() / after.len() as f64;
         // The first cycle halfway from the run's start to its end (the ringing after the
         // jump may change the envelope faster than the jump itself).
         let mid = 0.5 * (a + b);
@@ -134,9 +138,6 @@ fn jumps_of(points: &[SweepPoint], sweep: Sweep, eps: f64) -> Vec<SweepJump> {
 pub fn simulate_sweep(g: &Tf, e: &Element, df: &ForcedResponse, exact: &ExactForced, rate: f64) -> SimulatedSweep {
     if !(rate.is_finite() && rate > 0.0 && rate <= 0.1) {
         return SimulatedSweep::missing(format!("the sweep rate {rate} must be in (0, 0.1]"), rate);
-    }
-    if matches!(e, Element::Relay { .. }) {
-        return SimulatedSweep::missing("relay: the sweep is simulated for continuous elements only", rate);
     }
     let lp = match ForcedLoop::new(g, e, df.input_amplitude) {
         Ok(lp) => lp,
