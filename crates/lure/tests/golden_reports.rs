@@ -66,7 +66,9 @@ fn facade(cmd: &str, file: &Path, json: bool, line: &str) -> Option<(i32, String
             "design-compensate" => render(&lure::compensate(&lure::io::read_compensate(file)?)?, json, json_of!()),
             // These records carry options beyond the file (amplitude, grids): the command-line
             // golden test runs them.
-            "forced" | "forced-refused" | "branch" | "branch-refused" => Ok(None),
+            "forced" | "forced-refused" | "forced-sweep" | "forced-sweep-refused" | "branch" | "branch-refused" => {
+                Ok(None)
+            }
             other => panic!("no command {other}"),
         }
     };
