@@ -46,13 +46,26 @@ fn facade(cmd: &str, file: &Path, json: bool, line: &str) -> Option<(i32, String
             "plant" => render(&lure::plant(&lure::io::read_loop(file)?, None)?, json, json_of!()),
             "analyze" => render(&lure::analyze(&lure::io::read_loop(file)?)?, json, json_of!()),
             "sector" => render(&lure::absolute_stability(&lure::io::read_loop(file)?, None)?, json, json_of!()),
+            "simulate" if line.contains(" --x0 ") => {
+                let flag = |name: &str| line.split(&format!(" {name} ")).nth(1).map(|v| v.split(' ').next().unwrap());
+                let number = |name: &str| flag(name).map(|v| v.parse::<f64>().unwrap());
+                let sf = lure::io::read_any_system(file)?;
+                render(
+                    &lure::simulate_system(&sf, flag("--x0").unwrap(), number("--t-end"), number("--dt"))?,
+                    json,
+                    json_of!(),
+                )
+            }
             "simulate" => render(&lure::simulate(&lure::io::read_loop(file)?, None, None, None)?, json, json_of!()),
             "portrait" => render(&lure::portrait(&lure::io::read_planar(file, "portrait")?, 64)?, json, json_of!()),
             "vdot" => match lure::io::read_any_system(file)? {
                 lure::io::AnySystem::Planar(sf) => render(&lure::vdot(&sf, "x1^2 + x2^2")?, json, json_of!()),
                 lure::io::AnySystem::States(sf) => render(&lure::vdot_states(&sf, "x1^2 + x2^2")?, json, json_of!()),
             },
-            "roa" => render(&lure::roa(&lure::io::read_planar(file, "roa")?)?, json, json_of!()),
+            "roa" => match lure::io::read_any_system(file)? {
+                lure::io::AnySystem::Planar(sf) => render(&lure::roa(&sf)?, json, json_of!()),
+                lure::io::AnySystem::States(sf) => render(&lure::roa_states(&sf)?, json, json_of!()),
+            },
             "equilibria" => render(&lure::equilibria(&lure::io::read_state_system(file)?, None)?, json, json_of!()),
             "linearise" => {
                 let at = line.split(" --at ").nth(1).unwrap().split(' ').next().unwrap();
@@ -64,6 +77,7 @@ fn facade(cmd: &str, file: &Path, json: bool, line: &str) -> Option<(i32, String
             "design-antiwindup" => render(&lure::antiwindup(&lure::io::read_antiwindup(file)?)?, json, json_of!()),
             "design-autotune" => render(&lure::autotune(&lure::io::read_autotune(file)?)?, json, json_of!()),
             "design-compensate" => render(&lure::compensate(&lure::io::read_compensate(file)?)?, json, json_of!()),
+            "design-schedule" => render(&lure::schedule(&lure::io::read_schedule(file)?)?, json, json_of!()),
             // These records carry options beyond the file (amplitude, grids): the command-line
             // golden test runs them.
             "forced" | "forced-refused" | "forced-sweep" | "forced-sweep-refused" | "branch" | "branch-refused" => {
