@@ -7,6 +7,7 @@
 //! | [`trajectory()`] | forward/backward integration with Filippov sliding on `sgn` switching curves |
 //! | [`closed_orbits()`] | isolated closed orbits (limit cycles, falsified before they are reported) and families of closed orbits around centres, with periods and Floquet multipliers |
 //! | [`nullclines()`] | the curves $f_1 = 0$, $f_2 = 0$ (and isoclines $f_2 = m f_1$) |
+//! | [`forced_portrait()`] | a periodically forced system $f(t + T, x) = f(t, x)$: its periodic orbits of period $kT$ (fixed points of the stroboscopic map $P^k$ by shooting, with Floquet multipliers, falsified) and the Poincaré section of long simulations |
 //! | [`portrait()`] | all of the above for one window, trajectories in parallel, horizons from the field's [`time_scale()`] |
 //!
 //! ```
@@ -24,6 +25,7 @@
 pub mod cycles;
 pub mod equilibria;
 pub mod error;
+pub mod forced;
 pub mod nullclines;
 pub mod portrait;
 pub mod system;
@@ -32,6 +34,7 @@ pub mod trajectory;
 pub use cycles::{closed_orbits, limit_cycles, ClosedOrbits, LimitCycle, OrbitFamily, UnverifiedOrbit};
 pub use equilibria::{classify, equilibria, Equilibria, Equilibrium, Kind, Nature, Sliding};
 pub use error::PhaseError;
+pub use forced::{check_periodic, forced_portrait, ForcedOptions, ForcedOrbit, ForcedPortrait, ForcedStability};
 pub use nullclines::{isocline, nullclines, vector_field};
 pub use portrait::{portrait, time_scale, Portrait, PortraitOptions};
 pub use system::{ClosureSystem, ExprSystem, Field, Window};

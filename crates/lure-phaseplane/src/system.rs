@@ -106,6 +106,23 @@ pub struct ExprSystem {
 /// Variable names of system expressions.
 pub const VARS: [&str; 3] = ["x1", "x2", "t"];
 
+/// `e` with the variables `3..` (the parameters) replaced by `values`.
+fn substitute(e: &lure_expr::Expr, values: &[f64]) -> lure_expr::Expr {
+    use lure_expr::Expr;
+    let b = |a: &Expr| Box::new(substitute(a, values));
+    match e {
+        Expr::Var(i) if *i >= VARS.len() => Expr::Num(values[*i - VARS.len()]),
+        Expr::Num(_) | Expr::Var(_) => e.clone(),
+        Expr::Neg(a) => Expr::Neg(b(a)),
+        Expr::Add(a, c) => Expr::Add(b(a), b(c)),
+        Expr::Sub(a, c) => Expr::Sub(b(a), b(c)),
+        Expr::Mul(a, c) => Expr::Mul(b(a), b(c)),
+        Expr::Div(a, c) => Expr::Div(b(a), b(c)),
+        Expr::Pow(a, c) => Expr::Pow(b(a), b(c)),
+        Expr::Call(f, a) => Expr::Call(*f, b(a)),
+    }
+}
+
 /// Index of `e` in `list`, appending it when absent.
 fn intern(list: &mut Vec<Function>, keys: &mut Vec<lure_expr::Expr>, e: Function) -> usize {
     let key = e.expr().clone().simplify();
@@ -145,8 +162,27 @@ impl ExprSystem {
     /// # Errors
     /// [`PhaseError::Expr`] naming `x1` or `x2` for a syntax error or an unknown name.
     pub fn parse(x1: &str, x2: &str) -> Result<Self, PhaseError> {
-        let f1 = Function::parse(x1, &VARS).map_err(|e| PhaseError::Expr { field: "system.x1", source: e })?;
-        let f2 = Function::parse(x2, &VARS).map_err(|e| PhaseError::Expr { field: "system.x2", source: e })?;
+        Self::parse_with_parameters(x1, x2, &[])
+    }
+
+    /// Parses $\dot x_1$ and $\dot x_2$ in `x1`, `x2`, `t` and the named constants
+    /// `parameters`, each replaced by its value.
+    ///
+    /// # Errors
+    /// [`PhaseError::Expr`] naming `x1` or `x2` for a syntax error or an unknown name.
+    pub fn parse_with_parameters(x1: &str, x2: &str, parameters: &[(String, f64)]) -> Result<Self, PhaseError> {
+        let mut vars: Vec<&str> = VARS.to_vec();
+        vars.extend(parameters.iter().map(|(k, _)| k.as_str()));
+        let values: Vec<f64> = parameters.iter().map(|(_, v)| *v).collect();
+        let bind = |src: &str, field: &'static str| -> Result<Function, PhaseError> {
+            let f = Function::parse(src, &vars).map_err(|e| PhaseError::Expr { field, source: e })?;
+            if values.is_empty() {
+                return Ok(f);
+            }
+            Ok(Function::from_expr(substitute(f.expr(), &values), &VARS))
+        };
+        let f1 = bind(x1, "system.x1")?;
+        let f2 = bind(x2, "system.x2")?;
         let jac = [[f1.derivative(0), f1.derivative(1)], [f2.derivative(0), f2.derivative(1)]];
         let mut switching = Vec::new();
         let mut keys = Vec::new();

@@ -5,7 +5,7 @@ use crate::PlotError;
 use lure_descfn::Prediction;
 use lure_lti::{NyquistOptions, Tf};
 use lure_nonlinearities::Element;
-use lure_phaseplane::{Kind, Nature, Portrait};
+use lure_phaseplane::{ForcedPortrait, ForcedStability, Kind, Nature, Portrait};
 use lure_sim::Trace;
 use num_complex::Complex64;
 
@@ -249,6 +249,57 @@ pub fn phase_portrait(p: &Portrait) -> Figure {
             style: style(GREY, 3.0),
             label: Some("Filippov equilibria".into()),
         });
+    }
+    f
+}
+
+/// The Poincaré (stroboscopic) section of a periodically forced system: the points
+/// $x(nT)$ of long simulations after their transient, the periodic orbits of period $kT$
+/// (thin: solid stable, dashed otherwise) and their $k$ fixed points of $P^k$ marked by
+/// stability (disc: stable, cross: saddle, circle: unstable, square: no verdict).
+pub fn poincare_section(p: &ForcedPortrait) -> Figure {
+    let w = p.window;
+    let title = format!("Poincaré section t = 0 mod T, T = 2π/ω = {:.4} s", p.period);
+    let mut f = Figure::new(&title, "x1", "x2", (w.x1[0], w.x1[1]), (w.x2[0], w.x2[1]));
+    let (mut first_stable, mut first_other) = (true, true);
+    for o in &p.orbits {
+        let stable = o.stability == ForcedStability::Stable;
+        let first = if stable { &mut first_stable } else { &mut first_other };
+        f.items.push(Item::Line {
+            points: o.orbit.iter().map(|x| (x[0], x[1])).collect(),
+            style: Style {
+                colour: if stable { BLUE } else { ORANGE },
+                width: 1.0,
+                dash: if stable { None } else { Some("5 4") },
+            },
+            label: std::mem::take(first)
+                .then(|| if stable { "stable periodic orbits x(t)" } else { "other periodic orbits x(t)" }.to_string()),
+        });
+    }
+    let r = 0.008 * w.sides()[0].min(w.sides()[1]);
+    let mut first = true;
+    for s in &p.section {
+        for q in s {
+            f.items.push(Item::Disc {
+                c: (q[0], q[1]),
+                r,
+                colour: GREY,
+                label: std::mem::take(&mut first).then(|| "section points x(nT)".to_string()),
+            });
+        }
+    }
+    for o in &p.orbits {
+        let (shape, colour) = match o.stability {
+            ForcedStability::Stable => (Shape::Disc, GREEN),
+            ForcedStability::Saddle => (Shape::Cross, RED),
+            ForcedStability::Unstable => (Shape::Circle, RED),
+            ForcedStability::Undecided => (Shape::Square, GREY),
+        };
+        let kt = if o.k == 1 { "T".to_string() } else { format!("{}T", o.k) };
+        for (j, q) in o.points.iter().enumerate() {
+            let label = (j == 0).then(|| format!("{kt} {}", o.stability.name()));
+            f.items.push(Item::Marker { at: (q[0], q[1]), shape, colour, label });
+        }
     }
     f
 }

@@ -7,6 +7,7 @@
 //! | [`nyquist_with_locus`] | $G(j\omega)$, $-1/N(A)$ with amplitude ticks, predicted cycles |
 //! | [`time_response`] | $e$, $u$, $y$ against $t$ |
 //! | [`phase_portrait`] | trajectories with arrows, separatrices, nullclines, limit cycles, equilibria by kind |
+//! | [`poincare_section`] | a forced system's stroboscopic points, its periodic orbits and their fixed points of $P^k$ by stability |
 //! | [`circle_plot`] | $G(j\omega)$ and the circle criterion's disc |
 //! | [`popov_plot`] | $(\operatorname{Re}G, \omega\operatorname{Im}G)$ and the Popov line |
 
@@ -29,7 +30,7 @@ pub enum PlotError {
 }
 
 pub use figures::{
-    circle_plot, lines, locus_points, nyquist_compensated, nyquist_with_locus, phase_portrait, popov_plot,
-    time_response, Series,
+    circle_plot, lines, locus_points, nyquist_compensated, nyquist_with_locus, phase_portrait, poincare_section,
+    popov_plot, time_response, Series,
 };
 pub use svg::{ticks, Figure, Item, Shape, Style};

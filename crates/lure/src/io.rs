@@ -594,6 +594,81 @@ pub struct SystemFile {
     pub window: Window,
     /// The `[lyapunov]` table, read by [`SystemFile::lyapunov_p`].
     lyapunov: Option<Table>,
+    /// The `[forcing]` table of a periodically forced system (one whose expressions use `t`).
+    pub forcing: Option<Forcing>,
+    /// The `[parameters]` (allowed with `[forcing]`), substituted into the expressions.
+    pub parameters: Vec<(String, f64)>,
+}
+
+/// The `[forcing]` table: `frequency` $\omega$ (required when an expression uses `t`) and
+/// `periods` (orbits of period $k \cdot 2\pi/\omega$ for $k = 1, \dots$, `periods`; default 3).
+///
+/// lure cannot prove that an expression in `t` has the period $2\pi/\omega$: it takes the
+/// stated $\omega$ as the forcing frequency (and refuses the file when a sampled check of
+/// $f(t + T, x) = f(t, x)$ fails, in `lure portrait`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Forcing {
+    /// $\omega$ in rad/s.
+    pub frequency: f64,
+    /// The largest $k$.
+    pub periods: usize,
+}
+
+/// Reserved names a parameter may not take.
+const RESERVED: [&str; 15] =
+    ["x1", "x2", "t", "pi", "e", "sin", "cos", "tan", "exp", "ln", "sqrt", "abs", "sgn", "sat", "satslope"];
+
+fn forcing_table(doc: &Table, uses_t: bool) -> IoResult<Option<Forcing>> {
+    let f = match doc.get("forcing") {
+        None if uses_t => {
+            return Err(field(
+                "forcing.frequency",
+                "missing: the system uses t, so give [forcing] frequency = omega (rad/s); lure takes 2*pi/omega as the period of the forcing",
+            ))
+        }
+        None => return Ok(None),
+        Some(Value::Table(f)) => f,
+        Some(_) => return Err(must_be("[forcing]", "a table with frequency = omega")),
+    };
+    check_keys(f, "forcing", &["frequency", "periods"])?;
+    if !uses_t {
+        return Err(field("[forcing]", "the system does not use t: an autonomous system has no forcing"));
+    }
+    let omega = f.get("frequency").ok_or_else(|| field("forcing.frequency", "missing"))?;
+    let omega = number(omega, "forcing.frequency")?;
+    if !(omega.is_finite() && omega > 0.0) {
+        return Err(must_be("forcing.frequency", "a finite number > 0 (rad/s)"));
+    }
+    let periods = match f.get("periods") {
+        None => 3,
+        Some(Value::Integer(k)) if (1..=lure_phaseplane::forced::MAX_K as i64).contains(k) => *k as usize,
+        Some(_) => {
+            return Err(must_be("forcing.periods", format!("an integer from 1 to {}", lure_phaseplane::forced::MAX_K)))
+        }
+    };
+    Ok(Some(Forcing { frequency: omega, periods }))
+}
+
+fn parameters_table(doc: &Table) -> IoResult<Vec<(String, f64)>> {
+    let mut out = Vec::new();
+    let Some(p) = section(doc, "parameters")? else { return Ok(out) };
+    for (k, v) in p {
+        let name = format!("parameters.{k}");
+        let ident = k.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ident || RESERVED.contains(&k.as_str()) {
+            return Err(field(
+                name,
+                "a parameter is a name (letters, digits, _) other than x1, x2, t, pi, e and the functions",
+            ));
+        }
+        let x = number(v, &name)?;
+        if !x.is_finite() {
+            return Err(IoError::NotFinite { field: name });
+        }
+        out.push((k.clone(), x));
+    }
+    Ok(out)
 }
 
 impl SystemFile {
@@ -667,10 +742,17 @@ pub fn system_text(text: &str, name: &str) -> IoResult<SystemFile> {
 /// The first field at fault.
 pub fn system_doc(doc: Table) -> IoResult<SystemFile> {
     for k in doc.keys() {
-        if !["system", "window", "lyapunov"].contains(&k.as_str()) {
-            return Err(IoError::UnknownTable { name: k.clone(), allowed: "system, window, lyapunov".into() });
+        if !["system", "window", "lyapunov", "forcing", "parameters"].contains(&k.as_str()) {
+            return Err(IoError::UnknownTable {
+                name: k.clone(),
+                allowed: "system, window, lyapunov, forcing, parameters".into(),
+            });
         }
     }
+    if doc.contains_key("parameters") && !doc.contains_key("forcing") {
+        return Err(field("[parameters]", "a planar file takes [parameters] together with [forcing] only"));
+    }
+    let parameters = parameters_table(&doc)?;
     let lyapunov = match doc.get("lyapunov") {
         None => None,
         Some(Value::Table(l)) => {
@@ -698,9 +780,13 @@ pub fn system_doc(doc: Table) -> IoResult<SystemFile> {
         }
     };
     let (x1, x2) = (get("x1")?, get("x2")?);
-    expression_budget(&x1, &["x1", "x2"], "system.x1")?;
-    expression_budget(&x2, &["x1", "x2"], "system.x2")?;
-    let system = ExprSystem::parse(&x1, &x2)?;
+    let mut vars = vec!["x1", "x2", "t"];
+    vars.extend(parameters.iter().map(|(k, _)| k.as_str()));
+    expression_budget(&x1, &vars, "system.x1")?;
+    expression_budget(&x2, &vars, "system.x2")?;
+    let system = ExprSystem::parse_with_parameters(&x1, &x2, &parameters)?;
+    let uses_t = system.functions().iter().any(|f| f.uses(2));
+    let forcing = forcing_table(&doc, uses_t)?;
     let (r1, r2) = match doc.get("window") {
         None => (None, None),
         Some(Value::Table(w)) => {
@@ -714,7 +800,7 @@ pub fn system_doc(doc: Table) -> IoResult<SystemFile> {
         Some(_) => return Err(must_be("[window]", "a table")),
     };
     let window = Window::new(r1.unwrap_or([-5.0, 5.0]), r2.unwrap_or([-5.0, 5.0]))?;
-    Ok(SystemFile { x1, x2, system, window, lyapunov })
+    Ok(SystemFile { x1, x2, system, window, lyapunov, forcing, parameters })
 }
 
 /// A sliding-mode design file: `[plant]` and `[sliding]`.
@@ -1337,6 +1423,10 @@ pub enum AnySystem {
 /// Whether a parsed document is an $n$-state file (a state beyond `x2`, or an $n$-state
 /// table), and the first $n$-state table it has.
 fn n_state_kind(doc: &Table) -> (bool, Option<&'static str>) {
+    if doc.contains_key("forcing") {
+        // A periodically forced planar file (its [parameters] are the planar format's).
+        return (false, None);
+    }
     let extra = ["parameters", "inputs", "outputs", "equilibria"].into_iter().find(|t| doc.contains_key(*t));
     let more_states = match doc.get("system") {
         Some(Value::Table(s)) => s.keys().any(|k| indexed(k, 'x').is_some_and(|i| i > 2)),
@@ -1356,8 +1446,20 @@ pub fn read_any_system(path: &Path) -> IoResult<AnySystem> {
     if n_state_kind(&doc).0 {
         Ok(AnySystem::States(Box::new(state_system_doc(&doc)?)))
     } else {
-        Ok(AnySystem::Planar(Box::new(system_doc(doc)?)))
+        let f = system_doc(doc)?;
+        if f.forcing.is_some() {
+            return Err(forced_refusal("vdot"));
+        }
+        Ok(AnySystem::Planar(Box::new(f)))
     }
+}
+
+/// The refusal of an autonomous analysis (`vdot`, `roa`) on a periodically forced file.
+fn forced_refusal(command: &str) -> IoError {
+    field(
+        "[forcing]",
+        format!("{command} analyses autonomous systems; this system is periodically forced (its periodic orbits and Poincaré section: lure portrait)"),
+    )
 }
 
 /// Reads a planar system file for `command` (`portrait`, `roa`): as [`read_system`], except
@@ -1370,7 +1472,11 @@ pub fn read_planar(path: &Path, command: &str) -> IoResult<SystemFile> {
     let doc = read_toml(path)?;
     let (n_state, extra) = n_state_kind(&doc);
     if !n_state {
-        return system_doc(doc);
+        let f = system_doc(doc)?;
+        if f.forcing.is_some() && command != "portrait" {
+            return Err(forced_refusal(command));
+        }
+        return Ok(f);
     }
     let f = state_system_doc(&doc)?;
     if f.states() != 2 {

@@ -6,7 +6,10 @@ use crate::report::Figure;
 use lure_lti::Complex64;
 #[cfg(feature = "serde")]
 use lure_phaseplane::Equilibrium;
-use lure_phaseplane::{portrait as run_portrait, Kind, Nature, Portrait, PortraitOptions, Window};
+use lure_phaseplane::{
+    forced_portrait, portrait as run_portrait, Equilibria, ForcedOptions, ForcedPortrait, ForcedStability, Kind,
+    Nature, Portrait, PortraitOptions, Window,
+};
 use std::fmt;
 
 /// `v` with 10 significant digits (fixed notation between 1e-4 and 1e7), negative zero as 0.
@@ -104,9 +107,18 @@ pub struct PortraitReport {
     pub window: Window,
     /// The system's switching functions (as text), indexed by the Filippov equilibria.
     pub switching: Vec<String>,
-    /// The portrait.
+    /// The portrait (for a periodically forced system: empty lists, the window and the forcing
+    /// period as the time scale; the analysis is in `forced`).
     pub portrait: Portrait,
+    /// For a periodically forced system (a file with `[forcing]`): its periodic orbits of
+    /// period $k \cdot 2\pi/\omega$ and the Poincaré section.
+    pub forced: Option<ForcedPortrait>,
+    /// The options of the forced analysis (with `forced`).
+    pub forced_options: ForcedOptions,
 }
+
+/// Why the autonomous part of a forced file's report is empty.
+const FORCED_NOTE: &str = "a periodically forced system has no equilibria or limit cycles of an autonomous field: its periodic orbits are the fixed points of the stroboscopic map P(x) = x(T) from t = 0 and of its powers P^k";
 
 /// The portrait of a system file with `trajectories` trajectories.
 ///
@@ -114,19 +126,121 @@ pub struct PortraitReport {
 /// Too many trajectories, a field that is not finite on the window, or a failed computation.
 pub fn portrait(file: &SystemFile, trajectories: usize) -> Result<PortraitReport> {
     check_trajectories(trajectories)?;
+    let switching: Vec<String> = file.system.switching_functions().iter().map(|f| f.to_string()).collect();
+    if let Some(forcing) = file.forcing {
+        let fo = ForcedOptions { max_k: forcing.periods, ..Default::default() };
+        let fp = forced_portrait(&file.system, forcing.frequency, &file.window, &fo).map_err(|e| match e {
+            lure_phaseplane::PhaseError::NotFinite { .. } | lure_phaseplane::PhaseError::Invalid { .. } => {
+                Error::input(e)
+            }
+            other => Error::internal(other),
+        })?;
+        let empty = Portrait {
+            window: file.window,
+            equilibria: Equilibria::default(),
+            time_scale: fp.period,
+            separatrices: Vec::new(),
+            trajectories: Vec::new(),
+            nullclines: [Vec::new(), Vec::new()],
+            limit_cycles: Vec::new(),
+            families: Vec::new(),
+            unverified_orbits: Vec::new(),
+        };
+        return Ok(PortraitReport {
+            x1: file.x1.clone(),
+            x2: file.x2.clone(),
+            window: file.window,
+            switching,
+            portrait: empty,
+            forced: Some(fp),
+            forced_options: fo,
+        });
+    }
     let opts = PortraitOptions { trajectories, ..Default::default() };
     let p = run_portrait(&file.system, &file.window, &opts).map_err(|e| match e {
         lure_phaseplane::PhaseError::NotFinite { .. } => Error::input(e),
         other => Error::internal(other),
     })?;
-    let switching: Vec<String> = file.system.switching_functions().iter().map(|f| f.to_string()).collect();
-    Ok(PortraitReport { x1: file.x1.clone(), x2: file.x2.clone(), window: file.window, switching, portrait: p })
+    Ok(PortraitReport {
+        x1: file.x1.clone(),
+        x2: file.x2.clone(),
+        window: file.window,
+        switching,
+        portrait: p,
+        forced: None,
+        forced_options: ForcedOptions::default(),
+    })
 }
 
 impl PortraitReport {
     /// The portrait figure.
     pub fn figure(&self) -> Figure {
-        Figure::new("portrait.svg", &lure_plot::phase_portrait(&self.portrait))
+        match &self.forced {
+            Some(fp) => Figure::new("portrait.svg", &lure_plot::poincare_section(fp)),
+            None => Figure::new("portrait.svg", &lure_plot::phase_portrait(&self.portrait)),
+        }
+    }
+
+    /// The JSON of the forced analysis: `forcing`, `forced_orbits`, `poincare_section`, `notes`.
+    #[cfg(feature = "serde")]
+    fn forced_json(&self, fp: &ForcedPortrait) -> Result<Vec<(&'static str, serde_json::Value)>> {
+        use crate::report::json::{complex, num, obj};
+        use serde_json::Value;
+        let orbits = fp
+            .orbits
+            .iter()
+            .map(|o| {
+                Ok(obj(vec![
+                    ("k", Value::from(o.k)),
+                    ("period", num(o.period, "a period")?),
+                    (
+                        "points",
+                        Value::Array(
+                            o.points.iter().map(|q| pair(q[0], q[1], "a section point")).collect::<Result<_>>()?,
+                        ),
+                    ),
+                    (
+                        "multipliers",
+                        Value::Array(vec![
+                            complex(o.multipliers[0], "a multiplier")?,
+                            complex(o.multipliers[1], "a multiplier")?,
+                        ]),
+                    ),
+                    ("multiplier_moduli", pair(o.multipliers[0].norm(), o.multipliers[1].norm(), "a multiplier")?),
+                    ("multiplier_error", num(o.multiplier_error, "a multiplier error")?),
+                    ("stability", Value::from(o.stability.name())),
+                    ("stable", Value::Bool(o.stability == ForcedStability::Stable)),
+                    ("amplitude", pair(o.amplitude[0], o.amplitude[1], "an amplitude")?),
+                    ("residual", num(o.residual, "a residual")?),
+                    ("det_m_minus_i", num(o.det_m_minus_i, "a determinant")?),
+                    ("isolated", Value::Bool(o.isolated)),
+                ]))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let fo = &self.forced_options;
+        Ok(vec![
+            (
+                "forcing",
+                obj(vec![
+                    ("frequency", num(fp.omega, "a frequency")?),
+                    ("period", num(fp.period, "a period")?),
+                    ("periods", Value::from(fo.max_k)),
+                ]),
+            ),
+            ("forced_orbits", Value::Array(orbits)),
+            (
+                "poincare_section",
+                obj(vec![
+                    ("simulations", Value::from(fo.simulation_grid * fo.simulation_grid)),
+                    ("transient_periods", Value::from(fo.transient_periods)),
+                    ("points_per_simulation", Value::from(fo.section_periods)),
+                    ("escaped", Value::from(fp.escaped)),
+                    ("seeds", Value::from(fp.seeds)),
+                    ("refused", Value::from(fp.refused)),
+                ]),
+            ),
+            ("notes", Value::Array(vec![Value::from(FORCED_NOTE)])),
+        ])
     }
 
     /// The JSON object of `lure portrait --json`.
@@ -252,7 +366,7 @@ impl PortraitReport {
                 ]))
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(obj(vec![
+        let mut pairs = vec![
             ("equilibria", Value::Array(eq)),
             ("equilibrium_curves", Value::Array(curves)),
             ("equilibrium_curve_natures", Value::Array(natures)),
@@ -261,7 +375,11 @@ impl PortraitReport {
             ("unverified_orbits", Value::Array(unverified)),
             ("field_vanishes", Value::Bool(p.equilibria.field_vanishes)),
             ("time_scale", num(p.time_scale, "the time scale")?),
-        ]))
+        ];
+        if let Some(fp) = &self.forced {
+            pairs.extend(self.forced_json(fp)?);
+        }
+        Ok(obj(pairs))
     }
 }
 
@@ -272,6 +390,9 @@ impl fmt::Display for PortraitReport {
         }
         let (p, switching, w) = (&self.portrait, &self.switching, self.window);
         let sf = self;
+        if let Some(fp) = &self.forced {
+            return self.fmt_forced(f, fp);
+        }
         writeln!(
             f,
             "Phase portrait of x1' = {}, x2' = {} on [{}, {}] x [{}, {}]",
@@ -387,6 +508,85 @@ impl fmt::Display for PortraitReport {
             );
         }
         writeln!(f, "  {} trajectories, {} separatrix branches", p.trajectories.len(), p.separatrices.len());
+        Ok(())
+    }
+}
+
+/// `k` times the forcing period, as `T`, `2T`, ...
+fn k_t(k: usize) -> String {
+    if k == 1 {
+        "T".into()
+    } else {
+        format!("{k}T")
+    }
+}
+
+impl PortraitReport {
+    fn fmt_forced(&self, f: &mut fmt::Formatter<'_>, fp: &ForcedPortrait) -> fmt::Result {
+        let w = self.window;
+        let l = w.sides();
+        let fo = &self.forced_options;
+        writeln!(
+            f,
+            "Periodically forced system x1' = {}, x2' = {} on [{}, {}] x [{}, {}]",
+            self.x1, self.x2, w.x1[0], w.x1[1], w.x2[0], w.x2[1]
+        )?;
+        writeln!(
+            f,
+            "  forcing: omega = {} rad/s, period T = 2*pi/omega = {} s (taken as stated; f(t + T, x) = f(t, x) checked on samples)",
+            sig(fp.omega),
+            sig(fp.period)
+        )?;
+        writeln!(f, "  {FORCED_NOTE}")?;
+        let ks: Vec<String> = (1..=fo.max_k).map(k_t).collect();
+        if fp.orbits.is_empty() {
+            writeln!(f, "  no periodic orbit of period {} found in the window", ks.join(", "))?;
+        }
+        for o in &fp.orbits {
+            let verdict = match o.stability {
+                ForcedStability::Undecided => format!(
+                    "no stability verdict (a multiplier on the unit circle to within {})",
+                    sig(o.multiplier_error * 10.0)
+                ),
+                s => s.name().to_string(),
+            };
+            let pts: Vec<String> = o.points.iter().map(|q| point(*q, &w)).collect();
+            writeln!(
+                f,
+                "  periodic orbit of period {} = {} s: {verdict}, Floquet multipliers {}, {} (moduli {}, {}; error {}), half-ranges x1 {}, x2 {}",
+                k_t(o.k),
+                sig(o.period),
+                eigen(o.multipliers[0]),
+                eigen(o.multipliers[1]),
+                sig(o.multipliers[0].norm()),
+                sig(o.multipliers[1].norm()),
+                sig(o.multiplier_error),
+                coord(o.amplitude[0], l[0]),
+                coord(o.amplitude[1], l[1])
+            )?;
+            let iso = if o.isolated {
+                format!("det(M - I) = {}", sig(o.det_m_minus_i))
+            } else {
+                format!("not isolated: det(M - I) = {} (a multiplier at +1)", sig(o.det_m_minus_i))
+            };
+            writeln!(
+                f,
+                "    on the section t = 0 mod T: {}; residual |P^{}(x) - x| = {}, {iso}",
+                pts.join(", "),
+                o.k,
+                sig(o.residual)
+            )?;
+        }
+        writeln!(
+            f,
+            "  Poincaré section: {} long simulations ({} transient periods, then {} points each), {} left the window; {} shots (seeds x k), {} refused or unconverged",
+            fo.simulation_grid * fo.simulation_grid,
+            fo.transient_periods,
+            fo.section_periods,
+            fp.escaped,
+            fp.seeds,
+            fp.refused
+        )?;
         Ok(())
     }
 }
