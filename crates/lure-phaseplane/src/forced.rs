@@ -169,7 +169,8 @@ pub struct ForcedOrbit {
     pub multiplier_error: f64,
     /// The verdict.
     pub stability: ForcedStability,
-    /// Half ranges of $x_1$ and $x_2$ over the orbit.
+    /// Half ranges of $x_1$ and $x_2$ over the orbit (the extremes located on the dense output
+    /// of the tight-tolerance integration).
     pub amplitude: [f64; 2],
     /// $\lvert P^k(x^*) - x^*\rvert$, by a fresh integration.
     pub residual: f64,
@@ -270,6 +271,63 @@ fn ode_options(rtol: f64, size: f64) -> Options {
     }
 }
 
+/// Samples of an orbit on the integrator's dense output: eight points per accepted step (for
+/// the figure) and the extremes of each component, located where the interpolant's derivative
+/// changes sign (bisection to the time resolution), for the half ranges.
+struct Sampler {
+    pts: Vec<[f64; 2]>,
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+impl Sampler {
+    fn new(x: [f64; 2]) -> Self {
+        Sampler { pts: vec![x], lo: x, hi: x }
+    }
+
+    fn add(&mut self, y: &[f64]) {
+        for c in 0..2 {
+            self.lo[c] = self.lo[c].min(y[c]);
+            self.hi[c] = self.hi[c].max(y[c]);
+        }
+    }
+
+    fn step(&mut self, st: &lure_ode::Step) {
+        const SUB: usize = 8;
+        let (mut y, mut d0, mut d1) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+        let at = |i: usize| st.t0 + (st.t1 - st.t0) * i as f64 / SUB as f64;
+        st.eval_derivative(st.t0, &mut d0);
+        for i in 1..=SUB {
+            st.eval(at(i), &mut y);
+            self.pts.push([y[0], y[1]]);
+            self.add(&y);
+            st.eval_derivative(at(i), &mut d1);
+            for c in 0..2 {
+                if d0[c] * d1[c] < 0.0 {
+                    // An extreme of x_c inside (at(i-1), at(i)): bisect on the derivative.
+                    let (mut a, mut b, da) = (at(i - 1), at(i), d0[c]);
+                    let mut dm = [0.0; 7];
+                    for _ in 0..60 {
+                        let m = 0.5 * (a + b);
+                        if m <= a || m >= b {
+                            break;
+                        }
+                        st.eval_derivative(m, &mut dm);
+                        if dm[c] * da > 0.0 {
+                            a = m;
+                        } else {
+                            b = m;
+                        }
+                    }
+                    st.eval(0.5 * (a + b), &mut dm);
+                    self.add(&dm);
+                }
+            }
+            d0 = d1;
+        }
+    }
+}
+
 /// The flow from `t0` over `dt` with the variational equations (and, when `samples` is
 /// given, the state sampled at every accepted step).
 fn flow(
@@ -278,7 +336,7 @@ fn flow(
     x0: [f64; 2],
     dt: f64,
     opts: &Options,
-    mut samples: Option<&mut Vec<[f64; 2]>>,
+    mut samples: Option<&mut Sampler>,
 ) -> Result<Flow, PhaseError> {
     let mut rhs = |t: f64, y: &[f64], out: &mut [f64]| {
         let x = [y[0], y[1]];
@@ -298,12 +356,7 @@ fn flow(
     let mut no_guard = |_: f64, _: &[f64], _: &mut [f64]| {};
     let mut on_step = |st: &lure_ode::Step| {
         if let Some(s) = samples.as_deref_mut() {
-            // Eight points per accepted step on the dense output (for the half ranges).
-            let mut y = [0.0; 7];
-            for i in 1..=8 {
-                st.eval(st.t0 + (st.t1 - st.t0) * i as f64 / 8.0, &mut y);
-                s.push([y[0], y[1]]);
-            }
+            s.step(st);
         }
     };
     let out = integrate(&mut rhs, t0, &y0, t0 + dt, opts, &[], &mut no_guard, &mut on_step)?;
@@ -374,7 +427,7 @@ fn orbit_map(
     k: usize,
     t_period: f64,
     opts: &Options,
-    mut samples: Option<&mut Vec<[f64; 2]>>,
+    mut samples: Option<&mut Sampler>,
 ) -> Result<(Vec<[f64; 2]>, Flow), PhaseError> {
     let mut pts = Vec::with_capacity(k + 1);
     pts.push(x0);
@@ -441,7 +494,7 @@ fn verify(
 ) -> Result<Option<ForcedOrbit>, usize> {
     let size = w.size();
     let tight = ode_options((rtol * 1e-1).max(1e-13), size);
-    let mut samples = vec![x];
+    let mut samples = Sampler::new(x);
     let Ok((pts, fl)) = orbit_map(sys, x, k, t_period, &tight, Some(&mut samples)) else { return Ok(None) };
     let residual = (fl.x[0] - x[0]).hypot(fl.x[1] - x[1]);
     if !(residual <= RESIDUAL_TOL * size) {
@@ -483,13 +536,7 @@ fn verify(
         ForcedStability::Saddle
     };
     let dmi = (m[0][0] - 1.0) * (m[1][1] - 1.0) - m[0][1] * m[1][0];
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in &samples {
-        for c in 0..2 {
-            lo[c] = lo[c].min(p[c]);
-            hi[c] = hi[c].max(p[c]);
-        }
-    }
+    let (lo, hi) = (samples.lo, samples.hi);
     Ok(Some(ForcedOrbit {
         k,
         period: k as f64 * t_period,
@@ -502,7 +549,7 @@ fn verify(
         residual,
         det_m_minus_i: dmi,
         isolated: dmi.abs() >= ISOLATION_TOL,
-        orbit: samples,
+        orbit: samples.pts,
     }))
 }
 
