@@ -159,6 +159,10 @@ def run(line):
         return lure.sector(plant_of(doc), element=element_of(doc)).to_dict()
     if cmd == "simulate":
         return lure.simulate(plant_of(doc), element_of(doc), **doc.get("simulation", {})).to_dict()
+    if "forcing" in doc:
+        # The bindings take autonomous systems: a periodically forced file ([forcing], its
+        # forced orbits and Poincaré section; refused by vdot, roa and equilibria) is not bound yet.
+        pytest.skip("%s of a periodically forced system: the bindings take autonomous systems only" % cmd)
     if cmd in ("equilibria", "linearise"):
         return nstate_run(cmd, args, doc)
     if sorted(doc["system"]) != ["x1", "x2"]:
