@@ -266,7 +266,14 @@ pub fn poincare_section(p: &ForcedPortrait) -> Figure {
         let stable = o.stability == ForcedStability::Stable;
         let first = if stable { &mut first_stable } else { &mut first_other };
         f.items.push(Item::Line {
-            points: o.orbit.iter().map(|x| (x[0], x[1])).collect(),
+            // Every fourth sample of the dense output (and the last) is smooth enough to draw.
+            points: o
+                .orbit
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| i % 4 == 0 || *i + 1 == o.orbit.len())
+                .map(|(_, x)| (x[0], x[1]))
+                .collect(),
             style: Style {
                 colour: if stable { BLUE } else { ORANGE },
                 width: 1.0,
@@ -278,8 +285,14 @@ pub fn poincare_section(p: &ForcedPortrait) -> Figure {
     }
     let r = 0.008 * w.sides()[0].min(w.sides()[1]);
     let mut first = true;
+    // Points closer than a disc's radius to one already drawn add nothing visible.
+    let mut drawn: Vec<[f64; 2]> = Vec::new();
     for s in &p.section {
         for q in s {
+            if drawn.iter().any(|d| w.unit_dist(*d, *q) < 0.004) {
+                continue;
+            }
+            drawn.push(*q);
             f.items.push(Item::Disc {
                 c: (q[0], q[1]),
                 r,

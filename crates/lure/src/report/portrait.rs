@@ -117,6 +117,9 @@ pub struct PortraitReport {
     pub forced_options: ForcedOptions,
 }
 
+/// What the list of forced orbits is, and is not.
+const FORCED_COMPLETENESS: &str = "the periodic orbits listed are those Newton's method reached from the seeds (a grid of the window and the attractors of the long simulations), each checked; other orbits, unstable ones especially, may exist";
+
 /// Why the autonomous part of a forced file's report is empty.
 const FORCED_NOTE: &str = "a periodically forced system has no equilibria or limit cycles of an autonomous field: its periodic orbits are the fixed points of the stroboscopic map P(x) = x(T) from t = 0 and of its powers P^k";
 
@@ -239,7 +242,7 @@ impl PortraitReport {
                     ("refused", Value::from(fp.refused)),
                 ]),
             ),
-            ("notes", Value::Array(vec![Value::from(FORCED_NOTE)])),
+            ("notes", Value::Array(vec![Value::from(FORCED_NOTE), Value::from(FORCED_COMPLETENESS)])),
         ])
     }
 
@@ -587,6 +590,7 @@ impl PortraitReport {
             fp.seeds,
             fp.refused
         )?;
+        writeln!(f, "  {FORCED_COMPLETENESS}")?;
         Ok(())
     }
 }
