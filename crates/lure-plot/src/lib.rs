@@ -8,6 +8,7 @@
 //! | [`time_response`] | $e$, $u$, $y$ against $t$ |
 //! | [`state_panels`], [`state_response_svg`] | every state of an $n$-state response against $t$, and the projections on $(x_1, x_2)$, $(x_1, x_3)$, $(x_2, x_3)$ |
 //! | [`phase_portrait`] | trajectories with arrows, separatrices, nullclines, limit cycles, equilibria by kind |
+//! | [`poincare_section`] | a forced system's stroboscopic points, its periodic orbits and their fixed points of $P^k$ by stability |
 //! | [`circle_plot`] | $G(j\omega)$ and the circle criterion's disc |
 //! | [`popov_plot`] | $(\operatorname{Re}G, \omega\operatorname{Im}G)$ and the Popov line |
 
@@ -30,7 +31,7 @@ pub enum PlotError {
 }
 
 pub use figures::{
-    circle_plot, lines, locus_points, nyquist_compensated, nyquist_with_locus, phase_portrait, popov_plot,
-    state_panels, state_response_svg, time_response, Series,
+    circle_plot, lines, locus_points, nyquist_compensated, nyquist_with_locus, phase_portrait, poincare_section,
+    popov_plot, state_panels, state_response_svg, time_response, Series,
 };
 pub use svg::{ticks, Figure, Item, Shape, Style};
