@@ -150,6 +150,8 @@ def run(line):
             return lure.design.autotune(plant_of(doc), **doc.get("relay", {})).to_dict()
         if method == "compensate":
             return lure.design.compensate(plant_of(doc), element_of(doc), **doc.get("compensate", {})).to_dict()
+        # Gain scheduling (an n-state plant and a [schedule] table) has no binding yet.
+        pytest.skip("design %s: no binding yet" % method)
     doc = toml_file(args[1])
     if cmd == "plant":
         return lure.plant(plant_of(doc)).to_dict()
@@ -157,6 +159,9 @@ def run(line):
         return lure.analyze(plant_of(doc), element_of(doc)).to_dict()
     if cmd == "sector":
         return lure.sector(plant_of(doc), element=element_of(doc)).to_dict()
+    if cmd == "simulate" and "--x0" in args:
+        # The response of a system file (--x0) has no binding yet: lure.simulate takes a loop.
+        pytest.skip("simulate of a system file (--x0): the binding takes a loop")
     if cmd == "simulate":
         return lure.simulate(plant_of(doc), element_of(doc), **doc.get("simulation", {})).to_dict()
     if "forcing" in doc:
