@@ -8,12 +8,12 @@ use std::path::Path;
 /// n-dimensional estimate; with `--krasovskii`, Krasovskii's test on either.
 pub fn run(file: &Path, krasovskii: bool, as_json: bool) -> Outcome<()> {
     if krasovskii {
-        return match lure::io::read_any_system(file)? {
+        return match lure::io::read_any_system_for(file, "roa")? {
             AnySystem::Planar(sf) => crate::output::print(&lure::krasovskii_planar(&sf)?, as_json),
             AnySystem::States(sf) => crate::output::print(&lure::krasovskii_states(&sf)?, as_json),
         };
     }
-    match lure::io::read_any_system(file)? {
+    match lure::io::read_any_system_for(file, "roa")? {
         AnySystem::Planar(sf) => crate::output::print(&lure::roa(&sf)?, as_json),
         AnySystem::States(sf) => crate::output::print(&lure::roa_states(&sf)?, as_json),
     }

@@ -15,7 +15,7 @@ pub fn run(
     plot: Option<&Path>,
 ) -> Outcome<()> {
     if let Some(x0) = x0 {
-        let sf = match lure::io::read_any_system(file) {
+        let sf = match lure::io::read_any_system_for(file, "simulate") {
             Ok(sf) => sf,
             Err(e) => {
                 if lure::io::read_loop(file).is_ok() {
@@ -39,7 +39,7 @@ pub fn run(
     let lp = match lure::io::read_loop(file) {
         Ok(lp) => lp,
         Err(e) => {
-            if let Ok(sf) = lure::io::read_any_system(file) {
+            if let Ok(sf) = lure::io::read_any_system_for(file, "simulate") {
                 let n = match &sf {
                     lure::io::AnySystem::States(f) => f.states(),
                     lure::io::AnySystem::Planar(_) => 2,

@@ -1685,13 +1685,22 @@ fn n_state_kind(doc: &Table) -> (bool, Option<&'static str>) {
 /// # Errors
 /// The file cannot be read, or the first field at fault.
 pub fn read_any_system(path: &Path) -> IoResult<AnySystem> {
+    read_any_system_for(path, "vdot")
+}
+
+/// [`read_any_system`] for the autonomous analysis `command` (`vdot`, `roa`, `simulate`),
+/// which names itself when it refuses a periodically forced planar file.
+///
+/// # Errors
+/// As [`read_any_system`].
+pub fn read_any_system_for(path: &Path, command: &str) -> IoResult<AnySystem> {
     let doc = read_toml(path)?;
     if n_state_kind(&doc).0 {
         Ok(AnySystem::States(Box::new(state_system_doc(&doc)?)))
     } else {
         let f = system_doc(doc)?;
         if f.forcing.is_some() {
-            return Err(forced_refusal("vdot"));
+            return Err(forced_refusal(command));
         }
         Ok(AnySystem::Planar(Box::new(f)))
     }

@@ -49,7 +49,7 @@ fn facade(cmd: &str, file: &Path, json: bool, line: &str) -> Option<(i32, String
             "simulate" if line.contains(" --x0 ") => {
                 let flag = |name: &str| line.split(&format!(" {name} ")).nth(1).map(|v| v.split(' ').next().unwrap());
                 let number = |name: &str| flag(name).map(|v| v.parse::<f64>().unwrap());
-                let sf = lure::io::read_any_system(file)?;
+                let sf = lure::io::read_any_system_for(file, "simulate")?;
                 render(
                     &lure::simulate_system(&sf, flag("--x0").unwrap(), number("--t-end"), number("--dt"))?,
                     json,
@@ -62,7 +62,7 @@ fn facade(cmd: &str, file: &Path, json: bool, line: &str) -> Option<(i32, String
                 lure::io::AnySystem::Planar(sf) => render(&lure::vdot(&sf, "x1^2 + x2^2")?, json, json_of!()),
                 lure::io::AnySystem::States(sf) => render(&lure::vdot_states(&sf, "x1^2 + x2^2")?, json, json_of!()),
             },
-            "roa" => match lure::io::read_any_system(file)? {
+            "roa" => match lure::io::read_any_system_for(file, "roa")? {
                 lure::io::AnySystem::Planar(sf) => render(&lure::roa(&sf)?, json, json_of!()),
                 lure::io::AnySystem::States(sf) => render(&lure::roa_states(&sf)?, json, json_of!()),
             },
