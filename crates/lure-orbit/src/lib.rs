@@ -18,6 +18,7 @@
 //! | [`harmonic_balance`], [`harmonic_balance_biased`] | many-harmonic balance for loops with dead time (memoryless elements and backlash), checked by the method of steps |
 //! | [`run_from_balance`] | the loop run by the method of steps from a balanced orbit's own past |
 //! | [`continue_prediction`], [`continue_prediction_within_budget`] | the exact orbit that continues a predicted cycle (same stability, nearest, isolated), or why there is none |
+//! | [`forced::exact_forced`], [`forced::exact_gain_branches`], [`forced::sweep::simulate_sweep`] | the loop driven by $r = R\sin\omega t$: exact forced orbits continued in $\omega$ through the folds (Floquet multipliers, exact folds, period doubling); exact cycles of $KG$ over a gain range; slow simulated frequency sweeps |
 //! | [`budget_note`], [`MAX_EXACT_ORBITS`], [`MAX_DELAY_PERIODS`] | the work budget of an analysis and the reason given beyond it |
 //! | [`PeriodicOrbit`], [`ExactOrbit`], [`OrbitErrors`] | an orbit, with its method, bias, error estimates and stability evidence |
 //! | [`Predicted`], [`Continuation`] | a predicted cycle as the pairing sees it; the paired orbit or the reason for none |
@@ -29,6 +30,7 @@ pub mod delay_orbit;
 pub mod delay_relay;
 pub mod error;
 pub mod exact;
+pub mod forced;
 pub mod harmonic;
 pub mod periodic;
 pub mod relay;

@@ -16,36 +16,7 @@ use std::fmt;
 /// Default number of gains of `lure branch`.
 pub const DEFAULT_GAINS: usize = 50;
 
-/// An exact periodic orbit of the loop $KG$ at one grid gain.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GainOrbit {
-    /// Half the peak-to-peak of the element's input $e$.
-    pub amplitude: f64,
-    /// $\omega = 2\pi/T$.
-    pub frequency: f64,
-    /// Every nontrivial Floquet multiplier inside the unit circle.
-    pub stable: bool,
-}
-
-/// The exact orbits at one grid gain, ascending amplitude.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExactGainPoint {
-    /// $K$.
-    pub gain: f64,
-    /// The orbits continuing the describing-function cycles at this gain.
-    pub orbits: Vec<GainOrbit>,
-}
-
-/// Where the exact orbit count changes between two grid gains (located by bisection in $K$).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ExactFold {
-    /// $K$ (midpoint of the final bracket).
-    pub gain: f64,
-    /// Half the bracket's width.
-    pub gain_error: f64,
-    /// Amplitude of the orbit nearest the fold.
-    pub amplitude: f64,
-}
+pub use lure_orbit::forced::{ExactFold, ExactGainPoint, GainOrbit};
 
 /// The branches over a gain range: describing function and exact orbits.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,7 +50,7 @@ pub fn branch(file: &LoopFile, k1: f64, k2: f64, n: usize) -> Result<BranchRepor
     }
     let g = &file.plant;
     let df = gain_branches(g, e, k1, k2, n).map_err(forced_error)?;
-    let (exact, exact_folds, exact_missing_reason) = crate::report::forced_exact::exact_gain_branches(g, e, &df);
+    let (exact, exact_folds, exact_missing_reason) = lure_orbit::forced::exact_gain_branches(g, e, &df);
     Ok(BranchReport { plant: g.clone(), element: e.clone(), df, exact, exact_folds, exact_missing_reason })
 }
 

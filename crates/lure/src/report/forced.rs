@@ -6,12 +6,12 @@
 use crate::error::{Error, Result};
 use crate::fmt::fmt_sig;
 use crate::io::LoopFile;
-use crate::report::forced_exact::{exact_forced, ExactForced};
-use crate::report::forced_sweep::{simulate_sweep, SimulatedSweep};
 use crate::report::Figure;
 use lure_descfn::{forced_response, ForcedError, ForcedResponse, Sweep};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;
+use lure_orbit::forced::sweep::{simulate_sweep, SimulatedSweep};
+use lure_orbit::forced::{exact_forced, ExactForced};
 use lure_plot::{Item, Series, Shape, Style};
 use std::fmt;
 
@@ -451,7 +451,7 @@ impl ForcedReport {
 fn sweep_json(sw: &SimulatedSweep) -> Result<serde_json::Value> {
     use crate::report::json::{num, obj};
     use serde_json::Value;
-    let pts = |v: &[crate::report::forced_sweep::SweepPoint]| -> Result<Value> {
+    let pts = |v: &[lure_orbit::forced::sweep::SweepPoint]| -> Result<Value> {
         Ok(Value::Array(
             v.iter()
                 .map(|p| {

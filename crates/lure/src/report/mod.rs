@@ -8,8 +8,6 @@ mod df;
 mod equilibria;
 mod figure;
 mod forced;
-mod forced_exact;
-mod forced_sweep;
 #[cfg(feature = "serde")]
 mod json;
 mod linearise;
@@ -32,9 +30,11 @@ pub use df::{df, DfPoint, DfReport};
 pub use equilibria::{equilibria, EquilibriaReport, DEFAULT_EQUILIBRIUM_BOXES};
 pub use figure::Figure;
 pub use forced::{forced, grid_option, ForcedReport, DEFAULT_FREQUENCIES, MAX_FREQUENCIES, MAX_GAINS};
-pub use forced_exact::{ExactForced, ExactJump, ForcedOrbit, Subharmonic};
-pub use forced_sweep::{simulate_sweep, SimulatedSweep, SweepJump, SweepPoint, DEFAULT_SWEEP_RATE, MAX_SWEEP_CYCLES};
 pub use linearise::{linearise, LineariseReport};
+pub use lure_orbit::forced::sweep::{
+    simulate_sweep, SimulatedSweep, SweepJump, SweepPoint, DEFAULT_SWEEP_RATE, MAX_SWEEP_CYCLES,
+};
+pub use lure_orbit::forced::{ExactForced, ExactJump, ForcedOrbit, Subharmonic};
 pub use lyap::{check_order, lyap, LyapReport, MAX_ORDER};
 pub use lyapunov::{roa, vdot, vdot_states, RoaReport, VdotReport, VdotStatesReport, VDOT_N_BOXES};
 pub use plant::{max_frequency, plant, PlantReport};

@@ -1,4 +1,4 @@
-//! `lure forced --sweep`: slow frequency sweeps of the loop itself, simulated, beside the
+//! Slow frequency sweeps (`lure forced --sweep`) of the loop itself, simulated, beside the
 //! describing-function and exact branches — what a test rig sweeping the forcing frequency
 //! would record, jumps included.
 //!
@@ -15,7 +15,7 @@
 //! relaxation cycles after that, $O(\varepsilon)$ more. A finite sweep therefore jumps just past
 //! the exact fold, on the side away from the branch it was on.
 
-use crate::report::forced_exact::{ExactForced, ForcedLoop};
+use super::{ExactForced, ForcedLoop};
 use lure_descfn::{ForcedResponse, Sweep};
 use lure_lti::Tf;
 use lure_nonlinearities::Element;

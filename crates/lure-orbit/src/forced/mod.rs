@@ -1,18 +1,55 @@
 //! Exact forced periodic orbits of the loop driven by $r = R\sin\omega t$.
 //!
-//! This is the only module of the facade that calls the ODE integrator directly (one `use`
-//! line), so that moving the integrator changes one path.
+//! [`exact_forced`]: the periodic solutions of period $2\pi/\omega$ of the loop
+//! $\dot x = Ax + Bf(e)$, $e = R\sin\omega t - Cx$, by shooting over one forcing period with the
+//! monodromy from the variational equations (saltation matrices at relay switches), continued
+//! in $\ln\omega$ by pseudo-arclength ([`lure_continuation`]) through the folds, with Floquet
+//! multipliers, exact folds and period doubling; [`exact_gain_branches`]: the exact orbits of
+//! the autonomous loop $KG$ over a gain range; [`sweep::simulate_sweep`]: slow frequency sweeps
+//! of the loop. Every integration is a segment loop on the event engine [`lure_ode::drive`]
+//! (`segments`).
 
+pub mod sweep;
+
+use crate::{Continuation, Predicted};
 use lure_continuation::{continue_curve, Direction, FnSystem, Options as ContOptions};
 use lure_descfn::{ForcedResponse, Sweep};
 use lure_lti::{Complex64, StateSpace, Tf};
 use lure_nonlinearities::Element;
-// The one path to the integrator.
-use crate::report::branch::{ExactFold, ExactGainPoint, GainOrbit};
-use lure_ode::{eval_steps, integrate, Crossing, Options, Step, Stop};
-use lure_orbit::{Continuation, Predicted};
+use lure_ode::{eval_steps, Crossing, Options, Step, Stop};
 use nalgebra::{DMatrix, DVector, RowDVector};
 use std::cell::RefCell;
+
+/// An exact periodic orbit of the loop $KG$ at one grid gain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GainOrbit {
+    /// Half the peak-to-peak of the element's input $e$.
+    pub amplitude: f64,
+    /// $\omega = 2\pi/T$.
+    pub frequency: f64,
+    /// Every nontrivial Floquet multiplier inside the unit circle.
+    pub stable: bool,
+}
+
+/// The exact orbits at one grid gain, ascending amplitude.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactGainPoint {
+    /// $K$.
+    pub gain: f64,
+    /// The orbits continuing the describing-function cycles at this gain.
+    pub orbits: Vec<GainOrbit>,
+}
+
+/// Where the exact orbit count changes between two grid gains (located by bisection in $K$).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExactFold {
+    /// $K$ (midpoint of the final bracket).
+    pub gain: f64,
+    /// Half the bracket's width.
+    pub gain_error: f64,
+    /// Amplitude of the orbit nearest the fold.
+    pub amplitude: f64,
+}
 
 /// One exact forced orbit of period $2\pi/\omega$ (or a multiple of it).
 #[derive(Debug, Clone, PartialEq)]
@@ -220,66 +257,65 @@ impl ForcedLoop {
             z[n + i * n + i] = 1.0;
         }
         let tau_end = std::f64::consts::TAU;
-        let mut tau = 0.0;
+        let tau = 0.0;
         let mut steps = Vec::new();
         let opts = Options { rtol: tol.0, atol: tol.1, max_steps: 200_000, ..Options::default() };
         let cx = |z: &[f64]| -> f64 { (0..n).map(|i| self.c[i] * z[i]).sum() };
-        let mut segments = 0;
-        while tau < tau_end {
-            segments += 1;
-            if segments > MAX_SEGMENTS {
-                return Err("too many kink crossings in one period".into());
-            }
-            // The region at the start, a tie broken by the direction of e.
-            let e0 = self.r * tau.sin() - cx(&z);
+        let mut count = 0;
+        // The region at each segment's start, a tie broken by the direction of e.
+        let mut begin = |k: &mut usize, tau: f64, z: &[f64]| {
+            let e0 = self.r * tau.sin() - cx(z);
             let probe = self.f_region(self.region_of(e0, 0.0), e0);
             let xdot: f64 = (0..n)
                 .map(|i| self.c[i] * ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * probe))
                 .sum();
             let de = self.r * tau.cos() - xdot / w;
-            let k = self.region_of(e0, de);
+            *k = self.region_of(e0, de);
+        };
+        let mut rhs = |&k: &usize, t: f64, z: &[f64], out: &mut [f64]| {
+            let y = cx(z);
+            let e = self.r * t.sin() - y;
+            let (fe, s) = (self.f_region(k, e), self.df_region(k, e));
+            // x' = (Ax + B f)/w
+            for i in 0..n {
+                out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * fe) / w;
+            }
+            // J = A - s B C; Phi' = J Phi / w; v' = J v / w - fx / w^2
+            let jm = |i: usize, j: usize| self.a[(i, j)] - s * self.b[i] * self.c[j];
+            for col in 0..n {
+                for i in 0..n {
+                    out[n + col * n + i] = (0..n).map(|j| jm(i, j) * z[n + col * n + j]).sum::<f64>() / w;
+                }
+            }
+            let v0 = n + n * n;
+            for i in 0..n {
+                out[v0 + i] = (0..n).map(|j| jm(i, j) * z[v0 + j]).sum::<f64>() / w - out[i] / w;
+            }
+            out[v0 + n] = y * t.sin();
+            out[v0 + n + 1] = y * t.cos();
+        };
+        let mut guards = |&k: &usize, t: f64, z: &[f64], out: &mut [f64]| {
             let (lo, hi) = self.region(k);
-            let mut rhs = |t: f64, z: &[f64], out: &mut [f64]| {
-                let y = cx(z);
-                let e = self.r * t.sin() - y;
-                let (fe, s) = (self.f_region(k, e), self.df_region(k, e));
-                // x' = (Ax + B f)/w
-                for i in 0..n {
-                    out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * fe) / w;
-                }
-                // J = A - s B C; Phi' = J Phi / w; v' = J v / w - fx / w^2
-                let jm = |i: usize, j: usize| self.a[(i, j)] - s * self.b[i] * self.c[j];
-                for col in 0..n {
-                    for i in 0..n {
-                        out[n + col * n + i] = (0..n).map(|j| jm(i, j) * z[n + col * n + j]).sum::<f64>() / w;
-                    }
-                }
-                let v0 = n + n * n;
-                for i in 0..n {
-                    out[v0 + i] = (0..n).map(|j| jm(i, j) * z[v0 + j]).sum::<f64>() / w - out[i] / w;
-                }
-                out[v0 + n] = y * t.sin();
-                out[v0 + n + 1] = y * t.cos();
-            };
-            let dirs = [Crossing::Falling, Crossing::Rising];
-            let mut guards = |t: f64, z: &[f64], out: &mut [f64]| {
-                let e = self.r * t.sin() - cx(z);
-                out[0] = if lo.is_finite() { e - lo } else { 1.0 };
-                out[1] = if hi.is_finite() { e - hi } else { -1.0 };
-            };
-            let mut on_step = |st: &Step| {
-                if keep_steps {
-                    steps.push(st.clone());
-                }
-            };
-            let out = integrate(&mut rhs, tau, &z, tau_end, &opts, &dirs, &mut guards, &mut on_step)
-                .map_err(|err| err.to_string())?;
-            z = out.x;
-            tau = match out.stop {
-                Stop::End => tau_end,
-                Stop::Event { t, .. } => t,
-            };
-        }
+            let e = self.r * t.sin() - cx(z);
+            out[0] = if lo.is_finite() { e - lo } else { 1.0 };
+            out[1] = if hi.is_finite() { e - hi } else { -1.0 };
+        };
+        let mut on_step = |st: &Step| {
+            if keep_steps {
+                steps.push(st.clone());
+            }
+        };
+        let z = segments(
+            &mut 0usize,
+            (tau, z),
+            (tau_end, &opts),
+            (&mut count, MAX_SEGMENTS, "too many kink crossings in one period"),
+            &mut rhs,
+            &mut guards,
+            &mut begin,
+            &mut on_step,
+            &mut |_, _, _, _| Ok(()),
+        )?;
         let x = DVector::from_column_slice(&z[..n]);
         let m = DMatrix::from_column_slice(n, n, &z[n..n + n * n]);
         let v0 = n + n * n;
@@ -443,62 +479,46 @@ impl ForcedLoop {
             }
             relay_level_arriving(e0, rising, d, h)
         };
-        let mut level = level_at(0.0, &z);
-        let mut tau = 0.0;
+        let start_level = level_at(0.0, &z);
         let mut steps = Vec::new();
         let opts = Options { rtol: tol.0, atol: tol.1, max_steps: 200_000, ..Options::default() };
-        let mut segments = 0;
-        while tau < tau_end {
-            segments += 1;
-            if segments > MAX_SEGMENTS {
-                return Err("too many relay switches in one period".into());
-            }
+        let mut count = 0;
+        let mut rhs = |&level: &i8, t: f64, z: &[f64], out: &mut [f64]| {
             let u = m * f64::from(level);
-            let up = relay_next(level, true, d, h);
-            let down = relay_next(level, false, d, h);
-            let mut rhs = |t: f64, z: &[f64], out: &mut [f64]| {
-                let y = cx(z);
+            let y = cx(z);
+            for i in 0..n {
+                out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * u) / w;
+            }
+            // J = A (u constant between switches); Phi' = A Phi / w; v' = A v / w - f / w.
+            for col in 0..n {
                 for i in 0..n {
-                    out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * u) / w;
+                    out[n + col * n + i] = (0..n).map(|j| self.a[(i, j)] * z[n + col * n + j]).sum::<f64>() / w;
                 }
-                // J = A (u constant between switches); Phi' = A Phi / w; v' = A v / w - f / w.
-                for col in 0..n {
-                    for i in 0..n {
-                        out[n + col * n + i] = (0..n).map(|j| self.a[(i, j)] * z[n + col * n + j]).sum::<f64>() / w;
-                    }
-                }
-                let v0 = n + n * n;
-                for i in 0..n {
-                    out[v0 + i] = (0..n).map(|j| self.a[(i, j)] * z[v0 + j]).sum::<f64>() / w - out[i] / w;
-                }
-                out[v0 + n] = y * t.sin();
-                out[v0 + n + 1] = y * t.cos();
-            };
-            let dirs = [Crossing::Falling, Crossing::Rising];
-            let mut guards = |t: f64, z: &[f64], out: &mut [f64]| {
-                let e = self.r * t.sin() - cx(z);
-                out[0] = down.map_or(1.0, |(at, _)| e - at);
-                out[1] = up.map_or(-1.0, |(at, _)| e - at);
-            };
-            let mut on_step = |st: &Step| {
-                if keep_steps {
-                    steps.push(st.clone());
-                }
-            };
-            let out = integrate(&mut rhs, tau, &z, tau_end, &opts, &dirs, &mut guards, &mut on_step)
-                .map_err(|err| err.to_string())?;
-            z = out.x;
-            let Stop::Event { t, index, .. } = out.stop else {
-                tau = tau_end;
-                continue;
-            };
-            tau = t;
-            let next = if index == 0 { down } else { up };
+            }
+            let v0 = n + n * n;
+            for i in 0..n {
+                out[v0 + i] = (0..n).map(|j| self.a[(i, j)] * z[v0 + j]).sum::<f64>() / w - out[i] / w;
+            }
+            out[v0 + n] = y * t.sin();
+            out[v0 + n + 1] = y * t.cos();
+        };
+        let mut guards = |&level: &i8, t: f64, z: &[f64], out: &mut [f64]| {
+            let e = self.r * t.sin() - cx(z);
+            out[0] = relay_next(level, false, d, h).map_or(1.0, |(at, _)| e - at);
+            out[1] = relay_next(level, true, d, h).map_or(-1.0, |(at, _)| e - at);
+        };
+        let mut on_step = |st: &Step| {
+            if keep_steps {
+                steps.push(st.clone());
+            }
+        };
+        let mut switch = |level: &mut i8, tau: f64, z: &mut Vec<f64>, index: usize| -> Result<(), String> {
+            let next = relay_next(*level, index == 1, d, h);
             let Some((_, new_level)) = next else { return Err("a relay guard fired without a switch".into()) };
             // Saltation: S = I + (f+ - f-) (-C) / hdot-, applied to every variational column.
-            let (fm, fp) = (field(&z, level), field(&z, new_level));
-            let hdot = edot(tau, &z, level);
-            let hdot_after = edot(tau, &z, new_level);
+            let (fm, fp) = (field(z, *level), field(z, new_level));
+            let hdot = edot(tau, z, *level);
+            let hdot_after = edot(tau, z, new_level);
             if !(hdot != 0.0 && hdot.signum() == hdot_after.signum()) {
                 return Err(format!(
                     "a sliding motion on the relay's switching surface at tau = {tau:.6} (exact forced orbits with sliding not computed)"
@@ -512,8 +532,21 @@ impl ForcedLoop {
                     z[base + i] -= df[i] * cv / hdot;
                 }
             }
-            level = new_level;
-        }
+            *level = new_level;
+            Ok(())
+        };
+        let mut level = start_level;
+        let z = segments(
+            &mut level,
+            (0.0, z),
+            (tau_end, &opts),
+            (&mut count, MAX_SEGMENTS, "too many relay switches in one period"),
+            &mut rhs,
+            &mut guards,
+            &mut |_, _, _| {},
+            &mut on_step,
+            &mut switch,
+        )?;
         let consistent = level_at(tau_end, &z) == level;
         let x = DVector::from_column_slice(&z[..n]);
         let mm = DMatrix::from_column_slice(n, n, &z[n..n + n * n]);
@@ -569,58 +602,58 @@ impl ForcedLoop {
             let base = if swept { (cyc - settle) as f64 * tau } else { 0.0 };
             let rate = if swept { sigma } else { 0.0 };
             let omega = |phi: f64| w0 * (rate * (base + phi) / tau).exp();
-            let (mut phi, phi_end) = (0.0, tau);
+            let phi_end = tau;
             let (mut ymax, mut ymin) = (f64::NEG_INFINITY, f64::INFINITY);
-            let mut segments = 0;
-            while phi < phi_end {
-                segments += 1;
-                if segments > MAX_SEGMENTS {
-                    return Err("too many kink crossings in one cycle".into());
-                }
+            let mut count = 0;
+            // The region at each segment's start, a tie broken by the direction of e.
+            let mut begin = |k: &mut usize, phi: f64, z: &[f64]| {
                 let w = omega(phi);
-                let e0 = self.r * phi.sin() - cx(&z);
+                let e0 = self.r * phi.sin() - cx(z);
                 let probe = self.f_region(self.region_of(e0, 0.0), e0);
                 let xdot: f64 = (0..n)
                     .map(|i| self.c[i] * ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * probe))
                     .sum();
                 let de = self.r * phi.cos() - xdot / w;
-                let k = self.region_of(e0, de);
+                *k = self.region_of(e0, de);
+            };
+            let mut rhs = |&k: &usize, t: f64, z: &[f64], o: &mut [f64]| {
+                let e = self.r * t.sin() - cx(z);
+                let fe = self.f_region(k, e);
+                let w = omega(t);
+                for i in 0..n {
+                    o[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * fe) / w;
+                }
+            };
+            let mut guards = |&k: &usize, t: f64, z: &[f64], o: &mut [f64]| {
                 let (lo, hi) = self.region(k);
-                let mut rhs = |t: f64, z: &[f64], o: &mut [f64]| {
-                    let e = self.r * t.sin() - cx(z);
-                    let fe = self.f_region(k, e);
-                    let w = omega(t);
-                    for i in 0..n {
-                        o[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * fe) / w;
-                    }
-                };
-                let dirs = [Crossing::Falling, Crossing::Rising];
-                let mut guards = |t: f64, z: &[f64], o: &mut [f64]| {
-                    let e = self.r * t.sin() - cx(z);
-                    o[0] = if lo.is_finite() { e - lo } else { 1.0 };
-                    o[1] = if hi.is_finite() { e - hi } else { -1.0 };
-                };
-                let mut on_step = |st: &Step| {
-                    out.steps += 1;
-                    if !swept {
-                        return;
-                    }
-                    let h = (st.t1 - st.t0) / 16.0;
-                    for j in 0..=16 {
-                        st.eval(st.t0 + h * j as f64, &mut buf);
-                        let y = cx(&buf);
-                        ymax = ymax.max(y);
-                        ymin = ymin.min(y);
-                    }
-                };
-                let o = integrate(&mut rhs, phi, &z, phi_end, &opts, &dirs, &mut guards, &mut on_step)
-                    .map_err(|err| err.to_string())?;
-                z = o.x;
-                phi = match o.stop {
-                    Stop::End => phi_end,
-                    Stop::Event { t, .. } => t,
-                };
-            }
+                let e = self.r * t.sin() - cx(z);
+                o[0] = if lo.is_finite() { e - lo } else { 1.0 };
+                o[1] = if hi.is_finite() { e - hi } else { -1.0 };
+            };
+            let mut on_step = |st: &Step| {
+                out.steps += 1;
+                if !swept {
+                    return;
+                }
+                let h = (st.t1 - st.t0) / 16.0;
+                for j in 0..=16 {
+                    st.eval(st.t0 + h * j as f64, &mut buf);
+                    let y = cx(&buf);
+                    ymax = ymax.max(y);
+                    ymin = ymin.min(y);
+                }
+            };
+            z = segments(
+                &mut 0usize,
+                (0.0, z),
+                (phi_end, &opts),
+                (&mut count, MAX_SEGMENTS, "too many kink crossings in one cycle"),
+                &mut rhs,
+                &mut guards,
+                &mut begin,
+                &mut on_step,
+                &mut |_, _, _, _| Ok(()),
+            )?;
             if swept {
                 if !(ymax.is_finite() && ymin.is_finite()) {
                     return Err("the sweep diverged".into());
@@ -672,57 +705,53 @@ impl ForcedLoop {
             let base = if swept { (cyc - settle) as f64 * tau } else { 0.0 };
             let rate = if swept { sigma } else { 0.0 };
             let omega = |phi: f64| w0 * (rate * (base + phi) / tau).exp();
-            let mut phi = 0.0;
             let (mut ymax, mut ymin) = (f64::NEG_INFINITY, f64::INFINITY);
-            while phi < tau {
-                switches += 1;
-                if switches > MAX_SEGMENTS * (1 + cycles / 100) {
-                    return Err("too many relay switches".into());
-                }
+            let mut rhs = |&level: &i8, t: f64, z: &[f64], o: &mut [f64]| {
                 let u = m * f64::from(level);
-                let up = relay_next(level, true, d, h);
-                let down = relay_next(level, false, d, h);
-                let mut rhs = |t: f64, z: &[f64], o: &mut [f64]| {
-                    let w = omega(t);
-                    for i in 0..n {
-                        o[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * u) / w;
-                    }
-                };
-                let dirs = [Crossing::Falling, Crossing::Rising];
-                let mut guards = |t: f64, z: &[f64], o: &mut [f64]| {
-                    let e = self.r * t.sin() - cx(z);
-                    o[0] = down.map_or(1.0, |(at, _)| e - at);
-                    o[1] = up.map_or(-1.0, |(at, _)| e - at);
-                };
-                let mut on_step = |st: &Step| {
-                    if !swept {
-                        return;
-                    }
-                    let hs = (st.t1 - st.t0) / 16.0;
-                    for j in 0..=16 {
-                        st.eval(st.t0 + hs * j as f64, &mut buf);
-                        let y = cx(&buf);
-                        ymax = ymax.max(y);
-                        ymin = ymin.min(y);
-                    }
-                };
-                let o = integrate(&mut rhs, phi, &z, tau, &opts, &dirs, &mut guards, &mut on_step)
-                    .map_err(|err| err.to_string())?;
-                z = o.x;
-                let Stop::Event { t, index, .. } = o.stop else {
-                    phi = tau;
-                    continue;
-                };
-                phi = t;
-                let Some((_, next)) = (if index == 0 { down } else { up }) else {
+                let w = omega(t);
+                for i in 0..n {
+                    o[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * u) / w;
+                }
+            };
+            let mut guards = |&level: &i8, t: f64, z: &[f64], o: &mut [f64]| {
+                let e = self.r * t.sin() - cx(z);
+                o[0] = relay_next(level, false, d, h).map_or(1.0, |(at, _)| e - at);
+                o[1] = relay_next(level, true, d, h).map_or(-1.0, |(at, _)| e - at);
+            };
+            let mut on_step = |st: &Step| {
+                if !swept {
+                    return;
+                }
+                let hs = (st.t1 - st.t0) / 16.0;
+                for j in 0..=16 {
+                    st.eval(st.t0 + hs * j as f64, &mut buf);
+                    let y = cx(&buf);
+                    ymax = ymax.max(y);
+                    ymin = ymin.min(y);
+                }
+            };
+            let mut switch = |level: &mut i8, phi: f64, z: &mut Vec<f64>, index: usize| -> Result<(), String> {
+                let Some((_, next)) = relay_next(*level, index == 1, d, h) else {
                     return Err("a relay guard fired without a switch".into());
                 };
                 let w = omega(phi);
-                if edot(phi, &z, level, w).signum() != edot(phi, &z, next, w).signum() {
+                if edot(phi, z, *level, w).signum() != edot(phi, z, next, w).signum() {
                     return Err("a sliding motion on the relay's switching surface (sweep not simulated)".into());
                 }
-                level = next;
-            }
+                *level = next;
+                Ok(())
+            };
+            z = segments(
+                &mut level,
+                (0.0, z),
+                (tau, &opts),
+                (&mut switches, MAX_SEGMENTS * (1 + cycles / 100), "too many relay switches"),
+                &mut rhs,
+                &mut guards,
+                &mut |_, _, _| {},
+                &mut on_step,
+                &mut switch,
+            )?;
             if swept {
                 if !(ymax.is_finite() && ymin.is_finite()) {
                     return Err("the sweep diverged".into());
@@ -732,6 +761,87 @@ impl ForcedLoop {
         }
         Ok(out)
     }
+}
+
+/// A failure of a segment run: the integrator's error or the caller's, as text.
+struct SegmentFailure(String);
+
+impl From<lure_ode::OdeError> for SegmentFailure {
+    fn from(e: lure_ode::OdeError) -> Self {
+        SegmentFailure(e.to_string())
+    }
+}
+
+/// At a guard event: `(mode, t, state, guard index)`, switching the mode or resetting the
+/// state (a saltation), or refusing.
+type SwitchFn<'a, M> = dyn FnMut(&mut M, f64, &mut Vec<f64>, usize) -> Result<(), String> + 'a;
+
+/// The caller's side of `segments`: what is set at each segment's start, what is done with
+/// each step and at each guard event.
+struct SegmentControl<'a, M> {
+    t_end: f64,
+    counter: &'a mut usize,
+    max_segments: usize,
+    too_many: &'static str,
+    begin: &'a mut dyn FnMut(&mut M, f64, &[f64]),
+    step: &'a mut dyn FnMut(&Step),
+    switch: &'a mut SwitchFn<'a, M>,
+}
+
+impl<M> lure_ode::Control<M> for SegmentControl<'_, M> {
+    type Error = SegmentFailure;
+
+    fn segment(&mut self, mode: &mut M, t: f64, x: &[f64]) -> Result<Option<lure_ode::Segment>, SegmentFailure> {
+        *self.counter += 1;
+        if *self.counter > self.max_segments {
+            return Err(SegmentFailure(self.too_many.into()));
+        }
+        (self.begin)(mode, t, x);
+        Ok(Some(lure_ode::Segment { t_end: self.t_end, directions: vec![Crossing::Falling, Crossing::Rising] }))
+    }
+
+    fn step(&mut self, _mode: &M, step: &Step) {
+        (self.step)(step);
+    }
+
+    fn event(
+        &mut self,
+        mode: &mut M,
+        t: f64,
+        x: &mut Vec<f64>,
+        stop: &Stop,
+    ) -> Result<lure_ode::Action, SegmentFailure> {
+        match stop {
+            Stop::End => Ok(lure_ode::Action::Stop),
+            Stop::Event { index, .. } => {
+                (self.switch)(mode, t, x, *index).map_err(SegmentFailure)?;
+                Ok(lure_ode::Action::Continue)
+            }
+        }
+    }
+}
+
+/// The segment loop of every forced-loop integration here, on the event engine
+/// ([`lure_ode::drive`]): from $(t_0, x_0)$ to `t_end`, each segment with the two guards
+/// (falling, rising) of the mode `begin` sets at its start, `switch` applied at each guard
+/// event (a mode change, a reset of the state), at most `max_segments` segments counted in
+/// `counter` (refused with `too_many` beyond). Returns the final state.
+#[allow(clippy::too_many_arguments)]
+fn segments<M>(
+    mode: &mut M,
+    (t0, x0): (f64, Vec<f64>),
+    (t_end, opts): (f64, &Options),
+    (counter, max_segments, too_many): (&mut usize, usize, &'static str),
+    field: &mut lure_ode::ModeFn<'_, M>,
+    guards: &mut lure_ode::ModeFn<'_, M>,
+    begin: &mut dyn FnMut(&mut M, f64, &[f64]),
+    step: &mut dyn FnMut(&Step),
+    switch: &mut SwitchFn<'_, M>,
+) -> Result<Vec<f64>, String> {
+    let mut control = SegmentControl { t_end, counter, max_segments, too_many, begin, step, switch };
+    // Every segment ends at an event or at t_end: the segment bound decides, never the engine's.
+    let run = lure_ode::drive(mode, (t0, x0), opts, usize::MAX, field, guards, &mut control).map_err(|e| e.0)?;
+    Ok(run.x)
 }
 
 /// Eigenvalues of a small real matrix (`None` when the Schur iteration does not converge).
@@ -1137,13 +1247,13 @@ fn scaled(g: &Tf, k: f64) -> Option<Tf> {
 }
 
 /// The exact orbits of the loop $KG$: each describing-function cycle's continuation
-/// ([`lure_orbit::continue_prediction_within_budget`], as `lure analyze` pairs them) and the
+/// ([`crate::continue_prediction_within_budget`], as `lure analyze` pairs them) and the
 /// orbits Newton's method finds from each of `guesses` (orbits at a neighbouring gain),
 /// duplicates removed, ascending amplitude.
 fn orbits_at(g: &Tf, e: &Element, k: f64, guesses: &[GainOrbit]) -> Vec<GainOrbit> {
     let Some(gk) = scaled(g, k) else { return Vec::new() };
     let mut out: Vec<GainOrbit> = Vec::new();
-    let push = |o: &lure_orbit::ExactOrbit, out: &mut Vec<GainOrbit>| {
+    let push = |o: &crate::ExactOrbit, out: &mut Vec<GainOrbit>| {
         let c = GainOrbit { amplitude: o.orbit.amplitude, frequency: o.orbit.frequency, stable: o.orbit.stable };
         if !out
             .iter()
@@ -1165,7 +1275,7 @@ fn orbits_at(g: &Tf, e: &Element, k: f64, guesses: &[GainOrbit]) -> Vec<GainOrbi
             })
             .collect();
         for i in 0..preds.len() {
-            if let Ok(Continuation::Paired(o)) = lure_orbit::continue_prediction_within_budget(&gk, e, &preds, i) {
+            if let Ok(Continuation::Paired(o)) = crate::continue_prediction_within_budget(&gk, e, &preds, i) {
                 push(&o, &mut out);
             }
         }
@@ -1183,7 +1293,7 @@ fn orbits_at(g: &Tf, e: &Element, k: f64, guesses: &[GainOrbit]) -> Vec<GainOrbi
     for p in &preds {
         // One at a time, so that no other guess is "nearer" to the orbit it finds.
         if let Ok(Continuation::Paired(o)) =
-            lure_orbit::continue_prediction_within_budget(&gk, e, std::slice::from_ref(p), 0)
+            crate::continue_prediction_within_budget(&gk, e, std::slice::from_ref(p), 0)
         {
             push(&o, &mut out);
         }
