@@ -844,10 +844,11 @@ fn segments<M>(
     Ok(run.x)
 }
 
-/// Eigenvalues of a small real matrix (`None` when the Schur iteration does not converge).
+/// Eigenvalues of a small real matrix by the workspace's real Schur form
+/// ([`lure_numerics::schur::eigenvalues_of`]), largest modulus first (`None` when the iteration
+/// does not converge).
 pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
-    let s = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 10_000)?;
-    let mut v: Vec<Complex64> = s.complex_eigenvalues().iter().map(|z| Complex64::new(z.re, z.im)).collect();
+    let mut v = lure_numerics::schur::eigenvalues_of(m).ok()?;
     v.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
     Some(v)
 }
