@@ -149,25 +149,35 @@ pub fn distance_to_uncontrollability(a: &DMatrix<f64>, b: &DMatrix<f64>, eigs: &
         })
     };
     // sigma_min^2 = lambda_min((A - l I)(A - l I)^H + B B^H) by inverse iteration (Cholesky),
-    // warm-started: cheap, accurate to eps ||M||^2 / sigma, used for the search only.
+    // warm-started: cheap, accurate to eps ||M||^2 / sigma, used for the search only. The Gram
+    // matrix is formed in O(n^2) per point from K = A A^H + B B^H:
+    // (A - l I)(A - l I)^H + B B^H = K - conj(l) A - l A^H + |l|^2 I.
+    let ah = ac.adjoint();
+    let kk = &ac * &ah + &bbh;
     let fast =
         |l: Complex64, warm: &nalgebra::DVector<Complex64>| -> Option<(f64, nalgebra::DVector<Complex64>, Complex64)> {
-            let mut al = ac.clone();
-            for i in 0..n {
-                al[(i, i)] -= l;
+            let (lc, l2) = (l.conj(), l.norm_sqr());
+            let mut g = kk.clone();
+            for j in 0..n {
+                for i in 0..n {
+                    g[(i, j)] -= lc * ac[(i, j)] + l * ah[(i, j)];
+                }
+                g[(j, j)] += l2;
             }
-            let g = &al * al.adjoint() + &bbh;
             let gn = g.norm();
-            let chol = g.clone().cholesky()?;
+            let chol = g.cholesky()?;
             let mut x = warm.clone();
+            let mut y = x.clone();
             let mut mu = 0.0;
             for _ in 0..40 {
-                let y = chol.solve(&x);
+                y.copy_from(&x);
+                chol.solve_mut(&mut y);
                 let yn = y.norm();
                 if !(yn.is_finite() && yn > 0.0) {
                     return None;
                 }
-                x = y / Complex64::new(yn, 0.0);
+                x.copy_from(&y);
+                x.unscale_mut(yn);
                 // 1/||G^-1 x|| for the previous unit x: converges to lambda_min from above.
                 let next = 1.0 / yn;
                 let done = (mu - next).abs() <= 1e-13 * next + 1e-15 * gn;
@@ -181,7 +191,8 @@ pub fn distance_to_uncontrollability(a: &DMatrix<f64>, b: &DMatrix<f64>, eigs: &
                 return None;
             }
             // u^H v_x with v = M^H u / sigma: conj(u^H (A - l I) u) / sigma.
-            let w = x.dotc(&(&al * &x)).conj() / sigma;
+            let alx = &ac * &x - &x * l;
+            let w = x.dotc(&alx).conj() / sigma;
             Some((sigma, x, w))
         };
     let start = nalgebra::DVector::from_element(n, Complex64::new(1.0 / (n as f64).sqrt(), 0.0));
