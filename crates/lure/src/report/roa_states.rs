@@ -125,12 +125,14 @@ impl fmt::Display for RoaStatesReport {
         let source = if self.p_given { "[lyapunov] p" } else { "A'P + PA = -I" };
         writeln!(f, "  V = x'Px with P = [{}] ({source})", rows.join(", "))?;
         if est.certified {
-            writeln!(
-                f,
-                "  {{V <= {}}} is inside the window and inside {{dV/dt < 0}} (limited by {})",
-                fmt9(est.c),
-                est.limited_by.name()
-            )?;
+            // When the box budget ran out, the search stopped before the binding constraint
+            // was reached: the level is proved, but what limits it is the budget.
+            let limit = if est.budget_exhausted {
+                format!("limited by the work budget of {} boxes", est.budget)
+            } else {
+                format!("limited by {}", est.limited_by.name())
+            };
+            writeln!(f, "  {{V <= {}}} is inside the window and inside {{dV/dt < 0}} ({limit})", fmt9(est.c))?;
             writeln!(f, "  certified by interval arithmetic")?;
         } else {
             writeln!(f, "  no level c > 0 was proved (c = 0): not certified")?;
