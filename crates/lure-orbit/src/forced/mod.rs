@@ -236,6 +236,29 @@ impl ForcedLoop {
         }
     }
 
+    /// The rate of the augmented state $(x, \Phi, \partial x/\partial\lambda, \int y\sin\tau,
+    /// \int y\cos\tau)$ in the time $\tau = \omega t$ with the element's output `fe` and slope
+    /// `s` on the current piece: $x' = (Ax + Bf)/\omega$, $\Phi' = J\Phi/\omega$,
+    /// $v' = Jv/\omega - x'/\omega$ with $J = A - sBC$, and $y\sin\tau$, $y\cos\tau$ for $|Y_1|$.
+    fn variational_rate(&self, w: f64, (fe, s): (f64, f64), (t, y): (f64, f64), z: &[f64], out: &mut [f64]) {
+        let n = self.n();
+        for i in 0..n {
+            out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * fe) / w;
+        }
+        let jm = |i: usize, j: usize| self.a[(i, j)] - s * self.b[i] * self.c[j];
+        for col in 0..n {
+            for i in 0..n {
+                out[n + col * n + i] = (0..n).map(|j| jm(i, j) * z[n + col * n + j]).sum::<f64>() / w;
+            }
+        }
+        let v0 = n + n * n;
+        for i in 0..n {
+            out[v0 + i] = (0..n).map(|j| jm(i, j) * z[v0 + j]).sum::<f64>() / w - out[i] / w;
+        }
+        out[v0 + n] = y * t.sin();
+        out[v0 + n + 1] = y * t.cos();
+    }
+
     /// One forcing period from `x0` at $\omega = e^\lambda$: the state, the monodromy matrix,
     /// $\partial x(T)/\partial\lambda$ and $|Y_1|$ (variational equations integrated with the
     /// flow, every kink of $f$ an event).
@@ -276,23 +299,7 @@ impl ForcedLoop {
             let y = cx(z);
             let e = self.r * t.sin() - y;
             let (fe, s) = (self.f_region(k, e), self.df_region(k, e));
-            // x' = (Ax + B f)/w
-            for i in 0..n {
-                out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * fe) / w;
-            }
-            // J = A - s B C; Phi' = J Phi / w; v' = J v / w - fx / w^2
-            let jm = |i: usize, j: usize| self.a[(i, j)] - s * self.b[i] * self.c[j];
-            for col in 0..n {
-                for i in 0..n {
-                    out[n + col * n + i] = (0..n).map(|j| jm(i, j) * z[n + col * n + j]).sum::<f64>() / w;
-                }
-            }
-            let v0 = n + n * n;
-            for i in 0..n {
-                out[v0 + i] = (0..n).map(|j| jm(i, j) * z[v0 + j]).sum::<f64>() / w - out[i] / w;
-            }
-            out[v0 + n] = y * t.sin();
-            out[v0 + n + 1] = y * t.cos();
+            self.variational_rate(w, (fe, s), (t, y), z, out);
         };
         let mut guards = |&k: &usize, t: f64, z: &[f64], out: &mut [f64]| {
             let (lo, hi) = self.region(k);
@@ -484,23 +491,8 @@ impl ForcedLoop {
         let opts = Options { rtol: tol.0, atol: tol.1, max_steps: 200_000, ..Options::default() };
         let mut count = 0;
         let mut rhs = |&level: &i8, t: f64, z: &[f64], out: &mut [f64]| {
-            let u = m * f64::from(level);
-            let y = cx(z);
-            for i in 0..n {
-                out[i] = ((0..n).map(|j| self.a[(i, j)] * z[j]).sum::<f64>() + self.b[i] * u) / w;
-            }
-            // J = A (u constant between switches); Phi' = A Phi / w; v' = A v / w - f / w.
-            for col in 0..n {
-                for i in 0..n {
-                    out[n + col * n + i] = (0..n).map(|j| self.a[(i, j)] * z[n + col * n + j]).sum::<f64>() / w;
-                }
-            }
-            let v0 = n + n * n;
-            for i in 0..n {
-                out[v0 + i] = (0..n).map(|j| self.a[(i, j)] * z[v0 + j]).sum::<f64>() / w - out[i] / w;
-            }
-            out[v0 + n] = y * t.sin();
-            out[v0 + n + 1] = y * t.cos();
+            // u constant between switches: the slope of the element is 0 (J = A).
+            self.variational_rate(w, (m * f64::from(level), 0.0), (t, cx(z)), z, out);
         };
         let mut guards = |&level: &i8, t: f64, z: &[f64], out: &mut [f64]| {
             let e = self.r * t.sin() - cx(z);
